@@ -1,0 +1,178 @@
+"""The Backend contract: what a physics world must offer to swarm2d (numpy only).
+
+Every physics world (the exact kinematic integrator, pymunk 2D, pybullet 3D) implements :class:`Backend`.
+Sensors, the IR medium and the grasp actuator are written against this contract, never against engine
+calls, so the same experiment runs unchanged on every backend; ``swarm2d.testing.check_backend`` is the
+conformance suite each implementation passes.
+
+Frames and units (docs/model.md):
+
+* Lengths in config units (the thesis's Appendix A arena is 10 x 10, walls at +-5), time in seconds,
+  angles in radians, theta wrapped to (-pi, pi].
+* A robot pose is ``[x, y, theta]``; the robot's front is its local +x axis.
+* Wheel speeds are ``[right, left]`` in rad/s (joint 0 = right wheel, joint 1 = left wheel). With wheel
+  radius ``r`` and wheel separation ``b`` the body moves with ``v = r (w_r + w_l) / 2`` and turns at
+  ``omega = r (w_r - w_l) / b`` (counter-clockwise positive).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+class BodyKind(enum.IntEnum):
+    """What a ray hit. Stored as int8 in :class:`RayHits`."""
+
+    NONE = 0
+    WALL = 1
+    ROBOT = 2
+    CUBE = 3
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Geometry and limits of the e-puck-like differential-drive robot (config units, kg, rad/s).
+
+    Defaults follow the thesis's original configuration (shared/reference/original-implementation.md):
+    body radius 0.16, wheel radius 0.077, wheel separation 0.24, ~0.3 kg (thesis 3.1.1), 15 rad/s
+    (experiment 1; experiment 2 used 13 rad/s).
+
+    Attributes:
+        radius: body radius; robots are discs of this radius.
+        wheel_radius: wheel radius ``r``.
+        wheel_separation: distance ``b`` between the two wheels.
+        mass: body mass, kg.
+        max_wheel_speed_rad_s: ``omega_max`` of the joint velocity actuator.
+        grasp_reach: largest centre-to-centre distance at which a cube can be grasped.
+        height: body height (used by 3D backends only).
+    """
+
+    radius: float = 0.16
+    wheel_radius: float = 0.077
+    wheel_separation: float = 0.24
+    mass: float = 0.3
+    max_wheel_speed_rad_s: float = 15.0
+    grasp_reach: float = 0.5
+    height: float = 0.15
+
+    def __post_init__(self) -> None:
+        for name in ("radius", "wheel_radius", "wheel_separation", "mass", "max_wheel_speed_rad_s",
+                     "grasp_reach", "height"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"RobotSpec.{name} must be a positive number, got {value!r}")
+
+    def body_velocity(self, speeds: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Forward speed ``v`` (units/s) and turn rate ``omega`` (rad/s) for wheel speeds ``(N, 2)``."""
+        speeds = np.asarray(speeds, dtype=np.float64)
+        v = 0.5 * self.wheel_radius * (speeds[:, 0] + speeds[:, 1])
+        omega = self.wheel_radius * (speeds[:, 0] - speeds[:, 1]) / self.wheel_separation
+        return v, omega
+
+
+@dataclass(frozen=True)
+class RayHits:
+    """First hits of ``R`` rays cast from ``start`` to ``end``.
+
+    Attributes:
+        fraction: ``(R,)`` float64 in [0, 1], fraction along the ray of the first hit; 1.0 when nothing
+            is hit. A ray that starts inside a body hits it at fraction 0.
+        kind: ``(R,)`` int8 :class:`BodyKind` codes (``NONE`` when nothing is hit).
+        index: ``(R,)`` int64 index of the hit body within its kind (robot, cube or wall index); -1 if none.
+    """
+
+    fraction: FloatArray
+    kind: NDArray[np.int8]
+    index: IntArray
+
+
+def wrap_angle(theta: FloatArray | float) -> FloatArray:
+    """Wrap angles to (-pi, pi]."""
+    wrapped = np.mod(np.asarray(theta, dtype=np.float64) + np.pi, 2.0 * np.pi) - np.pi
+    return np.where(wrapped <= -np.pi, wrapped + 2.0 * np.pi, wrapped)
+
+
+def arena_walls(width: float, height: float) -> FloatArray:
+    """The four walls ``(4, 4)`` ``[x0, y0, x1, y1]`` of a ``width x height`` arena centred at the origin."""
+    hx, hy = 0.5 * width, 0.5 * height
+    return np.array([[-hx, -hy, hx, -hy], [hx, -hy, hx, hy], [hx, hy, -hx, hy], [-hx, hy, -hx, -hy]],
+                    dtype=np.float64)
+
+
+@runtime_checkable
+class Backend(Protocol):
+    """A physics world stepping differential-drive robots, pushable cubes and static walls.
+
+    Bodies are added once (robots, then cubes, then walls, in any order of calls); their indices are their
+    identities everywhere (sensors, controller rows, rays). Only ``swarm2d.world`` writes to a backend.
+    """
+
+    dt: float
+    """Physics step, s."""
+
+    spec: RobotSpec
+    """The robots' spec (set by :meth:`add_robots`)."""
+
+    def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
+        """Add ``N`` robots at ``poses`` ``(N, 3)`` ``[x, y, theta]``, at rest."""
+        ...
+
+    def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
+        """Add ``M`` cubes of side ``side`` and mass ``mass`` (kg) at ``poses`` ``(M, 3)``."""
+        ...
+
+    def add_walls(self, segments: FloatArray) -> None:
+        """Add static wall segments ``(W, 4)`` ``[x0, y0, x1, y1]``."""
+        ...
+
+    def set_robot_poses(self, poses: FloatArray) -> None:
+        """Teleport all robots to ``poses`` ``(N, 3)`` with zero velocity."""
+        ...
+
+    def set_cube_poses(self, poses: FloatArray) -> None:
+        """Teleport all cubes to ``poses`` ``(M, 3)`` with zero velocity; carried cubes are released."""
+        ...
+
+    def set_wheel_speeds(self, speeds: FloatArray) -> None:
+        """Command wheel speeds ``(N, 2)`` ``[right, left]`` rad/s, held until the next call."""
+        ...
+
+    def step(self) -> None:
+        """Advance the world by ``dt`` seconds."""
+        ...
+
+    def robot_poses(self) -> FloatArray:
+        """Robot poses ``(N, 3)``, theta wrapped to (-pi, pi]; a copy."""
+        ...
+
+    def cube_poses(self) -> FloatArray:
+        """Cube poses ``(M, 3)``; carried cubes report the carrier's position; a copy."""
+        ...
+
+    def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None) -> RayHits:
+        """First hit of each ray ``start[k] -> end[k]`` (``(R, 2)`` each) against robots, free cubes, walls.
+
+        Carried cubes are not hit (they ride above the sensors). ``ignore_robot`` ``(R,)`` names one robot
+        per ray that the ray passes through (the sensing robot's own body), -1 for none.
+        """
+        ...
+
+    def grasp(self, robot: int, cube: int) -> bool:
+        """Attach ``cube`` to ``robot`` if it is free and within ``spec.grasp_reach``; True on success."""
+        ...
+
+    def release(self, robot: int, pose: FloatArray) -> None:
+        """Put the cube carried by ``robot`` (if any) down at ``pose`` ``[x, y, theta]``."""
+        ...
+
+    def carried(self) -> IntArray:
+        """``(N,)`` index of the cube each robot carries, -1 for none; a copy."""
+        ...

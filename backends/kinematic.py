@@ -1,0 +1,182 @@
+"""Exact differential-drive kinematics: the reference every other backend is checked against.
+
+Each robot follows the unicycle model with its wheel speeds held constant over a step, integrated in
+closed form (a straight line when ``omega = 0``, otherwise a circular arc)::
+
+    v = r (w_r + w_l) / 2,   omega = r (w_r - w_l) / b
+    theta' = theta + omega dt
+    x' = x + (v / omega) (sin theta' - sin theta),   y' = y - (v / omega) (cos theta' - cos theta)
+
+Nothing collides except robots with walls: a robot that would overlap a wall is pushed back out along the
+wall's normal (it slides along it). Cubes do not move unless carried; a carried cube rides on its robot.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from backends import _rays
+from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
+
+#: ``|omega dt|`` below which the straight-line limit of the arc formula is used (series to 2nd order).
+_STRAIGHT = 1e-9
+
+
+def unicycle_step(poses: FloatArray, v: FloatArray, omega: FloatArray, dt: float) -> FloatArray:
+    """Closed-form pose after ``dt`` s at constant ``v`` (units/s) and ``omega`` (rad/s); ``(N, 3)``."""
+    x, y, th = poses[:, 0], poses[:, 1], poses[:, 2]
+    dth = omega * dt
+    th1 = th + dth
+    small = np.abs(dth) < _STRAIGHT
+    safe = np.where(small, 1.0, omega)
+    arc_x = (v / safe) * (np.sin(th1) - np.sin(th))
+    arc_y = -(v / safe) * (np.cos(th1) - np.cos(th))
+    mid = th + 0.5 * dth
+    line_x = v * dt * np.cos(mid)
+    line_y = v * dt * np.sin(mid)
+    out = np.empty_like(poses)
+    out[:, 0] = x + np.where(small, line_x, arc_x)
+    out[:, 1] = y + np.where(small, line_y, arc_y)
+    out[:, 2] = wrap_angle(th1)
+    return out
+
+
+def push_out_of_segments(xy: FloatArray, radius: float, segments: FloatArray) -> FloatArray:
+    """Move discs of ``radius`` centred at ``xy`` ``(N, 2)`` out of capsules ``segments`` ``(W, 5)``."""
+    xy = xy.copy()
+    for x0, y0, x1, y1, r in segments:
+        a = np.array([x0, y0])
+        e = np.array([x1 - x0, y1 - y0])
+        ll = float(e @ e)
+        u = np.clip(((xy - a) @ e) / ll, 0.0, 1.0) if ll > 0 else np.zeros(len(xy))
+        closest = a + u[:, None] * e
+        d = xy - closest
+        dist = np.hypot(d[:, 0], d[:, 1])
+        need = radius + r
+        hit = dist < need
+        if np.any(hit):
+            normal = np.array([-e[1], e[0]]) / np.sqrt(ll) if ll > 0 else np.array([1.0, 0.0])
+            dirs = np.where(dist[:, None] > 1e-12, d / np.maximum(dist, 1e-12)[:, None], normal)
+            xy[hit] = closest[hit] + dirs[hit] * need
+    return xy
+
+
+class KinematicBackend:
+    """Collision-free exact integrator (walls only). Implements :class:`backends.base.Backend`.
+
+    Args:
+        dt: physics step, s.
+        wall_radius: half-thickness of wall capsules.
+    """
+
+    name = "kinematic"
+
+    def __init__(self, dt: float = 0.02, wall_radius: float = 0.0):
+        if not dt > 0:
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        self.dt = float(dt)
+        self.wall_radius = float(wall_radius)
+        self.spec = RobotSpec()
+        self._poses = np.zeros((0, 3))
+        self._speeds = np.zeros((0, 2))
+        self._cubes = np.zeros((0, 3))
+        self._cube_side = 0.2
+        self._walls = np.zeros((0, 5))
+        self._carried = np.zeros(0, dtype=np.int64)   # (N,) cube per robot
+        self._holder = np.zeros(0, dtype=np.int64)    # (M,) robot per cube
+
+    # -- building -------------------------------------------------------------------------------
+    def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
+        poses = _as_poses(poses)
+        self.spec = spec
+        self._poses = np.vstack([self._poses, poses])
+        self._speeds = np.zeros((len(self._poses), 2))
+        self._carried = np.concatenate([self._carried, np.full(len(poses), -1, dtype=np.int64)])
+
+    def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
+        poses = _as_poses(poses)
+        self._cube_side = float(side)
+        self._cubes = np.vstack([self._cubes, poses])
+        self._holder = np.concatenate([self._holder, np.full(len(poses), -1, dtype=np.int64)])
+
+    def add_walls(self, segments: FloatArray) -> None:
+        seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+        caps = np.column_stack([seg, np.full(len(seg), self.wall_radius)])
+        self._walls = np.vstack([self._walls, caps])
+
+    # -- state ----------------------------------------------------------------------------------
+    def set_robot_poses(self, poses: FloatArray) -> None:
+        poses = _as_poses(poses)
+        self._poses = poses.copy()
+        self._poses[:, 2] = wrap_angle(poses[:, 2])
+        self._speeds[:] = 0.0
+        self._sync_carried()
+
+    def set_cube_poses(self, poses: FloatArray) -> None:
+        self._cubes = _as_poses(poses).copy()
+        self._carried[:] = -1
+        self._holder[:] = -1
+
+    def set_wheel_speeds(self, speeds: FloatArray) -> None:
+        speeds = np.asarray(speeds, dtype=np.float64).reshape(len(self._poses), 2)
+        limit = self.spec.max_wheel_speed_rad_s
+        self._speeds = np.clip(speeds, -limit, limit)
+
+    def step(self) -> None:
+        v, omega = self.spec.body_velocity(self._speeds)
+        new = unicycle_step(self._poses, v, omega, self.dt)
+        if len(self._walls):
+            new[:, :2] = push_out_of_segments(new[:, :2], self.spec.radius, self._walls)
+        self._poses = new
+        self._sync_carried()
+
+    def robot_poses(self) -> FloatArray:
+        return self._poses.copy()
+
+    def cube_poses(self) -> FloatArray:
+        return self._cubes.copy()
+
+    def carried(self) -> IntArray:
+        return self._carried.copy()
+
+    # -- queries --------------------------------------------------------------------------------
+    def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot=None) -> RayHits:
+        circles = np.column_stack([self._poses[:, :2], np.full(len(self._poses), self.spec.radius)])
+        boxes = np.column_stack([self._cubes, np.full(len(self._cubes), 0.5 * self._cube_side)])
+        frac, kind, index = _rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._walls,
+                                            ignore_robot)
+        return RayHits(frac, kind, index)
+
+    def grasp(self, robot: int, cube: int) -> bool:
+        if self._carried[robot] >= 0 or self._holder[cube] >= 0:
+            return False
+        d = np.hypot(*(self._cubes[cube, :2] - self._poses[robot, :2]))
+        if d > self.spec.grasp_reach:
+            return False
+        self._carried[robot] = cube
+        self._holder[cube] = robot
+        self._sync_carried()
+        return True
+
+    def release(self, robot: int, pose: FloatArray) -> None:
+        cube = self._carried[robot]
+        if cube < 0:
+            return
+        self._cubes[cube] = np.asarray(pose, dtype=np.float64).reshape(3)
+        self._carried[robot] = -1
+        self._holder[cube] = -1
+
+    def _sync_carried(self) -> None:
+        held = self._carried >= 0
+        if np.any(held):
+            self._cubes[self._carried[held]] = self._poses[held]
+
+
+def _as_poses(poses: FloatArray) -> FloatArray:
+    arr = np.asarray(poses, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"poses must have shape (N, 3), got {arr.shape}")
+    return arr
+
+
+__all__ = ["KinematicBackend", "unicycle_step", "push_out_of_segments", "BodyKind"]
