@@ -1,0 +1,263 @@
+"""Fitness functions of the thesis experiments (chapter 4.2), computed from per-tick arrays.
+
+The episode runner writes, every tick, the robots' and objects' positions into preallocated arrays (the
+same arrays a recorded trace holds); at the end of the episode these functions turn them into scores. No
+Python runs per tick here, and every term can be checked by hand on constructed arrays.
+
+Time indices are ticks *within a task slot*: ``t = 0`` is the slot's first tick. A slot of ``T`` ticks plays
+the role of the thesis's ``T_E / 2``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from swarm2d.errors import ConfigError, did_you_mean
+
+
+@dataclass(frozen=True)
+class LightPursuitParams:
+    """Constants of Eq. 4.3-4.4 (thesis values by default).
+
+    Attributes:
+        transit_steps: length of the transit phase (the thesis's 100 cycles).
+        rho_start: ``rho_l(0)`` of Eq. 4.4, units.
+        rho_min: ``rho_l(inf)``, the steady-state radius, units.
+        rho_slope: decrease of ``rho_l`` per tick (the thesis's 1/100).
+        normalize: halve the sum of the two terms so that ``F_1`` lies in [0, 1] (each term alone reaches
+            1). The thesis's chapter 5 speaks of "the maximum fitness of 1" for this task, which Eq. 4.3 as
+            printed (a sum of two unit terms) would put at 2; see docs/model.md.
+    """
+
+    transit_steps: int = 100
+    rho_start: float = 1.5
+    rho_min: float = 0.5
+    rho_slope: float = 0.01
+    normalize: bool = True
+
+
+@dataclass(frozen=True)
+class CubeTransportParams:
+    """Constants of Eq. 4.6-4.7.
+
+    Attributes:
+        displacement_norm: the 1.5 of Eq. 4.7: a cube moved this far toward the nest earns the full ``d_c``.
+        normalize: divide by ``2 N_cubes`` instead of ``N_cubes`` so that ``F_2`` lies in [0, 1]. The thesis
+            reads a median of 0.66 as "2 cubes out of 3" (chapter 5), which matches ``(n_c + sum d_c) /
+            (2 N)`` with collected cubes earning ``d_c = 1``, not Eq. 4.6 as printed; see docs/model.md.
+    """
+
+    displacement_norm: float = 1.5
+    normalize: bool = True
+
+
+def light_pursuit(robot_xy: np.ndarray, light_xy: np.ndarray,
+                  params: LightPursuitParams = LightPursuitParams()) -> float:
+    """Light pursuit fitness ``F_1`` of one slot, Eq. 4.3 with the shrinking radius of Eq. 4.4.
+
+    ``F_1 = 1/(100 R) sum_{t<100} sum_r max(1 - d_r(t)/rho(t), 0)
+    + 1/((T - 100) R) sum_{t>=100} sum_r H(rho(inf) - d_r(t))``, ``rho(t) = max(1.5 - t/100, 0.5)``.
+
+    Decision (docs/model.md): the steady-state sum runs over ticks ``100 .. T-1``, i.e. exactly the
+    ``T - 100`` ticks its normaliser counts, so a swarm parked on the light scores exactly 1; ``H(0) = 0``
+    (the thesis: "returns 1 if its input is greater than zero").
+
+    Args:
+        robot_xy: ``(T, R, 2)`` robot positions over the slot, units.
+        light_xy: ``(T, 2)`` position of the light to pursue over the slot, units.
+        params: the constants.
+
+    Returns:
+        ``F_1`` in [0, 1] when ``params.normalize`` (else in [0, 2]); with ``T <= transit_steps`` only the
+        transit term exists and is normalised by the ticks present.
+    """
+    robot_xy = np.asarray(robot_xy, dtype=np.float64)
+    light_xy = np.asarray(light_xy, dtype=np.float64)
+    T, R = robot_xy.shape[:2]
+    if T == 0 or R == 0:
+        return 0.0
+    dist = np.linalg.norm(robot_xy - light_xy[:, None, :], axis=2)  # (T, R)
+    n_tr = min(params.transit_steps, T)
+    t = np.arange(n_tr, dtype=np.float64)
+    rho = np.maximum(params.rho_start - params.rho_slope * t, params.rho_min)
+    transit = np.maximum(1.0 - dist[:n_tr] / rho[:, None], 0.0).sum() / (params.transit_steps * R)
+    if T <= params.transit_steps:
+        transit = transit * params.transit_steps / n_tr
+        return float(transit / 2.0 if params.normalize else transit)
+    steady = (dist[params.transit_steps:] < params.rho_min).sum() / ((T - params.transit_steps) * R)
+    total = transit + steady
+    return float(total / 2.0 if params.normalize else total)
+
+
+def cube_transport(cube_start: np.ndarray, cube_end: np.ndarray, nest_xy: np.ndarray, nest_radius: float,
+                   params: CubeTransportParams = CubeTransportParams()) -> float:
+    """Cube transport fitness ``F_2`` of one slot, Eq. 4.5-4.7.
+
+    ``n_c = sum_c H(rho_g - |x_c(end) - x_g|)`` (Eq. 4.5);
+    ``d_c = min(|x_c(end) - x_c(0)| / 1.5, 1)`` if the cube ended nearer the nest than it started, else 0
+    (Eq. 4.7); ``F_2 = max((n_c + sum_c d_c) / N_cubes, 0)`` (Eq. 4.6).
+
+    Args:
+        cube_start: ``(M, 2)`` cube positions at the slot's first tick.
+        cube_end: ``(M, 2)`` cube positions at the slot's last tick.
+        nest_xy: ``(2,)`` centre of the correct ground area.
+        nest_radius: its radius ``rho_g``.
+        params: the constants.
+
+    Returns:
+        ``F_2`` in [0, 1] when ``params.normalize`` (else in [0, 2] as Eq. 4.6 is printed).
+    """
+    cube_start = np.asarray(cube_start, dtype=np.float64).reshape(-1, 2)
+    cube_end = np.asarray(cube_end, dtype=np.float64).reshape(-1, 2)
+    n_cubes = len(cube_start)
+    if n_cubes == 0:
+        return 0.0
+    nest_xy = np.asarray(nest_xy, dtype=np.float64).reshape(2)
+    end_to_nest = np.linalg.norm(cube_end - nest_xy, axis=1)
+    start_to_nest = np.linalg.norm(cube_start - nest_xy, axis=1)
+    n_c = np.sum(nest_radius - end_to_nest > 0)
+    moved = np.linalg.norm(cube_end - cube_start, axis=1)
+    d_c = np.where(end_to_nest < start_to_nest, np.minimum(moved / params.displacement_norm, 1.0), 0.0)
+    denom = 2.0 * n_cubes if params.normalize else float(n_cubes)
+    return float(max((n_c + d_c.sum()) / denom, 0.0))
+
+
+def cubes_in_nest(cube_xy: np.ndarray, nest_xy: np.ndarray, nest_radius: float) -> int:
+    """``n_c`` of Eq. 4.5 for cube positions ``(M, 2)``."""
+    d = np.linalg.norm(np.asarray(cube_xy, dtype=np.float64).reshape(-1, 2) - np.asarray(nest_xy), axis=1)
+    return int(np.sum(nest_radius - d > 0))
+
+
+def geometric_mean(values: Sequence[float]) -> float:
+    """Eq. 4.8 generalised to K tasks: ``(prod_k F_k)^(1/K)``; 0 if any score is 0, NaN if any is NaN."""
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.size == 0:
+        return 0.0
+    if np.any(np.isnan(arr)):
+        return float("nan")
+    if np.any(arr <= 0):
+        return 0.0
+    return float(np.exp(np.mean(np.log(arr))))
+
+
+# -- episode-level fitness functions ----------------------------------------------------------------------
+
+@dataclass
+class EpisodeArrays:
+    """What an episode recorded for fitness (and traces), ticks on the first axis.
+
+    Attributes:
+        robot_xy: ``(T, N, 2)`` robot positions after each tick's physics step.
+        light_xy: ``(T, L, 2)`` light positions.
+        light_colors: ``(L,)`` colour names of the lights.
+        cube_xy: ``(T, M, 2)`` cube positions.
+        ground_xy: ``(G, 2)`` ground-area centres; ``ground_radius`` ``(G,)``; ``ground_colors`` ``(G,)``.
+        slots: ``[(task, t0, t1), ...]`` each task slot as a half-open tick range.
+        informed: ``(N,)`` bool, robots that sense the task (experiment 2); all True otherwise.
+    """
+
+    robot_xy: np.ndarray
+    light_xy: np.ndarray
+    light_colors: Sequence[str]
+    cube_xy: np.ndarray
+    ground_xy: np.ndarray
+    ground_radius: np.ndarray
+    ground_colors: Sequence[str]
+    slots: Sequence[tuple[int, int, int]]
+    informed: np.ndarray | None = None
+    extras: dict = field(default_factory=dict)
+
+    def light(self, color: str) -> np.ndarray:
+        """``(T, 2)`` track of the first light of ``color``."""
+        for k, c in enumerate(self.light_colors):
+            if c == color:
+                return self.light_xy[:, k, :]
+        raise ConfigError("world.objects", f"the fitness needs a {color!r} light_source, the world has "
+                          f"{sorted(set(self.light_colors)) or 'none'}")
+
+    def nest(self, beacon_color: str = "yellow") -> tuple[np.ndarray, float]:
+        """The ground area nearest the ``beacon_color`` light at the episode's start: centre and radius."""
+        if len(self.ground_xy) == 0:
+            raise ConfigError("world.objects", "the cube transport fitness needs a ground_area (the nest)")
+        beacon = self.light(beacon_color)[0]
+        k = int(np.argmin(np.linalg.norm(self.ground_xy - beacon, axis=1)))
+        return self.ground_xy[k], float(self.ground_radius[k])
+
+
+@dataclass(frozen=True)
+class TaskScores:
+    """Per-task scores of one episode and their combination.
+
+    Attributes:
+        per_task: ``(K,)`` each task's score, averaged over its slots.
+        total: the combined fitness (Eq. 4.8).
+    """
+
+    per_task: np.ndarray
+    total: float
+
+
+SlotScore = Callable[[EpisodeArrays, int, int], float]
+
+
+def _light_slot(color: str, params: LightPursuitParams) -> SlotScore:
+    def score(ep: EpisodeArrays, t0: int, t1: int) -> float:
+        return light_pursuit(ep.robot_xy[t0:t1], ep.light(color)[t0:t1], params)
+    return score
+
+
+def _cube_slot(beacon: str, params: CubeTransportParams) -> SlotScore:
+    def score(ep: EpisodeArrays, t0: int, t1: int) -> float:
+        nest_xy, nest_r = ep.nest(beacon)
+        return cube_transport(ep.cube_xy[t0], ep.cube_xy[t1 - 1], nest_xy, nest_r, params)
+    return score
+
+
+@dataclass(frozen=True)
+class TaskSwitchingFitness:
+    """Each task scored on its own slots, combined by the geometric mean (Eq. 4.8).
+
+    Attributes:
+        tasks: one slot scorer per task index.
+    """
+
+    tasks: tuple[SlotScore, ...]
+
+    def __call__(self, ep: EpisodeArrays) -> TaskScores:
+        sums = np.zeros(len(self.tasks))
+        counts = np.zeros(len(self.tasks))
+        for task, t0, t1 in ep.slots:
+            if t1 <= t0:
+                continue
+            sums[task] += self.tasks[task](ep, t0, t1)
+            counts[task] += 1
+        per_task = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+        return TaskScores(per_task=per_task, total=geometric_mean(per_task))
+
+
+def _task_switching(light=LightPursuitParams(), cubes=CubeTransportParams()) -> TaskSwitchingFitness:
+    """Experiment 1: task 0 = pursue the red light (A1), task 1 = cubes to the yellow-lit nest (B1)."""
+    return TaskSwitchingFitness((_light_slot("red", light), _cube_slot("yellow", cubes)))
+
+
+def _communication(light=LightPursuitParams()) -> TaskSwitchingFitness:
+    """Experiment 2: task 0 = pursue the red light (A2), task 1 = pursue the yellow light (B2)."""
+    return TaskSwitchingFitness((_light_slot("red", light), _light_slot("yellow", light)))
+
+
+#: fitness-function names usable in ``algorithm.fitness_function``.
+FITNESS_FUNCTIONS: dict[str, Callable[..., TaskSwitchingFitness]] = {
+    "task_switching": _task_switching,
+    "communication": _communication,
+    "light_switching": _communication,
+}
+
+
+def make_fitness(name: str, path: str = "algorithm.fitness_function") -> TaskSwitchingFitness:
+    """The fitness function registered under ``name``; a ``ConfigError`` naming the valid ones otherwise."""
+    if name not in FITNESS_FUNCTIONS:
+        raise ConfigError(path, f"unknown fitness function {name!r}{did_you_mean(name, FITNESS_FUNCTIONS)}")
+    return FITNESS_FUNCTIONS[name]()

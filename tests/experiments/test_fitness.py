@@ -1,0 +1,145 @@
+"""Fitness functions (thesis Eq. 4.3-4.8) on placed robots and cubes whose scores are known by hand."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from swarm2d.errors import ConfigError
+from swarm2d.fitness import (
+    CubeTransportParams,
+    EpisodeArrays,
+    LightPursuitParams,
+    cube_transport,
+    cubes_in_nest,
+    geometric_mean,
+    light_pursuit,
+    make_fitness,
+)
+
+RAW = LightPursuitParams(normalize=False)
+
+
+def parked(T, R, offset=(0.0, 0.0)):
+    light = np.column_stack([np.cos(np.arange(T) * 0.01), np.sin(np.arange(T) * 0.01)]) * 1.5
+    robots = np.repeat(light[:, None, :], R, axis=1) + np.asarray(offset)
+    return robots, light
+
+
+def test_parked_on_the_light_for_a_whole_slot_scores_one():
+    robots, light = parked(1000, 3)
+    assert light_pursuit(robots, light) == pytest.approx(1.0, abs=1e-15)
+    assert light_pursuit(robots, light, RAW) == pytest.approx(2.0, abs=1e-15)
+
+
+def test_far_from_the_light_scores_zero():
+    robots, light = parked(1000, 3, offset=(2.0, 0.0))
+    assert light_pursuit(robots, light) == 0.0
+
+
+def test_transit_term_by_hand():
+    # robots 0.75 from the light: transit term = mean over t<100 of max(1 - 0.75/rho(t), 0),
+    # rho(t) = max(1.5 - t/100, 0.5); steady term = 0 (0.75 > 0.5).
+    robots, light = parked(400, 2, offset=(0.75, 0.0))
+    t = np.arange(100)
+    rho = np.maximum(1.5 - t / 100, 0.5)
+    expected = np.maximum(1 - 0.75 / rho, 0).sum() / 100
+    assert light_pursuit(robots, light, RAW) == pytest.approx(expected, rel=1e-12)
+    assert light_pursuit(robots, light) == pytest.approx(expected / 2, rel=1e-12)
+
+
+def test_steady_term_counts_robots_within_half_a_unit():
+    # one robot of two parked within 0.4 from t = 100 on, the other 3 units away all the time
+    T = 600
+    robots, light = parked(T, 2)
+    robots[:, 1] += 3.0
+    robots[:, 0] += np.array([0.4, 0.0])
+    robots[:100, 0] += 10.0  # far away during the transit phase: transit term 0
+    assert light_pursuit(robots, light, RAW) == pytest.approx(0.5, rel=1e-12)
+
+
+def test_boundary_heaviside_is_strict():
+    light = np.zeros((300, 2))
+    robots = np.tile([0.5, 0.0], (300, 1, 1))
+    # at exactly rho_min the Heaviside gives 0; the transit term is max(1 - 0.5/rho, 0)
+    t = np.arange(100)
+    expected = np.maximum(1 - 0.5 / np.maximum(1.5 - t / 100, 0.5), 0).sum() / 100
+    assert light_pursuit(robots, light, RAW) == pytest.approx(expected, rel=1e-12)
+
+
+NEST = np.array([3.5, 0.0])
+
+
+def test_all_cubes_placed_in_the_right_nest():
+    start = np.array([[0.0, 0.0], [0.5, 0.5], [-0.5, 0.2]])
+    end = NEST + np.array([[0.0, 0.0], [0.3, 0.1], [-0.2, -0.4]])
+    # each cube in the nest (n_c = 3) and moved >= 1.5 toward it (d_c = 1): (3 + 3) / (2 * 3) = 1
+    assert cube_transport(start, end, NEST, 1.5) == pytest.approx(1.0)
+    assert cube_transport(start, end, NEST, 1.5, CubeTransportParams(normalize=False)) == pytest.approx(2.0)
+    assert cubes_in_nest(end, NEST, 1.5) == 3
+
+
+def test_cubes_moved_toward_and_away_from_the_nest():
+    start = np.array([[0.0, 0.0], [0.0, 1.0]])
+    end = np.array([[0.75, 0.0], [-1.0, 1.0]])  # cube 0: 0.75 toward (d = 0.5); cube 1: away (d = 0)
+    assert cube_transport(start, end, NEST, 1.5, CubeTransportParams(normalize=False)) == pytest.approx(0.25)
+    assert cube_transport(start, end, NEST, 1.5) == pytest.approx(0.125)
+
+
+def test_untouched_cubes_score_zero():
+    start = np.array([[0.0, 0.0], [1.0, 1.0]])
+    assert cube_transport(start, start, NEST, 1.5) == 0.0
+
+
+def test_geometric_mean_of_a_zero_and_a_one():
+    assert geometric_mean([0.0, 1.0]) == 0.0
+    assert geometric_mean([0.25, 1.0]) == pytest.approx(0.5)
+    assert geometric_mean([0.5, 0.5]) == pytest.approx(0.5)
+    assert np.isnan(geometric_mean([np.nan, 1.0]))
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(0.01, 1.0), min_size=1, max_size=5))
+def test_geometric_mean_bounded_by_min_and_max(values):
+    g = geometric_mean(values)
+    assert min(values) - 1e-12 <= g <= max(values) + 1e-12
+
+
+def _episode(T=400, slots=((0, 0, 200), (1, 200, 400))):
+    robots, red = parked(T, 3)
+    yellow = np.tile(NEST, (T, 1))
+    cubes = np.zeros((T, 2, 2))
+    cubes[200:] = NEST  # both cubes carried into the nest during slot 1 (teleport at 200)
+    cubes[200, :] = 0.0
+    return EpisodeArrays(robot_xy=robots, light_xy=np.stack([red, yellow], axis=1),
+                         light_colors=["red", "yellow"], cube_xy=cubes,
+                         ground_xy=np.array([[0, 3.5], [3.5, 0], [-3.5, 0]]),
+                         ground_radius=np.full(3, 1.5), ground_colors=["grey"] * 3, slots=list(slots))
+
+
+def test_task_switching_scores_each_task_on_its_own_slot():
+    scores = make_fitness("task_switching")(_episode())
+    np.testing.assert_allclose(scores.per_task, [1.0, 1.0])
+    assert scores.total == pytest.approx(1.0)
+
+
+def test_task_switching_with_the_tasks_in_the_wrong_slots():
+    # light followed in slot 1 only while the task there is cube transport -> light task fails in slot 0
+    ep = _episode(slots=((1, 0, 200), (0, 200, 400)))
+    ep.robot_xy[:200] += 5.0
+    scores = make_fitness("task_switching")(ep)
+    assert scores.per_task[1] == 0.0  # cubes did not move during slot 0
+    assert scores.total == 0.0
+
+
+def test_communication_fitness_pursues_red_then_yellow():
+    ep = _episode()
+    scores = make_fitness("communication")(ep)
+    assert scores.per_task[0] == pytest.approx(1.0)
+    assert scores.per_task[1] == 0.0  # robots stay on the red light, the yellow one is 3.5+ away
+    assert scores.total == 0.0
+
+
+def test_unknown_fitness_name_suggests_the_closest():
+    with pytest.raises(ConfigError, match="did you mean 'task_switching'"):
+        make_fitness("task_switchin")
