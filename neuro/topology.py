@@ -1,0 +1,690 @@
+"""CTRNN topologies from the thesis configuration schema (thesis section 3.1.5, Appendix A ``topology``).
+
+A topology is the *structure* every genome of an experiment starts from: the input ensembles bound to
+sensors (``stimuli``), the firing-rate ensembles (``ensembles``), which of them drive actuators
+(``outputs`` and their ``decoding``), the blocks of candidate synapses between ensembles with their
+connection probability ``p`` and ``trainable`` flag, and the learning rule (Eq. 2.13-2.14).
+
+Index conventions (shared with :class:`neuro.network.NetworkParams`):
+
+* The observation vector ``phi`` (``I`` columns) is the concatenation of the stimuli **in config order**,
+  each stimulus occupying ``n`` consecutive columns (:attr:`Stimulus.columns`).
+* Neurons ``0..H-1`` are the ensembles' neurons **in config order** (:attr:`Ensemble.neurons`). An
+  ensemble named by an ``outputs`` entry is a motor ensemble, every other one is hidden (thesis
+  section 2.1.2, ``N_M`` and ``N_H``).
+* The presynaptic vector is ``x = [phi, u]`` of length ``I + H``: column ``j < I`` is input ``j``,
+  column ``I + k`` is neuron ``k``. ``W[post_neuron, pre_column]``.
+
+:func:`init_params` draws an initial :class:`~neuro.network.NetworkParams` from a topology; NEAT reuses
+:attr:`Topology.nodes` and :meth:`Topology.candidate_synapses` to build its initial genomes.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from neuro.network import ACT_SIGMOID, ACTIVATIONS, NetworkParams
+
+BIAS_THESIS = 0
+"""``u = F(g (v + b))``, thesis Eq. 2.2 / 2.8 (default)."""
+BIAS_ORIGINAL = 1
+"""``u = F(g v + b)``, as the original code computed it."""
+BIAS_MODES = {"thesis": BIAS_THESIS, "original": BIAS_ORIGINAL}
+
+TIMING_THESIS = 0
+"""Hebbian update at every step k >= 1 from the activities of the same step (Eq. 2.13 with u(t))."""
+TIMING_ORIGINAL = 1
+"""Hebbian update from the third step on, from the previous step's activities (the original code)."""
+HEBBIAN_TIMINGS = {"thesis": TIMING_THESIS, "original": TIMING_ORIGINAL}
+
+DECODING_SCHEMES = ("IdentityDecoding", "SoftmaxDecoding", "HeavisideDecoding")
+
+DEFAULT_ETA = 5e-3
+"""Hebbian learning rate eta (thesis Table 4.2)."""
+DEFAULT_WEIGHT_BOUND = 6.0
+"""Weights are clipped to +-this after each Hebbian update (the original code's clip)."""
+
+
+class TopologyError(ValueError):
+    """An invalid topology config. The message is one line starting with the JSON path."""
+
+
+# ----------------------------------------------------------------------------------------------------
+# Parts
+
+
+@dataclass(frozen=True)
+class Stimulus:
+    """One input ensemble bound to a sensor.
+
+    Attributes:
+        name: ensemble name in the config (``"I1"``).
+        sensor: sensor name, may contain ``':'`` (``"IR_receiver:msg"``).
+        n: number of input nodes (observation columns).
+        start: first observation column; the block is ``obs[:, start:stop]``.
+        stop: one past the last column.
+    """
+
+    name: str
+    sensor: str
+    n: int
+    start: int
+    stop: int
+
+    @property
+    def columns(self) -> slice:
+        """Slice of this stimulus in the observation vector ``phi`` (and in ``x = [phi, u]``)."""
+        return slice(self.start, self.stop)
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """One ensemble of firing-rate neurons (thesis Eq. 2.1-2.2).
+
+    Attributes:
+        name: ensemble name.
+        n: number of neurons.
+        start: first neuron index (0-based among the ``H`` neurons).
+        stop: one past the last neuron index.
+        activation: ``"sigmoid"`` (Eq. 2.3) or ``"tanh"`` (Eq. 2.4).
+        tau: fixed initial time constant, s, or ``None`` to draw it (see :class:`InitBounds`).
+        gain: fixed initial gain or ``None`` to draw it.
+        bias: fixed initial bias or ``None`` to draw it.
+        is_motor: ``True`` if an output reads this ensemble (``N_M``), else hidden (``N_H``).
+    """
+
+    name: str
+    n: int
+    start: int
+    stop: int
+    activation: str
+    tau: float | None
+    gain: float | None
+    bias: float | None
+    is_motor: bool
+
+    @property
+    def neurons(self) -> slice:
+        """Slice of this ensemble's neurons in ``u`` / ``v`` / rows of ``W``."""
+        return slice(self.start, self.stop)
+
+
+@dataclass(frozen=True)
+class Decoder:
+    """How an output's motor activities become an action (thesis section 3.1.3).
+
+    Attributes:
+        scheme: ``"IdentityDecoding"`` (the activities, floats), ``"SoftmaxDecoding"`` (a category
+            ``k`` sampled with probability ``softmax(u / temperature)_k``) or ``"HeavisideDecoding"``
+            (``1`` where ``u >= threshold``, else ``0``).
+        temperature: softmax temperature (> 0), default 1.
+        threshold: Heaviside threshold, default 0.5.
+        is_cat: the config's ``is_cat`` flag (categorical action), kept for the actuators.
+    """
+
+    scheme: str
+    temperature: float = 1.0
+    threshold: float = 0.5
+    is_cat: bool = False
+
+
+@dataclass(frozen=True)
+class Output:
+    """One output: a motor ensemble bound to an actuator.
+
+    Attributes:
+        name: output name (``"outA"``); the key of its decoded action.
+        ensemble: name of the motor ensemble read.
+        actuator: actuator name (``"joint_velocity_actuator"``).
+        enc: the config's ``enc`` string (``"real"``), kept verbatim.
+        start: first neuron index of the ensemble.
+        stop: one past the last.
+        decoder: the decoder of this output.
+    """
+
+    name: str
+    ensemble: str
+    actuator: str
+    enc: str
+    start: int
+    stop: int
+    decoder: Decoder
+
+    @property
+    def neurons(self) -> slice:
+        """Slice of the motor neurons this output reads."""
+        return slice(self.start, self.stop)
+
+
+@dataclass(frozen=True)
+class SynapseBlock:
+    """A block of candidate synapses from every node of ``pre`` to every neuron of ``post``.
+
+    Attributes:
+        name: block name (``"I1-H"``).
+        pre: stimulus or ensemble name (presynaptic).
+        post: ensemble name (postsynaptic).
+        trainable: the learning rule may change these weights (``NetworkParams.plastic``).
+        p: probability that each candidate synapse exists in an initial network.
+        pre_start, pre_stop: presynaptic columns in ``x = [phi, u]``.
+        post_start, post_stop: postsynaptic neuron indices (rows of ``W``).
+    """
+
+    name: str
+    pre: str
+    post: str
+    trainable: bool
+    p: float
+    pre_start: int
+    pre_stop: int
+    post_start: int
+    post_stop: int
+
+    @property
+    def size(self) -> int:
+        """Number of candidate synapses in the block."""
+        return (self.pre_stop - self.pre_start) * (self.post_stop - self.post_start)
+
+
+@dataclass(frozen=True)
+class LearningRule:
+    """The synaptic learning rule (thesis Eq. 2.13-2.14).
+
+    Attributes:
+        rule: ``"generalized_hebbian"`` or ``"none"`` (no lifetime learning).
+        eta: learning rate (default 5e-3, thesis Table 4.2).
+        weight_bound: plastic weights are clipped to ``[-weight_bound, weight_bound]`` after each update.
+        timing: ``"thesis"`` or ``"original"``, see :data:`TIMING_THESIS`, :data:`TIMING_ORIGINAL`.
+        reward: the config's ``reward`` (only ``None`` is supported: the rule is unsupervised).
+    """
+
+    rule: str = "generalized_hebbian"
+    eta: float = DEFAULT_ETA
+    weight_bound: float = DEFAULT_WEIGHT_BOUND
+    timing: str = "thesis"
+    reward: None = None
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the Hebbian update runs at all."""
+        return self.rule == "generalized_hebbian" and self.eta != 0.0
+
+
+@dataclass(frozen=True)
+class Node:
+    """One node of the network graph (thesis Eq. 2.5), for genome builders such as NEAT.
+
+    Attributes:
+        column: index in ``x = [phi, u]`` (``0..I+H-1``), i.e. the column of ``W`` it feeds.
+        neuron: neuron index ``0..H-1`` (row of ``W``), ``-1`` for an input node.
+        kind: ``"input"``, ``"hidden"`` or ``"motor"``.
+        group: the stimulus or ensemble it belongs to.
+        activation: activation code (``ACT_SIGMOID``/``ACT_TANH``), ``-1`` for an input node.
+    """
+
+    column: int
+    neuron: int
+    kind: str
+    group: str
+    activation: int
+
+
+@dataclass(frozen=True)
+class CandidateSynapse:
+    """One candidate synapse of the initial topology.
+
+    Attributes:
+        pre_column: presynaptic column in ``x = [phi, u]``.
+        post_neuron: postsynaptic neuron (row of ``W``).
+        block: name of the :class:`SynapseBlock` it comes from.
+        p: probability it exists in an initial network.
+        trainable: whether it is plastic.
+    """
+
+    pre_column: int
+    post_neuron: int
+    block: str
+    p: float
+    trainable: bool
+
+
+@dataclass(frozen=True)
+class InitBounds:
+    """Ranges initial parameters are drawn from uniformly by :func:`init_params`.
+
+    Defaults are thesis Table 4.1, except ``gain`` (fixed at 1, because the Appendix A experiment
+    does not evolve gains: a drawn gain would be a frozen random number) and the Hebbian range.
+
+    Attributes:
+        weight: ``(min, max)`` of synaptic weights.
+        log_tau: ``(min, max)`` of ``log10(tau / 2)`` (Eq. 4.11: ``tau = 2 * 10**y``), so the default
+            ``(-0.8, 1.2)`` gives tau in [0.317, 31.7] s, drawn log-uniformly.
+        bias: ``(min, max)`` of biases.
+        gain: ``(min, max)`` of gains.
+        hebbian: ``(min, max)`` of each of A, B, C, D (plastic synapses only).
+    """
+
+    weight: tuple[float, float] = (-5.0, 5.0)
+    log_tau: tuple[float, float] = (-0.8, 1.2)
+    bias: tuple[float, float] = (-1.5, 1.5)
+    gain: tuple[float, float] = (1.0, 1.0)
+    hebbian: tuple[float, float] = (-2.0, 2.0)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Validation helpers
+
+
+def _fail(path: str, msg: str) -> TopologyError:
+    return TopologyError(f"{path}: {msg}")
+
+
+def _suggest(word: str, choices: Any) -> str:
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.5)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def _check_keys(obj: Mapping, path: str, required: tuple[str, ...], optional: tuple[str, ...]) -> None:
+    allowed = required + optional
+    for key in obj:
+        if key not in allowed:
+            raise _fail(f"{path}.{key}",
+                        f"unknown key{_suggest(key, allowed)}; expected one of {list(allowed)}")
+    for key in required:
+        if key not in obj:
+            raise _fail(f"{path}.{key}", "missing required key")
+
+
+def _mapping(value: Any, path: str) -> Mapping:
+    if not isinstance(value, Mapping):
+        raise _fail(path, f"expected an object, got {type(value).__name__} {value!r}")
+    return value
+
+
+def _pos_int(value: Any, path: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise _fail(path, f"expected a positive integer, got {value!r}")
+    return int(value)
+
+
+def _number(value: Any, path: str, *, lo: float | None = None, hi: float | None = None,
+            lo_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise _fail(path, f"expected a number, got {value!r}")
+    x = float(value)
+    if not np.isfinite(x):
+        raise _fail(path, f"expected a finite number, got {value!r}")
+    if lo is not None and (x < lo or (lo_open and x == lo)):
+        raise _fail(path, f"expected a number {'>' if lo_open else '>='} {lo}, got {value!r}")
+    if hi is not None and x > hi:
+        raise _fail(path, f"expected a number <= {hi}, got {value!r}")
+    return x
+
+
+def _string(value: Any, path: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise _fail(path, f"expected a non-empty string, got {value!r}")
+    return value
+
+
+def _boolean(value: Any, path: str) -> bool:
+    if not isinstance(value, bool):
+        raise _fail(path, f"expected true or false, got {value!r}")
+    return value
+
+
+def _choice(value: Any, path: str, choices: Any) -> str:
+    if value not in choices:
+        raise _fail(path, f"expected one of {list(choices)}, got {value!r}{_suggest(value, choices)}")
+    return value
+
+
+# ----------------------------------------------------------------------------------------------------
+# Topology
+
+
+_TOP_REQUIRED = ("stimuli", "ensembles", "outputs", "synapses")
+_TOP_OPTIONAL = ("dt", "time_scale", "neuron_model", "synapse_model", "decoding", "learning_rule",
+                 "bias_mode")
+
+
+@dataclass(frozen=True)
+class Topology:
+    """A validated CTRNN topology (thesis Appendix A ``topology`` block).
+
+    Build with :meth:`from_config`. All tuples keep config order.
+
+    Attributes:
+        dt: Euler step of the network, s (Eq. 2.9), default 0.1.
+        time_scale: the config's ``time_scale`` (> 0), kept for the world; neuro does not apply it.
+        neuron_model: ``"rate_model"`` (Eq. 2.1-2.2), the only model implemented.
+        synapse_model: ``"static_synapse"``, the only model implemented.
+        stimuli: input ensembles, in observation-column order.
+        ensembles: neuron ensembles, in neuron-index order.
+        outputs: outputs, in config order.
+        synapses: candidate synapse blocks, in config order.
+        learning_rule: the Hebbian rule settings.
+        bias_mode: ``"thesis"`` (``F(g (v + b))``, Eq. 2.2) or ``"original"`` (``F(g v + b)``).
+    """
+
+    dt: float
+    time_scale: float
+    neuron_model: str
+    synapse_model: str
+    stimuli: tuple[Stimulus, ...]
+    ensembles: tuple[Ensemble, ...]
+    outputs: tuple[Output, ...]
+    synapses: tuple[SynapseBlock, ...]
+    learning_rule: LearningRule = field(default_factory=LearningRule)
+    bias_mode: str = "thesis"
+
+    # -- construction ---------------------------------------------------------------------------------
+
+    @classmethod
+    def from_config(cls, cfg: Mapping, path: str = "topology") -> Topology:
+        """Validate a ``topology`` config object and build the topology.
+
+        Args:
+            cfg: the parsed JSON object (the value of ``"topology"``).
+            path: JSON path prefix used in error messages.
+
+        Raises:
+            TopologyError: one line ``<json path>: <what is wrong>`` (with a did-you-mean suggestion
+                for unknown keys and names).
+        """
+        cfg = _mapping(cfg, path)
+        _check_keys(cfg, path, _TOP_REQUIRED, _TOP_OPTIONAL)
+        dt = _number(cfg.get("dt", 0.1), f"{path}.dt", lo=0.0, lo_open=True)
+        time_scale = _number(cfg.get("time_scale", 1.0), f"{path}.time_scale", lo=0.0, lo_open=True)
+        neuron_model = _choice(cfg.get("neuron_model", "rate_model"), f"{path}.neuron_model", ("rate_model",))
+        synapse_model = _choice(cfg.get("synapse_model", "static_synapse"), f"{path}.synapse_model",
+                                ("static_synapse",))
+        bias_mode = _choice(cfg.get("bias_mode", "thesis"), f"{path}.bias_mode", tuple(BIAS_MODES))
+
+        # stimuli
+        spath = f"{path}.stimuli"
+        stimuli_cfg = _mapping(cfg["stimuli"], spath)
+        if not stimuli_cfg:
+            raise _fail(spath, "expected at least one stimulus")
+        stimuli: list[Stimulus] = []
+        col = 0
+        for name, s in stimuli_cfg.items():
+            p = f"{spath}.{name}"
+            s = _mapping(s, p)
+            _check_keys(s, p, ("n", "sensor"), ())
+            n = _pos_int(s["n"], f"{p}.n")
+            stimuli.append(Stimulus(name=str(name), sensor=_string(s["sensor"], f"{p}.sensor"), n=n,
+                                    start=col, stop=col + n))
+            col += n
+        n_inputs = col
+
+        # outputs first (they decide which ensembles are motor), validated against ensembles below
+        opath = f"{path}.outputs"
+        outputs_cfg = _mapping(cfg["outputs"], opath)
+        if not outputs_cfg:
+            raise _fail(opath, "expected at least one output")
+        ens_cfg = _mapping(cfg["ensembles"], f"{path}.ensembles")
+        if not ens_cfg:
+            raise _fail(f"{path}.ensembles", "expected at least one ensemble")
+        motor_names: set[str] = set()
+        for oname, o in outputs_cfg.items():
+            p = f"{opath}.{oname}"
+            o = _mapping(o, p)
+            _check_keys(o, p, ("ensemble", "actuator"), ("enc",))
+            ename = _string(o["ensemble"], f"{p}.ensemble")
+            if ename not in ens_cfg:
+                raise _fail(f"{p}.ensemble", f"unknown ensemble '{ename}'{_suggest(ename, ens_cfg)}")
+            if ename in motor_names:
+                raise _fail(f"{p}.ensemble", f"ensemble '{ename}' is already read by another output")
+            motor_names.add(ename)
+
+        # ensembles
+        ensembles: list[Ensemble] = []
+        k = 0
+        for name, e in ens_cfg.items():
+            p = f"{path}.ensembles.{name}"
+            if name in stimuli_cfg:
+                raise _fail(p, f"name '{name}' is already used by a stimulus")
+            e = _mapping(e, p)
+            _check_keys(e, p, ("n",), ("params",))
+            n = _pos_int(e["n"], f"{p}.n")
+            prm = _mapping(e.get("params", {}), f"{p}.params")
+            _check_keys(prm, f"{p}.params", (), ("activation", "tau", "gain", "bias"))
+            act = _choice(prm.get("activation", "sigmoid"), f"{p}.params.activation", tuple(ACTIVATIONS))
+            tau = _number(prm["tau"], f"{p}.params.tau", lo=0.0, lo_open=True) if "tau" in prm else None
+            gain = _number(prm["gain"], f"{p}.params.gain") if "gain" in prm else None
+            bias = _number(prm["bias"], f"{p}.params.bias") if "bias" in prm else None
+            ensembles.append(Ensemble(name=str(name), n=n, start=k, stop=k + n, activation=act, tau=tau,
+                                      gain=gain, bias=bias, is_motor=name in motor_names))
+            k += n
+        ens_by_name = {e.name: e for e in ensembles}
+        stim_by_name = {s.name: s for s in stimuli}
+
+        # decoding
+        dpath = f"{path}.decoding"
+        dec_cfg = _mapping(cfg.get("decoding", {}), dpath)
+        for dname in dec_cfg:
+            if dname not in outputs_cfg:
+                raise _fail(f"{dpath}.{dname}", f"unknown output '{dname}'{_suggest(dname, outputs_cfg)}")
+        outputs: list[Output] = []
+        for oname, o in outputs_cfg.items():
+            p = f"{opath}.{oname}"
+            ens = ens_by_name[o["ensemble"]]
+            decoder = _parse_decoder(dec_cfg.get(oname), f"{dpath}.{oname}")
+            outputs.append(Output(name=str(oname), ensemble=ens.name, actuator=_string(o["actuator"],
+                                  f"{p}.actuator"), enc=_string(o.get("enc", "real"), f"{p}.enc"),
+                                  start=ens.start, stop=ens.stop, decoder=decoder))
+
+        # synapses
+        sypath = f"{path}.synapses"
+        syn_cfg = _mapping(cfg["synapses"], sypath)
+        blocks: list[SynapseBlock] = []
+        seen: dict[tuple[str, str], str] = {}
+        node_names = list(stim_by_name) + list(ens_by_name)
+        for sname, s in syn_cfg.items():
+            p = f"{sypath}.{sname}"
+            s = _mapping(s, p)
+            _check_keys(s, p, ("pre", "post"), ("trainable", "p"))
+            pre = _string(s["pre"], f"{p}.pre")
+            post = _string(s["post"], f"{p}.post")
+            if pre in stim_by_name:
+                pre_start, pre_stop = stim_by_name[pre].start, stim_by_name[pre].stop
+            elif pre in ens_by_name:
+                pre_start, pre_stop = n_inputs + ens_by_name[pre].start, n_inputs + ens_by_name[pre].stop
+            else:
+                raise _fail(f"{p}.pre", f"unknown stimulus or ensemble '{pre}'{_suggest(pre, node_names)}")
+            if post not in ens_by_name:
+                hint = (" (a stimulus cannot be postsynaptic)" if post in stim_by_name
+                        else _suggest(post, ens_by_name))
+                raise _fail(f"{p}.post", f"unknown ensemble '{post}'{hint}")
+            if (pre, post) in seen:
+                raise _fail(p, f"duplicates synapse block '{seen[(pre, post)]}' ({pre} -> {post})")
+            seen[(pre, post)] = str(sname)
+            trainable = _boolean(s.get("trainable", True), f"{p}.trainable")
+            prob = _number(s.get("p", 1.0), f"{p}.p", lo=0.0, hi=1.0)
+            ens = ens_by_name[post]
+            blocks.append(SynapseBlock(name=str(sname), pre=pre, post=post, trainable=trainable, p=prob,
+                                       pre_start=pre_start, pre_stop=pre_stop, post_start=ens.start,
+                                       post_stop=ens.stop))
+
+        rule = _parse_learning_rule(cfg.get("learning_rule"), f"{path}.learning_rule")
+        return cls(dt=dt, time_scale=time_scale, neuron_model=neuron_model, synapse_model=synapse_model,
+                   stimuli=tuple(stimuli), ensembles=tuple(ensembles), outputs=tuple(outputs),
+                   synapses=tuple(blocks), learning_rule=rule, bias_mode=bias_mode)
+
+    # -- sizes and lookups ----------------------------------------------------------------------------
+
+    @property
+    def n_inputs(self) -> int:
+        """``I``: observation columns (sum of the stimuli's ``n``)."""
+        return self.stimuli[-1].stop
+
+    @property
+    def n_neurons(self) -> int:
+        """``H``: firing-rate neurons of the initial network (hidden + motor)."""
+        return self.ensembles[-1].stop
+
+    @property
+    def n_candidate_synapses(self) -> int:
+        """Number of candidate synapses (the synapse count when every ``p`` is 1)."""
+        return sum(b.size for b in self.synapses)
+
+    @property
+    def bias_mode_code(self) -> int:
+        """:data:`BIAS_THESIS` or :data:`BIAS_ORIGINAL`."""
+        return BIAS_MODES[self.bias_mode]
+
+    @property
+    def timing_code(self) -> int:
+        """:data:`TIMING_THESIS` or :data:`TIMING_ORIGINAL`."""
+        return HEBBIAN_TIMINGS[self.learning_rule.timing]
+
+    def stimulus(self, name: str) -> Stimulus:
+        """The stimulus called ``name`` (``KeyError`` with a suggestion if unknown)."""
+        for s in self.stimuli:
+            if s.name == name:
+                return s
+        raise KeyError(f"unknown stimulus '{name}'{_suggest(name, [s.name for s in self.stimuli])}")
+
+    def ensemble(self, name: str) -> Ensemble:
+        """The ensemble called ``name`` (``KeyError`` with a suggestion if unknown)."""
+        for e in self.ensembles:
+            if e.name == name:
+                return e
+        raise KeyError(f"unknown ensemble '{name}'{_suggest(name, [e.name for e in self.ensembles])}")
+
+    def output(self, name: str) -> Output:
+        """The output called ``name`` (``KeyError`` with a suggestion if unknown)."""
+        for o in self.outputs:
+            if o.name == name:
+                return o
+        raise KeyError(f"unknown output '{name}'{_suggest(name, [o.name for o in self.outputs])}")
+
+    @property
+    def nodes(self) -> tuple[Node, ...]:
+        """All ``I + H`` nodes in column order: inputs first, then neurons (ensemble order)."""
+        out = [Node(column=j, neuron=-1, kind="input", group=s.name, activation=-1)
+               for s in self.stimuli for j in range(s.start, s.stop)]
+        I = self.n_inputs
+        for e in self.ensembles:
+            code = ACTIVATIONS[e.activation]
+            kind = "motor" if e.is_motor else "hidden"
+            out.extend(Node(column=I + k, neuron=k, kind=kind, group=e.name, activation=code)
+                       for k in range(e.start, e.stop))
+        return tuple(out)
+
+    def candidate_synapses(self) -> tuple[CandidateSynapse, ...]:
+        """Candidate synapses: blocks in config order; inside a block pre-major, then post.
+
+        This is also the order :func:`init_params` draws them in.
+        """
+        return tuple(CandidateSynapse(pre_column=j, post_neuron=i, block=b.name, p=b.p, trainable=b.trainable)
+                     for b in self.synapses for j in range(b.pre_start, b.pre_stop)
+                     for i in range(b.post_start, b.post_stop))
+
+    def activation_codes(self) -> np.ndarray:
+        """``(H,)`` int8 activation codes of the initial neurons."""
+        act = np.full(self.n_neurons, ACT_SIGMOID, dtype=np.int8)
+        for e in self.ensembles:
+            act[e.neurons] = ACTIVATIONS[e.activation]
+        return act
+
+    def full_structure(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(mask, plastic)``, both ``(H, I + H)`` bool: every candidate synapse present (all ``p`` = 1)."""
+        H, C = self.n_neurons, self.n_inputs + self.n_neurons
+        mask = np.zeros((H, C), dtype=bool)
+        plastic = np.zeros((H, C), dtype=bool)
+        for b in self.synapses:
+            mask[b.post_start:b.post_stop, b.pre_start:b.pre_stop] = True
+            plastic[b.post_start:b.post_stop, b.pre_start:b.pre_stop] = b.trainable
+        return mask, plastic
+
+
+def _parse_decoder(d: Any, path: str) -> Decoder:
+    if d is None:
+        return Decoder(scheme="IdentityDecoding")
+    d = _mapping(d, path)
+    _check_keys(d, path, ("scheme",), ("params",))
+    scheme = _choice(d["scheme"], f"{path}.scheme", DECODING_SCHEMES)
+    prm = _mapping(d.get("params", {}), f"{path}.params")
+    optional = {"IdentityDecoding": ("is_cat",), "SoftmaxDecoding": ("is_cat", "temperature"),
+                "HeavisideDecoding": ("is_cat", "threshold")}[scheme]
+    _check_keys(prm, f"{path}.params", (), optional)
+    is_cat = _boolean(prm.get("is_cat", scheme != "IdentityDecoding"), f"{path}.params.is_cat")
+    temperature = _number(prm.get("temperature", 1.0), f"{path}.params.temperature", lo=0.0, lo_open=True)
+    threshold = _number(prm.get("threshold", 0.5), f"{path}.params.threshold")
+    return Decoder(scheme=scheme, temperature=temperature, threshold=threshold, is_cat=is_cat)
+
+
+def _parse_learning_rule(d: Any, path: str) -> LearningRule:
+    if d is None:
+        return LearningRule(rule="none")
+    d = _mapping(d, path)
+    _check_keys(d, path, ("rule",), ("eta", "weight_bound", "timing", "reward"))
+    rule = _choice(d["rule"], f"{path}.rule", ("generalized_hebbian", "none"))
+    eta = _number(d.get("eta", DEFAULT_ETA), f"{path}.eta", lo=0.0)
+    bound = _number(d.get("weight_bound", DEFAULT_WEIGHT_BOUND), f"{path}.weight_bound", lo=0.0, lo_open=True)
+    timing = _choice(d.get("timing", "thesis"), f"{path}.timing", tuple(HEBBIAN_TIMINGS))
+    if d.get("reward") is not None:
+        raise _fail(f"{path}.reward",
+                    f"expected null (only the unsupervised rule is implemented), got {d['reward']!r}")
+    return LearningRule(rule=rule, eta=eta, weight_bound=bound, timing=timing)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Initial networks
+
+
+def init_params(topology: Topology, rng: np.random.Generator,
+                bounds: InitBounds | None = None) -> NetworkParams:
+    """Draw an initial network of ``topology``.
+
+    Draw order (so results are reproducible from the generator state): one uniform per candidate
+    synapse in :meth:`Topology.candidate_synapses` order decides existence (``u < p``); then, for the
+    existing synapses in that same order, the weights ``(S,)``; then A, B, C, D ``(4, S_plastic)`` for the
+    plastic ones; then per neuron ``(H,)`` each of log-tau, gain and bias (the whole vector is drawn even
+    where an ensemble fixes the value, and the fixed value overrides it).
+
+    Args:
+        topology: the structure.
+        rng: numpy Generator, the only source of randomness.
+        bounds: uniform ranges (defaults: :class:`InitBounds`). Tau is log-uniform (Eq. 4.11).
+
+    Returns:
+        A validated :class:`NetworkParams` with ``H = topology.n_neurons`` and ``I = topology.n_inputs``.
+    """
+    b = bounds or InitBounds()
+    H, I = topology.n_neurons, topology.n_inputs
+    cands = topology.candidate_synapses()
+    exists = rng.random(len(cands)) < np.array([c.p for c in cands])
+    mask = np.zeros((H, I + H), dtype=bool)
+    plastic = np.zeros((H, I + H), dtype=bool)
+    rows = np.array([c.post_neuron for c in cands], dtype=np.int64)[exists]
+    cols = np.array([c.pre_column for c in cands], dtype=np.int64)[exists]
+    train = np.array([c.trainable for c in cands], dtype=bool)[exists]
+    mask[rows, cols] = True
+    plastic[rows[train], cols[train]] = True
+    W = np.zeros((H, I + H))
+    W[rows, cols] = rng.uniform(b.weight[0], b.weight[1], size=rows.size)
+    abcd = np.zeros((4, H, I + H))
+    pr, pc = rows[train], cols[train]
+    abcd[:, pr, pc] = rng.uniform(b.hebbian[0], b.hebbian[1], size=(4, pr.size))
+    tau = 2.0 * 10.0 ** rng.uniform(b.log_tau[0], b.log_tau[1], size=H)
+    gain = rng.uniform(b.gain[0], b.gain[1], size=H)
+    bias = rng.uniform(b.bias[0], b.bias[1], size=H)
+    for e in topology.ensembles:
+        if e.tau is not None:
+            tau[e.neurons] = e.tau
+        if e.gain is not None:
+            gain[e.neurons] = e.gain
+        if e.bias is not None:
+            bias[e.neurons] = e.bias
+    params = NetworkParams(W=W, mask=mask, tau=tau, gain=gain, bias=bias,
+                           activation=topology.activation_codes(), A=abcd[0].copy(), B=abcd[1].copy(),
+                           C=abcd[2].copy(), D=abcd[3].copy(), plastic=plastic, n_inputs=I)
+    params.validate()
+    return params
