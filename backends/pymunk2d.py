@@ -1,0 +1,338 @@
+"""pymunk 2D world: differential-drive discs, pushable square cubes with planar friction, capsule walls.
+
+Drive (``drive="velocity"``, the default): before every physics step each robot's body velocity is set to
+the *chord* of its exact unicycle arc over the step, ``(p(t + dt) - p(t)) / dt`` with ``p`` from
+:func:`backends.kinematic.unicycle_step`, and its angular velocity to ``omega = r (w_r - w_l) / b``. pymunk
+integrates ``p += v dt``, ``theta += omega dt``, so a robot that touches nothing lands exactly on the
+kinematic reference; contacts then change the velocity inside the step (the solver separates bodies and
+pushes cubes) and the next step's command overwrites it again. The alternative ``drive="joints"`` (the
+pymunk tank example: a kinematic control body per robot, tied to it by a pivot and a gear joint with
+``max_bias = 0`` and a finite ``max_force``) is kept for comparison; it is softer in collisions but lags
+its command. docs/model.md gives the conformance figures behind the choice.
+
+Cubes are dynamic square boxes held to the static body by a pivot and a gear joint with ``max_bias = 0``
+and ``max_force = mu m g`` (Coulomb planar friction, as in pymunk's tank example): they slide when pushed
+and stop within ``v / (mu g)`` seconds when not. Walls are static segments with radius ``wall_radius``
+(capsules). Lengths are config units (robot radius 0.16), so pymunk's pixel-scale default
+``collision_slop = 0.1`` is replaced by ``1e-3``: with 0.1 robots tunnel through walls.
+
+Rays are not pymunk queries: :meth:`Pymunk2DBackend.cast_rays` runs the numba kernel of
+:mod:`backends._rays` on the same circles, boxes and capsules (tests bind it to ``segment_query_first``).
+A carried cube is removed from the space (no collisions, invisible to rays) and reported at its carrier's
+pose.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+
+from backends import _rays
+from backends.base import FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
+from backends.kinematic import unicycle_step
+
+#: Collision categories (bit masks) of the three body kinds.
+_CAT_ROBOT, _CAT_CUBE, _CAT_WALL = 0b001, 0b010, 0b100
+#: Body angles are re-wrapped into (-pi, pi] once they drift beyond this many radians.
+_REWRAP = 64.0
+
+
+class Pymunk2DBackend:
+    """pymunk world implementing :class:`backends.base.Backend`.
+
+    Args:
+        dt: physics step, s.
+        wall_radius: half-thickness of the wall capsules (config units); walls are centred on the given
+            segments, so their inner faces lie ``wall_radius`` inside them.
+        collision_slop: allowed overlap between shapes (config units) before the solver corrects it.
+        iterations: solver iterations per step.
+        cube_friction: planar (floor) friction coefficient ``mu`` of cubes; the friction joints' force
+            limit is ``mu * mass * gravity``, torque limit ``mu * mass * gravity * side / 3``.
+        gravity: floor-normal gravity, units/s^2, used only for the friction limits.
+        contact_friction: Coulomb friction between touching shapes (robot-robot, robot-cube, robot-wall).
+        drive: ``"velocity"`` (set body velocities each step) or ``"joints"`` (control body + pivot/gear).
+        drive_max_force: force limit of the drive joints (``drive="joints"`` only), N; the torque limit is
+            this times the robot radius.
+    """
+
+    name = "pymunk2d"
+
+    def __init__(self, dt: float = 0.02, *, wall_radius: float = 0.05, collision_slop: float = 1e-3,
+                 iterations: int = 20, cube_friction: float = 0.5, gravity: float = 9.81,
+                 contact_friction: float = 0.3, drive: str = "velocity", drive_max_force: float = 30.0,
+                 substeps: int = 2, collision_bias: float = 1e-15):
+        if not dt > 0:
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        if drive not in ("velocity", "joints"):
+            raise ValueError(f"drive must be 'velocity' or 'joints', got {drive!r}")
+        if int(substeps) < 1:
+            raise ValueError(f"substeps must be >= 1, got {substeps!r}")
+        if not wall_radius >= 0:
+            raise ValueError(f"wall_radius must be >= 0, got {wall_radius!r}")
+        self.dt = float(dt)
+        self.wall_radius = float(wall_radius)
+        self.drive = drive
+        self.substeps = int(substeps)
+        self.spec = RobotSpec()
+        self._cube_friction = float(cube_friction)
+        self._gravity = float(gravity)
+        self._contact_friction = float(contact_friction)
+        self._drive_max_force = float(drive_max_force)
+
+        self.space = pymunk.Space()
+        self.space.collision_slop = float(collision_slop)
+        self.space.iterations = int(iterations)
+        self.space.collision_bias = float(collision_bias)
+        self.space.gravity = (0.0, 0.0)
+        self.space.damping = 1.0
+
+        self._robots: list[pymunk.Body] = []
+        self._controls: list[pymunk.Body] = []  # drive="joints" only
+        self._cubes: list[pymunk.Body] = []
+        self._cube_parts: list[tuple] = []      # (shape, pivot, gear) per cube
+        self._cube_side = 0.2
+        self._walls = np.zeros((0, 5))
+        self._v = np.zeros(0)                   # (N,) commanded forward speed, units/s
+        self._omega = np.zeros(0)               # (N,) commanded turn rate, rad/s
+        self._carried = np.zeros(0, dtype=np.int64)
+        self._holder = np.zeros(0, dtype=np.int64)
+        self._robot_cache: FloatArray | None = None
+        self._cube_cache: FloatArray | None = None
+
+    # -- building -------------------------------------------------------------------------------
+    def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
+        poses = _as_poses(poses)
+        self.spec = spec
+        moment = pymunk.moment_for_circle(spec.mass, 0.0, spec.radius)
+        for x, y, th in poses.tolist():
+            body = pymunk.Body(spec.mass, moment)
+            body.position = (x, y)
+            body.angle = float(wrap_angle(th))
+            shape = pymunk.Circle(body, spec.radius)
+            shape.friction = self._contact_friction
+            shape.elasticity = 0.0
+            shape.filter = pymunk.ShapeFilter(categories=_CAT_ROBOT)
+            self.space.add(body, shape)
+            self._robots.append(body)
+            if self.drive == "joints":
+                control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+                control.position = (x, y)
+                pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+                pivot.max_bias = 0.0
+                pivot.max_force = self._drive_max_force
+                gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+                gear.max_bias = 0.0
+                gear.max_force = self._drive_max_force * spec.radius
+                self.space.add(control, pivot, gear)
+                self._controls.append(control)
+        n = len(self._robots)
+        self._v = np.zeros(n)
+        self._omega = np.zeros(n)
+        self._carried = np.concatenate([self._carried, np.full(len(poses), -1, dtype=np.int64)])
+        self._robot_cache = None
+
+    def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
+        poses = _as_poses(poses)
+        self._cube_side = float(side)
+        moment = pymunk.moment_for_box(mass, (side, side))
+        static = self.space.static_body
+        limit = self._cube_friction * mass * self._gravity
+        for x, y, th in poses.tolist():
+            body = pymunk.Body(mass, moment)
+            body.position = (x, y)
+            body.angle = th
+            shape = pymunk.Poly.create_box(body, (side, side), 0.0)
+            shape.friction = self._contact_friction
+            shape.elasticity = 0.0
+            shape.filter = pymunk.ShapeFilter(categories=_CAT_CUBE)
+            pivot = pymunk.PivotJoint(static, body, (0.0, 0.0), (0.0, 0.0))
+            pivot.max_bias = 0.0  # no position correction: a pure velocity-limiting friction
+            pivot.max_force = limit
+            gear = pymunk.GearJoint(static, body, 0.0, 1.0)
+            gear.max_bias = 0.0
+            gear.max_force = limit * side / 3.0  # torque of uniform friction over a square, ~ F * side / 3
+            self.space.add(body, shape, pivot, gear)
+            self._cubes.append(body)
+            self._cube_parts.append((shape, pivot, gear))
+        self._holder = np.concatenate([self._holder, np.full(len(poses), -1, dtype=np.int64)])
+        self._cube_cache = None
+
+    def add_walls(self, segments: FloatArray) -> None:
+        seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+        static = self.space.static_body
+        for x0, y0, x1, y1 in seg.tolist():
+            shape = pymunk.Segment(static, (x0, y0), (x1, y1), self.wall_radius)
+            shape.friction = self._contact_friction
+            shape.elasticity = 0.0
+            shape.filter = pymunk.ShapeFilter(categories=_CAT_WALL)
+            self.space.add(shape)
+        caps = np.column_stack([seg, np.full(len(seg), self.wall_radius)])
+        self._walls = np.vstack([self._walls, caps])
+
+    # -- state ----------------------------------------------------------------------------------
+    def set_robot_poses(self, poses: FloatArray) -> None:
+        poses = _as_poses(poses).reshape(len(self._robots), 3)
+        for k, (body, (x, y, th)) in enumerate(zip(self._robots, poses.tolist(), strict=True)):
+            body.position = (x, y)
+            body.angle = float(wrap_angle(th))
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+            if self._controls:
+                control = self._controls[k]
+                control.position = (x, y)
+                control.velocity = (0.0, 0.0)
+                control.angular_velocity = 0.0
+            self.space.reindex_shapes_for_body(body)
+        self._v[:] = 0.0
+        self._omega[:] = 0.0
+        self._robot_cache = None
+        self._cube_cache = None
+
+    def set_cube_poses(self, poses: FloatArray) -> None:
+        poses = _as_poses(poses).reshape(len(self._cubes), 3)
+        for robot in np.flatnonzero(self._carried >= 0).tolist():
+            self._detach(robot)
+        for body, (x, y, th) in zip(self._cubes, poses.tolist(), strict=True):
+            _teleport(self.space, body, x, y, th)
+        self._cube_cache = None
+
+    def set_wheel_speeds(self, speeds: FloatArray) -> None:
+        speeds = np.asarray(speeds, dtype=np.float64).reshape(len(self._robots), 2)
+        limit = self.spec.max_wheel_speed_rad_s
+        self._v, self._omega = self.spec.body_velocity(np.clip(speeds, -limit, limit))
+
+    def step(self) -> None:
+        if self._robots:
+            poses = self._robot_state()
+            # chord velocity of the exact arc: pymunk's p += v dt then lands on the closed-form pose
+            chord = (unicycle_step(poses, self._v, self._omega, self.dt)[:, :2] - poses[:, :2]) / self.dt
+            targets = self._controls if self._controls else self._robots
+            for body, vx, vy, w in zip(targets, chord[:, 0].tolist(), chord[:, 1].tolist(),
+                                       self._omega.tolist(), strict=True):
+                body.velocity = (vx, vy)
+                body.angular_velocity = w
+        sub = self.dt / self.substeps
+        for _ in range(self.substeps):
+            self.space.step(sub)
+        self._robot_cache = None
+        self._cube_cache = None
+
+    def robot_poses(self) -> FloatArray:
+        return self._robot_state().copy()
+
+    def cube_poses(self) -> FloatArray:
+        return self._cube_state().copy()
+
+    def carried(self) -> IntArray:
+        return self._carried.copy()
+
+    # -- queries --------------------------------------------------------------------------------
+    def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None) -> RayHits:
+        poses = self._robot_state()
+        circles = np.empty((len(poses), 3))
+        circles[:, :2] = poses[:, :2]
+        circles[:, 2] = self.spec.radius
+        cubes = self._cube_state()
+        boxes = np.empty((len(cubes), 4))
+        boxes[:, :3] = cubes
+        boxes[:, 3] = 0.5 * self._cube_side
+        frac, kind, index = _rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._walls,
+                                            ignore_robot)
+        return RayHits(frac, kind, index)
+
+    def grasp(self, robot: int, cube: int) -> bool:
+        robot, cube = _check_index(robot, len(self._robots), "robot"), _check_index(cube, len(self._cubes),
+                                                                                      "cube")
+        if self._carried[robot] >= 0 or self._holder[cube] >= 0:
+            return False
+        rx, ry = self._robots[robot].position
+        cx, cy = self._cubes[cube].position
+        if math.hypot(cx - rx, cy - ry) > self.spec.grasp_reach:
+            return False
+        shape, pivot, gear = self._cube_parts[cube]
+        self.space.remove(self._cubes[cube], shape, pivot, gear)
+        self._carried[robot] = cube
+        self._holder[cube] = robot
+        self._cube_cache = None
+        return True
+
+    def release(self, robot: int, pose: FloatArray) -> None:
+        robot = _check_index(robot, len(self._robots), "robot")
+        cube = int(self._carried[robot])
+        if cube < 0:
+            return
+        x, y, th = np.asarray(pose, dtype=np.float64).reshape(3).tolist()
+        self._detach(robot)
+        _teleport(self.space, self._cubes[cube], x, y, th)
+        self._cube_cache = None
+
+    # -- internals ------------------------------------------------------------------------------
+    def _detach(self, robot: int) -> None:
+        """Put the cube carried by ``robot`` back into the space (where it was last free)."""
+        cube = int(self._carried[robot])
+        body = self._cubes[cube]
+        shape, pivot, gear = self._cube_parts[cube]
+        self.space.add(body, shape, pivot, gear)
+        self._carried[robot] = -1
+        self._holder[cube] = -1
+
+    def _robot_state(self) -> FloatArray:
+        """Cached ``(N, 3)`` robot poses, read from the bodies once per step; theta wrapped."""
+        if self._robot_cache is None:
+            n = len(self._robots)
+            flat = np.empty((n, 3))
+            for k, body in enumerate(self._robots):
+                x, y = body.position
+                flat[k, 0] = x
+                flat[k, 1] = y
+                flat[k, 2] = body.angle
+            drift = np.abs(flat[:, 2]) > _REWRAP
+            flat[:, 2] = wrap_angle(flat[:, 2])
+            for k in np.flatnonzero(drift).tolist():  # keep body angles small (precision)
+                self._robots[k].angle = flat[k, 2]
+            self._robot_cache = flat
+        return self._robot_cache
+
+    def _cube_state(self) -> FloatArray:
+        """Cached ``(M, 3)`` cube poses; carried cubes at their carrier's pose."""
+        if self._cube_cache is None:
+            flat = np.empty((len(self._cubes), 3))
+            for k, body in enumerate(self._cubes):
+                x, y = body.position
+                flat[k, 0] = x
+                flat[k, 1] = y
+                flat[k, 2] = body.angle
+            flat[:, 2] = wrap_angle(flat[:, 2])
+            held = self._carried >= 0
+            if np.any(held):
+                flat[self._carried[held]] = self._robot_state()[held]
+            self._cube_cache = flat
+        return self._cube_cache
+
+
+def _teleport(space: pymunk.Space, body: pymunk.Body, x: float, y: float, th: float) -> None:
+    body.position = (x, y)
+    body.angle = th
+    body.velocity = (0.0, 0.0)
+    body.angular_velocity = 0.0
+    if body.space is not None:
+        space.reindex_shapes_for_body(body)
+
+
+def _check_index(i: int, n: int, what: str) -> int:
+    i = int(i)
+    if not 0 <= i < n:
+        raise IndexError(f"{what} index {i} out of range [0, {n})")
+    return i
+
+
+def _as_poses(poses: FloatArray) -> FloatArray:
+    arr = np.asarray(poses, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"poses must have shape (N, 3), got {arr.shape}")
+    return arr
+
+
+__all__ = ["Pymunk2DBackend"]

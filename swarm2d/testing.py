@@ -1,0 +1,470 @@
+"""Conformance suite every physics backend passes (shared/DESIGN.md section 5).
+
+``check_backend(factory)`` builds fresh backends with ``factory()`` and runs each named check below; each
+check is also a public function, so a test can show that it catches the breakage it is meant to catch.
+Checks build their own worlds in the 10 x 10 arena (walls at +-5, :func:`backends.base.arena_walls`) with
+the default :class:`backends.base.RobotSpec` (radius 0.16, wheel radius 0.077, separation 0.24, 15 rad/s).
+
+=============================  ==========================================================================
+check                          property
+=============================  ==========================================================================
+``check_drive_straight``       10 s at equal wheel speeds lands within 1 % of ``start + v T (cos, sin)``
+``check_spin_in_place``        ``w_r = -w_l`` turns at ``omega = r (w_r - w_l) / b`` within 2 %, in place
+``check_rays_analytic``        rays against a wall, a robot disc, cube faces and corners, a miss,
+                               ``ignore_robot``: fractions, kinds and indices equal the analytic answers
+``check_ray_inside``           a ray starting inside a robot, a cube (or a thick wall) hits it at 0
+``check_grasp``                grasp within / beyond reach, one carrier per cube, one cube per robot, the
+                               carried cube follows its robot and is invisible to rays, release puts it
+                               at the pose and it stays there
+``check_determinism``          two fresh instances, same commands (with collisions) -> identical state
+``check_no_escape``            30 robots, random full-speed commands, 10^5 steps: nobody leaves the arena
+``check_agrees_with_kinematic``  robots that touch nothing follow ``backends.kinematic`` exactly
+=============================  ==========================================================================
+
+Every check returns a dict of measured errors and raises ``AssertionError`` naming itself and the numbers.
+Theta must be wrapped to (-pi, pi] in every pose any check reads.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from backends.base import Backend, BodyKind, RobotSpec, arena_walls
+from backends.kinematic import KinematicBackend
+
+Factory = Callable[[], Backend]
+
+ARENA = 10.0  #: arena side, config units (walls at +-ARENA/2)
+CUBE_SIDE = 0.2
+CUBE_MASS = 0.1
+
+
+class BackendCheckError(AssertionError):
+    """A conformance check failed; ``check`` names it, ``measured`` holds its numbers."""
+
+    def __init__(self, check: str, message: str, measured: dict | None = None):
+        self.check = check
+        self.measured = dict(measured or {})
+        super().__init__(f"{check}: {message}")
+
+
+def _fail(check: str, message: str, measured: dict | None = None) -> None:
+    raise BackendCheckError(check, message, measured)
+
+
+def _poses(backend: Backend, check: str) -> np.ndarray:
+    """``robot_poses()`` after checking shape, finiteness and theta in (-pi, pi]."""
+    p = np.asarray(backend.robot_poses(), dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        _fail(check, f"robot_poses() has shape {p.shape}, expected (N, 3)")
+    if not np.all(np.isfinite(p)):
+        _fail(check, "robot_poses() contains non-finite values")
+    th = p[:, 2]
+    if np.any(th <= -np.pi) or np.any(th > np.pi):
+        _fail(check, f"theta not wrapped to (-pi, pi]: min {th.min():.6g}, max {th.max():.6g}")
+    return p
+
+
+def _angle_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.abs(np.mod(np.asarray(a) - np.asarray(b) + np.pi, 2 * np.pi) - np.pi)
+
+
+def _world(factory: Factory, robots, cubes=None, walls: bool = True, spec: RobotSpec | None = None):
+    backend = factory()
+    backend.add_robots(spec or RobotSpec(), np.asarray(robots, dtype=np.float64).reshape(-1, 3))
+    if cubes is not None and len(cubes):
+        backend.add_cubes(CUBE_SIDE, CUBE_MASS, np.asarray(cubes, dtype=np.float64).reshape(-1, 3))
+    if walls:
+        backend.add_walls(arena_walls(ARENA, ARENA))
+    return backend
+
+
+def _steps(backend: Backend, seconds: float) -> int:
+    return int(round(seconds / backend.dt))
+
+
+# -- checks ----------------------------------------------------------------------------------------
+def check_drive_straight(factory: Factory, tol: float = 0.01, seconds: float = 10.0,
+                         wheel_speed: float = 8.0) -> dict:
+    """Two robots at equal wheel speeds for ``seconds`` land within ``tol`` (relative) of the line's end.
+
+    Analytic end point: ``start + v T (cos theta, sin theta)``, ``v = r w``; the error is divided by the
+    distance travelled ``v T`` (8 rad/s, 10 s: 6.16 units, so the robots stay clear of the walls).
+    """
+    name = "check_drive_straight"
+    start = np.array([[-3.0, -3.0, np.pi / 4], [3.5, -3.5, np.pi / 2]])
+    backend = _world(factory, start)
+    spec = backend.spec
+    backend.set_wheel_speeds(np.full((2, 2), wheel_speed))
+    n = _steps(backend, seconds)
+    for _ in range(n):
+        backend.step()
+    p = _poses(backend, name)
+    dist = spec.wheel_radius * wheel_speed * n * backend.dt
+    expect = start[:, :2] + dist * np.column_stack([np.cos(start[:, 2]), np.sin(start[:, 2])])
+    rel = float(np.max(np.hypot(*(p[:, :2] - expect).T)) / dist)
+    heading = float(np.max(_angle_diff(p[:, 2], start[:, 2])))
+    out = {"relative_position_error": rel, "heading_error_rad": heading}
+    if not rel <= tol:
+        _fail(name, f"end point off by {rel:.4%} of the {dist:.3f} units travelled (allowed {tol:.2%}); "
+                    f"got {p[:, :2].tolist()}, expected {expect.tolist()}", out)
+    if not heading <= tol:
+        _fail(name, f"heading drifted by {heading:.4g} rad driving straight (allowed {tol})", out)
+    return out
+
+
+def check_spin_in_place(factory: Factory, tol: float = 0.02, seconds: float = 2.0,
+                        wheel_speed: float = 6.0) -> dict:
+    """``w_r = +w, w_l = -w`` turns counter-clockwise at ``omega = 2 r w / b`` within ``tol``, in place."""
+    name = "check_spin_in_place"
+    start = np.array([[0.0, 0.0, 0.3], [2.0, 1.0, -2.0]])
+    backend = _world(factory, start)
+    spec = backend.spec
+    w = np.array([[wheel_speed, -wheel_speed], [-0.5 * wheel_speed, 0.5 * wheel_speed]])
+    backend.set_wheel_speeds(w)
+    expect = spec.wheel_radius * (w[:, 0] - w[:, 1]) / spec.wheel_separation
+    n = _steps(backend, seconds)
+    prev = start[:, 2].copy()
+    total = np.zeros(2)
+    drift = 0.0
+    for _ in range(n):
+        backend.step()
+        p = _poses(backend, name)
+        total += np.mod(p[:, 2] - prev + np.pi, 2 * np.pi) - np.pi  # unwrap (|omega dt| < pi)
+        prev = p[:, 2]
+        drift = max(drift, float(np.max(np.hypot(*(p[:, :2] - start[:, :2]).T))))
+    measured = total / (n * backend.dt)
+    rel = float(np.max(np.abs(measured - expect) / np.abs(expect)))
+    out = {"relative_omega_error": rel, "max_drift": drift}
+    if not rel <= tol:
+        _fail(name, f"turn rate {measured.tolist()} rad/s, expected {expect.tolist()} "
+                    f"(relative error {rel:.4%}, allowed {tol:.2%})", out)
+    if not drift <= 0.02:
+        _fail(name, f"spinning robot drifted {drift:.4g} units from its spot (allowed 0.02)", out)
+    return out
+
+
+def _ray_scene(factory: Factory):
+    robots = [[0.0, 0.0, 0.0], [2.0, 0.0, 0.7]]
+    cubes = [[0.0, 2.0, 0.0], [-2.0, 2.0, np.pi / 4]]
+    return _world(factory, robots, cubes)
+
+
+def check_rays_analytic(factory: Factory, tol: float = 1e-9) -> dict:
+    """First hits of hand-placed rays equal their closed-form fractions, kinds and indices.
+
+    Walls are capsules of ``getattr(backend, "wall_radius", 0)`` around the segments at +-5.
+    """
+    name = "check_rays_analytic"
+    backend = _ray_scene(factory)
+    r = backend.spec.radius
+    w = float(getattr(backend, "wall_radius", 0.0))
+    h = 0.5 * CUBE_SIDE
+    wall, robot, cube, none = BodyKind.WALL, BodyKind.ROBOT, BodyKind.CUBE, BodyKind.NONE
+    # (label, start, end, ignore, fraction, kind, index)
+    cases = [
+        ("bottom wall", (-1, -3), (-1, -7), -1, (2 - w) / 4, wall, 0),
+        ("right wall", (3.5, 1), (7, 1), -1, (1.5 - w) / 3.5, wall, 1),
+        ("top wall", (1, 3), (1, 7), -1, (2 - w) / 4, wall, 2),
+        ("robot disc, centre", (2, -1.5), (2, 0), -1, (1.5 - r) / 1.5, robot, 1),
+        ("robot disc, off-centre", (2.1, -1.5), (2.1, 0), -1, (1.5 - math.sqrt(r * r - 0.01)) / 1.5, robot,
+         1),
+        ("cube face", (-1, 2.05), (1, 2.05), -1, (1 - h) / 2, cube, 0),
+        ("rotated cube corner", (-3, 2), (-1, 2), -1, (1 - h * math.sqrt(2)) / 2, cube, 1),
+        ("miss", (-1, -1), (-1, 1), -1, 1.0, none, -1),
+        ("own body ignored", (0, 0), (3, 0), 0, (2 - r) / 3, robot, 1),
+    ]
+    start = np.array([c[1] for c in cases], dtype=np.float64)
+    end = np.array([c[2] for c in cases], dtype=np.float64)
+    ignore = np.array([c[3] for c in cases], dtype=np.int64)
+    hits = backend.cast_rays(start, end, ignore)
+    frac = np.asarray(hits.fraction, dtype=np.float64)
+    worst = 0.0
+    for k, (label, _s, _e, _i, f, kind, index) in enumerate(cases):
+        err = abs(frac[k] - f)
+        worst = max(worst, err)
+        got = (float(frac[k]), int(hits.kind[k]), int(hits.index[k]))
+        if int(hits.kind[k]) != int(kind) or int(hits.index[k]) != index or not err <= tol:
+            _fail(name, f"ray '{label}' {start[k].tolist()} -> {end[k].tolist()}: got (fraction, kind, "
+                        f"index) = {got}, expected ({f:.12g}, {int(kind)}, {index}); "
+                        f"|fraction error| = {err:.3g} (allowed {tol:g})", {"max_fraction_error": float(err)})
+    return {"max_fraction_error": float(worst)}
+
+
+def check_ray_inside(factory: Factory) -> dict:
+    """A ray whose start lies inside a robot, a cube or (if walls are thick) a wall hits it at 0."""
+    name = "check_ray_inside"
+    backend = _ray_scene(factory)
+    w = float(getattr(backend, "wall_radius", 0.0))
+    cases = [("inside robot 0", (0.05, 0.0), (1.0, 1.0), BodyKind.ROBOT, 0),
+             ("inside robot 1, pointing out", (2.1, 0.05), (2.1, -3.0), BodyKind.ROBOT, 1),
+             ("inside cube 0", (0.02, 2.01), (0.5, 2.5), BodyKind.CUBE, 0)]
+    if w > 0:
+        cases.append(("inside the bottom wall", (0.0, -5.0 + 0.5 * w), (0.0, -4.0), BodyKind.WALL, 0))
+    hits = backend.cast_rays(np.array([c[1] for c in cases]), np.array([c[2] for c in cases]))
+    for k, (label, s, e, kind, index) in enumerate(cases):
+        got = (float(hits.fraction[k]), int(hits.kind[k]), int(hits.index[k]))
+        if got != (0.0, int(kind), index):
+            _fail(name, f"ray '{label}' {s} -> {e}: got (fraction, kind, index) = {got}, "
+                        f"expected (0.0, {int(kind)}, {index})")
+    return {"rays": len(cases)}
+
+
+def check_grasp(factory: Factory, tol: float = 1e-9) -> dict:
+    """Grasp within and beyond reach, exclusivity, carrying, invisibility to rays, release at a pose."""
+    name = "check_grasp"
+    robots = [[0.0, 0.0, np.pi / 2], [0.65, 0.0, 0.0]]
+    cubes = [[0.3, 0.0, 0.0], [1.5, 0.0, 0.0], [0.0, -0.35, 0.0]]
+    backend = _world(factory, robots, cubes)
+    reach = backend.spec.grasp_reach
+
+    def expect(cond: bool, what: str, measured: dict | None = None) -> None:
+        if not cond:
+            _fail(name, what, measured)
+
+    carried = np.asarray(backend.carried())
+    expect(carried.tolist() == [-1, -1],
+           f"carried() before any grasp is {carried.tolist()}, expected [-1, -1]")
+    expect(backend.grasp(0, 1) is False,
+           f"grasp(0, 1) succeeded at distance 1.5 > grasp_reach {reach} (reach ignored)")
+    expect(backend.grasp(0, 0) is True, f"grasp(0, 0) failed at distance 0.3 <= grasp_reach {reach}")
+    expect(np.asarray(backend.carried()).tolist() == [0, -1],
+           f"after grasp(0, 0) carried() is {np.asarray(backend.carried()).tolist()}, expected [0, -1]")
+    expect(backend.grasp(1, 0) is False, "grasp(1, 0) took cube 0 although robot 0 already carries it")
+    expect(backend.grasp(0, 2) is False, "grasp(0, 2) gave robot 0 a second cube while it carries cube 0")
+    backend.set_wheel_speeds(np.array([[10.0, 8.0], [0.0, 0.0]]))
+    follow = 0.0
+    for _ in range(50):
+        backend.step()
+        p = _poses(backend, name)
+        c = np.asarray(backend.cube_poses())
+        follow = max(follow, float(np.hypot(*(c[0, :2] - p[0, :2]))))
+    moved = float(np.hypot(*p[0, :2]))
+    expect(moved > 0.5, f"robot 0 moved only {moved:.3g} units in 1 s carrying a cube (expected ~0.7)")
+    expect(follow <= tol, f"carried cube lagged its robot by {follow:.3g} units (allowed {tol:g})",
+           {"follow_error": follow})
+    # a ray across the carrier's centre (own body ignored) must not see the carried cube
+    hits = backend.cast_rays(p[None, 0, :2] - [[0.5, 0.0]], p[None, 0, :2] + [[0.5, 0.0]], np.array([0]))
+    expect(int(hits.kind[0]) != BodyKind.CUBE or int(hits.index[0]) != 0,
+           "a ray through the carrier hit the carried cube (carried cubes are invisible to rays)")
+    th = p[0, 2]
+    pose = np.array([p[0, 0] + 0.3 * math.cos(th), p[0, 1] + 0.3 * math.sin(th), th])
+    backend.set_wheel_speeds(np.zeros((2, 2)))
+    backend.release(0, pose)
+    expect(np.asarray(backend.carried()).tolist() == [-1, -1],
+           f"after release(0) carried() is {np.asarray(backend.carried()).tolist()}, expected [-1, -1]")
+    placed = float(np.max(np.abs(np.asarray(backend.cube_poses())[0] - pose)))
+    expect(placed <= tol, f"released cube at {np.asarray(backend.cube_poses())[0].tolist()}, "
+                          f"expected {pose.tolist()} (error {placed:.3g})", {"release_error": placed})
+    normal = np.array([-math.sin(th), math.cos(th)])
+    hits = backend.cast_rays(pose[None, :2] + 0.5 * normal, pose[None, :2])
+    got = (float(hits.fraction[0]), int(hits.kind[0]), int(hits.index[0]))
+    expect(got[1:] == (int(BodyKind.CUBE), 0) and abs(got[0] - 0.8) <= 1e-6,
+           f"a ray at the released cube's face got {got}, expected (0.8, CUBE, 0)")
+    for _ in range(25):
+        backend.step()
+    rest = float(np.max(np.abs(np.asarray(backend.cube_poses())[0, :2] - pose[:2])))
+    expect(rest <= 1e-6, f"released cube moved {rest:.3g} units while nothing touched it", {"rest": rest})
+    return {"follow_error": follow, "release_error": placed, "rest_drift": rest}
+
+
+def _random_commands(rng: np.random.Generator, n: int, limit: float) -> np.ndarray:
+    """Full-speed-heavy commands ``(n, 2)``: 60 % full ahead, otherwise each wheel +-limit at random."""
+    ahead = rng.random(n) < 0.6
+    cmd = rng.choice([-limit, limit], size=(n, 2))
+    cmd[ahead] = limit
+    return cmd
+
+
+def _grid(n: int, half: float) -> np.ndarray:
+    side = int(math.ceil(math.sqrt(n)))
+    g = np.linspace(-half, half, side)
+    return np.array([(x, y) for y in g for x in g][:n])
+
+
+def check_determinism(factory: Factory, steps: int = 500, seed: int = 7) -> dict:
+    """Two fresh instances given the same commands agree exactly (crowded: robots collide, push cubes)."""
+    name = "check_determinism"
+    rng = np.random.default_rng(seed)
+    robots = np.column_stack([_grid(12, 1.2), rng.uniform(-np.pi, np.pi, 12)])
+    cubes = np.column_stack([_grid(6, 2.4) + 0.31, rng.uniform(-np.pi, np.pi, 6)])
+    worlds = [_world(factory, robots, cubes) for _ in range(2)]
+    limit = worlds[0].spec.max_wheel_speed_rad_s
+    commands = [_random_commands(rng, 12, limit) for _ in range(steps // 25 + 1)]
+    rays_s = rng.uniform(-5, 5, (64, 2))
+    rays_e = rng.uniform(-5, 5, (64, 2))
+    diff = 0.0
+    for t in range(steps):
+        for wld in worlds:
+            if t % 25 == 0:
+                wld.set_wheel_speeds(commands[t // 25])
+            if t == steps // 2:
+                gap = wld.cube_poses()[:, :2] - wld.robot_poses()[0, :2]
+                wld.grasp(0, int(np.argmin(np.hypot(gap[:, 0], gap[:, 1]))))
+            wld.step()
+        a, b = (_poses(wld, name) for wld in worlds)
+        ca, cb = (np.asarray(wld.cube_poses()) for wld in worlds)
+        diff = max(diff, float(np.max(np.abs(a - b))), float(np.max(np.abs(ca - cb))))
+        if diff != 0.0:
+            _fail(name, f"two fresh instances diverged at step {t + 1}: max |pose difference| {diff:.3g}",
+                  {"max_difference": diff})
+    ha, hb = (wld.cast_rays(rays_s, rays_e) for wld in worlds)
+    if not (np.array_equal(ha.fraction, hb.fraction) and np.array_equal(ha.kind, hb.kind)
+            and np.array_equal(ha.index, hb.index)):
+        _fail(name, "two identical worlds answered the same rays differently")
+    moved = float(np.max(np.hypot(*(worlds[0].robot_poses()[:, :2] - robots[:, :2]).T)))
+    if not moved > 0.5:
+        _fail(name, f"robots moved at most {moved:.3g} units: the determinism test did not exercise motion")
+    if not np.array_equal(worlds[0].carried(), worlds[1].carried()):
+        _fail(name, "carried() differs between two identical worlds")
+    return {"max_difference": diff}
+
+
+def check_no_escape(factory: Factory, steps: int = 100_000, n_robots: int = 30, n_cubes: int = 10,
+                    tol: float = 0.05, switch_every: int = 50, seed: int = 3) -> dict:
+    """No robot (or cube) ever leaves the arena at full speed.
+
+    ``n_robots`` robots on a grid with ``n_cubes`` cubes get random full-speed wheel commands (60 % full
+    ahead, else each wheel +-max) from a seeded Generator, changing every ``switch_every`` steps. After
+    every step each robot's disc may overlap the wall line (``|x|, |y| = 5``) by at most ``tol``; cube
+    centres may pass ``5 - side / 2`` by at most ``tol``.
+    """
+    name = "check_no_escape"
+    rng = np.random.default_rng(seed)
+    robots = np.column_stack([_grid(n_robots, 4.0), rng.uniform(-np.pi, np.pi, n_robots)])
+    cubes = np.column_stack([rng.uniform(-4.0, 4.0, (n_cubes, 2)), rng.uniform(-np.pi, np.pi, n_cubes)])
+    backend = _world(factory, robots, cubes)
+    radius = backend.spec.radius
+    limit = backend.spec.max_wheel_speed_rad_s
+    bound = 0.5 * ARENA - radius + tol
+    cube_bound = 0.5 * ARENA - 0.5 * CUBE_SIDE + tol
+    worst = worst_cube = 0.0
+    for t in range(steps):
+        if t % switch_every == 0:
+            backend.set_wheel_speeds(_random_commands(rng, n_robots, limit))
+        backend.step()
+        p = _poses(backend, name)
+        m = float(np.max(np.abs(p[:, :2])))
+        if m > worst:
+            worst = m
+            if m > bound:
+                k = int(np.argmax(np.max(np.abs(p[:, :2]), axis=1)))
+                _fail(name, f"robot {k} left the arena at step {t + 1}: at {p[k, :2].tolist()}, beyond "
+                            f"{bound:.4g} = 5 - radius + {tol}", {"max_abs_xy": m, "step": t + 1})
+        if t % 10 == 9 and n_cubes:
+            c = np.asarray(backend.cube_poses())
+            mc = float(np.max(np.abs(c[:, :2])))
+            worst_cube = max(worst_cube, mc)
+            if not mc <= cube_bound:  # also catches NaN
+                _fail(name, f"a cube left the arena at step {t + 1}: max |x|, |y| = {mc:.4g} > "
+                            f"{cube_bound:.4g}",
+                      {"max_abs_cube_xy": mc, "step": t + 1})
+    return {"max_abs_xy": worst, "max_wall_overlap": worst - (0.5 * ARENA - radius),
+            "max_abs_cube_xy": worst_cube, "steps": steps, "robots": n_robots}
+
+
+def check_agrees_with_kinematic(factory: Factory, steps: int = 1000, tol: float = 1e-6,
+                                switch_every: int = 50, seed: int = 11) -> dict:
+    """Robots far apart (no walls, nothing to touch) follow :class:`backends.kinematic.KinematicBackend`.
+
+    Three robots 100 units apart get independent uniform random wheel speeds in ``[-max, max]``, changing
+    every ``switch_every`` steps; positions must agree within ``tol`` units and headings within ``tol``
+    rad at every step.
+    """
+    name = "check_agrees_with_kinematic"
+    rng = np.random.default_rng(seed)
+    start = np.array([[-100.0, 0.0, 0.4], [0.0, 0.0, -2.5], [100.0, 0.0, 3.0]])
+    backend = _world(factory, start, walls=False)
+    reference = KinematicBackend(dt=backend.dt)
+    reference.add_robots(RobotSpec(), start)
+    limit = backend.spec.max_wheel_speed_rad_s
+    pos_err = ang_err = 0.0
+    for t in range(steps):
+        if t % switch_every == 0:
+            cmd = rng.uniform(-limit, limit, (3, 2))
+            backend.set_wheel_speeds(cmd)
+            reference.set_wheel_speeds(cmd)
+        backend.step()
+        reference.step()
+        p, q = _poses(backend, name), reference.robot_poses()
+        pos_err = max(pos_err, float(np.max(np.hypot(*(p[:, :2] - q[:, :2]).T))))
+        ang_err = max(ang_err, float(np.max(_angle_diff(p[:, 2], q[:, 2]))))
+        if not (pos_err <= tol and ang_err <= tol):
+            _fail(name, f"diverged from the kinematic reference at step {t + 1}: position error "
+                        f"{pos_err:.3g} units, heading error {ang_err:.3g} rad (allowed {tol:g})",
+                  {"position_error": pos_err, "heading_error": ang_err, "step": t + 1})
+    return {"position_error": pos_err, "heading_error": ang_err}
+
+
+#: name -> check, in the order :func:`check_backend` runs them.
+CHECKS: dict[str, Callable[..., dict]] = {
+    "drive_straight": check_drive_straight,
+    "spin_in_place": check_spin_in_place,
+    "rays_analytic": check_rays_analytic,
+    "ray_inside": check_ray_inside,
+    "grasp": check_grasp,
+    "determinism": check_determinism,
+    "no_escape": check_no_escape,
+    "agrees_with_kinematic": check_agrees_with_kinematic,
+}
+
+
+def check_backend(factory: Factory, *, straight_tol: float = 0.01, spin_tol: float = 0.02,
+                  ray_tol: float = 1e-9, agree_tol: float = 1e-6, escape_tol: float = 0.05,
+                  escape_steps: int = 100_000, escape_robots: int = 30, quick: bool = False,
+                  checks: Sequence[str] | None = None) -> dict[str, dict]:
+    """Run the conformance checks on fresh backends from ``factory()``.
+
+    Args:
+        factory: returns a new, empty backend each call.
+        straight_tol: relative end-point error allowed driving straight (1 %).
+        spin_tol: relative turn-rate error allowed spinning in place (2 %).
+        ray_tol: absolute fraction error allowed against analytic ray answers.
+        agree_tol: position (units) and heading (rad) error allowed against the kinematic reference.
+        escape_tol: overlap of a robot's disc with the wall line allowed (units).
+        escape_steps: steps of the no-escape run (10^5 in the real suite).
+        escape_robots: robots in the no-escape run.
+        quick: shorter runs (5000 escape steps, 200 determinism steps, 300 agreement steps), for tests
+            that only need a check to fail.
+        checks: names from :data:`CHECKS` to run (default: all).
+
+    Returns:
+        ``{check name: dict of measured errors}``.
+
+    Raises:
+        AssertionError: listing every failing check with its numbers.
+    """
+    kwargs = {
+        "drive_straight": {"tol": straight_tol},
+        "spin_in_place": {"tol": spin_tol},
+        "rays_analytic": {"tol": ray_tol},
+        "ray_inside": {},
+        "grasp": {},
+        "determinism": {"steps": 200 if quick else 500},
+        "no_escape": {"steps": min(escape_steps, 5000) if quick else escape_steps,
+                      "n_robots": escape_robots, "tol": escape_tol},
+        "agrees_with_kinematic": {"tol": agree_tol, "steps": 300 if quick else 1000},
+    }
+    names = list(CHECKS) if checks is None else list(checks)
+    unknown = [n for n in names if n not in CHECKS]
+    if unknown:
+        raise ValueError(f"unknown checks {unknown}; valid: {', '.join(CHECKS)}")
+    report: dict[str, dict] = {}
+    failures: list[str] = []
+    for n in names:
+        try:
+            report[n] = CHECKS[n](factory, **kwargs[n])
+        except BackendCheckError as exc:
+            failures.append(str(exc))
+    if failures:
+        raise AssertionError(f"check_backend: {len(failures)} of {len(names)} checks failed:\n  "
+                             + "\n  ".join(failures))
+    return report
+
+
+__all__ = ["check_backend", "CHECKS", "BackendCheckError", "check_drive_straight", "check_spin_in_place",
+           "check_rays_analytic", "check_ray_inside", "check_grasp", "check_determinism", "check_no_escape",
+           "check_agrees_with_kinematic"]
