@@ -68,7 +68,8 @@ class NetworkParams:
                 raise ValueError(f"NetworkParams.{name} has shape {arr.shape}, expected {(H, I + H)}")
         for name in ("tau", "gain", "bias", "activation"):
             if getattr(self, name).shape != (H,):
-                raise ValueError(f"NetworkParams.{name} has shape {getattr(self, name).shape}, expected {(H,)}")
+                shape = getattr(self, name).shape
+                raise ValueError(f"NetworkParams.{name} has shape {shape}, expected {(H,)}")
         if np.any(self.tau <= 0):
             raise ValueError("NetworkParams.tau must be > 0")
         if np.any(self.W[~self.mask] != 0):

@@ -14,7 +14,8 @@ def test_appendix_a_builds_the_thesis_network():
     t = Topology.from_config(exp1_config())
     assert (t.n_inputs, t.n_neurons) == (19, 10)
     assert [(s.name, s.sensor, s.start, s.stop) for s in t.stimuli][:3] == [
-        ("I1", "yellow_light_sensor", 0, 4), ("I2", "red_light_sensor", 4, 8), ("I3", "distance_sensor3D", 8, 12)]
+        ("I1", "yellow_light_sensor", 0, 4), ("I2", "red_light_sensor", 4, 8),
+        ("I3", "distance_sensor3D", 8, 12)]
     assert t.stimulus("I7").columns == slice(18, 19)
     assert [(e.name, e.start, e.stop, e.is_motor) for e in t.ensembles] == [
         ("H", 0, 5, False), ("OUT_MOT", 5, 7, True), ("OUT_GRASP", 7, 10, True)]
@@ -70,7 +71,8 @@ def test_connection_probability_and_fixed_draws():
 @pytest.mark.parametrize("mutate, message", [
     (lambda c: c["synapses"]["I1-H"].update(post="HH"),
      "topology.synapses.I1-H.post: unknown ensemble 'HH' (did you mean 'H'?)"),
-    (lambda c: c["synapses"]["I1-H"].update(pre="I9"), "topology.synapses.I1-H.pre: unknown stimulus or ensemble"),
+    (lambda c: c["synapses"]["I1-H"].update(pre="I9"),
+     "topology.synapses.I1-H.pre: unknown stimulus or ensemble"),
     (lambda c: c["stimuli"]["I1"].update(n=0), "topology.stimuli.I1.n: expected a positive integer, got 0"),
     (lambda c: c["ensembles"]["H"]["params"].update(activaton="tanh"),
      "topology.ensembles.H.params.activaton: unknown key (did you mean 'activation'?)"),
@@ -82,12 +84,14 @@ def test_connection_probability_and_fixed_draws():
      "topology.decoding.outD.scheme: expected one of"),
     (lambda c: c["decoding"]["outD"]["params"].update(temperature=0),
      "topology.decoding.outD.params.temperature: expected a number > 0.0, got 0"),
-    (lambda c: c["synapses"]["I1-H"].update(p=1.5), "topology.synapses.I1-H.p: expected a number <= 1.0, got 1.5"),
+    (lambda c: c["synapses"]["I1-H"].update(p=1.5),
+     "topology.synapses.I1-H.p: expected a number <= 1.0, got 1.5"),
     (lambda c: c["synapses"]["I1-H"].update(post="I2"),
      "topology.synapses.I1-H.post: unknown ensemble 'I2' (a stimulus cannot be postsynaptic)"),
     (lambda c: c["synapses"].update(dup={"pre": "I1", "post": "H"}),
      "topology.synapses.dup: duplicates synapse block 'I1-H' (I1 -> H)"),
-    (lambda c: c["learning_rule"].update(eta="fast"), "topology.learning_rule.eta: expected a number, got 'fast'"),
+    (lambda c: c["learning_rule"].update(eta="fast"),
+     "topology.learning_rule.eta: expected a number, got 'fast'"),
     (lambda c: c["learning_rule"].update(timing="later"), "topology.learning_rule.timing: expected one of"),
     (lambda c: c.update(dtt=0.1), "topology.dtt: unknown key (did you mean 'dt'?)"),
     (lambda c: c.update(bias_mode="inside"), "topology.bias_mode: expected one of ['thesis', 'original']"),
@@ -109,7 +113,8 @@ def test_options_and_defaults():
     cfg["learning_rule"].update(eta=0.01, weight_bound=3, timing="original")
     cfg["decoding"]["outA"] = {"scheme": "HeavisideDecoding", "params": {"threshold": 0.2}}
     t = Topology.from_config(cfg)
-    assert (t.bias_mode_code, t.timing_code, t.learning_rule.eta, t.learning_rule.weight_bound) == (1, 1, 0.01, 3.0)
+    rule = t.learning_rule
+    assert (t.bias_mode_code, t.timing_code, rule.eta, rule.weight_bound) == (1, 1, 0.01, 3.0)
     assert t.output("outA").decoder.threshold == 0.2
     del cfg["learning_rule"], cfg["decoding"]
     t = Topology.from_config(cfg)
