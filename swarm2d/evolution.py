@@ -1,0 +1,242 @@
+"""The generic generation loop: ask, evaluate, tell, record, checkpoint (thesis 3.1.4's three steps).
+
+:func:`run` drives any :class:`neuro.strategy.Strategy` (GA, CMA-ES, xNES, SNES, NEAT) with any
+episode function and executor. Per generation ``g`` (0-based)::
+
+    genomes = strategy.ask(rng)                          # rng: the run's persistent "strategy" stream
+    seeds   = seed_tree.trial_seeds(g, trials)           # shared by every genome of generation g
+    F       = evaluate(fitness_fn, genomes, seeds, executor)     # (pop, trials), NaN rows = failed
+    fitness = aggregate(F, axis=1)                       # (pop,), mean by default; a NaN trial -> NaN
+    strategy.tell(fitness)
+
+then a history record is appended and, every ``every`` generations (and after the last), a checkpoint is
+written (:mod:`swarm2d.checkpoint`) holding the strategy state, the RNG state, the history and the
+generation. Resuming from the newest checkpoint continues exactly: the final history, without its
+wall-clock fields (:data:`WALL_CLOCK_KEYS`), equals that of a run that was never stopped. Ctrl-C writes
+a checkpoint of the last completed generation before ``KeyboardInterrupt`` propagates.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import logging
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from neuro.strategy import Strategy, as_fitness
+from swarm2d.checkpoint import CheckpointError, CheckpointManager, config_hash
+from swarm2d.evaluation import EpisodeFn, Evaluator
+from swarm2d.seeding import SeedTree, generator_from_state, generator_state
+
+__all__ = ["run", "RunResult", "WALL_CLOCK_KEYS", "AGGREGATES", "run_config", "strip_wall_clock"]
+
+log = logging.getLogger("swarm2d.evolution")
+
+WALL_CLOCK_KEYS = ("wall_time_s", "evals_per_s")
+"""History fields that depend on the machine and the moment, excluded from reproducibility checks."""
+
+AGGREGATES: dict[str, Callable[..., np.ndarray]] = {"mean": np.mean, "median": np.median, "min": np.min}
+"""How the ``(pop, trials)`` fitness of the trials combine into one fitness per genome."""
+
+PAYLOAD_KIND = "swarm2d-evolution"
+
+
+@dataclass
+class RunResult:
+    """What :func:`run` returns.
+
+    Attributes:
+        strategy: the strategy after the last generation (a rebuilt object when resumed).
+        history: one record per generation (see :func:`run`).
+        generations: completed generations.
+        best_genome: ``strategy.best()[0]`` (``None`` if every genome ever failed).
+        best_fitness: ``strategy.best()[1]`` (``-inf`` if every genome ever failed).
+        checkpoint: the last checkpoint written or loaded (``None`` without a checkpoint directory).
+        resumed_from: generation the run resumed from (``None`` for a fresh run).
+    """
+
+    strategy: Strategy
+    history: list[dict] = field(default_factory=list)
+    generations: int = 0
+    best_genome: Any = None
+    best_fitness: float = -math.inf
+    checkpoint: Path | None = None
+    resumed_from: int | None = None
+
+
+def strip_wall_clock(history: list[dict]) -> list[dict]:
+    """History records without :data:`WALL_CLOCK_KEYS` (for comparing runs)."""
+    return [{k: v for k, v in rec.items() if k not in WALL_CLOCK_KEYS} for rec in history]
+
+
+def run_config(strategy: Strategy, fitness_fn: EpisodeFn, trials: int, seed_tree: SeedTree,
+               aggregate: str, config: Any) -> dict:
+    """What a checkpoint must agree with to be resumed (its hash goes into every checkpoint).
+
+    ``n_generations``, the executor, ``every`` and ``keep`` are not part of it: a run may be resumed on
+    another machine, with another executor, and for more generations.
+    """
+    return {
+        "strategy": strategy.name,
+        "fitness_fn": f"{getattr(fitness_fn, '__module__', '?')}.{getattr(fitness_fn, '__qualname__', '?')}",
+        "trials": int(trials),
+        "run_seed": seed_tree.run_seed,
+        "aggregate": aggregate,
+        "config": config,
+    }
+
+
+def _record(g: int, fitness: np.ndarray, strategy: Strategy, n_evals: int, wall: float) -> dict:
+    ok = fitness[~np.isnan(fitness)]
+    try:
+        best_ever = float(strategy.best()[1])
+    except RuntimeError:
+        best_ever = -math.inf
+    return {
+        "generation": g,
+        "best": float(np.max(as_fitness(fitness))) if fitness.size else -math.inf,
+        "mean": float(np.mean(ok)) if ok.size else math.nan,
+        "median": float(np.median(ok)) if ok.size else math.nan,
+        "best_ever": best_ever,
+        "n_failed": int(fitness.size - ok.size),
+        "evaluations": n_evals,
+        "wall_time_s": wall,
+        "evals_per_s": (fitness.size / wall) if wall > 0 else math.inf,
+    }
+
+
+def run(
+    strategy: Strategy,
+    fitness_fn: EpisodeFn,
+    n_generations: int,
+    trials: int = 1,
+    seed_tree: SeedTree | int = 0,
+    executor: cf.Executor | None = None,
+    checkpoint_dir: str | os.PathLike | None = None,
+    every: int = 1,
+    keep: int = 3,
+    resume: bool = False,
+    progress: Callable[[dict], None] | None = None,
+    *,
+    config: Any = None,
+    aggregate: str = "mean",
+    batch_size: int | None = None,
+) -> RunResult:
+    """Evolve for ``n_generations`` generations (in total, counting those before a resume).
+
+    Args:
+        strategy: a fresh strategy (on resume it is replaced by ``type(strategy).from_state(saved)``).
+        fitness_fn: module-level ``fn(genome, seeds) -> (trials,)`` fitness (maximised).
+        n_generations: total number of generations.
+        trials: trials per genome; the seeds of generation ``g`` are ``seed_tree.trial_seeds(g, trials)``.
+        seed_tree: the run's :class:`SeedTree` (or its run seed).
+        executor: any ``concurrent.futures.Executor`` (``None`` = serial).
+        checkpoint_dir: where checkpoints go (``None`` = no checkpoints).
+        every: checkpoint every ``every`` generations (the last generation is always saved).
+        keep: number of newest checkpoints kept.
+        resume: continue from the newest checkpoint in ``checkpoint_dir`` (a fresh start if there is none).
+        progress: called with each new history record.
+        config: the experiment configuration (JSON-able); its hash guards resumes.
+        aggregate: ``"mean"``, ``"median"`` or ``"min"`` over the trials.
+        batch_size: genomes per executor task (default: see :class:`~swarm2d.evaluation.Evaluator`).
+
+    History record per generation: ``generation``, ``best`` / ``mean`` / ``median`` fitness of the
+    generation (mean and median over non-failed genomes, ``best`` is ``-inf`` if all failed), ``best_ever``,
+    ``n_failed``, ``evaluations`` (cumulative episodes), ``wall_time_s``, ``evals_per_s``.
+
+    Raises:
+        CheckpointError: resuming from an invalid or foreign checkpoint, or starting fresh (``resume=False``)
+            in a directory that already holds checkpoints (they are never overwritten).
+    """
+    if isinstance(seed_tree, (int, np.integer)):
+        seed_tree = SeedTree(int(seed_tree))
+    if aggregate not in AGGREGATES:
+        raise ValueError(f"unknown aggregate {aggregate!r}; valid: {', '.join(AGGREGATES)}")
+    if trials < 1:
+        raise ValueError(f"trials must be >= 1, got {trials}")
+    agg = AGGREGATES[aggregate]
+    evaluator = Evaluator(fitness_fn, executor, batch_size)
+    chash = config_hash(run_config(strategy, fitness_fn, trials, seed_tree, aggregate, config))
+
+    manager = None
+    if checkpoint_dir is not None:
+        manager = CheckpointManager(checkpoint_dir, config_hash=chash, every=every, keep=keep)
+
+    rng = seed_tree.run_rng("strategy")
+    history: list[dict] = []
+    start = 0
+    result = RunResult(strategy=strategy)
+    if manager is not None:
+        if resume:
+            ckpt = manager.load_latest()
+            if ckpt is not None:
+                payload = ckpt["payload"]
+                path = ckpt["path"]
+                if payload.get("kind") != PAYLOAD_KIND or payload.get("strategy_name") != strategy.name:
+                    raise CheckpointError(f"checkpoint {path}: not a {strategy.name} evolution checkpoint")
+                strategy = type(strategy).from_state(payload["strategy"])
+                rng = generator_from_state(payload["rng_states"]["strategy"])
+                history = list(payload["history"])
+                start = int(payload["generation"])
+                result.checkpoint, result.resumed_from = path, start
+                log.info("resumed from %s at generation %d", path, start)
+            else:
+                log.info("no checkpoint in %s; starting a fresh run", manager.directory)
+        elif manager.latest() is not None:
+            raise CheckpointError(
+                f"checkpoint {manager.latest()}: the directory already holds checkpoints; pass resume=True "
+                f"or choose an empty directory (checkpoints are never overwritten)"
+            )
+
+    def snapshot(done: int) -> dict:
+        return {
+            "kind": PAYLOAD_KIND,
+            "strategy_name": strategy.name,
+            "strategy": strategy.state_dict(),
+            "rng_states": {"strategy": generator_state(rng)},
+            "generation": done,
+            "history": history[:done],
+        }
+
+    n_evals = history[-1]["evaluations"] if history else 0
+    last_saved = start if result.checkpoint is not None else None
+    done = start
+    last_state: dict | None = None
+    try:
+        for g in range(start, n_generations):
+            t0 = time.perf_counter()
+            genomes = strategy.ask(rng)
+            F = evaluator(genomes, seed_tree.trial_seeds(g, trials))
+            with np.errstate(invalid="ignore"):
+                fitness = np.asarray(agg(F, axis=1), dtype=np.float64)
+            strategy.tell(fitness)
+            n_evals += F.size
+            history.append(_record(g, fitness, strategy, n_evals, time.perf_counter() - t0))
+            done = g + 1
+            last_state = snapshot(done)
+            if manager is not None and (manager.due(done) or done == n_generations):
+                result.checkpoint = manager.save(done, last_state)
+                last_saved = done
+            if progress is not None:
+                progress(history[-1])
+    except KeyboardInterrupt:
+        if manager is not None and last_state is not None and last_saved != last_state["generation"]:
+            path = manager.save(last_state["generation"], last_state)
+            log.warning("interrupted: wrote checkpoint %s (generation %d)", path, last_state["generation"])
+        raise
+
+    result.strategy = strategy
+    result.history = history
+    result.generations = max(done, start)
+    try:
+        result.best_genome, result.best_fitness = strategy.best()
+    except RuntimeError:
+        pass
+    return result
