@@ -1,0 +1,191 @@
+"""Numba kernels of the batched CTRNN step with ABCD Hebbian learning, each with a numpy twin ``*_ref``.
+
+Private: numeric arguments only, every output written into preallocated arrays, no allocation inside the
+loops. The public face is :class:`neuro.controller.CTRNNController`, which builds these arrays.
+
+Data layout (``R`` rows = robots, ``G`` genomes, ``Hm`` padded neurons, ``Sm`` padded synapses,
+``I`` inputs, ``C = I + Hm`` presynaptic columns of ``x = [phi, u]``). Synapses are stored per genome in
+compressed rows, **post-major** (all synapses into neuron 0, then into neuron 1, ...), so a neuron's
+current is a gather-and-sum with no scatter:
+
+* per genome (stacked, zero padded):
+    ``net_i (G, Hm + 2) int64``: ``[n_neurons, rowptr_0 .. rowptr_Hm]``; the synapses into neuron ``i``
+    are ``rowptr_i <= s < rowptr_{i+1}`` (``rowptr`` stays at ``n_synapses`` for padded neurons);
+    ``pre (G, Sm) int64``: presynaptic column of synapse ``s``;
+    ``neu_f (G, Hm, 4) float64``: ``[dt / tau, gain, bias, activation code]`` per neuron;
+    ``syn_f (G, Sm, 5) float64``: ``[A, B, C, D, clip]`` per synapse, where ``clip`` is the weight bound
+    for a plastic synapse and ``inf`` (with A = B = C = D = 0) for a fixed one, so the update is
+    branch-free and leaves fixed weights bit-for-bit unchanged.
+* per row, one array ``state (R, Sm + 2 Hm + C) float64`` = ``[w | v | u | xprev]``: plastic weights,
+  membrane potentials, activities (``u(t-1)`` on entry, ``u(t)`` on exit) and the previous step's
+  ``[phi, u]`` (kept only by the ``original`` Hebbian timing). Padded entries stay 0.
+* ``xbuf (C,)`` float64 scratch; ``eta`` the learning rate;
+  ``opts (4,) int64 = [bias_mode, learn, timing, k]`` with ``k`` the 1-based index of this step.
+
+Per row, one step is (thesis section 3.1.3):
+
+1. ``I(t) = W_N u(t-1) + W_I phi(t)`` over the existing synapses;
+2. ``v(t) = v(t-1) + dt / tau * (-v(t-1) + I(t))`` (Eq. 2.9);
+3. ``u(t) = F(g (v(t) + b))`` (Eq. 2.8, bias_mode 0) or ``F(g v(t) + b)`` (bias_mode 1), F the sigmoid
+   (Eq. 2.3, code 0) or tanh (Eq. 2.4, code 1);
+4. if ``learn``: every synapse ``j -> i`` gets ``w += eta (A x_j y_i + B x_j + C y_i + D)`` then
+   ``w = clip(w, -clip, clip)`` (Eq. 2.13 with B on the presynaptic and C on the postsynaptic activity).
+   Timing 0 (thesis): at every step, ``x = [phi(t), u(t)]``, ``y = u(t)``. Timing 1 (original): only for
+   ``k >= 3``, ``x = [phi(t-1), u(t-1)]``, ``y = u(t-1)`` (``xprev``); then ``xprev <- [phi(t), u(t)]``.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True, error_model="numpy")
+def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
+    """One Euler step (Eq. 2.8-2.9) then one Hebbian update (Eq. 2.13-2.14) of every row, in place.
+
+    Args:
+        obs: ``(R, I)`` float64 stimuli ``phi(t)``.
+        genome: ``(R,)`` int64 genome of each row.
+        net_i, pre, neu_f, syn_f: stacked genome arrays (module docstring).
+        state: ``(R, Sm + 2 Hm + I + Hm)`` float64 ``[w | v | u | xprev]``, updated in place.
+        xbuf: ``(I + Hm,)`` float64 scratch.
+        eta: learning rate.
+        opts: ``(4,)`` int64 ``[bias_mode, learn, timing, k]``.
+    """
+    R, n_in = obs.shape
+    Sm = pre.shape[1]
+    Hm = neu_f.shape[1]
+    ov = Sm
+    ou = Sm + Hm
+    ox = Sm + 2 * Hm
+    bias_mode = opts[0]
+    learn = opts[1] != 0
+    timing = opts[2]
+    do_learn = learn and (timing == 0 or opts[3] >= 3)
+    for r in range(R):
+        g = genome[r]
+        nh = net_i[g, 0]
+        for j in range(n_in):
+            xbuf[j] = obs[r, j]
+        for i in range(nh):
+            xbuf[n_in + i] = state[r, ou + i]
+        # 1.-3. currents from [phi(t), u(t-1)], Euler step, firing rates
+        for i in range(nh):
+            acc = 0.0
+            for s in range(net_i[g, 1 + i], net_i[g, 2 + i]):
+                acc += state[r, s] * xbuf[pre[g, s]]
+            vi = state[r, ov + i]
+            vi = vi + neu_f[g, i, 0] * (-vi + acc)
+            state[r, ov + i] = vi
+            if bias_mode == 0:
+                z = neu_f[g, i, 1] * (vi + neu_f[g, i, 2])
+            else:
+                z = neu_f[g, i, 1] * vi + neu_f[g, i, 2]
+            if neu_f[g, i, 3] == 1.0:
+                state[r, ou + i] = np.tanh(z)
+            else:
+                state[r, ou + i] = 1.0 / (1.0 + np.exp(-z))
+        # 4. Hebbian update (fixed synapses have A = B = C = D = 0 and an infinite clip)
+        if do_learn:
+            if timing == 0:
+                for i in range(nh):
+                    xbuf[n_in + i] = state[r, ou + i]
+            else:
+                for j in range(n_in + nh):
+                    xbuf[j] = state[r, ox + j]
+            for i in range(nh):
+                yi = xbuf[n_in + i]
+                for s in range(net_i[g, 1 + i], net_i[g, 2 + i]):
+                    xj = xbuf[pre[g, s]]
+                    wn = state[r, s] + eta * (syn_f[g, s, 0] * xj * yi + syn_f[g, s, 1] * xj
+                                              + syn_f[g, s, 2] * yi + syn_f[g, s, 3])
+                    b = syn_f[g, s, 4]
+                    state[r, s] = min(max(wn, -b), b)
+        if learn and timing == 1:
+            for j in range(n_in):
+                state[r, ox + j] = obs[r, j]
+            for i in range(nh):
+                state[r, ox + n_in + i] = state[r, ou + i]
+
+
+def ctrnn_step_ref(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
+    """Numpy twin of :func:`ctrnn_step` (same arguments, same in-place results), vectorized over rows."""
+    R, n_in = obs.shape
+    Sm = pre.shape[1]
+    Hm = neu_f.shape[1]
+    bias_mode, learn, timing, k = (int(o) for o in opts)
+    w = state[:, :Sm]
+    v = state[:, Sm:Sm + Hm]
+    u = state[:, Sm + Hm:Sm + 2 * Hm]
+    xprev = state[:, Sm + 2 * Hm:]
+    nh = net_i[genome, 0]
+    rowptr = net_i[genome, 1:]                                            # (R, Hm + 1)
+    s_idx = np.arange(Sm)
+    valid_syn = s_idx[None, :] < rowptr[:, -1:]                           # (R, Sm)
+    post = np.minimum((s_idx[None, :, None] >= rowptr[:, None, 1:]).sum(axis=2), Hm - 1)
+    valid_neu = np.arange(Hm)[None, :] < nh[:, None]
+    pre_r = pre[genome]                                                   # (R, Sm)
+    rows = np.broadcast_to(np.arange(R)[:, None], post.shape)
+    x = np.concatenate([obs, u], axis=1)                                  # [phi(t), u(t-1)]
+    contrib = np.where(valid_syn, w * np.take_along_axis(x, pre_r, axis=1), 0.0)
+    currents = np.zeros((R, Hm))
+    np.add.at(currents, (rows, post), contrib)
+    nf = neu_f[genome]                                                    # (R, Hm, 4)
+    v_new = v + nf[..., 0] * (-v + currents)
+    z = nf[..., 1] * (v_new + nf[..., 2]) if bias_mode == 0 else nf[..., 1] * v_new + nf[..., 2]
+    with np.errstate(over="ignore"):
+        u_new = np.where(nf[..., 3] == 1.0, np.tanh(z), 1.0 / (1.0 + np.exp(-z)))
+    v[...] = np.where(valid_neu, v_new, v)
+    u[...] = np.where(valid_neu, u_new, u)
+    if learn and (timing == 0 or k >= 3):
+        xs = np.concatenate([obs, u], axis=1) if timing == 0 else xprev
+        xj = np.take_along_axis(xs, pre_r, axis=1)
+        yi = np.take_along_axis(xs[:, n_in:], post, axis=1)
+        sf = syn_f[genome]                                                # (R, Sm, 5)
+        wn = w + eta * (sf[..., 0] * xj * yi + sf[..., 1] * xj + sf[..., 2] * yi + sf[..., 3])
+        wn = np.minimum(np.maximum(wn, -sf[..., 4]), sf[..., 4])
+        w[...] = np.where(valid_syn, wn, w)
+    if learn and timing == 1:
+        xprev[:, :n_in] = obs
+        xprev[:, n_in:] = np.where(valid_neu, u, xprev[:, n_in:])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def softmax_sample(u, start, stop, inv_temp, uniforms, out):
+    """Sample one category per row from ``softmax(u[:, start:stop] * inv_temp)`` by inverse CDF.
+
+    Args:
+        u: ``(R, Hm)`` float64 activities (any row stride).
+        start, stop: neuron range of the output ensemble (``K = stop - start`` categories).
+        inv_temp: ``1 / temperature``.
+        uniforms: ``(R,)`` float64 in [0, 1), drawn in numpy from the caller's Generator.
+        out: ``(R,)`` int64, the chosen category in ``0..K-1``.
+    """
+    R = u.shape[0]
+    for r in range(R):
+        m = u[r, start] * inv_temp
+        for i in range(start + 1, stop):
+            m = max(m, u[r, i] * inv_temp)
+        total = 0.0
+        for i in range(start, stop):
+            total += np.exp(u[r, i] * inv_temp - m)
+        target = uniforms[r] * total
+        acc = 0.0
+        choice = stop - start - 1
+        for i in range(start, stop):
+            acc += np.exp(u[r, i] * inv_temp - m)
+            if target < acc:
+                choice = i - start
+                break
+        out[r] = choice
+
+
+def softmax_sample_ref(u, start, stop, inv_temp, uniforms, out):
+    """Numpy twin of :func:`softmax_sample`."""
+    z = u[:, start:stop] * inv_temp
+    e = np.exp(z - z.max(axis=1, keepdims=True))
+    cdf = np.cumsum(e, axis=1)
+    target = uniforms * cdf[:, -1]
+    choice = (cdf <= target[:, None]).sum(axis=1)
+    out[:] = np.minimum(choice, stop - start - 1)
