@@ -4,8 +4,12 @@ Drive (``drive="velocity"``, the default): before every physics step each robot'
 the *chord* of its exact unicycle arc over the step, ``(p(t + dt) - p(t)) / dt`` with ``p`` from
 :func:`backends.kinematic.unicycle_step`, and its angular velocity to ``omega = r (w_r - w_l) / b``. pymunk
 integrates ``p += v dt``, ``theta += omega dt``, so a robot that touches nothing lands exactly on the
-kinematic reference; contacts then change the velocity inside the step (the solver separates bodies and
-pushes cubes) and the next step's command overwrites it again. The alternative ``drive="joints"`` (the
+kinematic reference. The step is split into ``substeps`` pymunk steps: Chipmunk integrates positions
+*before* it solves contacts, so only the first sub-step moves a robot unimpeded by what it touches; the
+later ones use the contact-solved velocity (the solver separates bodies and pushes cubes). With 4
+sub-steps a robot pushing a wall at full speed overlaps it by < 0.004 units (one sub-step: 0.03); the
+next step's command overwrites the solved velocity again. Free motion is exact for any ``substeps``
+because the chord velocity is constant over the step. The alternative ``drive="joints"`` (the
 pymunk tank example: a kinematic control body per robot, tied to it by a pivot and a gear joint with
 ``max_bias = 0`` and a finite ``max_force``) is kept for comparison; it is softer in collisions but lags
 its command. docs/model.md gives the conformance figures behind the choice.
@@ -30,7 +34,7 @@ import numpy as np
 import pymunk
 
 from backends import _rays
-from backends.base import FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
+from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
 from backends.kinematic import unicycle_step
 
 #: Collision categories (bit masks) of the three body kinds.
@@ -55,6 +59,9 @@ class Pymunk2DBackend:
         drive: ``"velocity"`` (set body velocities each step) or ``"joints"`` (control body + pivot/gear).
         drive_max_force: force limit of the drive joints (``drive="joints"`` only), N; the torque limit is
             this times the robot radius.
+        substeps: pymunk steps per :meth:`step` (each ``dt / substeps`` long).
+        collision_bias: pymunk's fraction of an overlap left uncorrected after 1 s (its default, 0.0018,
+            is slow next to robots re-commanded every step; 1e-30 corrects ~30 % per 5 ms sub-step).
     """
 
     name = "pymunk2d"
@@ -62,7 +69,7 @@ class Pymunk2DBackend:
     def __init__(self, dt: float = 0.02, *, wall_radius: float = 0.05, collision_slop: float = 1e-3,
                  iterations: int = 20, cube_friction: float = 0.5, gravity: float = 9.81,
                  contact_friction: float = 0.3, drive: str = "velocity", drive_max_force: float = 30.0,
-                 substeps: int = 2, collision_bias: float = 1e-15):
+                 substeps: int = 4, collision_bias: float = 1e-30):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if drive not in ("velocity", "joints"):
@@ -94,6 +101,7 @@ class Pymunk2DBackend:
         self._cube_parts: list[tuple] = []      # (shape, pivot, gear) per cube
         self._cube_side = 0.2
         self._walls = np.zeros((0, 5))
+        self._wall_shapes: list[pymunk.Segment] = []
         self._v = np.zeros(0)                   # (N,) commanded forward speed, units/s
         self._omega = np.zeros(0)               # (N,) commanded turn rate, rad/s
         self._carried = np.zeros(0, dtype=np.int64)
@@ -168,6 +176,7 @@ class Pymunk2DBackend:
             shape.elasticity = 0.0
             shape.filter = pymunk.ShapeFilter(categories=_CAT_WALL)
             self.space.add(shape)
+            self._wall_shapes.append(shape)
         caps = np.column_stack([seg, np.full(len(seg), self.wall_radius)])
         self._walls = np.vstack([self._walls, caps])
 
@@ -267,6 +276,18 @@ class Pymunk2DBackend:
         self._detach(robot)
         _teleport(self.space, self._cubes[cube], x, y, th)
         self._cube_cache = None
+
+    def shape_identities(self) -> dict:
+        """``{pymunk shape: (BodyKind, index)}`` for every shape, to read pymunk's own queries."""
+        ids = {}
+        for k, body in enumerate(self._robots):
+            for shape in body.shapes:
+                ids[shape] = (int(BodyKind.ROBOT), k)
+        for k, (shape, _pivot, _gear) in enumerate(self._cube_parts):
+            ids[shape] = (int(BodyKind.CUBE), k)
+        for k, shape in enumerate(self._wall_shapes):
+            ids[shape] = (int(BodyKind.WALL), k)
+        return ids
 
     # -- internals ------------------------------------------------------------------------------
     def _detach(self, robot: int) -> None:

@@ -216,8 +216,9 @@ def check_ray_inside(factory: Factory) -> dict:
 def check_grasp(factory: Factory, tol: float = 1e-9) -> dict:
     """Grasp within and beyond reach, exclusivity, carrying, invisibility to rays, release at a pose."""
     name = "check_grasp"
-    robots = [[0.0, 0.0, np.pi / 2], [0.65, 0.0, 0.0]]
-    cubes = [[0.3, 0.0, 0.0], [1.5, 0.0, 0.0], [0.0, -0.35, 0.0]]
+    # robot 1 is within reach of cube 0 both where it lies and at its carrier's pose
+    robots = [[0.0, 0.0, np.pi / 2], [0.38, 0.2, 0.0]]
+    cubes = [[0.0, 0.3, 0.0], [1.5, 0.0, 0.0], [0.0, -0.35, 0.0]]
     backend = _world(factory, robots, cubes)
     reach = backend.spec.grasp_reach
 
