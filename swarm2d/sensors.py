@@ -1,0 +1,498 @@
+"""Robot sensors (thesis section 3.2): sectorized readings for all robots at once from a read-only view.
+
+Every sensor is ``read(view, rng, out)`` filling an ``(N, k)`` block of the observation matrix. Directional
+sensors have ``N_s`` sectors pointing at ``theta + j 2 pi / N_s`` (Eq. 3.1). Occlusion is decided by rays from
+the sector's IR device (on the body perimeter) to the target, cast through the backend's ``cast_rays``;
+all sensors (and the IR medium) first *request* their rays from the view's :class:`RayTable`, which casts
+the whole tick's rays in one backend call when the first sensor asks for visibility.
+
+The numeric work is in :mod:`swarm2d._kernels` (numba, with numpy twins). Constants are parameters with
+the thesis values as defaults; :meth:`SectorParams.original` gives the original code's (docs/world.md).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from backends.base import RayHits
+from swarm2d import _kernels as K
+
+FloatArray = np.ndarray
+
+
+# ---------------------------------------------------------------------------------------------------------
+# the read-only view and its ray table
+# ---------------------------------------------------------------------------------------------------------
+class RayTable:
+    """One tick's occlusion queries, resolved in a single ``cast_rays`` call.
+
+    A client (sensor or medium) registers ``need[i, j, k]``: "is target ``k`` visible from the IR device of
+    sector ``j`` of robot ``i``?" with the devices ``(N, S, 2)``, target points ``(N, K, 2)`` and per-target
+    codes (:data:`swarm2d._kernels.TARGET_ROBOT` ... with the target's index in the backend). The first
+    :meth:`visible` call gathers every pending request into one ray batch (:func:`_kernels.gather_rays`),
+    casts it, and scatters the hits back (:func:`_kernels.scatter_visibility`).
+
+    Args:
+        cast_rays: the backend's ``cast_rays(start, end, ignore_robot) -> RayHits``.
+    """
+
+    def __init__(self, cast_rays: Callable[..., RayHits]):
+        self._cast = cast_rays
+        self._pending: list[tuple[object, tuple]] = []
+        self._done: dict[int, np.ndarray] = {}
+        self.calls = 0
+        """Number of ``cast_rays`` calls made (one per tick in the world)."""
+        self.rays = 0
+        """Number of rays cast."""
+
+    def request(self, client: object, devices: FloatArray, ends: FloatArray, need: np.ndarray,
+                codes: np.ndarray, index: np.ndarray) -> None:
+        """Register ``need`` ``(N, S, K)`` bool for ``client`` (its result replaces any earlier one)."""
+        self._done.pop(id(client), None)
+        self._pending.append((client, (devices, ends, need, codes, index)))
+
+    def visible(self, client: object) -> np.ndarray:
+        """``(N, S, K)`` bool visibility for ``client``'s request (resolving pending requests first)."""
+        if self._pending:
+            self.resolve()
+        return self._done[id(client)]
+
+    def resolve(self) -> None:
+        """Cast all pending requests in one batch."""
+        pending, self._pending = self._pending, []
+        total = sum(int(np.count_nonzero(req[2])) for _, req in pending)
+        start = np.empty((total, 2))
+        end = np.empty((total, 2))
+        ignore = np.empty(total, dtype=np.int64)
+        off = 0
+        for _, (dev, ends, need, _c, _i) in pending:
+            off = K.gather_rays(need, dev, ends, off, start, end, ignore)
+        if total:
+            hits = self._cast(start, end, ignore)
+            kind = np.asarray(hits.kind, dtype=np.int8)
+            index = np.asarray(hits.index, dtype=np.int64)
+            self.calls += 1
+            self.rays += total
+        else:
+            kind = np.zeros(0, dtype=np.int8)
+            index = np.zeros(0, dtype=np.int64)
+        off = 0
+        for client, (_d, _e, need, codes, idx) in pending:
+            vis = np.empty(need.shape, dtype=np.bool_)
+            off = K.scatter_visibility(need, kind, index, off, codes, idx, vis)
+            self._done[id(client)] = vis
+
+
+@dataclass(frozen=True, eq=False)
+class WorldView:
+    """Read-only snapshot of the world at one tick: what sensors, the medium and fitness may look at.
+
+    All arrays are read-only copies. Colours are integer codes into ``palette``.
+
+    Attributes:
+        t: tick index (0 at the first tick after reset).
+        poses: ``(N, 3)`` robot poses ``[x, y, theta]``.
+        radius: robot body radius.
+        carried: ``(N,)`` index of the cube each robot carries, -1 for none.
+        cubes: ``(M, 3)`` cube poses (carried cubes at their carrier).
+        cube_free: ``(M,)`` bool, the cube is on the floor (not carried).
+        cube_colors: ``(M,)`` colour codes.
+        cube_side: cube side length.
+        lights: ``(L, 2)`` light positions (ground projection).
+        light_heights: ``(L,)`` height above the floor.
+        light_ranges: ``(L,)`` range of coverage.
+        light_colors: ``(L,)`` colour codes.
+        ground: ``(G, 3)`` ground areas ``[x, y, radius]``.
+        ground_colors: ``(G,)`` colour codes.
+        walls: ``(W, 4)`` wall segments ``[x0, y0, x1, y1]``.
+        task: current task index (-1 without a scheduler).
+        num_tasks: number of tasks of the scheduler (0 without one).
+        ir_heard: ``(N, S, M)`` IR receiver hold buffer (messages routed at the previous tick).
+        leds: ``(N,)`` LED state (0 off, c = colour c); never sensed by robots.
+        palette: colour names by code.
+        rays: the tick's :class:`RayTable` (a memo of occlusion queries; the only mutable part).
+    """
+
+    t: int
+    poses: FloatArray
+    radius: float
+    carried: np.ndarray
+    cubes: FloatArray
+    cube_free: np.ndarray
+    cube_colors: np.ndarray
+    cube_side: float
+    lights: FloatArray
+    light_heights: FloatArray
+    light_ranges: FloatArray
+    light_colors: np.ndarray
+    ground: FloatArray
+    ground_colors: np.ndarray
+    walls: FloatArray
+    task: int
+    num_tasks: int
+    ir_heard: FloatArray
+    leds: np.ndarray
+    palette: tuple[str, ...]
+    rays: RayTable
+    _memo: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots ``N``."""
+        return int(self.poses.shape[0])
+
+    def color_code(self, name: str) -> int:
+        """Code of colour ``name`` (-1 if no object of the world has it)."""
+        return self.palette.index(name) if name in self.palette else -1
+
+    def devices(self, n_sectors: int) -> FloatArray:
+        """``(N, S, 2)`` IR device positions of an ``S``-sector sensor (cached per view)."""
+        key = ("devices", n_sectors)
+        if key not in self._memo:
+            out = np.empty((self.n_robots, n_sectors, 2))
+            K.device_points(self.poses, self.radius, n_sectors, out)
+            self._memo[key] = out
+        return self._memo[key]
+
+    def wall_points(self) -> FloatArray:
+        """``(N, W, 2)`` closest point of each wall to each robot centre (cached per view)."""
+        if "walls" not in self._memo:
+            out = np.empty((self.n_robots, len(self.walls), 2))
+            K.wall_closest_points(self.poses, self.walls, out)
+            self._memo["walls"] = out
+        return self._memo["walls"]
+
+
+def freeze(a, dtype=None) -> np.ndarray:
+    """A read-only contiguous copy of ``a``."""
+    out = np.array(a, dtype=dtype, copy=True, order="C")
+    out.setflags(write=False)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------
+# parameters
+# ---------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SectorParams:
+    """Constants of a sectorized exponential sensor (Eq. 3.3 / 3.5).
+
+    Attributes:
+        n_sectors: number of sectors ``N_s`` (Eq. 3.1).
+        range: largest distance ``rho`` sensed (config units).
+        lambda_rho: distance decay ``lambda^rho``.
+        lambda_phi: misalignment decay ``lambda^phi``.
+        phi_exponent: exponent ``p`` on the misalignment (thesis 2, original code 1).
+        half_aperture: a target further than this from the sector's heading is not sensed (rad; ``pi``
+            means no limit: the thesis; the original code used 67.5 deg for the distance sensor).
+        noise_sigma: standard deviation of the additive Gaussian noise (0 disables noise).
+        occlusion: targets count only if the ray from the sector's IR device reaches them first.
+        self_occlusion: the robot's own body blocks targets behind the device's tangent plane.
+        clip: clip the reading to [0, 1].
+    """
+
+    n_sectors: int = 4
+    range: float = 3.0
+    lambda_rho: float = 0.5
+    lambda_phi: float = 1.5
+    phi_exponent: float = 2.0
+    half_aperture: float = math.pi
+    noise_sigma: float = 0.1
+    occlusion: bool = True
+    self_occlusion: bool = True
+    clip: bool = True
+
+    def vector(self) -> np.ndarray:
+        """The ``(6,)`` params vector of :func:`swarm2d._kernels.sector_candidates`."""
+        return np.array([self.n_sectors, self.lambda_rho, self.lambda_phi, self.phi_exponent,
+                         self.half_aperture, 1.0 if self.self_occlusion else 0.0])
+
+
+#: thesis (default) and original-code constants per sensor kind; docs/world.md lists them.
+DISTANCE_THESIS = SectorParams()
+DISTANCE_ORIGINAL = SectorParams(lambda_rho=0.7, lambda_phi=1.0, phi_exponent=1.0,
+                                 half_aperture=math.radians(67.5), noise_sigma=0.05, clip=False)
+LIGHT_THESIS = SectorParams(range=20.0, lambda_rho=0.15, lambda_phi=0.75, phi_exponent=2.0,
+                            half_aperture=math.pi, noise_sigma=0.1, occlusion=False, self_occlusion=False)
+LIGHT_ORIGINAL = SectorParams(range=20.0, lambda_rho=0.1, lambda_phi=1.0, phi_exponent=1.0,
+                              half_aperture=math.radians(135.0), noise_sigma=0.05, occlusion=True,
+                              self_occlusion=True)
+
+
+@dataclass(frozen=True)
+class LightSensorParams:
+    """Light sensor of one colour (Eq. 3.5); ``color`` from the config key ``<color>_light_sensor``."""
+
+    color: str
+    sector: SectorParams = LIGHT_THESIS
+
+
+@dataclass(frozen=True)
+class DistanceSensorParams:
+    """Distance sensor ``distance_sensor3D`` (Eq. 3.3)."""
+
+    sector: SectorParams = DISTANCE_THESIS
+
+
+@dataclass(frozen=True)
+class ColorSensorParams:
+    """Colour sensor: binary per sector, a free cube of ``color`` within ``range`` and ``half_aperture``.
+
+    ``half_aperture`` None means the sector's own area, ``pi / n_sectors`` (thesis: "within the sector
+    area"); the original code used 67.5 deg.
+    """
+
+    color: str = "blue"
+    n_sectors: int = 4
+    range: float = 3.0
+    half_aperture: float | None = None
+    occlusion: bool = True
+    self_occlusion: bool = True
+
+    @property
+    def aperture(self) -> float:
+        """Effective half-aperture, rad."""
+        return math.pi / self.n_sectors if self.half_aperture is None else self.half_aperture
+
+
+@dataclass(frozen=True)
+class GroundSensorParams:
+    """Ground sensor (Eq. 3.6); ``color`` None senses every ground area (the original code)."""
+
+    color: str | None = "grey"
+
+
+@dataclass(frozen=True)
+class ScalarSensorParams:
+    """Parameterless sensors (``object_grasped_sensor``, ``task_sensor``)."""
+
+
+# ---------------------------------------------------------------------------------------------------------
+# sensors
+# ---------------------------------------------------------------------------------------------------------
+class Sensor(Protocol):
+    """A sensor fills ``out`` ``(N, width)`` from a :class:`WorldView`."""
+
+    key: str
+    width: int
+
+    def request(self, view: WorldView) -> None:
+        """Register this tick's occlusion rays with ``view.rays`` (no-op for sensors without rays)."""
+
+    def read(self, view: WorldView, rng: np.random.Generator | None, out: FloatArray) -> None:
+        """Write the readings ``(N, width)`` into ``out``; ``rng`` None means no noise."""
+
+
+def _noise(rng, sigma: float, shape, scale=None) -> np.ndarray:
+    if rng is None or sigma <= 0.0:
+        return np.zeros(shape)
+    z = rng.standard_normal(shape) * sigma
+    return z if scale is None else z * scale
+
+
+class _SectorSensor:
+    """Shared request/read plumbing of the exponential sector sensors.
+
+    Subclasses define ``_setup(view)`` (static buffers, once per world shape) and ``_fill(view)`` (the
+    per-tick target points into ``self._ends``); :meth:`request` then computes the Eq. 3.3-3.5 candidates
+    and registers their rays.
+    """
+
+    key = ""
+    width = 0
+
+    def __init__(self, params: SectorParams):
+        self.sp = params
+        self.width = params.n_sectors
+        self._pvec = params.vector()
+        self._view: WorldView | None = None
+        self._shape: tuple | None = None
+
+    def _alloc(self, n: int, k: int) -> None:
+        s = self.sp.n_sectors
+        self._ends = np.zeros((n, k, 2))
+        self._valid = np.ones((n, k), dtype=np.bool_)
+        self._height2 = np.zeros(k)
+        self._range = np.full((n, k), self.sp.range)
+        self._codes = np.zeros(k, dtype=np.int64)
+        self._index = np.arange(k, dtype=np.int64)
+        self._value = np.zeros((n, s, k))
+        self._cand = np.zeros((n, s, k), dtype=np.bool_)
+
+    def _shape_of(self, view: WorldView) -> tuple:
+        return (view.n_robots, len(view.cubes), len(view.lights), len(view.walls))
+
+    def request(self, view: WorldView) -> None:
+        shape = self._shape_of(view)
+        if shape != self._shape:
+            self._setup(view)
+            self._shape = shape
+        self._fill(view)
+        K.sector_candidates(view.poses, view.radius, self._ends, self._valid, self._height2, self._range,
+                            self._pvec, self._value, self._cand)
+        if self.sp.occlusion:
+            view.rays.request(self, view.devices(self.sp.n_sectors), self._ends, self._cand, self._codes,
+                              self._index)
+        self._view = view
+
+    def _visible(self, view: WorldView) -> np.ndarray:
+        if self._view is not view:
+            self.request(view)
+        return view.rays.visible(self) if self.sp.occlusion else self._cand
+
+
+class LightSensor(_SectorSensor):
+    """Light sensor of one colour, thesis Eq. 3.5.
+
+    ``phi_LS,j = clip(sum_l c_l (exp(-lambda_rho rho_rl - lambda_phi phi_rl,j^p) + eps), 0, 1)`` with
+    ``rho_rl = sqrt(|x_l - x_r|^2 + h_l^2)`` (the light's height ``h_l`` above the floor included) and
+    ``c_l`` = 1 for lights of the sensor's colour within both the sensor's and the light's range. Each
+    light of the colour adds its own ``N(0, sigma^2)`` noise, i.e. ``sigma sqrt(L_c)`` in total.
+    """
+
+    def __init__(self, params: LightSensorParams):
+        super().__init__(params.sector)
+        self.params = params
+        self.key = f"{params.color}_light_sensor"
+
+    def _setup(self, view):
+        self._sel = np.flatnonzero(view.light_colors == view.color_code(self.params.color))
+        self._alloc(view.n_robots, self._sel.size)
+        self._height2[:] = view.light_heights[self._sel] ** 2
+        self._range[:] = np.minimum(view.light_ranges[self._sel], self.sp.range)[None, :]
+        self._codes[:] = K.TARGET_LIGHT
+        self._index[:] = self._sel
+        self._noise_scale = math.sqrt(self._sel.size)
+
+    def _fill(self, view):
+        self._ends[:] = view.lights[self._sel][None]
+
+    def read(self, view, rng, out):
+        vis = self._visible(view)
+        noise = _noise(rng, self.sp.noise_sigma, (view.n_robots, self.sp.n_sectors), self._noise_scale)
+        K.reduce_sum(self._value, vis, noise, self.sp.clip, out)
+
+
+class DistanceSensor(_SectorSensor):
+    """Distance sensor ``distance_sensor3D``, thesis Eq. 3.3.
+
+    ``phi_DS,j = max_o exp(-lambda_rho rho_ro - lambda_phi phi_ro,j^p) + eps`` over the other robots
+    (centres), the free cubes (centres) and the walls (their point closest to the robot centre), counting
+    a candidate only if the ray from sector ``j``'s IR device first hits that very object. 0 when nothing is
+    sensed; clipped to [0, 1] (thesis; the original code did not clip).
+    """
+
+    key = "distance_sensor3D"
+
+    def __init__(self, params: DistanceSensorParams, key: str = "distance_sensor3D"):
+        super().__init__(params.sector)
+        self.params = params
+        self.key = key
+
+    def _setup(self, view):
+        n, m, w = view.n_robots, len(view.cubes), len(view.walls)
+        self._alloc(n, n + m + w)
+        self._codes[:] = np.concatenate([np.full(n, K.TARGET_ROBOT), np.full(m, K.TARGET_CUBE),
+                                         np.full(w, K.TARGET_WALL)])
+        self._index[:] = np.concatenate([np.arange(n), np.arange(m), np.arange(w)])
+
+    def _fill(self, view):
+        K.distance_targets(view.poses, view.cubes, view.cube_free, view.walls, self._ends, self._valid)
+
+    def read(self, view, rng, out):
+        vis = self._visible(view)
+        noise = _noise(rng, self.sp.noise_sigma, (view.n_robots, self.sp.n_sectors))
+        K.reduce_max(self._value, vis, noise, self.sp.clip, out)
+
+
+class ColorSensor(_SectorSensor):
+    """Colour sensor (thesis 3.2.3): ``1`` in sector ``j`` if a free cube of the colour is within range
+    and the half-aperture of the sector and visible from its device, else ``0``. Carried cubes are not
+    seen. No noise (binary reading)."""
+
+    key = "color_sensor"
+
+    def __init__(self, params: ColorSensorParams):
+        super().__init__(SectorParams(n_sectors=params.n_sectors, range=params.range, lambda_rho=0.0,
+                                      lambda_phi=0.0, phi_exponent=1.0, half_aperture=params.aperture,
+                                      noise_sigma=0.0, occlusion=params.occlusion,
+                                      self_occlusion=params.self_occlusion, clip=True))
+        self.params = params
+
+    def _setup(self, view):
+        self._alloc(view.n_robots, len(view.cubes))
+        self._codes[:] = K.TARGET_CUBE
+        self._match = view.cube_colors == view.color_code(self.params.color)
+
+    def _fill(self, view):
+        self._ends[:] = view.cubes[None, :, :2]
+        self._valid[:] = (view.cube_free & self._match)[None, :]
+
+    def read(self, view, rng, out):
+        K.reduce_any(self._visible(view), out)
+
+
+class GroundSensor:
+    """Ground sensor, thesis Eq. 3.6: ``c_gs H(rho_gs - |x_gs - x_r|)``, 1 when the robot centre is inside
+    (or on the border of) a ground area of the sensor's colour; every area when ``color`` is None."""
+
+    key = "ground_sensor"
+    width = 1
+
+    def __init__(self, params: GroundSensorParams):
+        self.params = params
+
+    def request(self, view):
+        return None
+
+    def read(self, view, rng, out):
+        if self.params.color is None:
+            match = np.ones(len(view.ground), dtype=np.bool_)
+        else:
+            match = view.ground_colors == view.color_code(self.params.color)
+        K.ground_reading(view.poses, view.ground, np.ascontiguousarray(match), out[:, 0])
+
+
+class ObjectGraspedSensor:
+    """1 while the robot carries a cube, else 0."""
+
+    key = "object_grasped_sensor"
+    width = 1
+
+    def __init__(self, params: ScalarSensorParams | None = None):
+        self.params = params or ScalarSensorParams()
+
+    def request(self, view):
+        return None
+
+    def read(self, view, rng, out):
+        out[:, 0] = (view.carried >= 0).astype(np.float64)
+
+
+class TaskSensor:
+    """Current task as ``task / (num_tasks - 1)`` (0 with a single task); the world's
+    ``stimuli_inhibition`` perturbation replaces it (e.g. by -1) for uninformed robots."""
+
+    key = "task_sensor"
+    width = 1
+
+    def __init__(self, params: ScalarSensorParams | None = None):
+        self.params = params or ScalarSensorParams()
+
+    def request(self, view):
+        return None
+
+    def read(self, view, rng, out):
+        denom = max(view.num_tasks - 1, 1)
+        out[:, 0] = max(view.task, 0) / denom
+
+
+__all__ = ["WorldView", "RayTable", "SectorParams", "LightSensorParams", "DistanceSensorParams",
+           "ColorSensorParams", "GroundSensorParams", "ScalarSensorParams", "Sensor", "LightSensor",
+           "DistanceSensor", "ColorSensor", "GroundSensor", "ObjectGraspedSensor", "TaskSensor", "freeze",
+           "DISTANCE_THESIS", "DISTANCE_ORIGINAL", "LIGHT_THESIS", "LIGHT_ORIGINAL"]

@@ -1,0 +1,531 @@
+"""The world tick (DESIGN.md section 4): scripted objects, sensors, controller, actuators, IR, physics.
+
+``World(config, layout, backend="kinematic")`` builds one robot group's world on any backend of the
+:mod:`backends` registry. One :meth:`World.tick` is exactly::
+
+    1. scripted objects advance: light orbit controllers set x_l(t) (Eq. 4.1-4.2), the scheduler the task;
+    2. sensors read a read-only WorldView -> obs (N, I) in layout order; perturbations apply
+       (stimuli_inhibition: e.g. the uninformed robots' task_sensor reads -1);
+    3. the controller steps: obs -> actions (dict by actuator key);
+    4. decoders/actuators turn actions into commands: wheel speeds, grasp/drop, LED, IR message;
+    5. the IR medium routes this tick's messages into the receivers' hold buffers (read at tick t + 1);
+    6. commands go to the backend (wheel speeds, grasp/release), the backend steps physics once;
+    7. hooks (task/fitness accumulators) get a TickRecord with the new state.
+
+A light moved at tick ``t`` is therefore sensed at tick ``t``; the task of tick ``t`` is sensed at ``t``;
+a message sent at ``t`` is heard at ``t + 1``; a cube grasped at ``t`` is reported by the
+``object_grasped_sensor`` at ``t + 1``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from backends import make_backend
+from backends.base import Backend, RobotSpec, arena_walls
+from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
+from swarm2d.controller import ACTUATOR_KEYS, Controller
+from swarm2d.errors import ConfigError, did_you_mean
+from swarm2d.medium import IRMedium, IRReceiverParams, IRReceiverSensor
+from swarm2d.objects import WorldConfig, place
+from swarm2d.scheduler import LightOrbitController, TaskScheduler
+from swarm2d.sensors import (
+    ColorSensor,
+    ColorSensorParams,
+    DistanceSensor,
+    DistanceSensorParams,
+    GroundSensor,
+    GroundSensorParams,
+    LightSensor,
+    LightSensorParams,
+    ObjectGraspedSensor,
+    RayTable,
+    TaskSensor,
+    WorldView,
+    freeze,
+)
+
+IR_MSG_KEY = "IR_receiver:msg"
+RNG_STREAMS = ("init", "sensors", "medium", "actuators")
+
+
+@dataclass(frozen=True)
+class WorldRngs:
+    """Independent generators of the world's random components.
+
+    Attributes:
+        init: initial layout, fixed_random choices, scheduler order.
+        sensors: sensor noise.
+        medium: the IR random selection scheme.
+        actuators: transmitter quantization sampling.
+    """
+
+    init: np.random.Generator
+    sensors: np.random.Generator
+    medium: np.random.Generator
+    actuators: np.random.Generator
+
+    @classmethod
+    def from_seed(cls, seed) -> WorldRngs:
+        """From a ``WorldRngs``, a ``SeedSequence``, an int or a ``Generator`` (four spawned children)."""
+        if isinstance(seed, WorldRngs):
+            return seed
+        if isinstance(seed, np.random.Generator):
+            return cls(*seed.spawn(len(RNG_STREAMS)))
+        if isinstance(seed, Mapping):
+            return cls(**{k: seed[k] for k in RNG_STREAMS})
+        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        return cls(*(np.random.default_rng(s) for s in ss.spawn(len(RNG_STREAMS))))
+
+
+@dataclass(frozen=True)
+class TickRecord:
+    """What happened in one tick (handed to every hook).
+
+    Attributes:
+        t: tick index.
+        task: task index active at this tick (-1 without a scheduler).
+        obs: ``(N, I)`` observations fed to the controller.
+        actions: the controller's action blocks.
+        wheel_speeds: ``(N, 2)`` commanded ``[right, left]`` rad/s.
+        grasped: ``(N,)`` cube grasped by each robot this tick (-1 none).
+        dropped: ``(N,)`` cube dropped by each robot this tick (-1 none).
+        messages: ``(N, M)`` transmitted messages (None: no transmitter driven).
+        sensed: the :class:`WorldView` the sensors read (before physics).
+        state: the :class:`WorldView` after the physics step (what fitness terms use).
+    """
+
+    t: int
+    task: int
+    obs: np.ndarray
+    actions: dict
+    wheel_speeds: np.ndarray
+    grasped: np.ndarray
+    dropped: np.ndarray
+    messages: np.ndarray | None
+    sensed: WorldView
+    state: WorldView
+
+
+def parse_layout(layout, sensors: Mapping[str, object], path: str = "topology.stimuli"):
+    """Normalise an observation layout to ``[(key, n), ...]`` and check it against the robot's sensors.
+
+    ``layout`` is a sequence of ``(sensor_key, n)`` or the topology's ``stimuli`` mapping
+    ``{name: {"n": n, "sensor": key}}``. ``n`` must equal the sensor's width (``n_sectors`` for directional
+    sensors, 1 for scalar ones, ``n_sectors * msg_length`` for ``IR_receiver:msg``).
+    """
+    if isinstance(layout, Mapping):
+        items = []
+        for name, entry in layout.items():
+            if not isinstance(entry, Mapping) or "sensor" not in entry or "n" not in entry:
+                raise ConfigError(f"{path}.{name}", f'expected {{"n": ..., "sensor": ...}}, got {entry!r}')
+            items.append((f"{path}.{name}", entry["sensor"], entry["n"]))
+    else:
+        items = [(f"{path}[{i}]", *entry) for i, entry in enumerate(layout)]
+    seen = set()
+    out = []
+    for where, key, n in items:
+        base = IR_MSG_KEY.split(":")[0] if key == IR_MSG_KEY else key
+        if base not in sensors or (key == "IR_receiver"):
+            options = [k for k in sensors if k != "IR_receiver"] + (
+                [IR_MSG_KEY] if "IR_receiver" in sensors else []
+            )
+            raise ConfigError(
+                f"{where}.sensor" if isinstance(layout, Mapping) else where,
+                f"the robot has no sensor {key!r}" + did_you_mean(str(key), options),
+            )
+        if key in seen:
+            raise ConfigError(where, f"sensor {key!r} appears twice in the layout")
+        seen.add(key)
+        out.append((key, n, where))
+    return out
+
+
+class World:
+    """One robot group, its objects and a backend, ticked per DESIGN.md section 4.
+
+    Args:
+        config: the parsed world block (or a dict, parsed with :meth:`WorldConfig.from_dict`).
+        layout: observation layout, ``[(sensor_key, n), ...]`` or the topology's ``stimuli`` mapping.
+        backend: backend registry name (default: the config's ``engine``) or a ready backend instance.
+        spec: robot geometry; its wheel-speed limit is replaced by ``max_velocity`` of the
+            ``joint_velocity_actuator``.
+        backend_kwargs: keyword arguments of the backend constructor (e.g. ``dt``).
+        record: keep per-tick trace arrays (:meth:`trace`).
+        noise: False turns every noise source of the sensors off (for tests and analysis).
+
+    Attributes:
+        hooks: callables ``hook(record: TickRecord)`` called at step 7 of every tick, in order.
+        layout: ``((key, n, slice), ...)`` column block of each stimulus in ``obs``.
+    """
+
+    def __init__(
+        self,
+        config: WorldConfig | Mapping,
+        layout,
+        backend: str | Backend | None = None,
+        spec: RobotSpec | None = None,
+        backend_kwargs: Mapping | None = None,
+        record: bool = False,
+        noise: bool = True,
+    ):
+        self.config = config if isinstance(config, WorldConfig) else WorldConfig.from_dict(config)
+        cfg = self.config
+        group = cfg.robots
+        self.n = cfg.n_robots
+        acts = group.actuators
+        spec = spec or RobotSpec()
+        if "joint_velocity_actuator" in acts:
+            spec = dataclasses.replace(
+                spec, max_wheel_speed_rad_s=acts["joint_velocity_actuator"].max_velocity
+            )
+        if "grasp_actuator" in acts:
+            spec = dataclasses.replace(spec, grasp_reach=acts["grasp_actuator"].reach)
+        self.spec = spec
+        self.noise = noise
+        self.record = record
+        self.hooks: list[Callable[[TickRecord], None]] = []
+        self.palette = cfg.palette()
+
+        # sensors in layout order
+        self.sensors = []
+        entries = []
+        col = 0
+        for key, n, where in parse_layout(layout, group.sensors):
+            sensor = self._make_sensor(key, group.sensors[key.split(":")[0] if key == IR_MSG_KEY else key])
+            if isinstance(n, bool) or not isinstance(n, int) or n != sensor.width:
+                raise ConfigError(where, f"{key} gives {sensor.width} value(s) per robot, layout says {n!r}")
+            self.sensors.append(sensor)
+            entries.append((key, n, slice(col, col + n)))
+            col += n
+        self.layout = tuple(entries)
+        self.obs_size = col
+        self._perturb = []
+        for pert in group.perturbations:
+            cols = [
+                np.arange(sl.start, sl.stop)
+                for key, _n, sl in self.layout
+                if key in pert.stimuli or (key == IR_MSG_KEY and "IR_receiver" in pert.stimuli)
+            ]
+            if cols:
+                self._perturb.append(
+                    (np.array(pert.affected_robots, dtype=np.int64), np.concatenate(cols), pert.replace_value)
+                )
+
+        # actuators
+        self.wheels = (
+            WheelActuator(acts["joint_velocity_actuator"]) if "joint_velocity_actuator" in acts else None
+        )
+        self.grasp = GraspActuator(acts["grasp_actuator"], self.n) if "grasp_actuator" in acts else None
+        self.led = LEDActuator(acts["led_actuator"]) if "led_actuator" in acts else None
+        self.transmitter = (
+            Transmitter(acts["wireless_transmitter"]) if "wireless_transmitter" in acts else None
+        )
+        rx = group.sensors.get("IR_receiver")
+        self.medium = None
+        if rx is not None:
+            send = self.transmitter.params.range if self.transmitter else 0.0
+            self.medium = IRMedium(rx, np.full(self.n, send))
+
+        # scripted objects
+        self.scheduler = TaskScheduler(cfg.scheduler.params) if cfg.scheduler else None
+        self._orbits = []
+        start = 0
+        for g in cfg.lights:
+            if g.orbit is not None:
+                self._orbits.append(
+                    (slice(start, start + g.num_instances), LightOrbitController(g.orbit, g.num_instances))
+                )
+            start += g.num_instances
+        self.light_colors = freeze(
+            [self.palette.index(g.color) for g in cfg.lights for _ in range(g.num_instances)], np.int64
+        )
+        self.light_heights = freeze(
+            [g.height for g in cfg.lights for _ in range(g.num_instances)], np.float64
+        )
+        self.light_ranges = freeze([g.range for g in cfg.lights for _ in range(g.num_instances)], np.float64)
+        self.cube_colors = freeze(
+            [self.palette.index(c.color) for c in cfg.cubes for _ in range(c.num_instances)], np.int64
+        )
+        self.ground_colors = freeze(
+            [self.palette.index(g.color) for g in cfg.grounds for _ in range(g.num_instances)], np.int64
+        )
+        self.cube_side = cfg.cubes[0].side_len if cfg.cubes else 0.2
+        self.walls = freeze(arena_walls(cfg.width, cfg.height))
+
+        # backend: bodies are added once, on a valid layout; reset() teleports them
+        first = place(cfg, spec.radius, np.random.default_rng(0))
+        if backend is None:
+            backend = cfg.engine
+        self.backend: Backend = (
+            make_backend(backend, **dict(backend_kwargs or {})) if isinstance(backend, str) else backend
+        )
+        self.backend.add_robots(spec, first.robots)
+        start = 0
+        for c in cfg.cubes:
+            self.backend.add_cubes(c.side_len, c.mass, first.cubes[start : start + c.num_instances])
+            start += c.num_instances
+        self.backend.add_walls(np.array(self.walls))
+
+        self.t = 0
+        self.rngs = WorldRngs.from_seed(0)
+        self._lights = first.lights.copy()
+        self._ground = freeze(first.ground)
+        self._leds = np.zeros(self.n, dtype=np.int64)
+        self._task = -1
+        self._trace: dict[str, list] = {}
+        self._view: WorldView | None = None
+
+    # ---------------------------------------------------------------------------------------------------
+    def _make_sensor(self, key, params):
+        if key == IR_MSG_KEY:
+            assert isinstance(params, IRReceiverParams)
+            return IRReceiverSensor(params)
+        if isinstance(params, LightSensorParams):
+            return LightSensor(params)
+        if isinstance(params, DistanceSensorParams):
+            return DistanceSensor(params, key)
+        if isinstance(params, ColorSensorParams):
+            return ColorSensor(params)
+        if isinstance(params, GroundSensorParams):
+            return GroundSensor(params)
+        if key == "object_grasped_sensor":
+            return ObjectGraspedSensor()
+        return TaskSensor()
+
+    @property
+    def view(self) -> WorldView:
+        """The current state as a :class:`WorldView` (after the last tick, or after reset)."""
+        if self._view is None:
+            self._view = self._make_view()
+        return self._view
+
+    def reset(self, seed=0, controller: Controller | None = None) -> WorldView:
+        """Start an episode: place every object, reset scripted objects, actuators, medium and trace.
+
+        Args:
+            seed: a :class:`WorldRngs`, ``SeedSequence``, int, ``Generator`` or mapping of the four
+                generators (``init``, ``sensors``, ``medium``, ``actuators``).
+            controller: reset too, if given.
+
+        Returns:
+            the initial view (tick 0, before its scripted step).
+        """
+        self.rngs = WorldRngs.from_seed(seed)
+        pl = place(self.config, self.spec.radius, self.rngs.init)
+        self.backend.set_robot_poses(pl.robots)
+        if len(pl.cubes):
+            self.backend.set_cube_poses(pl.cubes)
+        self._lights = pl.lights.copy()
+        self._ground = freeze(pl.ground)
+        for sl, orbit in self._orbits:
+            self._lights[sl] = orbit.reset(pl.lights[sl])
+        if self.scheduler is not None:
+            self.scheduler.reset(self.rngs.init)
+        if self.medium is not None:
+            self.medium.reset()
+        if self.grasp is not None:
+            self.grasp.reset()
+        self._leds[:] = 0
+        self._task = self.scheduler.task(0) if self.scheduler else -1
+        self.t = 0
+        self._trace = {}
+        if controller is not None:
+            controller.reset()
+        self._view = self._make_view()
+        return self._view
+
+    def _make_view(self) -> WorldView:
+        be = self.backend
+        poses = _readonly(be.robot_poses())
+        carried = _readonly(be.carried())
+        cubes = _readonly(be.cube_poses())
+        free = np.ones(len(cubes), dtype=np.bool_)
+        free[carried[carried >= 0]] = False
+        free.setflags(write=False)
+        heard = freeze(self.medium.held) if self.medium is not None else freeze(np.zeros((self.n, 0, 0)))
+        return WorldView(
+            t=self.t,
+            poses=poses,
+            radius=self.spec.radius,
+            carried=carried,
+            cubes=cubes,
+            cube_free=free,
+            cube_colors=self.cube_colors,
+            cube_side=self.cube_side,
+            lights=freeze(self._lights),
+            light_heights=self.light_heights,
+            light_ranges=self.light_ranges,
+            light_colors=self.light_colors,
+            ground=self._ground,
+            ground_colors=self.ground_colors,
+            walls=self.walls,
+            task=self._task,
+            num_tasks=self.scheduler.params.num_tasks if self.scheduler else 0,
+            ir_heard=heard,
+            leds=freeze(self._leds),
+            palette=self.palette,
+            rays=RayTable(be.cast_rays),
+        )
+
+    # ---------------------------------------------------------------------------------------------------
+    def advance_scripted(self) -> None:
+        """Step 1: light orbits set ``x_l(t)``, the scheduler the task of tick ``t``."""
+        for sl, orbit in self._orbits:
+            self._lights[sl] = orbit.advance(self.t)
+        if self.scheduler is not None:
+            self._task = self.scheduler.task(self.t)
+
+    def sense(self, view: WorldView) -> np.ndarray:
+        """Step 2: the observation matrix ``(N, I)`` for ``view`` (one ``cast_rays`` call for all rays)."""
+        for s in self.sensors:
+            s.request(view)
+        if self.medium is not None:
+            self.medium.request(view)
+        obs = np.empty((self.n, self.obs_size))
+        rng = self.rngs.sensors if self.noise else None
+        for s, (_k, _n, sl) in zip(self.sensors, self.layout, strict=True):
+            s.read(view, rng, obs[:, sl])
+        for robots, cols, value in self._perturb:
+            obs[np.ix_(robots, cols)] = value
+        return obs
+
+    def decode(self, actions: Mapping[str, np.ndarray]):
+        """Step 4: ``(wheel_speeds (N, 2), grasp (N,) | None, leds (N,), messages (N, M) | None)``."""
+        for key in actions:
+            if key not in ACTUATOR_KEYS:
+                raise ValueError(f"unknown action key {key!r}" + did_you_mean(key, ACTUATOR_KEYS))
+            if (
+                getattr(
+                    self,
+                    {
+                        "joint_velocity_actuator": "wheels",
+                        "grasp_actuator": "grasp",
+                        "led_actuator": "led",
+                        "wireless_transmitter": "transmitter",
+                    }[key],
+                )
+                is None
+            ):
+                raise ValueError(f"action {key!r} given but the robots have no such actuator")
+        n = self.n
+        speeds = np.zeros((n, 2))
+        if "joint_velocity_actuator" in actions:
+            a = np.asarray(actions["joint_velocity_actuator"], dtype=np.float64)
+            if a.shape != (n, self.wheels.width):
+                raise ValueError(f"joint_velocity_actuator actions must be ({n}, 2), got {a.shape}")
+            speeds = self.wheels.decode(a)
+        grasp = None
+        if "grasp_actuator" in actions:
+            grasp = np.asarray(actions["grasp_actuator"]).reshape(-1)
+            if grasp.shape != (n,):
+                raise ValueError(f"grasp_actuator actions must be ({n},), got {grasp.shape}")
+        leds = (
+            self.led.decode(actions["led_actuator"]) if "led_actuator" in actions else np.zeros(n, np.int64)
+        )
+        messages = None
+        if "wireless_transmitter" in actions:
+            m = np.asarray(actions["wireless_transmitter"], dtype=np.float64)
+            if m.shape != (n, self.transmitter.width):
+                raise ValueError(
+                    f"wireless_transmitter actions must be ({n}, {self.transmitter.width}), got {m.shape}"
+                )
+            messages = self.transmitter.decode(m, self.rngs.actuators)
+        return speeds, grasp, leds, messages
+
+    def tick(self, controller: Controller) -> TickRecord:
+        """Advance one tick (module docstring: steps 1-7) and return its :class:`TickRecord`."""
+        self.advance_scripted()  # 1
+        sensed = self._make_view()
+        obs = self.sense(sensed)  # 2
+        actions = dict(controller.step(obs))  # 3
+        speeds, grasp, leds, messages = self.decode(actions)  # 4
+        if self.medium is not None:  # 5
+            self.medium.route(sensed, messages, self.rngs.medium)
+        n = self.n
+        grasped = np.full(n, -1, dtype=np.int64)  # 6
+        dropped = np.full(n, -1, dtype=np.int64)
+        if self.grasp is not None:
+            grasped, dropped = self.grasp.apply(
+                grasp if grasp is not None else np.zeros(n, np.int64),
+                self.backend,
+                sensed.poses,
+                sensed.cubes,
+                sensed.carried,
+            )
+        self._leds[:] = leds
+        self.backend.set_wheel_speeds(speeds)
+        self.backend.step()
+        self.t += 1
+        state = self._make_view()  # 7
+        self._view = state
+        record = TickRecord(
+            sensed.t, sensed.task, obs, actions, speeds, grasped, dropped, messages, sensed, state
+        )
+        if self.record:
+            self._append(record)
+        for hook in self.hooks:
+            hook(record)
+        return record
+
+    def run(self, controller: Controller, steps: int) -> TickRecord | None:
+        """``steps`` ticks; returns the last record."""
+        record = None
+        for _ in range(steps):
+            record = self.tick(controller)
+        return record
+
+    # ---------------------------------------------------------------------------------------------------
+    def _append(self, rec: TickRecord) -> None:
+        s = rec.sensed
+        rows = {
+            "t": rec.t,
+            "task": rec.task,
+            "poses": s.poses,
+            "cubes": s.cubes,
+            "carried": s.carried,
+            "lights": s.lights,
+            "obs": rec.obs,
+            "wheel_speeds": rec.wheel_speeds,
+            "grasped": rec.grasped,
+            "dropped": rec.dropped,
+            "leds": self._leds.copy(),
+            "heard": s.ir_heard,
+            "poses_after": rec.state.poses,
+        }
+        if rec.messages is not None:
+            rows["messages"] = rec.messages
+        for key, value in rec.actions.items():
+            rows[f"action:{key}"] = np.asarray(value)
+        for key, value in rows.items():
+            self._trace.setdefault(key, []).append(np.array(value, copy=True))
+
+    def trace(self) -> dict[str, np.ndarray]:
+        """Stacked per-tick arrays (``record=True``), ready for ``np.savez``.
+
+        Row ``t`` holds the state the sensors read at tick ``t`` (``poses`` ``(T, N, 3)``, ``cubes``,
+        ``carried``, ``lights`` ``(T, L, 2)``, ``heard`` ``(T, N, S, M)``), what was decided from it
+        (``obs`` ``(T, N, I)``, ``action:<key>``, ``wheel_speeds``, ``grasped``, ``dropped``, ``leds``,
+        ``messages`` ``(T, N, M)``), the ``task`` and the poses after the physics step (``poses_after``).
+        Static arrays: ``ground`` ``(G, 3)``, ``walls`` ``(W, 4)``.
+        """
+        if not self.record:
+            raise RuntimeError("World(record=True) keeps a trace")
+        out = {k: np.stack(v) for k, v in self._trace.items()}
+        out["ground"] = np.array(self._ground)
+        out["walls"] = np.array(self.walls)
+        return out
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """Mark a backend's fresh copy read-only (copying only if it is not contiguous)."""
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+__all__ = ["World", "WorldRngs", "TickRecord", "WorldConfig", "WorldView", "parse_layout", "IR_MSG_KEY"]
