@@ -113,6 +113,10 @@ class Backend(Protocol):
 
     Bodies are added once (robots, then cubes, then walls, in any order of calls); their indices are their
     identities everywhere (sensors, controller rows, rays). Only ``swarm2d.world`` writes to a backend.
+
+    A backend whose walls are thick exposes ``wall_radius`` (float, config units): walls are capsules of
+    that radius around their segments, for collisions and rays alike; ``swarm2d.testing`` reads it with
+    ``getattr(backend, "wall_radius", 0.0)``.
     """
 
     dt: float
