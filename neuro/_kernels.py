@@ -3,20 +3,21 @@
 Private: numeric arguments only, every output written into preallocated arrays, no allocation inside the
 loops. The public face is :class:`neuro.controller.CTRNNController`, which builds these arrays.
 
-Data layout (``R`` rows = robots, ``G`` genomes, ``Hm`` padded neurons, ``Sm`` padded synapses,
-``I`` inputs, ``C = I + Hm`` presynaptic columns of ``x = [phi, u]``). Synapses are stored per genome in
-compressed rows, **post-major** (all synapses into neuron 0, then into neuron 1, ...), so a neuron's
-current is a gather-and-sum with no scatter:
+Data layout (``R`` rows = robots, ``G`` genomes, ``Hm`` padded neurons, ``Lm`` padded entries,
+``I`` inputs, ``C = I + Hm`` presynaptic columns of ``x = [phi, u]``). Each genome stores, **post-major**,
+one entry per column of each neuron's *span*: the contiguous range of presynaptic columns from its first
+to its last existing synapse. Inner loops are then contiguous (no scatter, no gather); columns inside a
+span without a synapse are phantom entries (weight 0, A = B = C = D = 0, infinite clip) that stay 0.
 
 * per genome (stacked, zero padded):
-    ``net_i (G, Hm + 2) int64``: ``[n_neurons, rowptr_0 .. rowptr_Hm]``; the synapses into neuron ``i``
-    are ``rowptr_i <= s < rowptr_{i+1}`` (``rowptr`` stays at ``n_synapses`` for padded neurons);
-    ``pre (G, Sm) int64``: presynaptic column of synapse ``s``;
+    ``net_i (G, Hm + 2) int64``: ``[n_neurons, rowptr_0 .. rowptr_Hm]``; the entries of neuron ``i``
+    are ``rowptr_i <= s < rowptr_{i+1}`` (``rowptr`` stays at the last value for padded neurons);
+    ``pre (G, Lm) int64``: presynaptic column of entry ``s`` (consecutive within a neuron);
     ``neu_f (G, Hm, 4) float64``: ``[dt / tau, gain, bias, activation code]`` per neuron;
-    ``syn_f (G, Sm, 5) float64``: ``[A, B, C, D, clip]`` per synapse, where ``clip`` is the weight bound
-    for a plastic synapse and ``inf`` (with A = B = C = D = 0) for a fixed one, so the update is
-    branch-free and leaves fixed weights bit-for-bit unchanged.
-* per row, one array ``state (R, Sm + 2 Hm + C) float64`` = ``[w | v | u | xprev]``: plastic weights,
+    ``syn_f (G, 5, Lm) float64``: ``[A, B, C, D, clip]`` per entry, where ``clip`` is the weight bound
+    for a plastic synapse and ``inf`` (with A = B = C = D = 0) for a fixed synapse or a phantom entry, so
+    the update is branch-free and leaves those weights bit-for-bit unchanged.
+* per row, one array ``state (R, Lm + 2 Hm + C) float64`` = ``[w | v | u | xprev]``: plastic weights,
   membrane potentials, activities (``u(t-1)`` on entry, ``u(t)`` on exit) and the previous step's
   ``[phi, u]`` (kept only by the ``original`` Hebbian timing). Padded entries stay 0.
 * ``xbuf (C,)`` float64 scratch; ``eta`` the learning rate;
@@ -48,33 +49,41 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
         obs: ``(R, I)`` float64 stimuli ``phi(t)``.
         genome: ``(R,)`` int64 genome of each row.
         net_i, pre, neu_f, syn_f: stacked genome arrays (module docstring).
-        state: ``(R, Sm + 2 Hm + I + Hm)`` float64 ``[w | v | u | xprev]``, updated in place.
+        state: ``(R, Lm + 2 Hm + I + Hm)`` float64 ``[w | v | u | xprev]``, updated in place.
         xbuf: ``(I + Hm,)`` float64 scratch.
         eta: learning rate.
         opts: ``(4,)`` int64 ``[bias_mode, learn, timing, k]``.
     """
-    R, n_in = obs.shape
-    Sm = pre.shape[1]
-    Hm = neu_f.shape[1]
-    ov = Sm
-    ou = Sm + Hm
-    ox = Sm + 2 * Hm
+    # Unsigned indices: numba then skips its negative-index wraparound code, which otherwise costs
+    # about half of the time of the synapse loops.
+    one = np.uint64(1)
+    R = np.uint64(obs.shape[0])
+    n_in = np.uint64(obs.shape[1])
+    Lm = np.uint64(pre.shape[1])
+    Hm = np.uint64(neu_f.shape[1])
+    ov = Lm
+    ou = Lm + Hm
+    ox = Lm + Hm + Hm
     bias_mode = opts[0]
     learn = opts[1] != 0
     timing = opts[2]
     do_learn = learn and (timing == 0 or opts[3] >= 3)
     for r in range(R):
-        g = genome[r]
-        nh = net_i[g, 0]
+        g = np.uint64(genome[r])
+        nh = np.uint64(net_i[g, 0])
         for j in range(n_in):
             xbuf[j] = obs[r, j]
         for i in range(nh):
             xbuf[n_in + i] = state[r, ou + i]
         # 1.-3. currents from [phi(t), u(t-1)], Euler step, firing rates
         for i in range(nh):
+            s0 = np.uint64(net_i[g, one + i])
+            s1 = np.uint64(net_i[g, one + one + i])
             acc = 0.0
-            for s in range(net_i[g, 1 + i], net_i[g, 2 + i]):
-                acc += state[r, s] * xbuf[pre[g, s]]
+            if s1 > s0:
+                c0 = np.uint64(pre[g, s0])           # the entries of neuron i are columns c0, c0 + 1, ...
+                for s in range(s0, s1):
+                    acc += state[r, s] * xbuf[c0 + (s - s0)]
             vi = state[r, ov + i]
             vi = vi + neu_f[g, i, 0] * (-vi + acc)
             state[r, ov + i] = vi
@@ -96,11 +105,16 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
                     xbuf[j] = state[r, ox + j]
             for i in range(nh):
                 yi = xbuf[n_in + i]
-                for s in range(net_i[g, 1 + i], net_i[g, 2 + i]):
-                    xj = xbuf[pre[g, s]]
-                    wn = state[r, s] + eta * (syn_f[g, s, 0] * xj * yi + syn_f[g, s, 1] * xj
-                                              + syn_f[g, s, 2] * yi + syn_f[g, s, 3])
-                    b = syn_f[g, s, 4]
+                s0 = np.uint64(net_i[g, one + i])
+                s1 = np.uint64(net_i[g, one + one + i])
+                if s1 == s0:
+                    continue
+                c0 = np.uint64(pre[g, s0])
+                for s in range(s0, s1):
+                    xj = xbuf[c0 + (s - s0)]
+                    wn = state[r, s] + eta * (syn_f[g, 0, s] * xj * yi + syn_f[g, 1, s] * xj
+                                              + syn_f[g, 2, s] * yi + syn_f[g, 3, s])
+                    b = syn_f[g, 4, s]
                     state[r, s] = min(max(wn, -b), b)
         if learn and timing == 1:
             for j in range(n_in):
@@ -112,20 +126,20 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
 def ctrnn_step_ref(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
     """Numpy twin of :func:`ctrnn_step` (same arguments, same in-place results), vectorized over rows."""
     R, n_in = obs.shape
-    Sm = pre.shape[1]
+    Lm = pre.shape[1]
     Hm = neu_f.shape[1]
     bias_mode, learn, timing, k = (int(o) for o in opts)
-    w = state[:, :Sm]
-    v = state[:, Sm:Sm + Hm]
-    u = state[:, Sm + Hm:Sm + 2 * Hm]
-    xprev = state[:, Sm + 2 * Hm:]
+    w = state[:, :Lm]
+    v = state[:, Lm:Lm + Hm]
+    u = state[:, Lm + Hm:Lm + 2 * Hm]
+    xprev = state[:, Lm + 2 * Hm:]
     nh = net_i[genome, 0]
     rowptr = net_i[genome, 1:]                                            # (R, Hm + 1)
-    s_idx = np.arange(Sm)
-    valid_syn = s_idx[None, :] < rowptr[:, -1:]                           # (R, Sm)
+    s_idx = np.arange(Lm)
+    valid_syn = s_idx[None, :] < rowptr[:, -1:]                           # (R, Lm)
     post = np.minimum((s_idx[None, :, None] >= rowptr[:, None, 1:]).sum(axis=2), Hm - 1)
     valid_neu = np.arange(Hm)[None, :] < nh[:, None]
-    pre_r = pre[genome]                                                   # (R, Sm)
+    pre_r = pre[genome]                                                   # (R, Lm)
     rows = np.broadcast_to(np.arange(R)[:, None], post.shape)
     x = np.concatenate([obs, u], axis=1)                                  # [phi(t), u(t-1)]
     contrib = np.where(valid_syn, w * np.take_along_axis(x, pre_r, axis=1), 0.0)
@@ -142,9 +156,9 @@ def ctrnn_step_ref(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts
         xs = np.concatenate([obs, u], axis=1) if timing == 0 else xprev
         xj = np.take_along_axis(xs, pre_r, axis=1)
         yi = np.take_along_axis(xs[:, n_in:], post, axis=1)
-        sf = syn_f[genome]                                                # (R, Sm, 5)
-        wn = w + eta * (sf[..., 0] * xj * yi + sf[..., 1] * xj + sf[..., 2] * yi + sf[..., 3])
-        wn = np.minimum(np.maximum(wn, -sf[..., 4]), sf[..., 4])
+        sf = syn_f[genome]                                                # (R, 5, Lm)
+        wn = w + eta * (sf[:, 0] * xj * yi + sf[:, 1] * xj + sf[:, 2] * yi + sf[:, 3])
+        wn = np.minimum(np.maximum(wn, -sf[:, 4]), sf[:, 4])
         w[...] = np.where(valid_syn, wn, w)
     if learn and timing == 1:
         xprev[:, :n_in] = obs

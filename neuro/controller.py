@@ -26,7 +26,11 @@ from neuro.topology import BIAS_THESIS, Topology
 
 
 def stack_params(params_list: Sequence[NetworkParams], dt: float, weight_bound: float):
-    """Stack genomes into the padded, post-major sparse arrays of :mod:`neuro._kernels`.
+    """Stack genomes into the padded, post-major, column-span arrays of :mod:`neuro._kernels`.
+
+    Neuron ``i`` of a genome stores one entry per column of the span ``[lo_i, hi_i)`` of its existing
+    synapses' presynaptic columns (so its inner loops are contiguous); columns inside the span that have
+    no synapse are phantom entries with weight 0, A = B = C = D = 0 and an infinite clip, which stay 0.
 
     Args:
         params_list: ``G`` networks, all with the same ``n_inputs``.
@@ -34,8 +38,8 @@ def stack_params(params_list: Sequence[NetworkParams], dt: float, weight_bound: 
         weight_bound: clip of the plastic weights.
 
     Returns:
-        ``(net_i, pre, neu_f, syn_f, w0)`` with shapes ``(G, Hm + 2)``, ``(G, Sm)``, ``(G, Hm, 4)``,
-        ``(G, Sm, 5)`` and ``(G, Sm)`` (the genomes' weights, synapses post-major then pre).
+        ``(net_i, pre, neu_f, syn_f, w0)`` with shapes ``(G, Hm + 2)``, ``(G, Lm)``, ``(G, Hm, 4)``,
+        ``(G, 5, Lm)`` and ``(G, Lm)`` (the genomes' weights per entry).
     """
     if len(params_list) == 0:
         raise ValueError("params_list is empty")
@@ -46,31 +50,40 @@ def stack_params(params_list: Sequence[NetworkParams], dt: float, weight_bound: 
             raise ValueError(f"all genomes must have the same n_inputs, got {p.n_inputs} and {n_in}")
     G = len(params_list)
     Hm = max(p.n_neurons for p in params_list)
-    Sm = max(1, max(int(p.mask.sum()) for p in params_list))
+    spans = []
+    for p in params_list:
+        any_in = p.mask.any(axis=1)
+        lo = np.where(any_in, np.argmax(p.mask, axis=1), 0)
+        hi = np.where(any_in, p.mask.shape[1] - np.argmax(p.mask[:, ::-1], axis=1), 0)
+        spans.append((lo, hi))
+    Lm = max(1, max(int((hi - lo).sum()) for lo, hi in spans))
     net_i = np.zeros((G, Hm + 2), dtype=np.int64)
-    pre = np.zeros((G, Sm), dtype=np.int64)
+    pre = np.zeros((G, Lm), dtype=np.int64)
     neu_f = np.zeros((G, Hm, 4))
-    syn_f = np.zeros((G, Sm, 5))
-    syn_f[:, :, 4] = np.inf
-    w0 = np.zeros((G, Sm))
-    for g, p in enumerate(params_list):
+    syn_f = np.zeros((G, 5, Lm))
+    syn_f[:, 4] = np.inf
+    w0 = np.zeros((G, Lm))
+    for g, (p, (lo, hi)) in enumerate(zip(params_list, spans, strict=True)):
         H = p.n_neurons
-        rows, cols = np.nonzero(p.mask)          # post-major order
-        S = rows.size
+        counts = hi - lo
+        rowptr = np.concatenate([[0], np.cumsum(counts)])
+        L = int(rowptr[-1])
         net_i[g, 0] = H
-        net_i[g, 1:H + 2] = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=H))])
-        net_i[g, H + 2:] = S
+        net_i[g, 1:H + 2] = rowptr
+        net_i[g, H + 2:] = L
         neu_f[g, :H, 0] = dt / p.tau
         neu_f[g, :H, 1] = p.gain
         neu_f[g, :H, 2] = p.bias
         neu_f[g, :H, 3] = p.activation
+        rows = np.repeat(np.arange(H), counts)
         # column I + k of a genome with H < Hm neurons stays I + k: padding only appends columns
-        pre[g, :S] = cols
-        plastic = p.plastic[rows, cols]
+        cols = np.arange(L) - np.repeat(rowptr[:-1], counts) + np.repeat(lo, counts)
+        pre[g, :L] = cols
+        plastic = p.plastic[rows, cols] & p.mask[rows, cols]
         for q, M in enumerate((p.A, p.B, p.C, p.D)):
-            syn_f[g, :S, q] = np.where(plastic, M[rows, cols], 0.0)
-        syn_f[g, :S, 4] = np.where(plastic, weight_bound, np.inf)
-        w0[g, :S] = p.W[rows, cols]
+            syn_f[g, q, :L] = np.where(plastic, M[rows, cols], 0.0)
+        syn_f[g, 4, :L] = np.where(plastic, weight_bound, np.inf)
+        w0[g, :L] = np.where(p.mask[rows, cols], p.W[rows, cols], 0.0)
     return net_i, pre, neu_f, syn_f, w0
 
 
