@@ -10,6 +10,9 @@ Shapes (config units):
 A ray ``start -> end`` is ``p(t) = start + t (end - start)``, ``t in [0, 1]``. The first hit is the
 smallest ``t`` over all shapes; a ray starting inside (or on) a shape hits it at ``t = 0``. Ties are broken
 by kind order wall < robot < cube, then by index, so both implementations agree exactly.
+
+The kernel rejects shapes whose bounding box misses the ray's (padded by 1e-9, so it never drops a hit)
+and computes each box's cosine and sine once per call; the numpy twin tests every shape.
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ KIND_ROBOT = 2
 KIND_CUBE = 3
 
 _EPS = 1e-15
+_BB_PAD = 1e-9  # bounding-box rejects are padded so that they never drop a touching hit
+_SQRT2 = math.sqrt(2.0)
 
 
 @nb.njit(cache=True, inline="always")
@@ -49,10 +54,11 @@ def _ray_circle(sx, sy, dx, dy, cx, cy, r):
 
 
 @nb.njit(cache=True, inline="always")
-def _ray_box(sx, sy, dx, dy, cx, cy, theta, h):
-    """Smallest t in [0, 1] where the ray enters the square box (slab method), 0 inside, inf on a miss."""
-    ct = math.cos(theta)
-    st = math.sin(theta)
+def _ray_box(sx, sy, dx, dy, cx, cy, ct, st, h):
+    """Smallest t in [0, 1] where the ray enters the square box (slab method), 0 inside, inf on a miss.
+
+    ``ct, st``: cosine and sine of the box's angle (computed once per call, not per ray).
+    """
     rx = sx - cx
     ry = sy - cy
     px = ct * rx + st * ry
@@ -138,6 +144,12 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
     ``ignore_robot`` ``(R,)`` int64: a robot index each ray passes through (its own body), -1 for none.
     """
     n_rays = start.shape[0]
+    n_boxes = boxes.shape[0]
+    box_cos = np.empty(n_boxes)
+    box_sin = np.empty(n_boxes)
+    for b in range(n_boxes):
+        box_cos[b] = math.cos(boxes[b, 2])
+        box_sin[b] = math.sin(boxes[b, 2])
     for k in range(n_rays):
         sx = start[k, 0]
         sy = start[k, 1]
@@ -146,7 +158,18 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
         best = math.inf
         kind = KIND_NONE
         index = -1
+        # the ray's bounding box (a conservative early reject for capsules and boxes, which cost the most)
+        lox = min(sx, sx + dx) - _BB_PAD
+        hix = max(sx, sx + dx) + _BB_PAD
+        loy = min(sy, sy + dy) - _BB_PAD
+        hiy = max(sy, sy + dy) + _BB_PAD
         for w in range(segments.shape[0]):
+            rw = segments[w, 4]
+            if (min(segments[w, 0], segments[w, 2]) - rw > hix
+                    or max(segments[w, 0], segments[w, 2]) + rw < lox
+                    or min(segments[w, 1], segments[w, 3]) - rw > hiy
+                    or max(segments[w, 1], segments[w, 3]) + rw < loy):
+                continue
             t = _ray_capsule(sx, sy, dx, dy, segments[w, 0], segments[w, 1], segments[w, 2],
                              segments[w, 3], segments[w, 4])
             if t < best:
@@ -157,15 +180,23 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
         for c in range(circles.shape[0]):
             if c == skip:
                 continue
+            rc = circles[c, 2]
+            if (circles[c, 0] - rc > hix or circles[c, 0] + rc < lox or circles[c, 1] - rc > hiy
+                    or circles[c, 1] + rc < loy):
+                continue
             t = _ray_circle(sx, sy, dx, dy, circles[c, 0], circles[c, 1], circles[c, 2])
             if t < best:
                 best = t
                 kind = KIND_ROBOT
                 index = c
-        for b in range(boxes.shape[0]):
+        for b in range(n_boxes):
             if not box_active[b]:
                 continue
-            t = _ray_box(sx, sy, dx, dy, boxes[b, 0], boxes[b, 1], boxes[b, 2], boxes[b, 3])
+            reach = boxes[b, 3] * _SQRT2  # circumradius
+            if (boxes[b, 0] - reach > hix or boxes[b, 0] + reach < lox or boxes[b, 1] - reach > hiy
+                    or boxes[b, 1] + reach < loy):
+                continue
+            t = _ray_box(sx, sy, dx, dy, boxes[b, 0], boxes[b, 1], box_cos[b], box_sin[b], boxes[b, 3])
             if t < best:
                 best = t
                 kind = KIND_CUBE

@@ -55,7 +55,7 @@ def bench_ticks(steps: int = 2000) -> list[tuple[str, int, float]]:
     return rows
 
 
-def bench_rays(n_rays: int = 2000, repeats: int = 20) -> dict:
+def bench_rays(n_rays: int = 2000, repeats: int = 7) -> dict:
     """Numba kernel (through ``cast_rays``) vs pymunk's ``segment_query_first`` on the same world."""
     rng = np.random.default_rng(5)
     backend = _world("pymunk2d", {}, 30, rng)
@@ -65,17 +65,18 @@ def bench_rays(n_rays: int = 2000, repeats: int = 20) -> dict:
     ang = rng.uniform(-np.pi, np.pi, n_rays)
     end = start + 3.0 * np.column_stack([np.cos(ang), np.sin(ang)])  # range-3 distance sensors
     backend.cast_rays(start, end)  # compile / warm
-    t0 = time.perf_counter()
-    for _ in range(repeats):
-        backend.cast_rays(start, end)
-    kernel = (time.perf_counter() - t0) / (repeats * n_rays)
     every = pymunk.ShapeFilter()
     query = backend.space.segment_query_first
     pairs = list(zip(map(tuple, start.tolist()), map(tuple, end.tolist()), strict=True))
-    t0 = time.perf_counter()
-    for s, e in pairs:
-        query(s, e, 0.0, every)
-    slow = (time.perf_counter() - t0) / n_rays
+    kernel = slow = np.inf
+    for _ in range(repeats):  # best of `repeats`: the machine may be shared
+        t0 = time.perf_counter()
+        backend.cast_rays(start, end)
+        kernel = min(kernel, (time.perf_counter() - t0) / n_rays)
+        t0 = time.perf_counter()
+        for s, e in pairs:
+            query(s, e, 0.0, every)
+        slow = min(slow, (time.perf_counter() - t0) / n_rays)
     return {"kernel_us_per_ray": kernel * 1e6, "pymunk_us_per_ray": slow * 1e6, "speedup": slow / kernel,
             "rays_per_call": n_rays, "shapes": "30 robots, 10 cubes, 4 walls"}
 
