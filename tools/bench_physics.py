@@ -2,7 +2,8 @@
 
 Usage: ``python tools/bench_physics.py`` (or ``python tools/bench.py physics``). Figures go into issue
 notes, never into timed tests. A tick is ``set_wheel_speeds`` (every 50 steps) + ``step`` +
-``robot_poses``, in the 10 x 10 arena (walls at +-5) with 10 cubes and random wheel commands.
+``robot_poses``, in the 10 x 10 arena (walls at +-5) with 10 cubes and random wheel commands; each
+figure is the best of 4 chunks of 500 ticks.
 """
 
 from __future__ import annotations
@@ -45,13 +46,17 @@ def bench_ticks(steps: int = 2000) -> list[tuple[str, int, float]]:
                 backend.set_wheel_speeds(commands[0])
                 backend.step()
                 backend.robot_poses()
-            t0 = time.perf_counter()
-            for t in range(steps):
-                if t % 50 == 0:
-                    backend.set_wheel_speeds(commands[t // 50 + 1])
-                backend.step()
-                backend.robot_poses()
-            rows.append((label, n, (time.perf_counter() - t0) / steps * 1e6))
+            best = np.inf
+            chunk = steps // 4
+            for c in range(4):  # best of 4 chunks: the machine may be shared
+                t0 = time.perf_counter()
+                for t in range(c * chunk, (c + 1) * chunk):
+                    if t % 50 == 0:
+                        backend.set_wheel_speeds(commands[t // 50 + 1])
+                    backend.step()
+                    backend.robot_poses()
+                best = min(best, (time.perf_counter() - t0) / chunk)
+            rows.append((label, n, best * 1e6))
     return rows
 
 
