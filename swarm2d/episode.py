@@ -1,0 +1,376 @@
+"""Experiments end to end: a validated config, genomes -> controllers, episodes -> fitness and traces.
+
+:class:`Experiment` is a whole config file, validated before any work starts (:func:`load_experiment`).
+:class:`EpisodeRunner` builds the world once (on the chosen backend) and runs episodes of a homogeneous
+swarm: every robot gets the same genome (thesis section 3.1.4), the task scheduler's slots run in order,
+and the fitness function of the config scores each task on its own slots (Eq. 4.3-4.8).
+
+One episode, tick ``t = 0 .. T-1``: the world tick of :mod:`swarm2d.world` (scripted objects, sensors,
+controller, actuators, IR, physics); after it, the robots', cubes' and lights' positions go into
+preallocated ``(T, ...)`` arrays from which the fitness is computed at the end (and a :class:`Trace` is
+assembled when recording).
+
+Seeds: an episode takes one trial seed of the run's :class:`~swarm2d.seeding.SeedTree`; its components
+``init``, ``sensor_noise``, ``medium``, ``actuator_noise`` feed the world and ``decoder`` the stochastic
+decoders (the softmax grasp action), so an episode is a pure function of (genome, seed, backend).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from neuro.controller import CTRNNController
+from neuro.network import NetworkParams
+from neuro.topology import Topology, TopologyError
+from swarm2d.config import TOP_LEVEL_KEYS, AlgorithmConfig, check_keys, load_raw, parse_algorithm
+from swarm2d.errors import ConfigError
+from swarm2d.fitness import EpisodeArrays, TaskScores, make_fitness
+from swarm2d.objects import WorldConfig
+from swarm2d.seeding import rng_from_seed
+from swarm2d.trace import Trace
+from swarm2d.world import World, WorldRngs, parse_layout
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A validated experiment config (thesis schema: ``topology``, ``algorithm``, ``world``).
+
+    Attributes:
+        raw: the config as a JSON-able dict (after overrides); what checkpoints hash and workers receive.
+        topology: the parsed network topology.
+        algorithm: the parsed algorithm section.
+        world: the parsed world section.
+        name: config name (file stem).
+        source: file it came from (None when built from a dict).
+    """
+
+    raw: Mapping[str, Any]
+    topology: Topology
+    algorithm: AlgorithmConfig
+    world: WorldConfig
+    name: str = "experiment"
+    source: str | None = None
+
+    @classmethod
+    def from_dict(cls, cfg: Mapping, name: str = "experiment", source: str | None = None) -> Experiment:
+        """Validate every section and the rules across them; raises :class:`ConfigError` (one line)."""
+        try:
+            check_keys(cfg, "", TOP_LEVEL_KEYS, {"topology", "algorithm", "world"})
+            topology = Topology.from_config(cfg["topology"])
+            world = WorldConfig.from_dict(cfg["world"])
+            algorithm = parse_algorithm(cfg["algorithm"])
+            parse_layout({s.name: {"n": s.n, "sensor": s.sensor} for s in topology.stimuli},
+                         world.robots.sensors, "topology.stimuli")
+            for out in topology.outputs:
+                if out.actuator not in world.robots.actuators:
+                    raise ConfigError(f"topology.outputs.{out.name}.actuator",
+                                      f"the robot group {world.robots.name!r} has no actuator {out.actuator!r} "
+                                      f"(it has: {', '.join(world.robots.actuators) or 'none'})")
+            if algorithm.evolvable_object and algorithm.evolvable_object != world.robots.name:
+                raise ConfigError("algorithm.evolvable_object",
+                                  f"{algorithm.evolvable_object!r} is not the robot group (expected "
+                                  f"{world.robots.name!r})")
+            if world.scheduler is not None and world.scheduler.params.total_timesteps != algorithm.evaluation_steps:
+                raise ConfigError("algorithm.evaluation_steps",
+                                  f"{algorithm.evaluation_steps} differs from the task scheduler's "
+                                  f"total_timesteps {world.scheduler.params.total_timesteps}")
+            _check_fitness_objects(algorithm.fitness_function, world)
+        except TopologyError as exc:
+            raise ConfigError(*_split(str(exc)), source=source) from None
+        except ConfigError as exc:
+            if exc.source is None and source is not None:
+                raise ConfigError(exc.path, exc.message, source=source) from None
+            raise
+        return cls(raw=copy.deepcopy(dict(cfg)), topology=topology, algorithm=algorithm, world=world,
+                   name=name, source=source)
+
+    def with_overrides(self, **changes: Any) -> Experiment:
+        """A copy with dotted-path changes, e.g. ``{"algorithm.evaluation_steps": 8000}``, re-validated."""
+        from swarm2d.config import apply_override
+        raw = copy.deepcopy(dict(self.raw))
+        for path, value in changes.items():
+            apply_override(raw, f"{path}={json.dumps(value)}")
+        return Experiment.from_dict(raw, self.name, self.source)
+
+    def with_schedule(self, steps: int | None = None, slots: int | None = None) -> Experiment:
+        """Episodes of ``steps`` ticks split into ``slots`` task slots (e.g. A-B-A-B: 8000 steps, 4 slots)."""
+        changes: dict[str, Any] = {}
+        sched = next((k for k, g in self.raw["world"]["objects"].items() if g.get("type") == "task_scheduler"),
+                     None)
+        if steps is not None:
+            changes["algorithm.evaluation_steps"] = int(steps)
+            if sched:
+                changes[f"world.objects.{sched}.params.total_timesteps"] = int(steps)
+        if slots is not None:
+            if not sched:
+                raise ConfigError("world.objects", "--slots needs a task_scheduler object")
+            changes[f"world.objects.{sched}.params.num_slots"] = int(slots)
+        return self.with_overrides(**changes) if changes else self
+
+    @property
+    def informed(self) -> np.ndarray:
+        """``(N,)`` bool: robots whose task input is not replaced by a perturbation."""
+        out = np.ones(self.world.n_robots, dtype=bool)
+        for pert in self.world.robots.perturbations:
+            if "task_sensor" in pert.stimuli:
+                out[list(pert.affected_robots)] = False
+        return out
+
+
+def _split(message: str) -> tuple[str, str]:
+    path, sep, rest = message.partition(": ")
+    return (path, rest) if sep else ("topology", message)
+
+
+def _check_fitness_objects(name: str, world: WorldConfig) -> None:
+    colours = {g.color for g in world.lights}
+    needs = {"task_switching": ({"red", "yellow"}, True), "communication": ({"red", "yellow"}, False),
+             "light_switching": ({"red", "yellow"}, False)}[name]
+    missing = needs[0] - colours
+    if missing:
+        raise ConfigError("world.objects", f"fitness function {name!r} needs light_source objects of colour "
+                          f"{', '.join(sorted(missing))}")
+    if needs[1] and (not world.cubes or not world.grounds):
+        raise ConfigError("world.objects", f"fitness function {name!r} needs cube and ground_area objects")
+    if world.scheduler is None:
+        raise ConfigError("world.objects", f"fitness function {name!r} needs a task_scheduler object")
+
+
+def load_experiment(name_or_path: str, overrides: Sequence[str] = ()) -> Experiment:
+    """Read, override (``path=value``) and validate a config given by path or by bundled name."""
+    raw, path = load_raw(name_or_path, list(overrides))
+    return Experiment.from_dict(raw, name=path.stem, source=str(path))
+
+
+# -- genomes ----------------------------------------------------------------------------------------------
+
+def genome_compiler(experiment: Experiment):
+    """``f(genome) -> NetworkParams`` for the experiment's strategy (NEAT dicts or ES vectors in [0, 1])."""
+    alg = experiment.algorithm
+    pop = next(iter(alg.populations.values()), None)
+    if pop is None:
+        raise ConfigError("algorithm.populations", "expected one population with objects/min_vals/max_vals")
+    pop_cfg = {"objects": list(pop.objects), "min_vals": list(pop.min_vals), "max_vals": list(pop.max_vals),
+               "params": dict(pop.params)}
+    if alg.name == "NEAT":
+        from neuro.neat import NeatSpec, compile_genome
+        spec = NeatSpec.from_topology(experiment.topology, pop_cfg)
+        return lambda genome: compile_genome(genome, spec)
+    from neuro.query import ParamSpace
+    from neuro.topology import init_params
+    space = ParamSpace.from_population(experiment.topology, pop_cfg)
+    template = init_params(experiment.topology, np.random.default_rng(0))
+    return lambda genome: space.set(template, np.asarray(genome, dtype=np.float64), clip=True)
+
+
+# -- episodes ---------------------------------------------------------------------------------------------
+
+class _SwarmController:
+    """Adapts the batched CTRNN to the world's controller protocol (actions keyed by actuator)."""
+
+    def __init__(self, ctrl: CTRNNController, rng: np.random.Generator):
+        self.ctrl = ctrl
+        self.rng = rng
+
+    def reset(self) -> None:
+        self.ctrl.reset()
+
+    def step(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        self.ctrl.step(obs)
+        return self.ctrl.decode(self.rng, by="actuator")
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """Fitness of one episode (and its trace when recorded).
+
+    Attributes:
+        scores: per-task scores and the combined fitness.
+        trace: the recorded episode, or None.
+        wall_s: wall-clock time of the episode, s.
+    """
+
+    scores: TaskScores
+    trace: Trace | None
+    wall_s: float
+
+
+class EpisodeRunner:
+    """Runs episodes of one experiment on one backend, reusing the world between episodes.
+
+    Args:
+        experiment: the validated experiment.
+        backend: backend name (default: the config's ``engine``).
+        noise: False turns the sensors' noise off.
+        backend_kwargs: keyword arguments of the backend.
+    """
+
+    def __init__(self, experiment: Experiment, backend: str | None = None, noise: bool = True,
+                 backend_kwargs: Mapping | None = None):
+        self.experiment = experiment
+        self.backend_name = backend or experiment.world.engine
+        stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in experiment.topology.stimuli}
+        self.world = World(experiment.world, stimuli, backend=self.backend_name, noise=noise,
+                           backend_kwargs=backend_kwargs)
+        self.fitness = make_fitness(experiment.algorithm.fitness_function)
+        self.steps = experiment.algorithm.evaluation_steps
+        self.n = experiment.world.n_robots
+        self.informed = experiment.informed
+        self._compile = None
+        world = self.world
+        self.light_colors = np.array([world.palette[c] for c in world.light_colors])
+        self.ground_colors = np.array([world.palette[c] for c in world.ground_colors])
+
+    @property
+    def compile(self):
+        if self._compile is None:
+            self._compile = genome_compiler(self.experiment)
+        return self._compile
+
+    def run(self, genome: Any = None, seed: Any = 0, *, params: NetworkParams | None = None,
+            record: bool = False, record_activity: bool = True) -> EpisodeResult:
+        """One episode of the homogeneous swarm.
+
+        Args:
+            genome: a strategy genome (compiled with :func:`genome_compiler`), or
+            params: an already compiled network.
+            seed: a trial seed (``SeedTree.trial_seeds``), an int, or a tuple of ints.
+            record: also return a :class:`Trace`.
+            record_activity: include the network's firing rates in the trace.
+
+        Returns:
+            :class:`EpisodeResult`.
+        """
+        t_start = time.perf_counter()
+        if params is None:
+            params = self.compile(genome)
+        world, n, T = self.world, self.n, self.steps
+        ctrl = CTRNNController([params], self.experiment.topology, rows_per_genome=n)
+        swarm = _SwarmController(ctrl, rng_from_seed(seed, "decoder"))
+        rngs = WorldRngs(init=rng_from_seed(seed, "init"), sensors=rng_from_seed(seed, "sensor_noise"),
+                         medium=rng_from_seed(seed, "medium"), actuators=rng_from_seed(seed, "actuator_noise"))
+        world.reset(rngs, controller=swarm)
+        L, M = len(world.light_colors), world.config.n_cubes
+        robot_xy = np.empty((T, n, 2))
+        cube_xy = np.empty((T, M, 2))
+        light_xy = np.empty((T, L, 2))
+        task = np.empty(T, dtype=np.int64)
+        if record:
+            poses = np.empty((T, n, 3))
+            cube_pose = np.empty((T, M, 3))
+            carried = np.empty((T, n), dtype=np.int64)
+            K = world.transmitter.width if world.transmitter is not None else 0
+            messages = np.zeros((T, n, K))
+            H = ctrl.max_neurons if record_activity else 0
+            activity = np.zeros((T, n, H))
+        for t in range(T):
+            rec = world.tick(swarm)
+            state = rec.state
+            robot_xy[t] = state.poses[:, :2]
+            cube_xy[t] = state.cubes[:, :2]
+            light_xy[t] = rec.sensed.lights
+            task[t] = rec.task
+            if record:
+                poses[t] = state.poses
+                cube_pose[t] = state.cubes
+                carried[t] = state.carried
+                if K:
+                    messages[t] = rec.messages
+                if H:
+                    activity[t] = ctrl.activities
+        slots = _slots(task)
+        ground = np.asarray(world.view.ground)
+        ep = EpisodeArrays(robot_xy=robot_xy, light_xy=light_xy, light_colors=list(self.light_colors),
+                           cube_xy=cube_xy, ground_xy=ground[:, :2], ground_radius=ground[:, 2],
+                           ground_colors=list(self.ground_colors), slots=slots, informed=self.informed)
+        scores = self.fitness(ep)
+        trace = None
+        if record:
+            nest = -1
+            if len(ground) and "yellow" in set(self.light_colors) and M:
+                beacon = ep.light("yellow")[0]
+                nest = int(np.argmin(np.linalg.norm(ground[:, :2] - beacon, axis=1)))
+            trace = Trace(robot_pose=poses, cube_pose=cube_pose, light_xy=light_xy,
+                          light_colors=self.light_colors, ground=ground, ground_colors=self.ground_colors,
+                          nest=nest, task=task, slots=np.array(slots, dtype=np.int64).reshape(-1, 3),
+                          informed=self.informed.copy(), messages=messages, activity=activity,
+                          carried=carried, per_task_fitness=scores.per_task, fitness=scores.total,
+                          meta={"dt_s": float(world.backend.dt), "backend": self.backend_name,
+                                "seed": [int(s) for s in np.atleast_1d(seed)],
+                                "config_name": self.experiment.name,
+                                "width": world.config.width, "height": world.config.height,
+                                "robot_radius": world.spec.radius, "cube_side": world.cube_side,
+                                "n_tasks": int(len(scores.per_task))})
+        return EpisodeResult(scores, trace, time.perf_counter() - t_start)
+
+
+def _slots(task: np.ndarray) -> list[tuple[int, int, int]]:
+    """Contiguous runs of the task sequence as ``[(task, t0, t1), ...]``."""
+    if task.size == 0:
+        return []
+    cuts = np.flatnonzero(np.diff(task)) + 1
+    starts = np.concatenate([[0], cuts])
+    ends = np.concatenate([cuts, [task.size]])
+    return [(int(task[s]), int(s), int(e)) for s, e in zip(starts, ends, strict=True)]
+
+
+# -- the fitness function the evaluator ships to workers -------------------------------------------------
+
+_RUNNERS: dict[tuple[str, str], EpisodeRunner] = {}
+
+
+def _runner(raw_json: str, backend: str | None) -> EpisodeRunner:
+    key = (raw_json, backend or "")
+    runner = _RUNNERS.get(key)
+    if runner is None:
+        if len(_RUNNERS) > 4:
+            _RUNNERS.clear()
+        runner = EpisodeRunner(Experiment.from_dict(json.loads(raw_json)), backend)
+        _RUNNERS[key] = runner
+    return runner
+
+
+class EpisodeFitness:
+    """Picklable ``fn(genome, seeds) -> (trials,)`` fitness for :mod:`swarm2d.evaluation`.
+
+    It carries the experiment as JSON; each worker process builds its :class:`EpisodeRunner` once and
+    keeps it (worlds and backends are reused between episodes).
+
+    Args:
+        experiment: the experiment.
+        backend: backend name (default: the config's engine).
+    """
+
+    def __init__(self, experiment: Experiment, backend: str | None = None):
+        self.raw_json = json.dumps(experiment.raw, sort_keys=True)
+        self.backend = backend
+        self.__qualname__ = f"EpisodeFitness[{backend or experiment.world.engine}]"
+
+    def __call__(self, genome: Any, seeds: Sequence) -> np.ndarray:
+        runner = _runner(self.raw_json, self.backend)
+        return np.array([runner.run(genome, seed).scores.total for seed in seeds])
+
+    def scores(self, genome: Any, seeds: Sequence) -> np.ndarray:
+        """``(trials, n_tasks + 1)``: per-task scores and the combined fitness of each trial."""
+        runner = _runner(self.raw_json, self.backend)
+        rows = []
+        for seed in seeds:
+            s = runner.run(genome, seed).scores
+            rows.append(np.concatenate([s.per_task, [s.total]]))
+        return np.array(rows)
+
+
+def write_json_atomic(path: Path, obj: Any) -> None:
+    """Write JSON to ``path`` through a temporary file and a rename (nothing half-written survives)."""
+    import os
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(obj, indent=1, sort_keys=False) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
