@@ -119,3 +119,15 @@ def test_options_and_defaults():
     del cfg["learning_rule"], cfg["decoding"]
     t = Topology.from_config(cfg)
     assert not t.learning_rule.enabled and t.output("outD").decoder.scheme == "IdentityDecoding"
+
+
+def test_neuro_imports_only_numpy_and_numba():
+    import subprocess
+    import sys
+    code = ("import sys, neuro, neuro.controller, neuro.query, neuro.topology, neuro.examples; "
+            "bad = [m for m in sys.modules "
+            "       if m.split('.')[0] in ('swarm2d', 'backends', 'pymunk', 'scipy')]; "
+            "print(bad)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
