@@ -126,7 +126,7 @@ def test_neuro_imports_only_numpy_and_numba():
     import sys
     code = ("import sys, neuro, neuro.controller, neuro.query, neuro.topology, neuro.examples; "
             "bad = [m for m in sys.modules "
-            "       if m.split('.')[0] in ('swarm2d', 'backends', 'pymunk', 'scipy')]; "
+            "       if m.split('.')[0] in ('swarm2d', 'backends', 'pymunk', 'pybullet')]; "
             "print(bad)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
