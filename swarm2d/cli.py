@@ -1,0 +1,505 @@
+"""The ``swarm2d`` command: evolve, eval, render, analyze, transfer (thesis Table 3.2 flags included).
+
+Examples::
+
+    swarm2d evolve quick_communication -n 2            # a bundled config by name
+    swarm2d evolve task_switching --set algorithm.population_size=100 --out runs/ts
+    swarm2d evolve task_switching -r                   # resume runs/task_switching
+    swarm2d eval runs/ts --trials 50                   # per-task fitness statistics
+    swarm2d render runs/ts --gif                       # recreated 2D frames of one episode
+    swarm2d -f task_switching -r -n 20 -v              # the thesis's own command line (Table 3.2)
+
+Every error a user can cause (a bad config, checkpoint, trace or argument) is one line on stderr and exit
+code 2; Ctrl-C during ``evolve`` writes a checkpoint first and exits with 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import logging
+import math
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from swarm2d.errors import ConfigError, Swarm2DError
+
+log = logging.getLogger("swarm2d")
+
+EVAL_GENERATION = 10**6
+"""Generation index of the post-evaluation seeds: far from any training generation's shared seeds."""
+
+GENOME_FORMAT = "swarm2d-genome"
+
+
+class CLIError(Swarm2DError):
+    """A bad command-line argument or a missing run file."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2) instead of usage + error."""
+
+    def error(self, message: str):  # noqa: D102
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+# -- run directories and genome files ----------------------------------------------------------------------
+
+def default_run_dir(config_name: str) -> Path:
+    return Path("runs") / config_name
+
+
+def save_genome(path: Path, experiment, strategy_name: str, genome: Any, fitness: float,
+                generation: int) -> None:
+    """Write a self-contained genome file (the genome, its fitness and the experiment config), atomically."""
+    from neuro.strategy import encode_state
+    from swarm2d.episode import write_json_atomic
+    write_json_atomic(path, {"format": GENOME_FORMAT, "version": 1, "strategy": strategy_name,
+                             "fitness": fitness if math.isfinite(fitness) else None,
+                             "generation": generation, "genome": encode_state(genome),
+                             "config": experiment.raw})
+
+
+def load_genome(run_or_genome: str):
+    """``(experiment, genome, info)`` from a run directory (its best_genome.json) or a genome file."""
+    from neuro.strategy import decode_state
+    from swarm2d.config import read_json
+    from swarm2d.episode import Experiment
+    p = Path(run_or_genome)
+    if p.is_dir():
+        p = p / "best_genome.json"
+        if not p.is_file():
+            raise CLIError(f"{run_or_genome}: no best_genome.json in this run directory (has it finished a "
+                           f"generation?)")
+    elif not p.is_file():
+        raise CLIError(f"{run_or_genome}: no such run directory or genome file")
+    d = read_json(p)
+    if not isinstance(d, dict) or d.get("format") != GENOME_FORMAT:
+        raise CLIError(f"{p}: not a swarm2d genome file (expected \"format\": \"{GENOME_FORMAT}\")")
+    for key in ("genome", "config", "strategy"):
+        if key not in d:
+            raise CLIError(f"{p}: genome file is missing {key!r}")
+    name = d["config"].get("checkpoint_file", p.parent.name) if isinstance(d["config"], dict) else "?"
+    experiment = Experiment.from_dict(d["config"], name=str(name), source=str(p))
+    return experiment, decode_state(d["genome"]), d
+
+
+def _write_history_csv(path: Path, history: list[dict]) -> None:
+    keys: list[str] = []
+    for rec in history:
+        keys += [k for k in rec if k not in keys]
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(history)
+    os.replace(tmp, path)
+
+
+def read_history_csv(path: Path) -> list[dict]:
+    """History rows with numbers parsed (what ``swarm2d analyze`` plots)."""
+    if not path.is_file():
+        return []
+    rows = []
+    with open(path, newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            rows.append({k: (float(v) if v not in ("", None) else math.nan) for k, v in row.items()})
+    return rows
+
+
+# -- strategies ------------------------------------------------------------------------------------------
+
+def make_experiment_strategy(experiment):
+    """The strategy the ``algorithm`` section asks for, sized to the network's parameter space."""
+    from neuro.strategy import make_strategy
+    alg = experiment.algorithm
+    pop = next(iter(alg.populations.values()))
+    pop_cfg = {"objects": list(pop.objects), "min_vals": list(pop.min_vals), "max_vals": list(pop.max_vals),
+               "params": dict(pop.params)}
+    if alg.name == "NEAT":
+        from neuro.neat import NEAT
+        return NEAT.from_topology(experiment.topology, pop_cfg, population_size=alg.population_size)
+    from neuro.query import ParamSpace
+    space = ParamSpace.from_population(experiment.topology, pop_cfg)
+    kw: dict[str, Any] = {"dim": space.size, "pop_size": alg.population_size}
+    if "sigma" in pop.params:
+        kw["sigma0" if alg.name != "GA" else "sigma_mutation"] = float(pop.params["sigma"])
+    if alg.name == "GA" and "elites" in pop.params:
+        kw["n_elite"] = int(pop.params["elites"])
+    return make_strategy(alg.name, **kw)
+
+
+# -- commands --------------------------------------------------------------------------------------------
+
+def _load(args) -> Any:
+    from swarm2d.episode import load_experiment
+    overrides = list(args.set or [])
+    if getattr(args, "backend", None):
+        overrides.append(f"world.engine={args.backend}")
+    return load_experiment(args.config, overrides)
+
+
+def _executor(args):
+    from swarm2d.evaluation import make_executor
+    kind = args.executor or ("process" if args.ncpu > 1 else "serial")
+    if args.ncpu < 1:
+        raise CLIError(f"--ncpu must be >= 1, got {args.ncpu}")
+    return make_executor(kind, args.ncpu if kind != "serial" else None)
+
+
+def _fmt_time(s: float) -> str:
+    if not math.isfinite(s):
+        return "?"
+    s = int(round(s))
+    return f"{s // 3600}h{(s % 3600) // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
+def cmd_evolve(args) -> int:
+    from swarm2d.checkpoint import CheckpointError
+    from swarm2d.config import read_json
+    from swarm2d.episode import EpisodeFitness, Experiment
+    from swarm2d.evolution import run
+
+    experiment = _load(args)
+    out = Path(args.out) if args.out else default_run_dir(experiment.name)
+    cfg_path = out / "config.json"
+    if args.resume:
+        if not cfg_path.is_file():
+            raise CLIError(f"{out}: nothing to resume (no config.json); run without -r to start")
+        saved = read_json(cfg_path)
+        experiment = Experiment.from_dict(saved["experiment"], name=experiment.name, source=str(cfg_path))
+        seed = int(saved["seed"])
+        if args.seed is not None and args.seed != seed:
+            raise CLIError(f"--seed {args.seed} differs from the run's seed {seed} ({cfg_path})")
+    else:
+        if (out / "checkpoints").is_dir() and any((out / "checkpoints").iterdir()):
+            raise CLIError(f"{out}: already holds a run; resume it with -r or choose another --out")
+        seed = args.seed if args.seed is not None else int(experiment.algorithm.extra.get("seed", 0))
+        out.mkdir(parents=True, exist_ok=True)
+        from swarm2d.episode import write_json_atomic
+        write_json_atomic(cfg_path, {"seed": seed, "experiment": experiment.raw})
+    alg = experiment.algorithm
+    generations = args.generations or alg.generations
+    _file_log(out / "log.txt", args.verbose)
+    strategy = make_experiment_strategy(experiment)
+    fitness = EpisodeFitness(experiment)
+    t_start = time.perf_counter()
+    state = {"best": -math.inf}
+    history_path = out / "history.csv"
+    done_hist: list[dict] = []
+
+    def progress(rec: dict) -> None:
+        done_hist.append(rec)
+        g = int(rec["generation"]) + 1
+        elapsed = time.perf_counter() - t_start
+        per_gen = elapsed / max(1, len(done_hist))
+        eta = per_gen * (generations - g)
+        species = f"  species {rec['species']:3d}" if "species" in rec else ""
+        print(f"gen {g:4d}/{generations}  best {rec['best']:.4f}  mean {rec['mean']:.4f}  "
+              f"best-ever {rec['best_ever']:.4f}{species}  {rec['evals_per_s'] * alg.num_evaluations:7.1f} "
+              f"episodes/s  ETA {_fmt_time(eta)}", flush=True)
+        log.info("generation %d: %s", g, json.dumps(rec))
+
+    from swarm2d.episode import write_json_atomic  # noqa: F401  (imported for save_genome)
+    try:
+        with _executor(args) as ex:
+            result = _run_with_outputs(run, strategy, fitness, generations, alg, seed, ex, out, args,
+                                       experiment, progress, history_path, state)
+    except KeyboardInterrupt:
+        print(f"interrupted: checkpoint written in {out / 'checkpoints'}; resume with "
+              f"swarm2d evolve {args.config} -r --out {out}", file=sys.stderr)
+        return 130
+    except CheckpointError as exc:
+        raise CLIError(str(exc)) from None
+    print(f"done: {result.generations} generations, best fitness {result.best_fitness:.4f}; "
+          f"run directory {out}")
+    return 0
+
+
+def _run_with_outputs(run, strategy, fitness, generations, alg, seed, ex, out, args, experiment, progress,
+                      history_path, state):
+    """Drive :func:`swarm2d.evolution.run`, writing history.csv and best_genome.json as it goes."""
+    from swarm2d.checkpoint import load_checkpoint  # noqa: F401
+
+    holder: dict[str, Any] = {}
+
+    def on_generation(rec: dict) -> None:
+        progress(rec)
+        holder.setdefault("history", []).append(rec)
+
+    result = run(strategy, fitness, generations, trials=alg.num_evaluations, seed_tree=seed, executor=ex,
+                 checkpoint_dir=out / "checkpoints", every=alg.checkpoint_every, keep=alg.checkpoint_keep,
+                 resume=args.resume, progress=_tee(on_generation, lambda rec: None),
+                 config=experiment.raw, batch_size=alg.extra.get("batch_size"))
+    _write_history_csv(history_path, result.history)
+    if result.best_genome is not None:
+        save_genome(out / "best_genome.json", experiment, strategy.name, result.best_genome,
+                    float(result.best_fitness), result.generations)
+    return result
+
+
+def _tee(*fns):
+    def call(rec):
+        for f in fns:
+            f(rec)
+    return call
+
+
+def _file_log(path: Path, verbose: bool) -> None:
+    root = logging.getLogger()
+    root.setLevel(logging.DEBUG if verbose else logging.INFO)
+    fh = logging.FileHandler(path, encoding="utf-8")
+    fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    root.addHandler(fh)
+    if verbose:
+        sh = logging.StreamHandler(sys.stderr)
+        sh.setLevel(logging.INFO)
+        sh.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+        root.addHandler(sh)
+
+
+def _eval_scores(fitness, genome, seeds, executor) -> np.ndarray:
+    """``(trials, n_tasks + 1)`` scores, one trial per task on the executor."""
+    futures = [executor.submit(fitness.scores, genome, [s]) for s in seeds]
+    return np.vstack([f.result() for f in futures])
+
+
+def stats_table(scores: np.ndarray, names: Sequence[str]) -> list[dict]:
+    """Median, quartiles, mean, std, min and max per column of ``scores`` ``(trials, k)``."""
+    rows = []
+    for k, name in enumerate(names):
+        col = scores[:, k]
+        q1, med, q3 = np.percentile(col, [25, 50, 75])
+        rows.append({"task": name, "median": med, "q1": q1, "q3": q3, "mean": float(np.mean(col)),
+                     "std": float(np.std(col)), "min": float(np.min(col)), "max": float(np.max(col)),
+                     "trials": int(col.size)})
+    return rows
+
+
+def print_table(rows: list[dict]) -> None:
+    print(f"{'task':<16}{'median':>9}{'q1':>9}{'q3':>9}{'mean':>9}{'std':>9}{'min':>9}{'max':>9}  trials")
+    for r in rows:
+        print(f"{r['task']:<16}{r['median']:9.4f}{r['q1']:9.4f}{r['q3']:9.4f}{r['mean']:9.4f}{r['std']:9.4f}"
+              f"{r['min']:9.4f}{r['max']:9.4f}  {r['trials']}")
+
+
+def task_names(experiment) -> list[str]:
+    n = experiment.world.scheduler.params.num_tasks if experiment.world.scheduler else 1
+    names = {"task_switching": ["A1_light", "B1_cubes"], "communication": ["A2_red", "B2_yellow"],
+             "light_switching": ["A2_red", "B2_yellow"]}.get(experiment.algorithm.fitness_function, [])
+    return (names + [f"task{k}" for k in range(len(names), n)])[:n]
+
+
+def cmd_eval(args) -> int:
+    from swarm2d.episode import EpisodeFitness
+    from swarm2d.seeding import SeedTree
+    if args.trials < 1:
+        raise CLIError(f"--trials must be >= 1, got {args.trials}")
+    experiment, genome, info = load_genome(args.run)
+    if args.backend:
+        experiment = experiment.with_overrides(**{"world.engine": args.backend})
+    fitness = EpisodeFitness(experiment)
+    seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
+    with _executor(args) as ex:
+        scores = _eval_scores(fitness, genome, seeds, ex)
+    names = task_names(experiment) + ["combined"]
+    rows = stats_table(scores, names)
+    print(f"{args.run}: {info.get('strategy')} genome (training fitness {info.get('fitness')}), "
+          f"{args.trials} trials on {experiment.world.engine}")
+    print_table(rows)
+    if args.csv:
+        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["trial", *names])
+            for t, row in enumerate(scores):
+                w.writerow([t, *[f"{v:.6g}" for v in row]])
+        print(f"wrote {args.csv}")
+    return 0
+
+
+def cmd_render(args) -> int:
+    from swarm2d.episode import EpisodeRunner
+    from swarm2d.seeding import SeedTree
+    experiment, genome, _info = load_genome(args.run)
+    if args.steps or args.slots:
+        experiment = experiment.with_schedule(args.steps, args.slots)
+    backend = args.backend or experiment.world.engine
+    out = Path(args.out) if args.out else (Path(args.run) if Path(args.run).is_dir() else Path(".")) / "render"
+    out.mkdir(parents=True, exist_ok=True)
+    seed = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.episode + 1)[args.episode]
+    runner = EpisodeRunner(experiment, backend)
+    result = runner.run(genome, seed, record=True)
+    trace = result.trace
+    trace_path = trace.save(out / "episode.npz")
+    print(f"episode fitness {result.scores.total:.4f} (per task "
+          f"{', '.join(f'{v:.3f}' for v in result.scores.per_task)}); trace {trace_path}")
+    from swarm2d import plots
+    if backend in ("pybullet3d", "3D"):
+        n = plots.render_frames_3d(runner, genome, seed, out / "frames3d", stride=args.stride)
+        print(f"wrote {n} 3D frames to {out / 'frames3d'}")
+    n = plots.render_frames(trace, out / "frames", stride=args.stride)
+    print(f"wrote {n} 2D frames to {out / 'frames'}")
+    if args.gif:
+        path = plots.animate(trace, out / "episode.gif", fps=args.fps, stride=args.stride)
+        print(f"wrote {path}")
+    return 0
+
+
+def cmd_analyze(args) -> int:
+    from swarm2d import analysis
+    from swarm2d.episode import EpisodeRunner
+    from swarm2d.seeding import SeedTree
+    run_dir = Path(args.run)
+    experiment, genome, _info = load_genome(args.run)
+    if args.steps or args.slots:
+        experiment = experiment.with_schedule(args.steps, args.slots)
+    if args.trials < 1:
+        raise CLIError(f"--trials must be >= 1, got {args.trials}")
+    seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
+    t0 = time.perf_counter()
+    with _executor(args) as ex:
+        futures = [ex.submit(_record_episode, experiment.raw, experiment.name, genome, s) for s in seeds]
+        traces = [f.result() for f in futures]
+    t_eval = time.perf_counter() - t0
+    history = read_history_csv(run_dir / "history.csv") if run_dir.is_dir() else []
+    out = Path(args.out) if args.out else (run_dir if run_dir.is_dir() else Path(".")) / "analysis"
+    summary = analysis.analyze(traces, history, out, experiment=experiment.algorithm.fitness_function,
+                               task_names=task_names(experiment))
+    print(summary.format() if hasattr(summary, "format") else summary)
+    print(f"post-evaluation of {args.trials} trials: {t_eval:.1f} s; figures in {out} "
+          f"(total {time.perf_counter() - t0:.1f} s)")
+    del EpisodeRunner
+    return 0
+
+
+def _record_episode(raw: dict, name: str, genome, seed):
+    """Worker: one recorded episode (module level so process pools can pickle it)."""
+    from swarm2d.episode import EpisodeRunner, Experiment, _RUNNERS
+    key = (json.dumps(raw, sort_keys=True), "record")
+    runner = _RUNNERS.get(key)
+    if runner is None:
+        runner = EpisodeRunner(Experiment.from_dict(raw, name=name))
+        _RUNNERS[key] = runner
+    return runner.run(genome, seed, record=True).trace
+
+
+def cmd_transfer(args) -> int:
+    from swarm2d import transfer
+    return transfer.main(args)
+
+
+# -- parser ----------------------------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="swarm2d", description="Evolutionary swarm robotics: CTRNN + NEAT + Hebbian learning.")
+    p.add_argument("-f", "--cfg", help="thesis-style: config to evolve (or to eval with -e, render with -R)")
+    p.add_argument("-e", "--eval", action="store_true", help="thesis-style: evaluate the run of -f")
+    p.add_argument("-R", "--render", action="store_true", help="thesis-style: render the run of -f")
+    _common(p, top=True)
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+
+    e = sub.add_parser("evolve", help="evolve controllers for an experiment config")
+    e.add_argument("config", help="config file or bundled name (e.g. quick_communication)")
+    _common(e)
+    e.add_argument("--generations", type=int, help="override algorithm.generations")
+    e.set_defaults(func=cmd_evolve)
+
+    v = sub.add_parser("eval", help="post-evaluate a run's best genome (or a genome file)")
+    v.add_argument("run", help="run directory or genome JSON file")
+    v.add_argument("--trials", type=int, default=50)
+    v.add_argument("--csv", help="write per-trial scores to this CSV file")
+    _common(v)
+    v.set_defaults(func=cmd_eval)
+
+    r = sub.add_parser("render", help="record one episode and draw it as 2D (or 3D) frames")
+    r.add_argument("run", help="run directory or genome JSON file")
+    r.add_argument("--stride", type=int, default=20, help="draw every k-th tick")
+    r.add_argument("--gif", action="store_true", help="also write an animated GIF")
+    r.add_argument("--fps", type=int, default=20)
+    r.add_argument("--episode", type=int, default=0, help="which post-evaluation trial to record")
+    r.add_argument("--steps", type=int, help="episode length (ticks)")
+    r.add_argument("--slots", type=int, help="task slots (e.g. 4 for A-B-A-B)")
+    _common(r)
+    r.set_defaults(func=cmd_render)
+
+    a = sub.add_parser("analyze", help="post-evaluate a run and write the thesis's analysis figures")
+    a.add_argument("run", help="run directory (or genome JSON file)")
+    a.add_argument("--trials", type=int, default=50)
+    a.add_argument("--slots", type=int, help="task slots (e.g. 4 for A-B-A-B)")
+    a.add_argument("--steps", type=int, help="episode length (ticks), e.g. 8000")
+    _common(a)
+    a.set_defaults(func=cmd_analyze)
+
+    t = sub.add_parser("transfer", help="evaluate a genome on pymunk2d and pybullet3d side by side")
+    t.add_argument("run", help="run directory or genome JSON file")
+    t.add_argument("--trials", type=int, default=50)
+    t.add_argument("--backends", default="pymunk2d,pybullet3d")
+    _common(t)
+    t.set_defaults(func=cmd_transfer)
+    return p
+
+
+def _common(p: argparse.ArgumentParser, top: bool = False) -> None:
+    d = argparse.SUPPRESS if not top else None
+    p.add_argument("-n", "--ncpu", type=int, default=d if not top else 1, help="worker processes")
+    p.add_argument("-r", "--resume", action="store_true", default=d if not top else False,
+                   help="resume the run's newest checkpoint")
+    p.add_argument("-v", "--verbose", action="store_true", default=d if not top else False)
+    p.add_argument("--seed", type=int, default=d)
+    p.add_argument("--out", default=d, help="run / output directory")
+    p.add_argument("--backend", default=d, help="kinematic, pymunk2d (2D) or pybullet3d (3D)")
+    p.add_argument("--executor", choices=("serial", "process", "mpi", "dask"), default=d)
+    p.add_argument("--set", action="append", metavar="PATH=VALUE", default=d,
+                   help="override a config value (JSON), e.g. algorithm.population_size=50")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        if not args.cfg:
+            parser.print_help()
+            return 2
+        args.config = args.cfg
+        if args.eval or args.render:
+            args.run = args.out or str(default_run_dir(Path(args.cfg).stem))
+            args.trials, args.csv, args.stride, args.gif, args.fps = 50, None, 20, False, 20
+            args.episode, args.steps, args.slots = 0, None, None
+            args.func = cmd_eval if args.eval else cmd_render
+        else:
+            args.generations = None
+            args.func = cmd_evolve
+    for key, default in (("seed", None), ("out", None), ("backend", None), ("executor", None), ("set", None),
+                         ("ncpu", 1), ("resume", False), ("verbose", False)):
+        if not hasattr(args, key):
+            setattr(args, key, default)
+    if args.command == "eval" or getattr(args, "func", None) is cmd_eval:
+        args.seed = 0 if args.seed is None else args.seed
+    if getattr(args, "func", None) in (cmd_render, cmd_analyze):
+        args.seed = 0 if args.seed is None else args.seed
+    try:
+        return args.func(args)
+    except (Swarm2DError, ConfigError) as exc:
+        print(f"swarm2d: error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:  # TopologyError / NeatConfigError and other validated inputs
+        if type(exc).__name__ in ("TopologyError", "NeatConfigError", "CheckpointError"):
+            print(f"swarm2d: error: {exc}", file=sys.stderr)
+            return 2
+        raise
+    except Exception as exc:
+        if type(exc).__name__ == "CheckpointError":
+            print(f"swarm2d: error: {exc}", file=sys.stderr)
+            return 2
+        raise
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
