@@ -324,6 +324,14 @@ def cmd_eval(args) -> int:
     return 0
 
 
+def _out_dir(args, name: str) -> Path:
+    """``--out``, else ``RUN_DIR/name`` for a run directory, else ``./name`` for a genome file."""
+    if args.out:
+        return Path(args.out)
+    run = Path(args.run)
+    return (run if run.is_dir() else Path(".")) / name
+
+
 def cmd_render(args) -> int:
     from swarm2d.episode import EpisodeRunner
     from swarm2d.seeding import SeedTree
@@ -331,7 +339,7 @@ def cmd_render(args) -> int:
     if args.steps or args.slots:
         experiment = experiment.with_schedule(args.steps, args.slots)
     backend = args.backend or experiment.world.engine
-    out = Path(args.out) if args.out else (Path(args.run) if Path(args.run).is_dir() else Path(".")) / "render"
+    out = _out_dir(args, "render")
     out.mkdir(parents=True, exist_ok=True)
     seed = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.episode + 1)[args.episode]
     runner = EpisodeRunner(experiment, backend)
@@ -369,7 +377,7 @@ def cmd_analyze(args) -> int:
         traces = [f.result() for f in futures]
     t_eval = time.perf_counter() - t0
     history = read_history_csv(run_dir / "history.csv") if run_dir.is_dir() else []
-    out = Path(args.out) if args.out else (run_dir if run_dir.is_dir() else Path(".")) / "analysis"
+    out = _out_dir(args, "analysis")
     summary = analysis.analyze(traces, history, out, experiment=experiment.algorithm.fitness_function,
                                task_names=task_names(experiment))
     print(summary.format() if hasattr(summary, "format") else summary)
@@ -381,7 +389,7 @@ def cmd_analyze(args) -> int:
 
 def _record_episode(raw: dict, name: str, genome, seed):
     """Worker: one recorded episode (module level so process pools can pickle it)."""
-    from swarm2d.episode import EpisodeRunner, Experiment, _RUNNERS
+    from swarm2d.episode import _RUNNERS, EpisodeRunner, Experiment
     key = (json.dumps(raw, sort_keys=True), "record")
     runner = _RUNNERS.get(key)
     if runner is None:

@@ -116,7 +116,7 @@ def get_bool(obj: Mapping, key: str, path: str, default: Any = ...) -> bool:
     return value
 
 
-# -- the algorithm section ------------------------------------------------------------------------------------
+# -- the algorithm section ----------------------------------------------------------------------------
 
 NEAT_PARAM_KEYS = {"encoding", "p_weight_mut", "p_node_mut", "p_conn_mut", "compatib_thresh", "c1", "c2",
                    "c3", "species_elites", "sigma_w", "tournament_size", "selection_fraction", "p_disable",
@@ -176,7 +176,8 @@ def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
     pops = {}
     for pname, p in pops_raw.items():
         ppath = f"{path}.populations.{pname}"
-        check_keys(p, ppath, {"objects", "max_vals", "min_vals", "params"}, {"objects", "max_vals", "min_vals"})
+        check_keys(p, ppath, {"objects", "max_vals", "min_vals", "params"},
+                   {"objects", "max_vals", "min_vals"})
         objects = p["objects"]
         if not isinstance(objects, list) or not objects:
             raise ConfigError(f"{ppath}.objects", f"expected a non-empty list of queries, got {objects!r}")
@@ -194,7 +195,7 @@ def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
                 if isinstance(v, bool) or not isinstance(v, (int, float)):
                     raise ConfigError(f"{ppath}.{key}[{k}]", f"expected a number, got {v!r}")
             bounds[key] = tuple(float(v) for v in vals)
-        for k, (lo, hi) in enumerate(zip(bounds["min_vals"], bounds["max_vals"])):
+        for k, (lo, hi) in enumerate(zip(bounds["min_vals"], bounds["max_vals"], strict=True)):
             if not lo < hi:
                 raise ConfigError(f"{ppath}.min_vals[{k}]", f"min {lo:g} must be < max {hi:g} "
                                   f"(for {objects[k]})")
@@ -229,10 +230,11 @@ def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
     )
 
 
-# -- files and overrides --------------------------------------------------------------------------------------
+# -- files and overrides ------------------------------------------------------------------------------
 
 def resolve_config_path(name_or_path: str) -> Path:
-    """A path as given, or a bundled experiment by name (``communication`` -> experiments/communication.json)."""
+    """A path as given, or a bundled experiment by name (``communication`` -> experiments/communication.json).
+    """
     p = Path(name_or_path)
     if p.is_file():
         return p

@@ -72,13 +72,15 @@ class Experiment:
             for out in topology.outputs:
                 if out.actuator not in world.robots.actuators:
                     raise ConfigError(f"topology.outputs.{out.name}.actuator",
-                                      f"the robot group {world.robots.name!r} has no actuator {out.actuator!r} "
+                                      f"the robot group {world.robots.name!r} has no actuator "
+                                      f"{out.actuator!r} "
                                       f"(it has: {', '.join(world.robots.actuators) or 'none'})")
             if algorithm.evolvable_object and algorithm.evolvable_object != world.robots.name:
                 raise ConfigError("algorithm.evolvable_object",
                                   f"{algorithm.evolvable_object!r} is not the robot group (expected "
                                   f"{world.robots.name!r})")
-            if world.scheduler is not None and world.scheduler.params.total_timesteps != algorithm.evaluation_steps:
+            sched = world.scheduler
+            if sched is not None and sched.params.total_timesteps != algorithm.evaluation_steps:
                 raise ConfigError("algorithm.evaluation_steps",
                                   f"{algorithm.evaluation_steps} differs from the task scheduler's "
                                   f"total_timesteps {world.scheduler.params.total_timesteps}")
@@ -103,8 +105,8 @@ class Experiment:
     def with_schedule(self, steps: int | None = None, slots: int | None = None) -> Experiment:
         """Episodes of ``steps`` ticks split into ``slots`` task slots (e.g. A-B-A-B: 8000 steps, 4 slots)."""
         changes: dict[str, Any] = {}
-        sched = next((k for k, g in self.raw["world"]["objects"].items() if g.get("type") == "task_scheduler"),
-                     None)
+        objects = self.raw["world"]["objects"]
+        sched = next((k for k, g in objects.items() if g.get("type") == "task_scheduler"), None)
         if steps is not None:
             changes["algorithm.evaluation_steps"] = int(steps)
             if sched:
@@ -256,7 +258,8 @@ class EpisodeRunner:
         ctrl = CTRNNController([params], self.experiment.topology, rows_per_genome=n)
         swarm = _SwarmController(ctrl, rng_from_seed(seed, "decoder"))
         rngs = WorldRngs(init=rng_from_seed(seed, "init"), sensors=rng_from_seed(seed, "sensor_noise"),
-                         medium=rng_from_seed(seed, "medium"), actuators=rng_from_seed(seed, "actuator_noise"))
+                         medium=rng_from_seed(seed, "medium"),
+                         actuators=rng_from_seed(seed, "actuator_noise"))
         world.reset(rngs, controller=swarm)
         L, M = len(world.light_colors), world.config.n_cubes
         robot_xy = np.empty((T, n, 2))

@@ -85,7 +85,8 @@ class Trace:
         """``(T, 2)`` track of the first light of ``color``."""
         idx = np.flatnonzero(self.light_colors == color)
         if idx.size == 0:
-            raise TraceError(f"trace has no {color!r} light (lights: {', '.join(map(str, self.light_colors))})")
+            have = ", ".join(map(str, self.light_colors))
+            raise TraceError(f"trace has no {color!r} light (lights: {have})")
         return self.light_xy[:, idx[0], :]
 
     def save(self, path: str | os.PathLike) -> Path:
