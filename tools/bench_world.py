@@ -1,0 +1,248 @@
+"""Microseconds per robot-step of the world: the sensor + IR-medium pass and the whole tick.
+
+Layouts: the thesis's experiment 1 (3 robots, 3 cubes, red orbiting + yellow light, 3 grey ground areas,
+the Appendix A sensors) and experiment 2 (4 robots, red + yellow light in counterphase on a clockwise
+orbit, IR communication, task sensor with the uninformed robots' perturbation).
+
+* ``sense+medium``: per tick, the WorldView snapshot, every sensor of the layout (one batched
+  ``cast_rays`` call) and the IR medium's routing, i.e. steps 2 and 5 of the tick;
+* ``tick``: the whole world tick (DESIGN.md section 4) with a constant scripted controller.
+
+Timing: best of several chunks (the machine is shared). Run ``python tools/bench_world.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import time
+
+import numpy as np
+
+from swarm2d.controller import ConstantController
+from swarm2d.world import World
+
+
+def _fixed(points):
+    return {"name": "fixed", "params": {"fixed_values": [list(p) for p in points]}}
+
+
+def exp1_world() -> tuple[dict, list]:
+    """Experiment 1 (thesis 4.1.1) with the Appendix A sensors."""
+    robot = {
+        "type": "robot",
+        "num_instances": 3,
+        "sensors": {
+            "color_sensor": {"n_sectors": 4, "range": 3},
+            "yellow_light_sensor": {"n_sectors": 4, "range": 20},
+            "red_light_sensor": {"n_sectors": 4, "range": 20},
+            "distance_sensor3D": {"n_sectors": 4, "range": 3},
+            "object_grasped_sensor": {},
+            "ground_sensor": {},
+            "task_sensor": {},
+        },
+        "actuators": {"joint_velocity_actuator": {"max_velocity": 15}, "grasp_actuator": {}},
+        "initializers": {
+            "positions": {"name": "random_uniform", "params": {"low": [-1, -3], "high": [1, -2]}},
+            "orientations": {"name": "random_uniform", "params": {"low": 0, "high": 6.28}},
+        },
+    }
+    world = {
+        "engine": "2D",
+        "width": 10,
+        "height": 10,
+        "objects": {
+            "robotA": robot,
+            "light_yellow": {
+                "type": "light_source",
+                "num_instances": 1,
+                "initializers": {
+                    "positions": {
+                        "name": "fixed_random",
+                        "params": {"possible_values": [[0, 3.5], [3.5, 0], [-3.5, 0]]},
+                    }
+                },
+                "params": {"range": 20, "color": "yellow"},
+            },
+            "ground": {
+                "type": "ground_area",
+                "num_instances": 3,
+                "initializers": {"positions": _fixed([(0, 3.5), (3.5, 0), (-3.5, 0)])},
+                "params": {"radius": 1.5, "color": "grey"},
+            },
+            "cubes": {
+                "type": "cube",
+                "num_instances": 3,
+                "initializers": {
+                    "positions": {"name": "random_uniform", "params": {"low": [-1, -1], "high": [1, 2]}}
+                },
+                "params": {"mass": 0.1, "side_len": 0.2, "color": "blue"},
+            },
+            "light_red": {
+                "type": "light_source",
+                "num_instances": 1,
+                "controller": "light_orbit_controller",
+                "initializers": {"positions": _fixed([(0, 0)])},
+                "params": {"range": 20, "color": "red"},
+            },
+            "sched": {
+                "type": "task_scheduler",
+                "num_instances": 1,
+                "params": {"num_tasks": 2, "num_slots": 2, "total_timesteps": 2000},
+            },
+        },
+    }
+    layout = [
+        ("yellow_light_sensor", 4),
+        ("red_light_sensor", 4),
+        ("distance_sensor3D", 4),
+        ("color_sensor", 4),
+        ("ground_sensor", 1),
+        ("object_grasped_sensor", 1),
+        ("task_sensor", 1),
+    ]
+    return world, layout
+
+
+def exp2_world() -> tuple[dict, list]:
+    """Experiment 2 (thesis 4.1.2): 4 robots, two counterphase lights, IR communication."""
+    robot = {
+        "type": "robot",
+        "num_instances": 4,
+        "sensors": {
+            "red_light_sensor": {"range": 20},
+            "yellow_light_sensor": {"range": 20},
+            "distance_sensor3D": {"range": 3},
+            "IR_receiver": {"n_sectors": 4, "range": 5, "msg_length": 1, "selection_scheme": "cyclic"},
+            "task_sensor": {},
+        },
+        "actuators": {
+            "joint_velocity_actuator": {"max_velocity": 13},
+            "wireless_transmitter": {"range": 15, "msg_length": 1},
+        },
+        "initializers": {
+            "positions": _fixed([(0, -1), (-1, -1), (1, -1), (0, -2)]),
+            "orientations": {"name": "random_uniform", "params": {"low": 0, "high": 6.28}},
+        },
+        "perturbations": {
+            "stimuli_inhibition": {
+                "affected_robots": [1, 2, 3],
+                "stimuli": "task_sensor",
+                "replace_value": -1,
+            }
+        },
+    }
+    orbit = {"direction": "cw", "start": "initial"}
+    world = {
+        "engine": "2D",
+        "width": 10,
+        "height": 10,
+        "objects": {
+            "robots": robot,
+            "light_red": {
+                "type": "light_source",
+                "num_instances": 1,
+                "controller": "light_orbit_controller",
+                "initializers": {"positions": _fixed([(0, 1.5)])},
+                "params": {"range": 20, "color": "red", "orbit": orbit},
+            },
+            "light_yellow": {
+                "type": "light_source",
+                "num_instances": 1,
+                "controller": "light_orbit_controller",
+                "initializers": {"positions": _fixed([(0, -1.5)])},
+                "params": {"range": 20, "color": "yellow", "orbit": orbit},
+            },
+            "sched": {
+                "type": "task_scheduler",
+                "num_instances": 1,
+                "params": {"num_tasks": 2, "num_slots": 2, "total_timesteps": 2000},
+            },
+        },
+    }
+    layout = [
+        ("red_light_sensor", 4),
+        ("yellow_light_sensor", 4),
+        ("IR_receiver:msg", 4),
+        ("distance_sensor3D", 4),
+        ("task_sensor", 1),
+    ]
+    return world, layout
+
+
+def _best(fn, reps: int, chunks: int = 7) -> float:
+    """Best-of-chunks seconds per call."""
+    fn()
+    per = max(reps // chunks, 1)
+    best = float("inf")
+    for _ in range(chunks):
+        t0 = time.perf_counter()
+        for _ in range(per):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / per)
+    return best
+
+
+def bench(name: str, world: dict, layout: list, backend: str, reps: int) -> dict:
+    """Figures for one layout on one backend."""
+    w = World(copy.deepcopy(world), layout, backend=backend)
+    n = w.n
+    actions = {"joint_velocity_actuator": [0.6, 0.4]}
+    if w.grasp is not None:
+        actions["grasp_actuator"] = 1
+    if w.transmitter is not None:
+        actions["wireless_transmitter"] = [0.5] * w.transmitter.width
+    ctl = ConstantController(actions, n)
+    w.reset(np.random.SeedSequence(1), ctl)
+    w.run(ctl, 20)
+    msgs = np.full((n, w.transmitter.width), 0.5) if w.transmitter is not None else None
+
+    def sense_pass():
+        w.advance_scripted()
+        view = w._make_view()
+        w.sense(view)
+        if w.medium is not None:
+            w.medium.route(view, msgs, w.rngs.medium)
+
+    t_sense = _best(sense_pass, reps)
+    t_tick = _best(lambda: w.tick(ctl), reps)
+    view = w._make_view()
+    w.sense(view)
+    rays = view.rays.rays
+    return {
+        "layout": name,
+        "backend": backend,
+        "robots": n,
+        "rays_per_tick": rays,
+        "sense_us_per_robot_step": 1e6 * t_sense / n,
+        "tick_us_per_robot_step": 1e6 * t_tick / n,
+        "sense_us_per_tick": 1e6 * t_sense,
+        "tick_us_per_tick": 1e6 * t_tick,
+    }
+
+
+def main(argv=None) -> list[dict]:
+    """Print and return the figures for experiment 1 and 2 on kinematic and pymunk2d."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=3000)
+    ap.add_argument("--backends", default="kinematic,pymunk2d")
+    args = ap.parse_args(argv)
+    rows = []
+    print(
+        f"{'layout':6} {'backend':10} {'N':>2} {'rays':>5} {'sense+medium us/robot-step':>27} "
+        f"{'tick us/robot-step':>19} {'sense us/tick':>14} {'tick us/tick':>13}"
+    )
+    for name, (world, layout) in (("exp1", exp1_world()), ("exp2", exp2_world())):
+        for backend in args.backends.split(","):
+            r = bench(name, world, layout, backend, args.reps)
+            rows.append(r)
+            print(
+                f"{name:6} {backend:10} {r['robots']:>2} {r['rays_per_tick']:>5} "
+                f"{r['sense_us_per_robot_step']:>27.1f} {r['tick_us_per_robot_step']:>19.1f} "
+                f"{r['sense_us_per_tick']:>14.1f} {r['tick_us_per_tick']:>13.1f}"
+            )
+    return rows
+
+
+if __name__ == "__main__":
+    main()
