@@ -136,11 +136,11 @@ class CTRNNController:
         (self._net_i, self._pre, self._neu_f, self._syn_f, self._w0) = stack_params(
             params_list, topology.dt, rule.weight_bound)
         self.max_neurons = int(self._neu_f.shape[1])
-        R, Hm, Sm = self.n_rows, self.max_neurons, self._w0.shape[1]
-        self._state = np.zeros((R, Sm + 2 * Hm + self.n_inputs + Hm))
-        self._w = self._state[:, :Sm]
-        self._v = self._state[:, Sm:Sm + Hm]
-        self._u = self._state[:, Sm + Hm:Sm + 2 * Hm]
+        R, Hm, Lm = self.n_rows, self.max_neurons, self._w0.shape[1]
+        self._state = np.zeros((R, Lm + 2 * Hm + self.n_inputs + Hm))
+        self._w = self._state[:, :Lm]
+        self._v = self._state[:, Lm:Lm + Hm]
+        self._u = self._state[:, Lm + Hm:Lm + 2 * Hm]
         self._xbuf = np.zeros(self.n_inputs + Hm)
         self._eta = float(rule.eta)
         self._opts = np.array([topology.bias_mode_code, int(rule.enabled), topology.timing_code, 0],
