@@ -345,7 +345,9 @@ class World:
         carried = _readonly(be.carried())
         cubes = _readonly(be.cube_poses())
         free = np.ones(len(cubes), dtype=np.bool_)
-        free[carried[carried >= 0]] = False
+        for c in carried.tolist():  # N is small: a loop beats fancy indexing here
+            if c >= 0:
+                free[c] = False
         free.setflags(write=False)
         heard = freeze(self.medium.held) if self.medium is not None else freeze(np.zeros((self.n, 0, 0)))
         return WorldView(
