@@ -794,7 +794,8 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
         task_names: display names of the task indices (default ``A1, B1`` / ``A2, B2``).
         episode: trial shown in the snapshots, the animation and the PCA trajectory; default the trial of the
             first task order whose fitness is nearest that order's median (:func:`representative_trial`).
-        snapshot_count: frames in the snapshot grid (evenly spaced over the episode, slot starts included).
+        snapshot_count: frames in the snapshot grid (:func:`snapshot_times`: evenly spaced, slot starts
+            included).
         trail: trail length in ticks in the snapshots and the animation.
         gif_stride: ticks between animation frames (default ``max(1, T // 150)``).
         gif_fps: animation frames per second.
@@ -961,7 +962,10 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
 
 
 def snapshot_times(trace: Trace, count: int = 8) -> list[int]:
-    """``count`` ticks spread evenly over the episode, the first tick of every slot among them (Fig. 5.2)."""
+    """Ticks for the snapshot grid (Fig. 5.2): the first tick of every slot after the first, and evenly
+    spaced ticks from 0 to ``T - 1`` for the rest of ``count``; when an evenly spaced tick coincides with a
+    slot start, one more is spaced in (so the grid may hold a tick or two more than ``count``, at most
+    ``T``)."""
     T = trace.n_ticks
     if T == 0:
         return []

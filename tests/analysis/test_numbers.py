@@ -291,3 +291,13 @@ def test_csv_round_trip(tmp_path):
     np.testing.assert_array_equal(got[:3], tab["a"][:3])
     assert math.isnan(got[3])
     assert [int(r["c"]) for r in rows] == [0, 1, 2, 3]
+
+
+def test_snapshot_times_include_every_slot_start():
+    T = 8000
+    slots = [[0, 0, 2000], [1, 2000, 4000], [0, 4000, 6000], [1, 6000, 8000]]
+    tr = make_trace(np.zeros((T, 1, 2)), slots=slots)
+    times = an.snapshot_times(tr, 8)
+    assert {0, 2000, 4000, 6000, 7999} <= set(times) and len(times) >= 8
+    assert times == sorted(set(times))
+    assert an.snapshot_times(make_trace(np.zeros((3, 1, 2))), 8) == [0, 1, 2]

@@ -138,3 +138,19 @@ def test_draw_frame_places_the_objects():
     np.testing.assert_allclose([d.center for d in art.lights], tr.light_xy[30])
     np.testing.assert_allclose(art.trails[0].get_xdata(), tr.robot_pose[20:31, 0, 0])
     assert "t = 30" in ax.get_title()
+
+
+def test_traces_read_back_from_npz_analyse_the_same(tmp_path):
+    from swarm2d.trace import Trace
+
+    rng = np.random.default_rng(9)
+    traces = [synth.task_switching_trace(rng, T=150, M=2) for _ in range(3)]
+    loaded = [Trace.load(t.save(tmp_path / f"t{i}.npz")) for i, t in enumerate(traces)]
+    spec = an.EXPERIMENTS["task_switching"]
+    for fn in (an.cube_distance_table, an.cubes_collected_table, an.fitness_table):
+        a, b = fn(traces, spec), fn(loaded, spec)
+        assert list(a) == list(b)
+        for k in a:
+            np.testing.assert_array_equal(a[k], b[k])
+    summary = an.analyze(loaded, None, tmp_path / "out", gif_stride=50, snapshot_count=4)
+    assert (tmp_path / "out" / "cube_distance.png").exists() and summary.n_trials == 3
