@@ -75,6 +75,10 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
 }
 
 
+#: other names accepted for an experiment (the fitness-function names of :mod:`swarm2d.fitness`).
+EXPERIMENT_ALIASES = {"light_switching": "communication"}
+
+
 def detect_experiment(traces: Sequence[Trace]) -> str:
     """``"task_switching"`` if the episodes have cubes and a nest, else ``"communication"`` if they have
     lights of two or more colours, else ``"task_switching"``."""
@@ -94,8 +98,10 @@ def resolve_spec(experiment: str | None, traces: Sequence[Trace],
         ValueError: unknown experiment name.
     """
     name = detect_experiment(traces) if experiment in (None, "auto") else experiment
+    name = EXPERIMENT_ALIASES.get(name, name)
     if name not in EXPERIMENTS:
-        raise ValueError(f"unknown experiment {name!r}; expected one of {', '.join(EXPERIMENTS)} or 'auto'")
+        valid = ", ".join([*EXPERIMENTS, *EXPERIMENT_ALIASES])
+        raise ValueError(f"unknown experiment {name!r}; expected one of {valid} or 'auto'")
     spec = EXPERIMENTS[name]
     if task_names is not None:
         spec = ExperimentSpec(spec.name, tuple(map(str, task_names)), spec.task_lights, spec.cube_task,
@@ -790,7 +796,9 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
         history: the run's per-generation records (``generation, best, mean, median, best_ever, ...``;
             numbers or numeric strings, e.g. :func:`read_csv` of history.csv), or None.
         out_dir: directory to write into (created).
-        experiment: ``"task_switching"``, ``"communication"`` or ``"auto"``/None (:func:`detect_experiment`).
+        experiment: ``"task_switching"``, ``"communication"`` (alias ``"light_switching"``: the config's
+            ``algorithm.fitness_function`` can be passed as is) or ``"auto"``/None
+            (:func:`detect_experiment`).
         task_names: display names of the task indices (default ``A1, B1`` / ``A2, B2``).
         episode: trial shown in the snapshots, the animation and the PCA trajectory; default the trial of the
             first task order whose fitness is nearest that order's median (:func:`representative_trial`).

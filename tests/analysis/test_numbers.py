@@ -269,6 +269,7 @@ def test_detect_experiment_and_spec():
     assert an.detect_experiment([comm]) == "communication"
     assert an.detect_experiment([cubes]) == "task_switching"
     assert an.resolve_spec("auto", [comm], ["red", "yellow"]).task_names == ("red", "yellow")
+    assert an.resolve_spec("light_switching", [comm]).name == "communication"
     with pytest.raises(ValueError, match="unknown experiment"):
         an.resolve_spec("foraging", [comm])
 
