@@ -46,6 +46,7 @@ from importlib import resources
 import numpy as np
 import pybullet as p
 
+from backends import _rays
 from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
 
 #: Collision filter groups (bit masks). Bullet pairs collide when ``group_a & mask_b`` and ``group_b &
@@ -213,6 +214,8 @@ class PyBullet3DBackend:
         body_friction: lateral friction of the robot bodies (robot-robot, robot-cube, robot-wall).
         cube_friction: lateral friction of cubes (cube-floor friction coefficient).
         solver_iterations: Bullet's ``numSolverIterations``.
+        rays: ``"bullet"`` (``rayTestBatch``, the engine's own query) or ``"numba"`` (the 2D kernel of
+            :mod:`backends._rays` on the same footprints; ~10x faster, tests bind the two together).
         led_palette: colour of LED code ``k`` is ``led_palette[k - 1]`` (names or RGB); code 0 is off.
         cube_color: cube colour (name or RGB).
     """
@@ -223,12 +226,15 @@ class PyBullet3DBackend:
                  wall_height: float = 0.5, sensor_height: float | None = None, body_clearance: float = 0.01,
                  motor_force: float = 5.0, wheel_friction: float = 2.0, caster_friction: float = 0.0,
                  body_friction: float = 0.3, cube_friction: float = 0.5, solver_iterations: int = 50,
-                 led_palette: Sequence = DEFAULT_LED_PALETTE,
+                 rays: str = "bullet", led_palette: Sequence = DEFAULT_LED_PALETTE,
                  cube_color="blue"):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if not wall_radius > 0:
             raise ValueError(f"wall_radius must be > 0 (walls are boxes), got {wall_radius!r}")
+        if rays not in ("bullet", "numba"):
+            raise ValueError(f"rays must be 'bullet' or 'numba', got {rays!r}")
+        self.rays = rays
         self.dt = float(dt)
         self.gravity = float(gravity)
         self.wall_radius = float(wall_radius)
@@ -269,6 +275,7 @@ class PyBullet3DBackend:
         self._cubes: list[int] = []
         self._walls: list[int] = []
         self._wall_rects = np.zeros((0, 6))     # (W, 6) [ax, ay, ux, uy, length, half-thickness]
+        self._segments = np.zeros((0, 5))       # (W, 5) [x0, y0, x1, y1, wall_radius] for the numba rays
         self._cube_side = 0.2
         self._cmd = np.zeros((0, 2))            # (N, 2) commanded wheel speeds, rad/s
         self._sent = np.zeros((0, 2))           # (N, 2) what the motors were last given
@@ -414,6 +421,7 @@ class PyBullet3DBackend:
             rects.append([x0, y0, ux, uy, length, w])
         if rects:
             self._wall_rects = np.vstack([self._wall_rects, np.array(rects)])
+            self._segments = np.vstack([self._segments, np.column_stack([seg, np.full(len(seg), w)])])
 
     def add_lights(self, xy: FloatArray, colors: Sequence, height: float = 0.8, radius: float = 0.15) -> None:
         """Add visual-only point lights (translucent spheres, no collisions, invisible to rays).
@@ -512,6 +520,32 @@ class PyBullet3DBackend:
 
     # -- queries --------------------------------------------------------------------------------
     def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None) -> RayHits:
+        if self.rays == "numba":
+            return self.cast_rays_numba(start, end, ignore_robot)
+        return self.cast_rays_bullet(start, end, ignore_robot)
+
+    def cast_rays_numba(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None
+                        ) -> RayHits:
+        """The numba kernel of :mod:`backends._rays` on the bodies' footprints at the sensor plane.
+
+        Robots are discs, free cubes squares, walls capsules of ``wall_radius`` (the boxes' rectangles
+        differ only beyond the segments' ends); poses are read from pybullet.
+        """
+        robots = self._robot_state()
+        circles = np.empty((len(robots), 3))
+        circles[:, :2] = robots[:, :2]
+        circles[:, 2] = self.spec.radius
+        cubes = self._cube_state()
+        boxes = np.empty((len(cubes), 4))
+        boxes[:, :3] = cubes
+        boxes[:, 3] = 0.5 * self._cube_side
+        frac, kind, index = _rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._segments,
+                                            ignore_robot)
+        return RayHits(frac, kind, index)
+
+    def cast_rays_bullet(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None
+                         ) -> RayHits:
+        """pybullet ``rayTestBatch`` at the sensor plane; 2D containment, exact footprint fractions."""
         start = np.asarray(start, dtype=np.float64).reshape(-1, 2)
         end = np.asarray(end, dtype=np.float64).reshape(-1, 2)
         n = len(start)
