@@ -197,6 +197,9 @@ def cmd_evolve(args) -> int:
 
     def progress(rec: dict) -> None:
         done_hist.append(rec)
+        if rec["n_failed"] == alg.population_size:
+            raise CLIError(f"every genome failed in generation {int(rec['generation']) + 1}; the errors are "
+                           f"in {out / 'log.txt'}")
         g = int(rec["generation"]) + 1
         elapsed = time.perf_counter() - t_start
         per_gen = elapsed / max(1, len(done_hist))

@@ -36,7 +36,7 @@ from swarm2d.fitness import EpisodeArrays, TaskScores, make_fitness
 from swarm2d.objects import WorldConfig
 from swarm2d.seeding import rng_from_seed
 from swarm2d.trace import Trace
-from swarm2d.world import World, WorldRngs, parse_layout
+from swarm2d.world import World, WorldRngs, build_sensors
 
 
 @dataclass(frozen=True)
@@ -67,8 +67,8 @@ class Experiment:
             topology = Topology.from_config(cfg["topology"])
             world = WorldConfig.from_dict(cfg["world"])
             algorithm = parse_algorithm(cfg["algorithm"])
-            parse_layout({s.name: {"n": s.n, "sensor": s.sensor} for s in topology.stimuli},
-                         world.robots.sensors, "topology.stimuli")
+            build_sensors({s.name: {"n": s.n, "sensor": s.sensor} for s in topology.stimuli},
+                          world.robots.sensors, "topology.stimuli")
             for out in topology.outputs:
                 if out.actuator not in world.robots.actuators:
                     raise ConfigError(f"topology.outputs.{out.name}.actuator",

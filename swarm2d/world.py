@@ -145,6 +145,38 @@ def parse_layout(layout, sensors: Mapping[str, object], path: str = "topology.st
     return out
 
 
+def make_sensor(key: str, params):
+    """The sensor object for layout key ``key`` with its parsed ``params``."""
+    if key == IR_MSG_KEY:
+        assert isinstance(params, IRReceiverParams)
+        return IRReceiverSensor(params)
+    if isinstance(params, LightSensorParams):
+        return LightSensor(params)
+    if isinstance(params, DistanceSensorParams):
+        return DistanceSensor(params, key)
+    if isinstance(params, ColorSensorParams):
+        return ColorSensor(params)
+    if isinstance(params, GroundSensorParams):
+        return GroundSensor(params)
+    if key == "object_grasped_sensor":
+        return ObjectGraspedSensor()
+    return TaskSensor()
+
+
+def build_sensors(layout, sensors: Mapping[str, object], path: str = "topology.stimuli"):
+    """``[(key, n, sensor), ...]`` for a layout, checking each ``n`` against the sensor's width.
+
+    Needs no backend, so configs are validated completely before any world is built.
+    """
+    out = []
+    for key, n, where in parse_layout(layout, sensors, path):
+        sensor = make_sensor(key, sensors[key.split(":")[0] if key == IR_MSG_KEY else key])
+        if isinstance(n, bool) or not isinstance(n, int) or n != sensor.width:
+            raise ConfigError(where, f"{key} gives {sensor.width} value(s) per robot, layout says {n!r}")
+        out.append((key, n, sensor))
+    return out
+
+
 class World:
     """One robot group, its objects and a backend, ticked per DESIGN.md section 4.
 
@@ -195,10 +227,7 @@ class World:
         self.sensors = []
         entries = []
         col = 0
-        for key, n, where in parse_layout(layout, group.sensors):
-            sensor = self._make_sensor(key, group.sensors[key.split(":")[0] if key == IR_MSG_KEY else key])
-            if isinstance(n, bool) or not isinstance(n, int) or n != sensor.width:
-                raise ConfigError(where, f"{key} gives {sensor.width} value(s) per robot, layout says {n!r}")
+        for key, n, sensor in build_sensors(layout, group.sensors):
             self.sensors.append(sensor)
             entries.append((key, n, slice(col, col + n)))
             col += n
@@ -280,22 +309,6 @@ class World:
         self._trace: dict[str, list] = {}
         self._view: WorldView | None = None
 
-    # ---------------------------------------------------------------------------------------------------
-    def _make_sensor(self, key, params):
-        if key == IR_MSG_KEY:
-            assert isinstance(params, IRReceiverParams)
-            return IRReceiverSensor(params)
-        if isinstance(params, LightSensorParams):
-            return LightSensor(params)
-        if isinstance(params, DistanceSensorParams):
-            return DistanceSensor(params, key)
-        if isinstance(params, ColorSensorParams):
-            return ColorSensor(params)
-        if isinstance(params, GroundSensorParams):
-            return GroundSensor(params)
-        if key == "object_grasped_sensor":
-            return ObjectGraspedSensor()
-        return TaskSensor()
 
     @property
     def view(self) -> WorldView:
@@ -530,4 +543,5 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-__all__ = ["World", "WorldRngs", "TickRecord", "WorldConfig", "WorldView", "parse_layout", "IR_MSG_KEY"]
+__all__ = ["World", "WorldRngs", "TickRecord", "WorldConfig", "WorldView", "parse_layout", "build_sensors",
+           "make_sensor", "IR_MSG_KEY"]

@@ -1,0 +1,150 @@
+"""Config loading: Appendix A loads unchanged; broken configs give one-line errors and exit code 2."""
+
+import copy
+import json
+from pathlib import Path
+
+import pytest
+
+from swarm2d.cli import main
+from swarm2d.config import apply_override, resolve_config_path
+from swarm2d.episode import Experiment, load_experiment
+from swarm2d.errors import ConfigError
+
+DATA = Path(__file__).resolve().parent.parent / "data"
+APPENDIX_A = DATA / "appendix_a.json"
+
+
+def test_appendix_a_loads_unchanged():
+    raw = json.loads(APPENDIX_A.read_text())
+    ex = load_experiment(str(APPENDIX_A))
+    assert ex.raw == raw  # nothing rewritten
+    assert ex.world.engine == "3D"
+    assert ex.topology.n_inputs == 19 and ex.topology.n_neurons == 10
+    assert [s.sensor for s in ex.topology.stimuli] == [
+        "yellow_light_sensor", "red_light_sensor", "distance_sensor3D", "color_sensor", "ground_sensor",
+        "object_grasped_sensor", "task_sensor"]
+    assert ex.algorithm.name == "NEAT" and ex.algorithm.population_size == 300
+    assert ex.algorithm.populations["p1"].max_vals == (4, 3, 1.2, 2)
+    assert ex.world.n_robots == 3 and ex.world.n_cubes == 2
+
+
+@pytest.mark.parametrize("name", ["task_switching", "communication", "quick_task_switching",
+                                  "quick_communication"])
+def test_bundled_experiments_load_by_name(name):
+    ex = load_experiment(name)
+    assert ex.name == name
+    assert resolve_config_path(name).name == f"{name}.json"
+
+
+def test_communication_informs_only_robot_zero():
+    ex = load_experiment("communication")
+    assert ex.informed.tolist() == [True, False, False, False]
+    assert ex.topology.n_inputs == 17 and ex.topology.n_neurons == 13
+
+
+def test_overrides_parse_json_values_and_index_lists():
+    cfg = {"a": {"b": [1, 2, 3], "c": "x"}}
+    apply_override(cfg, "a.b.1=20")
+    apply_override(cfg, "a.c=hello")
+    apply_override(cfg, 'a.d={"k": true}')
+    assert cfg == {"a": {"b": [1, 20, 3], "c": "hello", "d": {"k": True}}}
+    with pytest.raises(ConfigError, match="a.b.7: index 7 out of range"):
+        apply_override(cfg, "a.b.7=1")
+
+
+def _set(path, value):
+    def mutate(cfg):
+        node = cfg
+        keys = path.split(".")
+        for k in keys[:-1]:
+            node = node[int(k)] if isinstance(node, list) else node[k]
+        node[keys[-1]] = value
+    return mutate
+
+
+def _delete(path):
+    def mutate(cfg):
+        node = cfg
+        keys = path.split(".")
+        for k in keys[:-1]:
+            node = node[k]
+        del node[keys[-1]]
+    return mutate
+
+
+ROBOT = "world.objects.robotA"
+BROKEN = [
+    ("unknown top-level key", _set("algorithmm", {}), "algorithmm: unknown key (did you mean 'algorithm'?)"),
+    ("missing world", _delete("world"), "world: missing required key"),
+    ("negative population", _set("algorithm.population_size", -3), "algorithm.population_size"),
+    ("population as string", _set("algorithm.population_size", "300"), "expected an integer"),
+    ("zero trials", _set("algorithm.num_evaluations", 0), "algorithm.num_evaluations"),
+    ("unknown strategy", _set("algorithm.name", "NEET"), "did you mean 'NEAT'"),
+    ("unknown fitness", _set("algorithm.fitness_function", "task_swiching"), "did you mean 'task_switching'"),
+    ("min > max", _set("algorithm.populations.p1.min_vals", [5, -3, -0.9, -2]), "min 5 must be < max 4"),
+    ("bounds length", _set("algorithm.populations.p1.max_vals", [4, 3]), "expected a list of 4 numbers"),
+    ("unknown query", _set("algorithm.populations.p1.objects",
+                           ["synapses:weights:all", "neurons:bias:all", "neurons:taus:all",
+                            "learning_rule:params:all"]), "objects[2]: unknown query"),
+    ("probability > 1", _set("algorithm.populations.p1.params.p_conn_mut", 1.5), "p_conn_mut"),
+    ("unknown NEAT param", _set("algorithm.populations.p1.params.p_conn_mutt", 0.1), "did you mean"),
+    ("synapse to a missing ensemble", _set("topology.synapses.H-MOT.post", "OUT_MOTT"), "OUT_MOTT"),
+    ("stimulus of a missing sensor", _set("topology.stimuli.I1.sensor", "blue_light_sensor"),
+     "has no sensor 'blue_light_sensor'"),
+    ("stimulus width", _set("topology.stimuli.I1.n", 3), "topology.stimuli.I1"),
+    ("negative robot count", _set(f"{ROBOT}.num_instances", -1), "num_instances"),
+    ("unknown object type", _set("world.objects.cube_blue.type", "cubee"), "did you mean 'cube'"),
+    ("unknown initializer", _set("world.objects.cube_blue.initializers.positions.name", "uniform"),
+     "initializers.positions.name"),
+    ("unknown sensor key", _set(f"{ROBOT}.sensors.color_sensor.rang", 3), "did you mean 'range'"),
+    ("negative sensor range", _set(f"{ROBOT}.sensors.distance_sensor3D.range", -3), "range"),
+    ("output to a missing actuator", _set("topology.outputs.outD.actuator", "gripper"), "outD"),
+    ("wrong type for width", _set("world.width", "ten"), "world.width"),
+    ("scheduler steps disagree", _set("algorithm.evaluation_steps", 100), "total_timesteps"),
+    ("evolvable object", _set("algorithm.evolvable_object", "robotB"), "algorithm.evolvable_object"),
+    ("bad decoding scheme", _set("topology.decoding.outD.scheme", "Softmax"), "topology.decoding.outD"),
+]
+
+
+@pytest.mark.parametrize("label, mutate, expected", BROKEN, ids=[b[0] for b in BROKEN])
+def test_broken_config_is_one_line_and_exit_code_2(tmp_path, capsys, label, mutate, expected):
+    cfg = json.loads(APPENDIX_A.read_text())
+    mutate(cfg)
+    path = tmp_path / "broken.json"
+    path.write_text(json.dumps(cfg))
+    rc = main(["evolve", str(path), "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err
+    assert rc == 2, label
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert expected in lines[0], lines[0]
+    assert not (tmp_path / "run").exists()  # nothing written before validation passed
+
+
+def test_json_syntax_error_names_line_and_column(tmp_path, capsys):
+    path = tmp_path / "bad.json"
+    path.write_text('{\n  "topology": {},\n  "algorithm": {,\n}')
+    assert main(["evolve", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "line 3 column" in err and "invalid JSON" in err
+
+
+def test_bad_override_and_bad_argument(capsys):
+    assert main(["evolve", "quick_communication", "--set", "algorithm.population_sizee"]) == 2
+    assert "expected path=value" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main(["evolve"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "required" in err
+
+
+def test_experiment_from_dict_reports_source_file():
+    cfg = json.loads(APPENDIX_A.read_text())
+    cfg = copy.deepcopy(cfg)
+    cfg["algorithm"]["generations"] = 0
+    with pytest.raises(ConfigError) as info:
+        Experiment.from_dict(cfg, source="x.json")
+    assert str(info.value).startswith("x.json: algorithm.generations")
