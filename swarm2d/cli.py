@@ -119,20 +119,19 @@ def read_history_csv(path: Path) -> list[dict]:
 def make_experiment_strategy(experiment):
     """The strategy the ``algorithm`` section asks for, sized to the network's parameter space."""
     from neuro.strategy import make_strategy
+    from swarm2d.episode import param_space, population_config
     alg = experiment.algorithm
-    pop = next(iter(alg.populations.values()))
-    pop_cfg = {"objects": list(pop.objects), "min_vals": list(pop.min_vals), "max_vals": list(pop.max_vals),
-               "params": dict(pop.params)}
+    pop = population_config(experiment)
     if alg.name == "NEAT":
         from neuro.neat import NEAT
-        return NEAT.from_topology(experiment.topology, pop_cfg, population_size=alg.population_size)
-    from neuro.query import ParamSpace
-    space = ParamSpace.from_population(experiment.topology, pop_cfg)
+        return NEAT.from_topology(experiment.topology, pop, population_size=alg.population_size)
+    space, _ = param_space(experiment)
     kw: dict[str, Any] = {"dim": space.size, "pop_size": alg.population_size}
-    if "sigma" in pop.params:
-        kw["sigma0" if alg.name != "GA" else "sigma_mutation"] = float(pop.params["sigma"])
-    if alg.name == "GA" and "elites" in pop.params:
-        kw["n_elite"] = int(pop.params["elites"])
+    params = pop["params"]
+    if "sigma" in params:
+        kw["sigma0" if alg.name != "GA" else "sigma_mutation"] = float(params["sigma"])
+    if alg.name == "GA" and "elites" in params:
+        kw["n_elite"] = int(params["elites"])
     return make_strategy(alg.name, **kw)
 
 

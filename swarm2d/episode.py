@@ -154,22 +154,39 @@ def load_experiment(name_or_path: str, overrides: Sequence[str] = ()) -> Experim
 
 # -- genomes ----------------------------------------------------------------------------------------------
 
-def genome_compiler(experiment: Experiment):
-    """``f(genome) -> NetworkParams`` for the experiment's strategy (NEAT dicts or ES vectors in [0, 1])."""
-    alg = experiment.algorithm
-    pop = next(iter(alg.populations.values()), None)
-    if pop is None:
+def population_config(experiment: Experiment) -> dict:
+    """The first ``algorithm.populations`` block as the plain dict NEAT and the query system take."""
+    pops = experiment.algorithm.populations
+    if not pops:
         raise ConfigError("algorithm.populations", "expected one population with objects/min_vals/max_vals")
-    pop_cfg = {"objects": list(pop.objects), "min_vals": list(pop.min_vals), "max_vals": list(pop.max_vals),
-               "params": dict(pop.params)}
-    if alg.name == "NEAT":
-        from neuro.neat import NeatSpec, compile_genome
-        spec = NeatSpec.from_topology(experiment.topology, pop_cfg)
-        return lambda genome: compile_genome(genome, spec)
+    pop = next(iter(pops.values()))
+    return {"objects": list(pop.objects), "min_vals": list(pop.min_vals), "max_vals": list(pop.max_vals),
+            "params": dict(pop.params)}
+
+
+def param_space(experiment: Experiment):
+    """``(space, template)``: the flat [0, 1] genome space of the ES strategies and the network it fills.
+
+    The template is the topology's network drawn with a fixed seed (its structure: synapses with
+    ``p < 1`` exist or not once and for all); the space is built on it, so ``space.set(template, x)``
+    always matches (Table 3.1 queries, Eq. 4.10-4.11).
+    """
     from neuro.query import ParamSpace
     from neuro.topology import init_params
-    space = ParamSpace.from_population(experiment.topology, pop_cfg)
+    pop = population_config(experiment)
     template = init_params(experiment.topology, np.random.default_rng(0))
+    space = ParamSpace(template, pop["objects"], pop["min_vals"], pop["max_vals"],
+                       topology=experiment.topology)
+    return space, template
+
+
+def genome_compiler(experiment: Experiment):
+    """``f(genome) -> NetworkParams`` for the experiment's strategy (NEAT dicts or ES vectors in [0, 1])."""
+    if experiment.algorithm.name == "NEAT":
+        from neuro.neat import NeatSpec, compile_genome
+        spec = NeatSpec.from_topology(experiment.topology, population_config(experiment))
+        return lambda genome: compile_genome(genome, spec)
+    space, template = param_space(experiment)
     return lambda genome: space.set(template, np.asarray(genome, dtype=np.float64), clip=True)
 
 
