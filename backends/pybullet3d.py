@@ -214,6 +214,10 @@ class PyBullet3DBackend:
         body_friction: lateral friction of the robot bodies (robot-robot, robot-cube, robot-wall).
         cube_friction: lateral friction of cubes (cube-floor friction coefficient).
         solver_iterations: Bullet's ``numSolverIterations``.
+        contact_threshold: Bullet's ``contactBreakingThreshold`` (config units; Bullet's default 0.02):
+            contacts are made this close before touching. A robot hitting a wall at full speed (0.023
+            units per step) overlaps it for one step by 0.028 (0.018 with 0.04, at +57 % step time);
+            resting against it, by < 0.0013.
         rays: ``"bullet"`` (``rayTestBatch``, the engine's own query) or ``"numba"`` (the 2D kernel of
             :mod:`backends._rays` on the same footprints; ~10x faster, tests bind the two together).
         led_palette: colour of LED code ``k`` is ``led_palette[k - 1]`` (names or RGB); code 0 is off.
@@ -226,8 +230,8 @@ class PyBullet3DBackend:
                  wall_height: float = 0.5, sensor_height: float | None = None, body_clearance: float = 0.01,
                  motor_force: float = 5.0, wheel_friction: float = 2.0, caster_friction: float = 0.0,
                  body_friction: float = 0.3, cube_friction: float = 0.5, solver_iterations: int = 50,
-                 rays: str = "bullet", led_palette: Sequence = DEFAULT_LED_PALETTE,
-                 cube_color="blue"):
+                 contact_threshold: float = 0.02, rays: str = "bullet",
+                 led_palette: Sequence = DEFAULT_LED_PALETTE, cube_color="blue"):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if not wall_radius > 0:
@@ -261,7 +265,8 @@ class PyBullet3DBackend:
         p.setGravity(0.0, 0.0, -self.gravity, physicsClientId=cid)
         p.setTimeStep(self.dt, physicsClientId=cid)
         p.setPhysicsEngineParameter(numSolverIterations=int(solver_iterations), numSubSteps=0,
-                                    deterministicOverlappingPairs=1, physicsClientId=cid)
+                                    deterministicOverlappingPairs=1,
+                                    contactBreakingThreshold=float(contact_threshold), physicsClientId=cid)
         plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
         floor_vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[30.0, 30.0, 0.005],
                                         visualFramePosition=[0.0, 0.0, -0.005],

@@ -8,7 +8,8 @@ timed tests. Worlds are the 10 x 10 arena (walls at +-5) with ``N`` robots on a 
   ``tools/bench_physics.py`` times the 2D backends;
 * ``tick (world-like)``: new wheel speeds every tick (a CTRNN changes them every step) + ``step`` +
   ``robot_poses`` + ``cube_poses`` + ``cast_rays`` with 16 rays per robot (4 sectors x 4 targets, own
-  body ignored), roughly what ``swarm2d.world`` asks of a backend per tick.
+  body ignored), roughly what ``swarm2d.world`` asks of a backend per tick; once with the bullet rays
+  (``rayTestBatch``), once with ``rays="numba"``.
 
 Each figure is the best of 4 chunks (the machine may be shared).
 """
@@ -84,7 +85,9 @@ def bench_size(n: int, steps: int = 2000) -> list[tuple[str, int, float]]:
 
     rows = [("stepSimulation", n, 1e6 * _best(bare, steps)),
             ("tick (bench_physics)", n, 1e6 * _best(tick_physics, steps)),
-            (f"tick (world-like, {RAYS_PER_ROBOT} rays/robot)", n, 1e6 * _best(tick_world, steps))]
+            (f"tick (world-like, {RAYS_PER_ROBOT} bullet rays/robot)", n, 1e6 * _best(tick_world, steps))]
+    backend.rays = "numba"
+    rows.append((f"tick (world-like, {RAYS_PER_ROBOT} numba rays/robot)", n, 1e6 * _best(tick_world, steps)))
     backend.close()
     return rows
 
@@ -97,9 +100,9 @@ def bench(steps: int = 2000) -> list[tuple[str, int, float]]:
 def main() -> None:
     """Print the table: us per tick and per robot-step for each row and robot count."""
     rows = bench()
-    print(f"{'row':<36} {'N':>4} {'us/tick':>10} {'us/robot-step':>14}")
+    print(f"{'row':<42} {'N':>4} {'us/tick':>10} {'us/robot-step':>14}")
     for label, n, us in rows:
-        print(f"{label:<36} {n:>4} {us:>10.0f} {us / n:>14.1f}")
+        print(f"{label:<42} {n:>4} {us:>10.0f} {us / n:>14.1f}")
     print("original (thesis code, pybullet): ~1300 us per robot-step for the whole experiment")
 
 
