@@ -202,6 +202,28 @@ def test_carried_cube_rides_on_top_without_collisions():
     b.close()
 
 
+def test_robots_stay_upright_in_a_crowd():
+    """30 robots at full speed among cubes for 30 s: nobody tips over, climbs or leaves the floor."""
+    rng = np.random.default_rng(3)
+    b = _backend()
+    b.add_robots(RobotSpec(), np.column_stack([testing._grid(30, 4.0), rng.uniform(-np.pi, np.pi, 30)]))
+    b.add_cubes(0.2, 0.1, np.column_stack([rng.uniform(-4, 4, (10, 2)), rng.uniform(-np.pi, np.pi, 10)]))
+    b.add_walls(arena_walls(10, 10))
+    worst_tilt = worst_z = 0.0
+    for t in range(1500):
+        if t % 50 == 0:
+            b.set_wheel_speeds(testing._random_commands(rng, 30, b.spec.max_wheel_speed_rad_s))
+        b.step()
+        if t % 10 == 9:
+            worst_z = max(worst_z, float(np.max(np.abs(b.robot_heights() - b.geometry["com"]))))
+            for uid in b._robots:
+                roll, pitch, _ = pb.getEulerFromQuaternion(
+                    pb.getBasePositionAndOrientation(uid, physicsClientId=b.client)[1])
+                worst_tilt = max(worst_tilt, abs(roll), abs(pitch))
+    assert worst_tilt < 0.2 and worst_z < 0.02, (worst_tilt, worst_z)  # measured 0.083 rad, 0.0074
+    b.close()
+
+
 def test_cubes_are_pushed_and_stop():
     b = _backend()
     b.add_robots(RobotSpec(), np.array([[-1.0, 0.0, 0.0]]))
