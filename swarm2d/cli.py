@@ -490,10 +490,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                          ("ncpu", 1), ("resume", False), ("verbose", False)):
         if not hasattr(args, key):
             setattr(args, key, default)
-    if args.command == "eval" or getattr(args, "func", None) is cmd_eval:
-        args.seed = 0 if args.seed is None else args.seed
-    if getattr(args, "func", None) in (cmd_render, cmd_analyze):
-        args.seed = 0 if args.seed is None else args.seed
+    if args.func is not cmd_evolve and args.seed is None:
+        args.seed = 0  # post-evaluation seeds; evolve takes the config's seed (or 0)
     try:
         return args.func(args)
     except (Swarm2DError, ConfigError) as exc:

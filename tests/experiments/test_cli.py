@@ -1,0 +1,115 @@
+"""The swarm2d command end to end on tiny runs: evolve, resume, eval, render, analyze, transfer."""
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swarm2d.cli import main, read_history_csv
+from swarm2d.evolution import WALL_CLOCK_KEYS
+from swarm2d.trace import Trace
+from swarm2d.transfer import mann_whitney_u
+
+TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_steps=60",
+        "--set", "world.objects.task_scheduler.params.total_timesteps=60",
+        "--set", "algorithm.num_evaluations=2"]
+
+
+def _history(run: Path) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in WALL_CLOCK_KEYS} for r in read_history_csv(run / "history.csv")]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("cli") / "run"
+    assert main(["evolve", "quick_communication", *TINY, "--generations", "3", "--out", str(run)]) == 0
+    return run
+
+
+def test_evolve_writes_the_run_directory(tiny_run):
+    for name in ("config.json", "history.csv", "best_genome.json", "log.txt"):
+        assert (tiny_run / name).is_file(), name
+    assert any((tiny_run / "checkpoints").iterdir())
+    hist = read_history_csv(tiny_run / "history.csv")
+    assert [int(r["generation"]) for r in hist] == [0, 1, 2]
+    assert [int(r["evaluations"]) for r in hist] == [12, 24, 36]  # 6 genomes x 2 trials per generation
+    genome = json.loads((tiny_run / "best_genome.json").read_text())
+    assert genome["format"] == "swarm2d-genome" and genome["strategy"] == "NEAT"
+    assert genome["fitness"] == pytest.approx(max(r["best"] for r in hist))
+    saved = json.loads((tiny_run / "config.json").read_text())
+    assert saved["experiment"]["algorithm"]["population_size"] == 6
+
+
+def test_resume_continues_as_if_never_stopped(tmp_path, tiny_run):
+    run = tmp_path / "resumed"
+    assert main(["evolve", "quick_communication", *TINY, "--generations", "2", "--out", str(run)]) == 0
+    assert main(["evolve", "quick_communication", "-r", "--generations", "3", "--out", str(run)]) == 0
+    assert _history(run) == _history(tiny_run)
+
+
+def test_fresh_run_refuses_to_overwrite(tiny_run, capsys):
+    assert main(["evolve", "quick_communication", *TINY, "--out", str(tiny_run)]) == 2
+    assert "already holds a run" in capsys.readouterr().err
+
+
+def test_eval_prints_statistics_and_writes_csv(tiny_run, tmp_path, capsys):
+    out = tmp_path / "scores.csv"
+    assert main(["eval", str(tiny_run), "--trials", "3", "--csv", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "A2_red" in text and "B2_yellow" in text and "combined" in text
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["trial", "A2_red", "B2_yellow", "combined"] and len(rows) == 4
+    again = tmp_path / "again.csv"
+    assert main(["eval", str(tiny_run), "--trials", "3", "--csv", str(again), "-n", "2"]) == 0
+    assert again.read_text() == out.read_text()  # same seeds, same scores, whatever the executor
+
+
+def test_thesis_style_flags_evaluate_the_run(tiny_run, capsys):
+    assert main(["-f", "quick_communication", "-e", "--out", str(tiny_run)]) == 0
+    assert "combined" in capsys.readouterr().out
+
+
+def test_render_writes_trace_and_frames(tiny_run, tmp_path):
+    out = tmp_path / "render"
+    assert main(["render", str(tiny_run), "--out", str(out), "--stride", "20", "--gif"]) == 0
+    trace = Trace.load(out / "episode.npz")
+    assert trace.robot_pose.shape == (60, 4, 3)
+    assert len(list((out / "frames").glob("*.png"))) == 3
+    assert (out / "episode.gif").stat().st_size > 0
+
+
+def test_analyze_writes_the_figures(tiny_run, tmp_path):
+    out = tmp_path / "analysis"
+    assert main(["analyze", str(tiny_run), "--trials", "3", "--out", str(out)]) == 0
+    assert (out / "index.md").is_file()
+    for stem in ("fitness_history", "fitness_boxplot", "light_distance_red", "messages", "pca"):
+        assert (out / f"{stem}.png").is_file(), stem
+
+
+def test_transfer_compares_backends(tiny_run, tmp_path, capsys):
+    out = tmp_path / "transfer"
+    assert main(["transfer", str(tiny_run), "--trials", "3", "--backends", "kinematic,pymunk2d",
+                 "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "transfer_summary.csv").open()))
+    assert [r["task"] for r in rows] == ["A2_red", "B2_yellow", "combined"]
+    assert (out / "transfer.png").is_file()
+    assert main(["transfer", str(tiny_run), "--backends", "kinematic,nope"]) == 2
+    assert "unknown backend 'nope'" in capsys.readouterr().err
+
+
+def test_mann_whitney_matches_reference_values():
+    # reference values from scipy.stats.mannwhitneyu(x, y, method="asymptotic", use_continuity=True)
+    x = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    y = np.array([4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0])
+    u, p = mann_whitney_u(x, y)
+    assert u == 4.5
+    assert p == pytest.approx(0.0217221198, abs=1e-9)
+    assert mann_whitney_u(np.ones(5), np.ones(5))[1] == 1.0
+
+
+def test_missing_run_is_one_line(capsys, tmp_path):
+    assert main(["eval", str(tmp_path / "nothing")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "no such run directory" in err
