@@ -148,3 +148,18 @@ def test_experiment_from_dict_reports_source_file():
     with pytest.raises(ConfigError) as info:
         Experiment.from_dict(cfg, source="x.json")
     assert str(info.value).startswith("x.json: algorithm.generations")
+
+
+def test_bundled_configs_and_appendix_a_follow_the_json_schema():
+    jsonschema = pytest.importorskip("jsonschema")
+    from swarm2d.config import EXPERIMENTS_DIR
+    schema = json.loads((EXPERIMENTS_DIR / "schema.json").read_text())
+    jsonschema.Draft7Validator.check_schema(schema)
+    for path in [*sorted(EXPERIMENTS_DIR.glob("*.json")), APPENDIX_A]:
+        if path.name == "schema.json":
+            continue
+        jsonschema.validate(json.loads(path.read_text()), schema)
+    broken = json.loads(APPENDIX_A.read_text())
+    broken["algorithm"]["population_size"] = -3
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(broken, schema)
