@@ -1,0 +1,1441 @@
+"""NEAT, NeuroEvolution of Augmenting Topologies, as described in thesis section 2.2.
+
+The pieces, each a plain function or a small class so that it can be tested alone:
+
+* :class:`NeatSpec` - the frozen structure every genome starts from (inputs, initial neurons, candidate
+  synapses) and the evolvable objects with their bounds (config ``populations.pX``: ``objects``,
+  ``max_vals``, ``min_vals``; thesis section 3.1.5, Table 3.1, Table 4.1).
+* :class:`NeatParams` - the frozen hyperparameters (config ``populations.pX.params``, Table 4.2 defaults).
+* :class:`Genome` - node genes and connection genes as sorted columnar numpy arrays; every gene value is
+  stored normalized in ``[0, 1]`` and mapped to network parameters by Eq. 4.11 in :func:`compile_genome`.
+* :class:`InnovationHistory` - the explicit, serializable evolving state that hands out innovation
+  numbers (section 2.2.1).
+* Operators: :func:`init_genome`, :func:`mutate_parameters` (Eq. 2.10), :func:`mutate_add_connection`,
+  :func:`mutate_add_node`, :func:`crossover` (section 2.2.2), :func:`distance` (Eq. 2.11),
+  :func:`speciate` (section 2.2.3), :func:`offspring_counts` (Eq. 2.12), :func:`tournament_select`
+  (Algorithm 1).
+* :class:`NEAT` - the ask/tell :class:`neuro.strategy.Strategy` (registered as ``"NEAT"``).
+
+Innovation numbers: one global counter for node genes and connection genes (a node's id *is* its
+innovation number). Inputs take ids ``0..I-1``, the initial neurons ``I..I+H0-1`` (so an initial node's id
+is its column in ``x = [phi, u]``), and every candidate synapse of the spec is numbered next, in spec
+order, whether or not it exists in a given genome. The history is global over the whole run (thesis
+section 2.2.1: "every gene is also registered ... along the entire evolution"): a connection
+``(pre, post)`` found again, in any genome and any generation, gets its registered number back, and the
+split of connection ``c`` reuses the node id (and so the two connection numbers) of an earlier split of
+``c``, unless the genome already holds that node (then the next registered one, or a new one).
+
+Randomness only comes from the ``numpy.random.Generator`` passed in; see ``docs/neat.md`` for the draw
+order and for the places where we read the thesis in a particular way.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from functools import cached_property
+from typing import Any, ClassVar
+
+import numpy as np
+
+from neuro.network import ACT_SIGMOID, ACTIVATIONS, NetworkParams
+from neuro.query import _denormalize, _normalize  # the Eq. 4.10-4.11 maps, shared with the ES genomes
+from neuro.strategy import AskTellGuard, BestTracker, decode_state, encode_state
+
+__all__ = [
+    "NeatConfigError",
+    "NeuronSpec",
+    "SynapseSpec",
+    "NeatSpec",
+    "NeatParams",
+    "Genome",
+    "InnovationHistory",
+    "Species",
+    "TABLE_4_1_BOUNDS",
+    "QUERY_KINDS",
+    "init_genome",
+    "compile_genome",
+    "mutate_parameters",
+    "mutate_add_connection",
+    "mutate_add_node",
+    "mutate",
+    "crossover",
+    "distance",
+    "speciate",
+    "adjusted_fitness",
+    "offspring_counts",
+    "tournament_select",
+    "tournament_win_probability",
+    "NEAT",
+]
+
+# ----------------------------------------------------------------------------------------------------
+# Constants
+
+KIND_INPUT = 0
+KIND_HIDDEN = 1
+KIND_MOTOR = 2
+KIND_NAMES = {KIND_INPUT: "input", KIND_HIDDEN: "hidden", KIND_MOTOR: "motor"}
+KIND_CODES = {v: k for k, v in KIND_NAMES.items()}
+ACT_NAMES = {v: k for k, v in ACTIVATIONS.items()}
+
+NODE_PARAMS = ("bias", "tau", "gain")
+"""Node gene parameters, in column order (only the evolved ones are stored)."""
+CONN_PARAMS = ("weight", "A", "B", "C", "D")
+"""Connection gene parameters, in column order (only the evolved ones are stored)."""
+
+QUERY_KINDS = {
+    "synapses:weights:all": "weight",
+    "neurons:bias:all": "bias",
+    "neurons:tau:all": "tau",
+    "neurons:gain:all": "gain",
+    "learning_rule:params:all": "hebbian",
+}
+"""Table 3.1 queries NEAT evolves -> the parameter kind they select."""
+
+_TABLE_3_1_OTHER = ("synapses:weights:sensory", "synapses:weights:hidden", "synapses:weights:motor",
+                    "neurons:decoding:all")
+
+TABLE_4_1_BOUNDS = {"weight": (-5.0, 5.0), "tau": (-0.8, 1.2), "bias": (-1.5, 1.5), "gain": (0.05, 5.0),
+                    "hebbian": (-2.0, 2.0)}
+"""Thesis Table 4.1 search-space bounds (tau: bounds of ``log10(tau / 2)``, Eq. 4.10-4.11)."""
+
+# Thesis section 2.2 initial distributions, in the *parameter* (denormalized) space:
+# weights, Hebbian parameters and biases ~ N(0, 0.1^2), gains ~ N(1, 0.05^2), tau ~ Rayleigh(0.7).
+_THESIS_NORMAL = {"weight": (0.0, 0.1), "hebbian": (0.0, 0.1), "bias": (0.0, 0.1), "gain": (1.0, 0.05)}
+_THESIS_TAU_RAYLEIGH = 0.7
+
+
+class NeatConfigError(ValueError):
+    """An invalid NEAT configuration. The message is one line starting with the JSON path."""
+
+
+def _fail(path: str, msg: str) -> NeatConfigError:
+    return NeatConfigError(f"{path}: {msg}")
+
+
+def _suggest(word: Any, choices: Any) -> str:
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.5)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def _kind_of(key: str) -> str:
+    """Parameter kind of a gene column: ``A``..``D`` share the ``hebbian`` bounds."""
+    return "hebbian" if key in ("A", "B", "C", "D") else key
+
+
+# ----------------------------------------------------------------------------------------------------
+# Spec
+
+
+@dataclass(frozen=True)
+class NeuronSpec:
+    """One initial neuron.
+
+    Attributes:
+        ensemble: name of its ensemble.
+        kind: ``"hidden"`` or ``"motor"``.
+        activation: ``ACT_SIGMOID`` or ``ACT_TANH``.
+        values: ``((param, value), ...)`` parameter-space values given by the ensemble config (``tau`` in
+            s, ``gain``, ``bias``). An evolved parameter starts from this value instead of being drawn; a
+            parameter that is not evolved keeps it for the whole run.
+    """
+
+    ensemble: str
+    kind: str
+    activation: int
+    values: tuple[tuple[str, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class SynapseSpec:
+    """One candidate synapse of the initial topology.
+
+    Attributes:
+        pre: presynaptic column in ``x = [phi, u]`` (input ``j`` -> ``j``, initial neuron ``k`` -> ``I + k``);
+            it is also the presynaptic node id.
+        post: postsynaptic initial neuron index ``k`` (node id ``I + k``).
+        p: probability that it exists in an initial genome.
+        trainable: whether the learning rule may change it.
+    """
+
+    pre: int
+    post: int
+    p: float = 1.0
+    trainable: bool = True
+
+
+@dataclass(frozen=True)
+class NeatSpec:
+    """The initial structure and the search space of a NEAT population.
+
+    Attributes:
+        n_inputs: ``I``, input nodes (node ids ``0..I-1``).
+        neurons: the ``H0`` initial neurons (node ids ``I..I+H0-1``), in ensemble order.
+        synapses: candidate synapses of the initial genomes.
+        bounds: ``((kind, min, max), ...)`` for every evolved parameter kind, in config ``objects`` order;
+            kinds are ``weight``, ``bias``, ``tau`` (bounds of ``log10(tau/2)``), ``gain``, ``hebbian``
+            (A, B, C, D share one range). ``weight`` is required.
+        defaults: ``((param, value), ...)`` parameter-space values of parameters that are neither evolved
+            nor set by the neuron's ensemble (neurons added by NEAT use them too): ``bias``, ``tau`` (s),
+            ``gain``.
+        hidden_activation: activation code of neurons added by node mutation.
+        new_synapse_trainable: ``trainable`` flag of synapses added by connection mutation (the split
+            synapses of a node mutation inherit the flag of the split one).
+    """
+
+    n_inputs: int
+    neurons: tuple[NeuronSpec, ...]
+    synapses: tuple[SynapseSpec, ...]
+    bounds: tuple[tuple[str, float, float], ...]
+    defaults: tuple[tuple[str, float], ...] = (("bias", 0.0), ("tau", 1.0), ("gain", 1.0))
+    hidden_activation: int = ACT_SIGMOID
+    new_synapse_trainable: bool = True
+
+    def __post_init__(self) -> None:
+        if self.n_inputs < 1 or not self.neurons:
+            raise NeatConfigError("NeatSpec: needs at least one input and one neuron")
+        kinds = [b[0] for b in self.bounds]
+        for kind, lo, hi in self.bounds:
+            if kind not in TABLE_4_1_BOUNDS:
+                raise NeatConfigError(f"NeatSpec.bounds: unknown parameter kind {kind!r}")
+            if not lo < hi:
+                raise NeatConfigError(f"NeatSpec.bounds: {kind} needs min < max, got [{lo}, {hi}]")
+        if len(set(kinds)) != len(kinds):
+            raise NeatConfigError(f"NeatSpec.bounds: duplicate kinds {kinds}")
+        if "weight" not in kinds:
+            raise NeatConfigError("NeatSpec.bounds: NEAT needs the synapse weights evolved "
+                                  "('synapses:weights:all')")
+        H0, I = len(self.neurons), self.n_inputs
+        for s in self.synapses:
+            if not (0 <= s.pre < I + H0 and 0 <= s.post < H0):
+                raise NeatConfigError(f"NeatSpec.synapses: {s} is out of range (I={I}, H0={H0})")
+        for n in self.neurons:
+            if n.kind not in ("hidden", "motor"):
+                raise NeatConfigError(f"NeatSpec.neurons: kind must be 'hidden' or 'motor', got {n.kind!r}")
+            for name, _ in n.values:
+                if name not in NODE_PARAMS:
+                    raise NeatConfigError(f"NeatSpec.neurons: unknown neuron parameter {name!r}")
+
+    # -- derived --------------------------------------------------------------------------------------
+
+    @cached_property
+    def bounds_map(self) -> dict[str, tuple[float, float]]:
+        """``kind -> (min, max)`` of the evolved kinds."""
+        return {k: (float(lo), float(hi)) for k, lo, hi in self.bounds}
+
+    @cached_property
+    def node_keys(self) -> tuple[str, ...]:
+        """Evolved node parameters (columns of :attr:`Genome.node_x`)."""
+        return tuple(k for k in NODE_PARAMS if k in self.bounds_map)
+
+    @cached_property
+    def conn_keys(self) -> tuple[str, ...]:
+        """Evolved connection parameters (columns of :attr:`Genome.conn_x`)."""
+        keys = ["weight"]
+        if "hebbian" in self.bounds_map:
+            keys += ["A", "B", "C", "D"]
+        return tuple(keys)
+
+    @property
+    def n_initial_neurons(self) -> int:
+        """``H0``."""
+        return len(self.neurons)
+
+    @property
+    def n_initial_nodes(self) -> int:
+        """``I + H0``: ids below this are inputs or initial neurons."""
+        return self.n_inputs + len(self.neurons)
+
+    @cached_property
+    def _default_map(self) -> dict[str, float]:
+        d = {"bias": 0.0, "tau": 1.0, "gain": 1.0}
+        d.update({k: float(v) for k, v in self.defaults})
+        return d
+
+    def normalize(self, kind: str, value: np.ndarray | float) -> np.ndarray:
+        """Eq. 4.10: parameter space -> ``[0, 1]`` (not clipped). ``kind`` as in :attr:`bounds`."""
+        lo, hi = self.bounds_map[kind]
+        return _normalize(np.asarray(value, dtype=np.float64), lo, hi, kind == "tau")
+
+    def denormalize(self, kind: str, x: np.ndarray | float) -> np.ndarray:
+        """Eq. 4.11: ``[0, 1]`` -> parameter space; linear, except ``tau = 2 * 10**(x (max - min) + min)``."""
+        lo, hi = self.bounds_map[kind]
+        return _denormalize(np.asarray(x, dtype=np.float64), lo, hi, kind == "tau")
+
+    # -- construction ---------------------------------------------------------------------------------
+
+    @staticmethod
+    def parse_objects(population_cfg: Mapping, path: str = "algorithm.populations.p1"
+                      ) -> tuple[tuple[str, float, float], ...]:
+        """Read ``objects``, ``max_vals``, ``min_vals`` of a ``populations`` entry into :attr:`bounds`.
+
+        Raises:
+            NeatConfigError: unknown or unsupported query, length mismatch, ``min >= max``, duplicates.
+        """
+        if not isinstance(population_cfg, Mapping):
+            raise _fail(path, f"expected an object, got {population_cfg!r}")
+        for key in ("objects", "max_vals", "min_vals"):
+            if key not in population_cfg:
+                raise _fail(f"{path}.{key}", "missing required key")
+        objs, maxs, mins = population_cfg["objects"], population_cfg["max_vals"], population_cfg["min_vals"]
+        for key, val in (("objects", objs), ("max_vals", maxs), ("min_vals", mins)):
+            if not isinstance(val, (list, tuple)):
+                raise _fail(f"{path}.{key}", f"expected a list, got {val!r}")
+        if not len(objs) == len(maxs) == len(mins):
+            raise _fail(path, f"objects, max_vals and min_vals need equal lengths, got "
+                              f"{len(objs)}, {len(maxs)}, {len(mins)}")
+        out = []
+        for i, (q, hi, lo) in enumerate(zip(objs, maxs, mins, strict=True)):
+            p = f"{path}.objects[{i}]"
+            if q in _TABLE_3_1_OTHER or (isinstance(q, str) and q.startswith("synapses:weights:")
+                                         and q not in QUERY_KINDS):
+                raise _fail(p, f"query {q!r} is not supported by NEAT, which evolves every gene of a kind; "
+                               f"use one of {list(QUERY_KINDS)}")
+            if q not in QUERY_KINDS:
+                raise _fail(p, f"unknown query {q!r}{_suggest(q, QUERY_KINDS)}; expected one of "
+                               f"{list(QUERY_KINDS)}")
+            for name, v in (("max_vals", hi), ("min_vals", lo)):
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    raise _fail(f"{path}.{name}[{i}]", f"expected a finite number, got {v!r}")
+            if not lo < hi:
+                raise _fail(f"{path}.min_vals[{i}]", f"expected min < max for {q!r}, got [{lo}, {hi}]")
+            out.append((QUERY_KINDS[q], float(lo), float(hi)))
+        kinds = [k for k, _, _ in out]
+        dup = {k for k in kinds if kinds.count(k) > 1}
+        if dup:
+            raise _fail(f"{path}.objects", f"parameter kind(s) {sorted(dup)} selected twice")
+        if "weight" not in kinds:
+            raise _fail(f"{path}.objects", "NEAT needs 'synapses:weights:all' among the objects")
+        return tuple(out)
+
+    @classmethod
+    def from_topology(cls, topology: Any, population_cfg: Mapping, path: str = "algorithm.populations.p1",
+                      **kwargs: Any) -> NeatSpec:
+        """Build the spec from a :class:`neuro.topology.Topology` and one ``populations`` entry.
+
+        Neurons come from the topology's ensembles (ensemble ``tau``/``gain``/``bias`` become
+        :attr:`NeuronSpec.values`), candidate synapses from ``Topology.candidate_synapses()``, bounds
+        from ``objects``/``max_vals``/``min_vals``. Added synapses are trainable iff the learning rule is on.
+
+        Args:
+            topology: a ``neuro.topology.Topology``.
+            population_cfg: e.g. ``cfg["algorithm"]["populations"]["p1"]``.
+            path: JSON path for error messages.
+            **kwargs: overrides of the other fields (``defaults``, ``hidden_activation``, ...).
+        """
+        neurons = []
+        for e in topology.ensembles:
+            vals = tuple((k, float(v)) for k, v in (("bias", e.bias), ("tau", e.tau), ("gain", e.gain))
+                         if v is not None)
+            neurons.extend(NeuronSpec(ensemble=e.name, kind="motor" if e.is_motor else "hidden",
+                                      activation=ACTIVATIONS[e.activation], values=vals) for _ in range(e.n))
+        synapses = tuple(SynapseSpec(pre=c.pre_column, post=c.post_neuron, p=float(c.p),
+                                     trainable=bool(c.trainable)) for c in topology.candidate_synapses())
+        kw: dict[str, Any] = {"new_synapse_trainable": bool(topology.learning_rule.enabled)}
+        kw.update(kwargs)
+        return cls(n_inputs=topology.n_inputs, neurons=tuple(neurons), synapses=synapses,
+                   bounds=cls.parse_objects(population_cfg, path), **kw)
+
+    def to_dict(self) -> dict:
+        """JSON-able dict (inverse :meth:`from_dict`)."""
+        return {
+            "n_inputs": self.n_inputs,
+            "neurons": [{"ensemble": n.ensemble, "kind": n.kind, "activation": ACT_NAMES[n.activation],
+                         "values": {k: v for k, v in n.values}} for n in self.neurons],
+            "synapses": [[s.pre, s.post, s.p, s.trainable] for s in self.synapses],
+            "bounds": [[k, lo, hi] for k, lo, hi in self.bounds],
+            "defaults": {k: v for k, v in self.defaults},
+            "hidden_activation": ACT_NAMES[self.hidden_activation],
+            "new_synapse_trainable": self.new_synapse_trainable,
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> NeatSpec:
+        """Inverse of :meth:`to_dict`."""
+        return cls(
+            n_inputs=int(d["n_inputs"]),
+            neurons=tuple(NeuronSpec(ensemble=n["ensemble"], kind=n["kind"],
+                                     activation=ACTIVATIONS[n["activation"]],
+                                     values=tuple((k, float(v)) for k, v in n["values"].items()))
+                          for n in d["neurons"]),
+            synapses=tuple(SynapseSpec(pre=int(a), post=int(b), p=float(p), trainable=bool(t))
+                           for a, b, p, t in d["synapses"]),
+            bounds=tuple((str(k), float(lo), float(hi)) for k, lo, hi in d["bounds"]),
+            defaults=tuple((str(k), float(v)) for k, v in d["defaults"].items()),
+            hidden_activation=ACTIVATIONS[d["hidden_activation"]],
+            new_synapse_trainable=bool(d["new_synapse_trainable"]),
+        )
+
+
+# ----------------------------------------------------------------------------------------------------
+# Hyperparameters
+
+
+@dataclass(frozen=True)
+class NeatParams:
+    """NEAT hyperparameters; defaults from thesis Table 4.2 (config keys in parentheses).
+
+    Attributes:
+        population_size: lambda (``algorithm.population_size``), 300.
+        p_weight_mut: p_mw, probability that each gene parameter is perturbed (Eq. 2.10), 0.1.
+        p_conn_mut: p_mc, probability that a genome gains a connection, 0.15.
+        p_node_mut: p_mn, probability that a genome gains a node, 0.05 (the Appendix A file uses 0.02).
+        sigma_w: sigma_w of Eq. 2.10, in the normalized space, 0.1.
+        compatib_thresh: delta_t of the speciation, 0.3 (the Appendix A file uses 0.35).
+        c1, c2, c3: Eq. 2.11 coefficients of excess, disjoint and parameter terms, 1, 1, 0.6.
+        species_elites: E, elites per species copied untouched, 2.
+        elite_min_size: only species with at least this many members keep elites; 0 (the thesis: every
+            species). The NEAT paper copies the champion of species with more than five members (6).
+        tournament_size: K of Algorithm 1 (not given in the thesis), 3.
+        sel_fraction: n_sel / lambda_i, the share of each species selected as parents, 0.3.
+        p_keep_disabled: probability that a gene disabled in either parent is disabled in the child, 0.75.
+        init: ``"thesis"`` (section 2.2 distributions in parameter space, then Eq. 4.10) or ``"uniform"``
+            (uniform in the normalized ``[0, 1]``) for drawn gene values.
+        split_in_weight: parameter-space weight of the synapse into a new node (1, as in the NEAT paper),
+            or ``None`` to draw it like a new synapse (N(0, 0.1^2), as thesis section 2.2.1 says).
+        recurrent: connection mutation may add recurrent synapses and self-connections (the thesis);
+            ``False`` keeps the graph acyclic (feed-forward benchmarks such as XOR).
+        encoding: ``"real"`` (the only one).
+    """
+
+    population_size: int = 300
+    p_weight_mut: float = 0.1
+    p_conn_mut: float = 0.15
+    p_node_mut: float = 0.05
+    sigma_w: float = 0.1
+    compatib_thresh: float = 0.3
+    c1: float = 1.0
+    c2: float = 1.0
+    c3: float = 0.6
+    species_elites: int = 2
+    elite_min_size: int = 0
+    tournament_size: int = 3
+    sel_fraction: float = 0.3
+    p_keep_disabled: float = 0.75
+    init: str = "thesis"
+    split_in_weight: float | None = 1.0
+    recurrent: bool = True
+    encoding: str = "real"
+
+    _PROBS: ClassVar[tuple[str, ...]] = ("p_weight_mut", "p_conn_mut", "p_node_mut", "sel_fraction",
+                                         "p_keep_disabled")
+    _INTS: ClassVar[tuple[str, ...]] = ("population_size", "species_elites", "elite_min_size",
+                                        "tournament_size")
+
+    def __post_init__(self) -> None:
+        self._validate("NeatParams")
+
+    def _validate(self, path: str) -> None:
+        for name in self._PROBS:
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                raise _fail(f"{path}.{name}", f"expected a probability in [0, 1], got {v!r}")
+        if self.sel_fraction <= 0:
+            raise _fail(f"{path}.sel_fraction", f"expected > 0, got {self.sel_fraction!r}")
+        for name in ("sigma_w", "c1", "c2", "c3", "compatib_thresh"):
+            if getattr(self, name) < 0:
+                raise _fail(f"{path}.{name}", f"expected >= 0, got {getattr(self, name)!r}")
+        if self.population_size < 1:
+            raise _fail(f"{path}.population_size", f"expected >= 1, got {self.population_size!r}")
+        if self.tournament_size < 1:
+            raise _fail(f"{path}.tournament_size", f"expected >= 1, got {self.tournament_size!r}")
+        for name in ("species_elites", "elite_min_size"):
+            if getattr(self, name) < 0:
+                raise _fail(f"{path}.{name}", f"expected >= 0, got {getattr(self, name)!r}")
+        if self.init not in ("thesis", "uniform"):
+            raise _fail(f"{path}.init", f"expected 'thesis' or 'uniform', got {self.init!r}")
+        if self.encoding != "real":
+            raise _fail(f"{path}.encoding", f"only 'real' is implemented, got {self.encoding!r}")
+
+    @classmethod
+    def from_config(cls, params: Mapping | None, population_size: int | None = None,
+                    path: str = "algorithm.populations.p1.params") -> NeatParams:
+        """Strictly parse a ``populations.pX.params`` object (unknown keys are errors).
+
+        Args:
+            params: the config object (``None`` -> all defaults).
+            population_size: lambda (from ``algorithm.population_size``); overrides a ``population_size``
+                key in ``params``.
+            path: JSON path for error messages.
+        """
+        params = dict(params or {})
+        names = [f.name for f in fields(cls)]
+        kw: dict[str, Any] = {}
+        for key, val in params.items():
+            p = f"{path}.{key}"
+            if key not in names:
+                raise _fail(p, f"unknown key{_suggest(key, names)}; expected one of {names}")
+            if key in ("init", "encoding"):
+                if not isinstance(val, str):
+                    raise _fail(p, f"expected a string, got {val!r}")
+            elif key == "split_in_weight" and val is None:
+                pass
+            elif key == "recurrent":
+                if not isinstance(val, bool):
+                    raise _fail(p, f"expected true or false, got {val!r}")
+            elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+                raise _fail(p, f"expected a finite number, got {val!r}")
+            elif key in cls._INTS:
+                if int(val) != val:
+                    raise _fail(p, f"expected an integer, got {val!r}")
+                val = int(val)
+            else:
+                val = float(val)
+            kw[key] = val
+        if population_size is not None:
+            kw["population_size"] = int(population_size)
+        try:
+            return cls(**kw)
+        except NeatConfigError as exc:
+            raise NeatConfigError(str(exc).replace("NeatParams", path, 1)) from None
+
+    def to_dict(self) -> dict:
+        """JSON-able dict of every field."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+# ----------------------------------------------------------------------------------------------------
+# Genome
+
+
+@dataclass(eq=False)
+class Genome:
+    """A NEAT genotype: node genes and connection genes (thesis section 2.2), columnar and sorted.
+
+    Input nodes (ids ``0..I-1``) are the same in every genome and carry no parameters, so they are not
+    stored. All parameter values are normalized to ``[0, 1]`` (Eq. 4.10).
+
+    Attributes:
+        node_id: ``(n,)`` int64, node ids = innovation numbers, ascending.
+        node_kind: ``(n,)`` int8, ``KIND_HIDDEN`` or ``KIND_MOTOR``.
+        node_act: ``(n,)`` int8, activation codes.
+        node_x: ``(n, len(spec.node_keys))`` float64 in ``[0, 1]``.
+        conn_innov: ``(m,)`` int64, innovation numbers, ascending.
+        conn_pre: ``(m,)`` int64, presynaptic node id (an input or a neuron).
+        conn_post: ``(m,)`` int64, postsynaptic node id (a neuron).
+        conn_enabled: ``(m,)`` bool.
+        conn_trainable: ``(m,)`` bool (fixed per innovation by :class:`InnovationHistory`).
+        conn_x: ``(m, len(spec.conn_keys))`` float64 in ``[0, 1]``.
+        node_keys: names of the ``node_x`` columns.
+        conn_keys: names of the ``conn_x`` columns.
+    """
+
+    node_id: np.ndarray
+    node_kind: np.ndarray
+    node_act: np.ndarray
+    node_x: np.ndarray
+    conn_innov: np.ndarray
+    conn_pre: np.ndarray
+    conn_post: np.ndarray
+    conn_enabled: np.ndarray
+    conn_trainable: np.ndarray
+    conn_x: np.ndarray
+    node_keys: tuple[str, ...] = field(default=())
+    conn_keys: tuple[str, ...] = field(default=("weight",))
+
+    _NODE_ARRAYS: ClassVar[tuple[str, ...]] = ("node_id", "node_kind", "node_act", "node_x")
+    _CONN_ARRAYS: ClassVar[tuple[str, ...]] = ("conn_innov", "conn_pre", "conn_post", "conn_enabled",
+                                               "conn_trainable", "conn_x")
+
+    @property
+    def n_nodes(self) -> int:
+        """Neurons (hidden + motor) of the genome."""
+        return int(self.node_id.shape[0])
+
+    @property
+    def n_connections(self) -> int:
+        """Connection genes, enabled or not."""
+        return int(self.conn_innov.shape[0])
+
+    @property
+    def n_hidden(self) -> int:
+        """Hidden neurons (initial hidden ensembles included)."""
+        return int(np.count_nonzero(self.node_kind == KIND_HIDDEN))
+
+    @property
+    def n_enabled(self) -> int:
+        """Enabled connection genes."""
+        return int(np.count_nonzero(self.conn_enabled))
+
+    def copy(self) -> Genome:
+        """Deep copy."""
+        return Genome(*(getattr(self, n).copy() for n in self._NODE_ARRAYS + self._CONN_ARRAYS),
+                      node_keys=self.node_keys, conn_keys=self.conn_keys)
+
+    def to_dict(self) -> dict:
+        """JSON-able dict; floats are exact (``json`` writes round-trip reprs)."""
+        return {
+            "nodes": {
+                "id": self.node_id.tolist(),
+                "kind": [KIND_NAMES[k] for k in self.node_kind.tolist()],
+                "activation": [ACT_NAMES[a] for a in self.node_act.tolist()],
+                "params": {k: self.node_x[:, j].tolist() for j, k in enumerate(self.node_keys)},
+            },
+            "connections": {
+                "innovation": self.conn_innov.tolist(),
+                "pre": self.conn_pre.tolist(),
+                "post": self.conn_post.tolist(),
+                "enabled": self.conn_enabled.tolist(),
+                "trainable": self.conn_trainable.tolist(),
+                "params": {k: self.conn_x[:, j].tolist() for j, k in enumerate(self.conn_keys)},
+            },
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> Genome:
+        """Inverse of :meth:`to_dict` (validates shapes, order and ranges).
+
+        Raises:
+            ValueError: a malformed genome dict.
+        """
+        try:
+            nd, cd = d["nodes"], d["connections"]
+            # canonical column order (the spec's), whatever order a JSON round trip left the keys in
+            node_keys = tuple(sorted(nd["params"], key=_param_rank))
+            conn_keys = tuple(sorted(cd["params"], key=_param_rank))
+            n, m = len(nd["id"]), len(cd["innovation"])
+            node_x = np.array([nd["params"][k] for k in node_keys], dtype=np.float64)
+            node_x = node_x.reshape(len(node_keys), n).T
+            conn_x = np.array([cd["params"][k] for k in conn_keys], dtype=np.float64)
+            conn_x = conn_x.reshape(len(conn_keys), m).T
+            g = cls(
+                node_id=np.array(nd["id"], dtype=np.int64).reshape(n),
+                node_kind=np.array([KIND_CODES[k] for k in nd["kind"]], dtype=np.int8).reshape(n),
+                node_act=np.array([ACTIVATIONS[a] for a in nd["activation"]], dtype=np.int8).reshape(n),
+                node_x=np.ascontiguousarray(node_x),
+                conn_innov=np.array(cd["innovation"], dtype=np.int64).reshape(m),
+                conn_pre=np.array(cd["pre"], dtype=np.int64).reshape(m),
+                conn_post=np.array(cd["post"], dtype=np.int64).reshape(m),
+                conn_enabled=np.array(cd["enabled"], dtype=bool).reshape(m),
+                conn_trainable=np.array(cd["trainable"], dtype=bool).reshape(m),
+                conn_x=np.ascontiguousarray(conn_x),
+                node_keys=node_keys, conn_keys=conn_keys,
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"malformed NEAT genome dict: {exc!r}") from exc
+        if np.any(np.diff(g.node_id) <= 0) or np.any(np.diff(g.conn_innov) <= 0):
+            raise ValueError("malformed NEAT genome dict: ids/innovations must be strictly increasing")
+        if np.any((g.node_x < 0) | (g.node_x > 1)) or np.any((g.conn_x < 0) | (g.conn_x > 1)):
+            raise ValueError("malformed NEAT genome dict: gene values must lie in [0, 1]")
+        return g
+
+
+_PARAM_ORDER = ("weight", "A", "B", "C", "D")
+
+
+def _param_rank(key: str) -> tuple[int, str]:
+    """Sort key giving the spec's column order: weight, A-D, then NODE_PARAMS order, then by name."""
+    if key in _PARAM_ORDER:
+        return (_PARAM_ORDER.index(key), key)
+    if key in NODE_PARAMS:
+        return (len(_PARAM_ORDER) + NODE_PARAMS.index(key), key)
+    return (len(_PARAM_ORDER) + len(NODE_PARAMS), key)
+
+
+def _as_genome(g: Genome | Mapping) -> Genome:
+    return g if isinstance(g, Genome) else Genome.from_dict(g)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Innovation history
+
+
+class InnovationHistory:
+    """Global innovation numbers (thesis section 2.2.1), explicit and serializable.
+
+    One counter numbers node genes and connection genes. :meth:`connection` returns the number
+    registered for ``(pre, post)`` or registers a new one; :meth:`split` returns the node id created by an
+    earlier split of the same connection (if the genome does not hold it yet) or a new one.
+
+    Attributes:
+        next_id: the next unused number (the thesis's global innovation pointer + 1).
+        connections: ``(pre, post) -> innovation``.
+        trainable: ``innovation -> trainable`` flag, fixed when the connection is first registered.
+        splits: ``split connection innovation -> [node ids created by splitting it]``.
+    """
+
+    def __init__(self, next_id: int, connections: dict[tuple[int, int], int] | None = None,
+                 trainable: dict[int, bool] | None = None, splits: dict[int, list[int]] | None = None):
+        self.next_id = int(next_id)
+        self.connections = dict(connections or {})
+        self.trainable = dict(trainable or {})
+        self.splits = {k: list(v) for k, v in (splits or {}).items()}
+
+    @classmethod
+    def initial(cls, spec: NeatSpec) -> InnovationHistory:
+        """Ids ``0..I+H0-1`` for the initial nodes, then the candidate synapses in spec order."""
+        h = cls(next_id=spec.n_initial_nodes)
+        I = spec.n_inputs
+        for s in spec.synapses:
+            h.connection(s.pre, I + s.post, s.trainable)
+        return h
+
+    def connection(self, pre: int, post: int, trainable: bool) -> tuple[int, bool]:
+        """Innovation number and trainable flag of synapse ``pre -> post`` (registered if new).
+
+        Args:
+            pre: presynaptic node id.
+            post: postsynaptic node id.
+            trainable: flag used only if the connection is new.
+        """
+        key = (int(pre), int(post))
+        innov = self.connections.get(key)
+        if innov is None:
+            innov = self.next_id
+            self.next_id += 1
+            self.connections[key] = innov
+            self.trainable[innov] = bool(trainable)
+        return innov, self.trainable[innov]
+
+    def split(self, conn_innov: int, genome_nodes: np.ndarray) -> int:
+        """Node id for splitting connection ``conn_innov`` in a genome holding ``genome_nodes`` (sorted)."""
+        ids = self.splits.setdefault(int(conn_innov), [])
+        for nid in ids:
+            pos = np.searchsorted(genome_nodes, nid)
+            if pos >= genome_nodes.shape[0] or genome_nodes[pos] != nid:
+                return nid
+        nid = self.next_id
+        self.next_id += 1
+        ids.append(nid)
+        return nid
+
+    def to_dict(self) -> dict:
+        """JSON-able dict (connections as ``[pre, post, innovation, trainable]`` rows)."""
+        return {
+            "next_id": self.next_id,
+            "connections": [[a, b, i, self.trainable[i]] for (a, b), i in self.connections.items()],
+            "splits": [[c, ids] for c, ids in self.splits.items()],
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> InnovationHistory:
+        """Inverse of :meth:`to_dict`."""
+        conns = {(int(a), int(b)): int(i) for a, b, i, _ in d["connections"]}
+        train = {int(i): bool(t) for _, _, i, t in d["connections"]}
+        splits = {int(c): [int(x) for x in ids] for c, ids in d["splits"]}
+        return cls(next_id=int(d["next_id"]), connections=conns, trainable=train, splits=splits)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Drawing gene values
+
+
+def _draw(spec: NeatSpec, key: str, n: int, rng: np.random.Generator, init: str) -> np.ndarray:
+    """``(n,)`` normalized values of gene parameter ``key`` for new genes.
+
+    ``"thesis"``: section 2.2 distributions in parameter space (weights, A-D, bias ~ N(0, 0.1^2), gain ~
+    N(1, 0.05^2), tau ~ Rayleigh(0.7) s), mapped by Eq. 4.10 and clipped to ``[0, 1]``.
+    ``"uniform"``: uniform in ``[0, 1]``.
+    """
+    if init == "uniform":
+        return rng.random(n)
+    kind = _kind_of(key)
+    if kind == "tau":
+        v = rng.rayleigh(_THESIS_TAU_RAYLEIGH, size=n)
+    else:
+        mu, sd = _THESIS_NORMAL[kind]
+        v = rng.normal(mu, sd, size=n)
+    return np.clip(spec.normalize(kind, v), 0.0, 1.0)
+
+
+def _draw_block(spec: NeatSpec, keys: tuple[str, ...], n: int, rng: np.random.Generator, init: str
+                ) -> np.ndarray:
+    """``(n, len(keys))``: column by column, in ``keys`` order."""
+    out = np.empty((n, len(keys)))
+    for j, k in enumerate(keys):
+        out[:, j] = _draw(spec, k, n, rng, init)
+    return out
+
+
+def init_genome(spec: NeatSpec, rng: np.random.Generator, init: str = "thesis",
+                history: InnovationHistory | None = None) -> Genome:
+    """An initial genome: the spec's minimal topology with drawn parameters (thesis section 2.2).
+
+    Every initial genome has all the spec's neurons; candidate synapse ``s`` exists with probability
+    ``s.p``. Draw order: one uniform per candidate synapse (existence, ``u < p``), then the connection
+    parameters of the existing synapses column by column (``spec.conn_keys`` order), then the node
+    parameters column by column (``spec.node_keys``). An ensemble-given value (``NeuronSpec.values``)
+    replaces the drawn one (the draw is still made).
+
+    Args:
+        spec: the structure and bounds.
+        rng: the only source of randomness.
+        init: ``"thesis"`` or ``"uniform"`` (see :class:`NeatParams`).
+        history: the run's history (its initial numbers are those of :meth:`InnovationHistory.initial`,
+            which is built when ``None``).
+    """
+    I, H0 = spec.n_inputs, spec.n_initial_neurons
+    syn = spec.synapses
+    exists = rng.random(len(syn)) < np.array([s.p for s in syn], dtype=np.float64)
+    hist = history if history is not None else InnovationHistory.initial(spec)
+    chosen = [s for s, e in zip(syn, exists, strict=True) if e]
+    innov = np.array([hist.connections[(s.pre, I + s.post)] for s in chosen], dtype=np.int64)
+    pre = np.array([s.pre for s in chosen], dtype=np.int64)
+    post = np.array([I + s.post for s in chosen], dtype=np.int64)
+    train = np.array([hist.trainable[i] for i in innov.tolist()], dtype=bool)
+    conn_x = _draw_block(spec, spec.conn_keys, len(chosen), rng, init)
+    node_x = _draw_block(spec, spec.node_keys, H0, rng, init)
+    for k, n in enumerate(spec.neurons):
+        for j, key in enumerate(spec.node_keys):
+            for name, val in n.values:
+                if name == key:
+                    node_x[k, j] = float(np.clip(spec.normalize(key, val), 0.0, 1.0))
+    order = np.argsort(innov, kind="stable")
+    return Genome(
+        node_id=np.arange(I, I + H0, dtype=np.int64),
+        node_kind=np.array([KIND_CODES[n.kind] for n in spec.neurons], dtype=np.int8),
+        node_act=np.array([n.activation for n in spec.neurons], dtype=np.int8),
+        node_x=node_x,
+        conn_innov=innov[order], conn_pre=pre[order], conn_post=post[order],
+        conn_enabled=np.ones(len(chosen), dtype=bool), conn_trainable=train[order],
+        conn_x=conn_x[order], node_keys=spec.node_keys, conn_keys=spec.conn_keys,
+    )
+
+
+# ----------------------------------------------------------------------------------------------------
+# Phenotype
+
+
+def compile_genome(genome: Genome | Mapping, spec: NeatSpec) -> NetworkParams:
+    """Genotype -> phenotype: the CTRNN arrays of :class:`~neuro.network.NetworkParams` (thesis 4.3.2).
+
+    Neurons are the genome's node genes in id order: the initial neurons first (ids ``I..I+H0-1``, so the
+    output ensembles keep their indices), then the neurons added by NEAT in order of creation. Enabled
+    connection genes become the synapse mask; ``plastic = enabled & trainable``. Gene values are mapped by
+    Eq. 4.11; parameters that are not evolved take the neuron's ensemble value or ``spec.defaults``;
+    Hebbian A-D are zero when not evolved and off the plastic synapses.
+
+    Args:
+        genome: a :class:`Genome` or its dict.
+        spec: the spec the genome was built with.
+    """
+    g = _as_genome(genome)
+    if g.node_keys != spec.node_keys or g.conn_keys != spec.conn_keys:
+        raise ValueError(f"genome parameters {g.node_keys}/{g.conn_keys} do not match the spec's "
+                         f"{spec.node_keys}/{spec.conn_keys}")
+    I, H = spec.n_inputs, g.n_nodes
+    H0 = spec.n_initial_neurons
+    if H < H0 or not np.array_equal(g.node_id[:H0], np.arange(I, I + H0)):
+        raise ValueError("genome lacks initial neurons of the spec")
+
+    def column(ids: np.ndarray) -> np.ndarray:
+        return np.where(ids < I, ids, I + np.searchsorted(g.node_id, ids))
+
+    en = g.conn_enabled
+    rows = np.searchsorted(g.node_id, g.conn_post[en])
+    cols = column(g.conn_pre[en])
+    mask = np.zeros((H, I + H), dtype=bool)
+    mask[rows, cols] = True
+    plastic = np.zeros((H, I + H), dtype=bool)
+    tr = g.conn_trainable[en]
+    plastic[rows[tr], cols[tr]] = True
+    W = np.zeros((H, I + H))
+    xs = g.conn_x[en]
+    W[rows, cols] = spec.denormalize("weight", xs[:, 0])
+    abcd = np.zeros((4, H, I + H))
+    if "A" in g.conn_keys:
+        j0 = g.conn_keys.index("A")
+        abcd[:, rows[tr], cols[tr]] = spec.denormalize("hebbian", xs[tr, j0:j0 + 4].T)
+    d = spec._default_map
+    vals = {k: np.full(H, d[k]) for k in NODE_PARAMS}
+    for k, n in enumerate(spec.neurons):
+        for name, v in n.values:
+            vals[name][k] = v
+    for j, key in enumerate(g.node_keys):
+        vals[key] = spec.denormalize(key, g.node_x[:, j])
+    params = NetworkParams(W=W, mask=mask, tau=vals["tau"], gain=vals["gain"], bias=vals["bias"],
+                           activation=g.node_act.astype(np.int8), A=abcd[0], B=abcd[1], C=abcd[2], D=abcd[3],
+                           plastic=plastic, n_inputs=I)
+    return params
+
+
+# ----------------------------------------------------------------------------------------------------
+# Mutation (thesis section 2.2.1)
+
+
+def _active_conn_cells(g: Genome) -> np.ndarray:
+    """``(m, Pc)`` bool: weight always; Hebbian A-D only on trainable synapses (inert elsewhere)."""
+    act = np.ones(g.conn_x.shape, dtype=bool)
+    if len(g.conn_keys) > 1:
+        act[:, 1:] = g.conn_trainable[:, None]
+    return act
+
+
+def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generator) -> int:
+    """Gaussian parameter mutation, Eq. 2.10, in place: ``x <- clip(x + N(0, sigma^2), 0, 1)``.
+
+    Each gene parameter (node and connection, Hebbian ones included) is perturbed independently with
+    probability ``p``. Hebbian parameters of non-trainable synapses are inert and left alone.
+    Draw order: uniforms ``node_x.shape`` then ``conn_x.shape`` (row-major), then one normal per
+    perturbed value, nodes first.
+
+    Returns:
+        The number of perturbed values.
+    """
+    un = rng.random(g.node_x.shape) < p
+    uc = (rng.random(g.conn_x.shape) < p) & _active_conn_cells(g)
+    nn, nc = int(un.sum()), int(uc.sum())
+    if nn:
+        g.node_x[un] = np.clip(g.node_x[un] + rng.normal(0.0, sigma, nn), 0.0, 1.0)
+    if nc:
+        g.conn_x[uc] = np.clip(g.conn_x[uc] + rng.normal(0.0, sigma, nc), 0.0, 1.0)
+    return nn + nc
+
+
+def _insert_conn(g: Genome, innov: int, pre: int, post: int, enabled: bool, trainable: bool,
+                 x: np.ndarray) -> None:
+    pos = int(np.searchsorted(g.conn_innov, innov))
+    g.conn_innov = np.insert(g.conn_innov, pos, innov)
+    g.conn_pre = np.insert(g.conn_pre, pos, pre)
+    g.conn_post = np.insert(g.conn_post, pos, post)
+    g.conn_enabled = np.insert(g.conn_enabled, pos, enabled)
+    g.conn_trainable = np.insert(g.conn_trainable, pos, trainable)
+    g.conn_x = np.insert(g.conn_x, pos, x, axis=0)
+
+
+def _pair_matrix(g: Genome, n_inputs: int) -> np.ndarray:
+    """``(H, I + H)`` bool: which ``post x pre`` pairs already have a gene (enabled or not)."""
+    H = g.n_nodes
+    occ = np.zeros((H, n_inputs + H), dtype=bool)
+    pre = g.conn_pre
+    cols = np.where(pre < n_inputs, pre, n_inputs + np.searchsorted(g.node_id, pre))
+    occ[np.searchsorted(g.node_id, g.conn_post), cols] = True
+    return occ
+
+
+def _cycle_pairs(g: Genome, n_inputs: int) -> np.ndarray:
+    """``(H, I + H)`` bool: pairs ``post x pre`` whose synapse would close a cycle (incl. self-loops)."""
+    H = g.n_nodes
+    A = np.zeros((H, H), dtype=bool)  # A[a, b]: a gene b -> a between neurons
+    nn = g.conn_pre >= n_inputs
+    A[np.searchsorted(g.node_id, g.conn_post[nn]), np.searchsorted(g.node_id, g.conn_pre[nn])] = True
+    reach = np.eye(H, dtype=bool)  # reach[a, b]: a path b -> ... -> a (or a == b)
+    for _ in range(H):
+        nxt = reach | ((A.astype(np.int64) @ reach.astype(np.int64)) > 0)
+        if np.array_equal(nxt, reach):
+            break
+        reach = nxt
+    out = np.zeros((H, n_inputs + H), dtype=bool)
+    out[:, n_inputs:] = reach.T  # pre -> post closes a cycle iff post reaches pre
+    return out
+
+
+def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: np.random.Generator,
+                          init: str = "thesis", recurrent: bool = True) -> int | None:
+    """Connection mutation (section 2.2.1), in place: one new synapse between a free pair.
+
+    The pair is drawn uniformly among all (presynaptic input or neuron, postsynaptic neuron) pairs with
+    no gene yet (a disabled gene counts as existing); self-connections are allowed, inputs never receive
+    connections. With ``recurrent=False`` (not the thesis; for feed-forward benchmarks such as XOR) pairs
+    that would close a cycle, self-loops included, are excluded too. Its parameters are drawn like
+    initial ones (thesis: N(0, 0.1^2)); its innovation number and trainable flag come from ``history``
+    (a re-discovered pair keeps its number).
+    Draw order: one integer (the pair), then the parameters column by column.
+
+    Returns:
+        The innovation number, or ``None`` if the network is fully connected.
+    """
+    I = spec.n_inputs
+    occ = _pair_matrix(g, I)
+    if not recurrent:
+        occ |= _cycle_pairs(g, I)
+    free = np.flatnonzero(~occ.ravel())
+    if free.size == 0:
+        return None
+    flat = int(free[rng.integers(free.size)])
+    row, col = divmod(flat, I + g.n_nodes)
+    post = int(g.node_id[row])
+    pre = col if col < I else int(g.node_id[col - I])
+    innov, trainable = history.connection(pre, post, spec.new_synapse_trainable)
+    x = _draw_block(spec, g.conn_keys, 1, rng, init)[0]
+    _insert_conn(g, innov, pre, post, True, trainable, x)
+    return innov
+
+
+def mutate_add_node(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: np.random.Generator,
+                    init: str = "thesis", split_in_weight: float | None = 1.0) -> int | None:
+    """Node mutation (section 2.2.1, Fig. 2.4), in place: split an enabled connection ``A -> B``.
+
+    The connection is disabled; a hidden neuron ``N`` (activation ``spec.hidden_activation``) and the
+    synapses ``A -> N`` and ``N -> B`` are added. ``N -> B`` copies every parameter of ``A -> B``
+    (weight and Hebbian A-D); ``A -> N`` gets weight ``split_in_weight`` (normalized by Eq. 4.10 and
+    clipped; ``None`` draws it as the thesis says) and drawn Hebbian parameters. Both inherit the
+    trainable flag of ``A -> B``. The neuron's parameters are drawn (thesis: bias N(0, 0.1^2), gain
+    N(1, 0.05^2), tau Rayleigh(0.7)). Ids come from ``history`` (the same split gives the same ids).
+    Draw order: one integer (the connection), node parameters column by column, then the parameters of
+    ``A -> N`` column by column.
+
+    Returns:
+        The new node id, or ``None`` if the genome has no enabled connection.
+    """
+    enabled = np.flatnonzero(g.conn_enabled)
+    if enabled.size == 0:
+        return None
+    c = int(enabled[rng.integers(enabled.size)])
+    pre, post = int(g.conn_pre[c]), int(g.conn_post[c])
+    trainable = bool(g.conn_trainable[c])
+    split_x = g.conn_x[c].copy()
+    g.conn_enabled[c] = False
+    nid = history.split(int(g.conn_innov[c]), g.node_id)
+    node_x = _draw_block(spec, g.node_keys, 1, rng, init)[0]
+    in_x = _draw_block(spec, g.conn_keys, 1, rng, init)[0]
+    if split_in_weight is not None:
+        in_x[0] = float(np.clip(spec.normalize("weight", split_in_weight), 0.0, 1.0))
+    pos = int(np.searchsorted(g.node_id, nid))
+    g.node_id = np.insert(g.node_id, pos, nid)
+    g.node_kind = np.insert(g.node_kind, pos, KIND_HIDDEN)
+    g.node_act = np.insert(g.node_act, pos, spec.hidden_activation)
+    g.node_x = np.insert(g.node_x, pos, node_x, axis=0)
+    i_in, t_in = history.connection(pre, nid, trainable)
+    i_out, t_out = history.connection(nid, post, trainable)
+    _insert_conn(g, i_in, pre, nid, True, t_in, in_x)
+    _insert_conn(g, i_out, nid, post, True, t_out, split_x)
+    return nid
+
+
+def mutate(g: Genome, spec: NeatSpec, params: NeatParams, history: InnovationHistory,
+           rng: np.random.Generator) -> None:
+    """All three mutations of one offspring, in place: parameters (p_mw), then a connection with
+    probability p_mc, then a node with probability p_mn (one uniform each, drawn after the parameters)."""
+    mutate_parameters(g, params.p_weight_mut, params.sigma_w, rng)
+    if rng.random() < params.p_conn_mut:
+        mutate_add_connection(g, spec, history, rng, params.init, params.recurrent)
+    if rng.random() < params.p_node_mut:
+        mutate_add_node(g, spec, history, rng, params.init, params.split_in_weight)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Crossover (thesis section 2.2.2)
+
+
+def _better(f1: float, f2: float) -> bool:
+    """``f1`` strictly better than ``f2`` with NaN (and -inf) lowest."""
+    a = -math.inf if math.isnan(f1) else f1
+    b = -math.inf if math.isnan(f2) else f2
+    return a > b
+
+
+def crossover(g1: Genome, f1: float, g2: Genome, f2: float, rng: np.random.Generator,
+              p_keep_disabled: float = 0.75) -> Genome:
+    """Crossover by innovation numbers (section 2.2.2, Fig. 2.5); returns a new genome.
+
+    Matching genes (nodes and connections, same innovation number) take all their parameters from a
+    parent chosen with equal probability per gene; disjoint and excess genes come from the fitter parent
+    only, so the child has the fitter parent's topology. A connection disabled in either parent (where it
+    is present) is disabled in the child with probability ``p_keep_disabled``, else enabled. With equal
+    fitness (NaN counts as lowest) the parent with fewer genes is the "fitter" one, then ``g1``.
+    Draw order: one uniform per matching node, one per matching connection, one per
+    disabled-in-either connection.
+    """
+    if _better(f2, f1) or (not _better(f1, f2)
+                           and g2.n_nodes + g2.n_connections < g1.n_nodes + g1.n_connections):
+        fit, oth = g2, g1
+    else:
+        fit, oth = g1, g2
+    child = fit.copy()
+    i_f, i_o = _match(fit.node_id, oth.node_id)
+    take = rng.random(i_f.size) < 0.5
+    child.node_x[i_f[take]] = oth.node_x[i_o[take]]
+    c_f, c_o = _match(fit.conn_innov, oth.conn_innov)
+    take = rng.random(c_f.size) < 0.5
+    child.conn_x[c_f[take]] = oth.conn_x[c_o[take]]
+    disabled = ~fit.conn_enabled
+    disabled[c_f] |= ~oth.conn_enabled[c_o]
+    idx = np.flatnonzero(disabled)
+    child.conn_enabled[idx] = rng.random(idx.size) >= p_keep_disabled
+    return child
+
+
+# ----------------------------------------------------------------------------------------------------
+# Speciation (thesis section 2.2.3)
+
+
+def _match(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Indices ``(ia, ib)`` of the common values of two sorted unique int arrays (``a[ia] == b[ib]``)."""
+    if a.size == 0 or b.size == 0:
+        e = np.zeros(0, dtype=np.int64)
+        return e, e
+    pos = np.searchsorted(a, b)
+    np.minimum(pos, a.size - 1, out=pos)
+    hit = a[pos] == b
+    return pos[hit], np.flatnonzero(hit)
+
+
+def _max_innov(g: Genome) -> int:
+    m = int(g.node_id[-1]) if g.n_nodes else -1
+    return max(m, int(g.conn_innov[-1])) if g.n_connections else m
+
+
+def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float) -> float:
+    """Compatibility distance, Eq. 2.11: ``delta = c1 E + c2 D + c3 (1/d_c) ||theta1 - theta2||_1``.
+
+    ``E`` and ``D`` count excess and disjoint genes, node genes and connection genes alike (one
+    innovation counter; input nodes are shared by all genomes and not counted). A gene is excess if its
+    number is above the other genome's largest number, else disjoint. ``theta1, theta2`` gather the
+    normalized parameters of the matching genes (node parameters, connection weights and, on trainable
+    synapses, A-D), and ``d_c`` is their count (the dimension of theta), so the last term is the mean
+    absolute difference in ``[0, 1]``; it is 0 when nothing is shared.
+    """
+    n1, n2 = _match(g1.node_id, g2.node_id)
+    k1, k2 = _match(g1.conn_innov, g2.conn_innov)
+    common = n1.size + k1.size
+    unmatched = (g1.n_nodes + g1.n_connections - common) + (g2.n_nodes + g2.n_connections - common)
+    m = min(_max_innov(g1), _max_innov(g2))
+    E = int(np.count_nonzero(g1.node_id > m) + np.count_nonzero(g1.conn_innov > m)
+            + np.count_nonzero(g2.node_id > m) + np.count_nonzero(g2.conn_innov > m))
+    D = unmatched - E
+    total = float(np.abs(g1.node_x[n1] - g2.node_x[n2]).sum())
+    dc = n1.size * g1.node_x.shape[1]
+    if k1.size:
+        dx = np.abs(g1.conn_x[k1] - g2.conn_x[k2])
+        if dx.shape[1] > 1:
+            tr = g1.conn_trainable[k1]
+            total += float(dx[:, 0].sum() + dx[tr, 1:].sum())
+            dc += k1.size + 4 * int(tr.sum())
+        else:
+            total += float(dx.sum())
+            dc += k1.size
+    term = total / dc if dc else 0.0
+    return c1 * E + c2 * D + c3 * term
+
+
+@dataclass(eq=False)
+class Species:
+    """One niche (section 2.2.3).
+
+    Attributes:
+        id: unique species number (never reused).
+        representative: the genome distances to the niche are measured from.
+        members: indices into the current population.
+        born: generation it appeared in.
+    """
+
+    id: int
+    representative: Genome
+    members: list[int]
+    born: int = 0
+
+    def to_dict(self) -> dict:
+        """JSON-able dict."""
+        return {"id": self.id, "representative": self.representative.to_dict(),
+                "members": list(self.members), "born": self.born}
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> Species:
+        """Inverse of :meth:`to_dict`."""
+        return cls(id=int(d["id"]), representative=Genome.from_dict(d["representative"]),
+                   members=[int(i) for i in d["members"]], born=int(d["born"]))
+
+
+def speciate(population: Sequence[Genome], species: Sequence[Species], params: NeatParams,
+             next_id: int, generation: int = 0) -> tuple[list[Species], int]:
+    """Assign every genome to a niche (section 2.2.3 steps i-iv); deterministic (no randomness).
+
+    (i) distances (Eq. 2.11) to the representatives of the existing species, in species order, and of the
+    species created earlier in this pass; (ii) the genome joins the nearest one if that distance is below
+    ``compatib_thresh`` (first of equals), else founds a new species as its representative; (iii) each
+    surviving old species takes as new representative the member nearest to its previous one (first of
+    equals); (iv) species left without members are extinct and dropped.
+
+    Returns:
+        ``(species, next_id)``: the non-empty species, old ones first in their order then new ones, and
+        the next unused species id.
+    """
+    c1, c2, c3, thr = params.c1, params.c2, params.c3, params.compatib_thresh
+    cmin = min(c1, c2)
+    reps = [s.representative for s in species]
+    sizes = [r.n_nodes + r.n_connections for r in reps]
+    members: list[list[int]] = [[] for _ in species]
+    ids = [s.id for s in species]
+    born = [s.born for s in species]
+    for i, g in enumerate(population):
+        n_g = g.n_nodes + g.n_connections
+        best, best_d = -1, thr
+        for k, r in enumerate(reps):
+            if cmin * abs(sizes[k] - n_g) >= best_d:  # lower bound of delta: cannot beat the current best
+                continue
+            d = distance(g, r, c1, c2, c3)
+            if d < best_d:
+                best, best_d = k, d
+        if best < 0:
+            reps.append(g)
+            sizes.append(n_g)
+            members.append([i])
+            ids.append(next_id)
+            born.append(generation)
+            next_id += 1
+        else:
+            members[best].append(i)
+    out = []
+    n_old = len(species)
+    for k in range(len(reps)):
+        if not members[k]:
+            continue
+        rep = reps[k]
+        if k < n_old:
+            dists = [distance(population[i], rep, c1, c2, c3) for i in members[k]]
+            rep = population[members[k][int(np.argmin(dists))]]
+        out.append(Species(id=ids[k], representative=rep, members=members[k], born=born[k]))
+    return out, next_id
+
+
+# ----------------------------------------------------------------------------------------------------
+# Offspring allocation and selection
+
+
+def adjusted_fitness(fitness: np.ndarray) -> np.ndarray:
+    """Non-negative fitness for Eq. 2.12: NaN/inf become the lowest value; a negative minimum is shifted to 0.
+
+    ``f_adj = where(finite, f, lo) - lo`` with ``lo = min(0, min of the finite values)`` (0 if none is
+    finite). Positive fitness (the thesis's fitness functions) is left unchanged.
+    """
+    f = np.asarray(fitness, dtype=np.float64)
+    ok = np.isfinite(f)
+    lo = min(0.0, float(f[ok].min())) if ok.any() else 0.0
+    return np.where(ok, f, lo) - lo
+
+
+def offspring_counts(mean_fitness: np.ndarray, population_size: int) -> np.ndarray:
+    """Offspring per species, Eq. 2.12: ``n_off,i = floor(F_i / F_tot * lambda)``.
+
+    ``F_i`` is the mean (adjusted, non-negative) fitness of species ``i``, i.e. the sum of its members'
+    explicitly shared fitness (NEAT paper), and ``F_tot = sum_i F_i`` is the sum of the shared fitness of
+    the whole population, so the shares add up to lambda. The ``lambda - sum floor(...)`` places left by
+    the floors go one each to the species with the largest fractional parts (ties: lower index first).
+    If ``F_tot = 0`` every species gets the same share.
+
+    Args:
+        mean_fitness: ``(S,)`` non-negative species means.
+        population_size: lambda.
+
+    Returns:
+        ``(S,)`` int64 summing to ``population_size``.
+    """
+    F = np.asarray(mean_fitness, dtype=np.float64)
+    S = F.shape[0]
+    if S == 0:
+        return np.zeros(0, dtype=np.int64)
+    tot = float(F.sum())
+    share = (F / tot if tot > 0 else np.full(S, 1.0 / S)) * population_size
+    n = np.floor(share).astype(np.int64)
+    rest = population_size - int(n.sum())
+    if rest > 0:
+        frac = share - n
+        n[np.argsort(-frac, kind="stable")[:rest]] += 1
+    return n
+
+
+def tournament_select(fitness: np.ndarray, k: int, n_winners: int, rng: np.random.Generator) -> np.ndarray:
+    """Tournament selection, Algorithm 1: ``n_winners`` tournaments of ``min(k, n)`` distinct individuals.
+
+    Each tournament draws its members uniformly without replacement (one ``rng.choice(n, k,
+    replace=False)`` call per tournament); the winner is the fittest (NaN lowest; among equals the one drawn
+    first). Winners may repeat across tournaments.
+
+    Args:
+        fitness: ``(n,)`` fitness of the candidates.
+        k: tournament size K.
+        n_winners: mu, the number of tournaments.
+        rng: the only source of randomness.
+
+    Returns:
+        ``(n_winners,)`` int64 indices into ``fitness``.
+    """
+    f = np.asarray(fitness, dtype=np.float64)
+    f = np.where(np.isnan(f), -np.inf, f)
+    n = f.shape[0]
+    kk = min(int(k), n)
+    out = np.empty(n_winners, dtype=np.int64)
+    for t in range(n_winners):
+        T = rng.choice(n, size=kk, replace=False)
+        out[t] = T[int(np.argmax(f[T]))]
+    return out
+
+
+def tournament_win_probability(n: int, k: int) -> np.ndarray:
+    """``(n,)`` probability that the rank-``r`` individual (0 = best, distinct fitness) wins a tournament of
+    ``k`` distinct members drawn from ``n``: ``C(n - 1 - r, k - 1) / C(n, k)``."""
+    k = min(k, n)
+    return np.array([math.comb(n - 1 - r, k - 1) / math.comb(n, k) for r in range(n)])
+
+
+# ----------------------------------------------------------------------------------------------------
+# Strategy
+
+
+class NEAT:
+    """NEAT as an ask/tell :class:`neuro.strategy.Strategy` (thesis section 2.2, Fig. 2.2).
+
+    ``ask(rng)`` returns the population as genome dicts (:meth:`Genome.to_dict`, JSON-able; turn one
+    into a network with :meth:`decode`). The first ask draws the initial population; every later ask
+    first breeds the next generation from the fitness given to :meth:`tell`: offspring per species by
+    Eq. 2.12, the ``E`` best of each species copied untouched, the rest by tournament selection
+    (Algorithm 1) of ``n_sel = max(1, floor(sel_fraction * lambda_i))`` parents per species, crossover
+    of two distinct selected parents (random mating) and mutation; then the new population is speciated
+    (Eq. 2.11). All randomness comes from the ``rng`` of ``ask``.
+
+    Example::
+
+        neat = NEAT.from_topology(topology, cfg["algorithm"]["populations"]["p1"],
+                                  population_size=cfg["algorithm"]["population_size"])
+        genomes = neat.ask(rng)
+        neat.tell([episode(neat.decode(g)) for g in genomes])
+
+    Args:
+        spec: the structure and bounds (or its dict).
+        params: hyperparameters (or a dict of :class:`NeatParams` fields); defaults Table 4.2.
+    """
+
+    name: ClassVar[str] = "NEAT"
+
+    def __init__(self, spec: NeatSpec | Mapping, params: NeatParams | Mapping | None = None) -> None:
+        self.spec = spec if isinstance(spec, NeatSpec) else NeatSpec.from_dict(spec)
+        if params is None:
+            params = NeatParams()
+        elif not isinstance(params, NeatParams):
+            params = NeatParams.from_config(params, path="NEAT.params")
+        self.params: NeatParams = params
+        self.history = InnovationHistory.initial(self.spec)
+        self.population: list[Genome] = []
+        self.fitness: np.ndarray | None = None
+        self.species: list[Species] = []
+        self.next_species_id = 0
+        self.generation = 0
+        self._guard = AskTellGuard()
+        self._best = BestTracker()
+
+    @classmethod
+    def from_topology(cls, topology: Any, population_cfg: Mapping, population_size: int | None = None,
+                      path: str = "algorithm.populations.p1") -> NEAT:
+        """Build from a ``neuro.topology.Topology`` and a ``populations`` entry of the config.
+
+        Args:
+            topology: the parsed topology.
+            population_cfg: ``{"objects", "max_vals", "min_vals", "params"}``.
+            population_size: ``algorithm.population_size`` (default: ``params.population_size`` or 300).
+            path: JSON path for error messages.
+        """
+        spec = NeatSpec.from_topology(topology, population_cfg, path)
+        params = NeatParams.from_config(population_cfg.get("params"), population_size, f"{path}.params")
+        return cls(spec, params)
+
+    @property
+    def population_size(self) -> int:
+        """lambda."""
+        return self.params.population_size
+
+    def decode(self, genome: Genome | Mapping) -> NetworkParams:
+        """Genome (or dict) -> :class:`~neuro.network.NetworkParams` (:func:`compile_genome`)."""
+        return compile_genome(genome, self.spec)
+
+    # -- ask / tell -----------------------------------------------------------------------------------
+
+    def ask(self, rng: np.random.Generator) -> list[dict]:
+        """The population to evaluate, as genome dicts (breeds a new generation after a :meth:`tell`)."""
+        if self._guard.pending is not None:
+            raise RuntimeError("ask() called twice without tell() in between")
+        if not self.population:
+            p = self.params
+            self.population = [init_genome(self.spec, rng, p.init, self.history)
+                               for _ in range(p.population_size)]
+        else:
+            self.population = self._reproduce(rng)
+        self.species, self.next_species_id = speciate(self.population, self.species, self.params,
+                                                      self.next_species_id, self.generation)
+        self.fitness = None
+        dicts = [g.to_dict() for g in self.population]
+        self._guard.asked(dicts)
+        return dicts
+
+    def tell(self, fitness: Sequence[float] | np.ndarray) -> None:
+        """Fitness ``(pop,)`` of the last ask, maximised; NaN (or inf) = failed = lowest, never best."""
+        f = np.array(fitness, dtype=np.float64).reshape(-1)
+        dicts = self._guard.take(f.shape[0])
+        f[~np.isfinite(f)] = -np.inf
+        self.fitness = f
+        self._best.update(dicts, f)
+        self.generation += 1
+
+    def best(self) -> tuple[dict, float]:
+        """``(genome dict, fitness)`` of the best genome told so far (never a failed one)."""
+        return self._best.get()
+
+    def _reproduce(self, rng: np.random.Generator) -> list[Genome]:
+        p, pop, f = self.params, self.population, self.fitness
+        assert f is not None
+        adj = adjusted_fitness(f)
+        means = np.array([adj[s.members].mean() for s in self.species])
+        counts = offspring_counts(means, p.population_size)
+        new: list[Genome] = []
+        for s, n in zip(self.species, counts.tolist(), strict=True):
+            if n == 0:
+                continue
+            members = np.array(s.members, dtype=np.int64)
+            fm = f[members]
+            ranked = members[np.argsort(-fm, kind="stable")]
+            n_el = min(p.species_elites, n, members.size) if members.size >= p.elite_min_size else 0
+            new.extend(pop[i].copy() for i in ranked[:n_el])
+            n_child = n - n_el
+            if n_child == 0:
+                continue
+            n_sel = max(1, int(p.sel_fraction * members.size))
+            parents = members[tournament_select(fm, p.tournament_size, n_sel, rng)]
+            for _ in range(n_child):
+                if parents.size == 1:
+                    a = b = int(parents[0])
+                else:
+                    ia, ib = rng.choice(parents.size, size=2, replace=False)
+                    a, b = int(parents[ia]), int(parents[ib])
+                child = crossover(pop[a], float(f[a]), pop[b], float(f[b]), rng, p.p_keep_disabled)
+                mutate(child, self.spec, p, self.history, rng)
+                new.append(child)
+        return new
+
+    # -- state ----------------------------------------------------------------------------------------
+
+    def state_dict(self) -> dict:
+        """JSON-safe state ``{"strategy", "config", "generation", "best", "state"}`` (after a tell).
+
+        ``state`` holds the population, its fitness, the species (with representatives), the next species
+        id and the innovation history; ``config`` the spec and the hyperparameters.
+        """
+        if self._guard.pending is not None:
+            raise RuntimeError("NEAT.state_dict() called between ask() and tell()")
+        return encode_state({
+            "strategy": self.name,
+            "config": {"spec": self.spec.to_dict(), "params": self.params.to_dict()},
+            "generation": self.generation,
+            "best": self._best.state(),
+            "state": {
+                "population": [g.to_dict() for g in self.population],
+                "fitness": self.fitness,
+                "species": [s.to_dict() for s in self.species],
+                "next_species_id": self.next_species_id,
+                "history": self.history.to_dict(),
+            },
+        })
+
+    @classmethod
+    def from_state(cls, state: dict) -> NEAT:
+        """Rebuild from :meth:`state_dict`; the result continues bit for bit.
+
+        Raises:
+            ValueError: the state is not a NEAT state.
+        """
+        raw = decode_state(state)
+        if raw.get("strategy") != cls.name:
+            raise ValueError(f"state is for strategy {raw.get('strategy')!r}, not {cls.name!r}")
+        obj = cls(NeatSpec.from_dict(raw["config"]["spec"]), raw["config"]["params"])
+        st = raw["state"]
+        obj.population = [Genome.from_dict(g) for g in st["population"]]
+        fit = st["fitness"]
+        obj.fitness = None if fit is None else np.asarray(fit, dtype=np.float64)
+        obj.species = [Species.from_dict(s) for s in st["species"]]
+        obj.next_species_id = int(st["next_species_id"])
+        obj.history = InnovationHistory.from_dict(st["history"])
+        obj.generation = int(raw["generation"])
+        obj._best = BestTracker.from_raw(raw["best"])
+        return obj
