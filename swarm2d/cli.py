@@ -345,21 +345,45 @@ def cmd_render(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     seed = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.episode + 1)[args.episode]
     runner = EpisodeRunner(experiment, backend)
+    frames3d = []
+    if hasattr(runner.world.backend, "render_frame"):
+        frames3d = _capture_3d_frames(runner, out / "frames3d", args.stride, args.camera)
     result = runner.run(genome, seed, record=True)
+    runner.close()
     trace = result.trace
     trace_path = trace.save(out / "episode.npz")
     print(f"episode fitness {result.scores.total:.4f} (per task "
           f"{', '.join(f'{v:.3f}' for v in result.scores.per_task)}); trace {trace_path}")
     from swarm2d import plots
-    if backend in ("pybullet3d", "3D"):
-        n = plots.render_frames_3d(runner, genome, seed, out / "frames3d", stride=args.stride)
-        print(f"wrote {n} 3D frames to {out / 'frames3d'}")
-    n = plots.render_frames(trace, out / "frames", stride=args.stride)
-    print(f"wrote {n} 2D frames to {out / 'frames'}")
+    if frames3d:
+        print(f"wrote {len(frames3d)} 3D frames ({args.camera} camera) to {out / 'frames3d'}")
+    frames = plots.render_frames(trace, out / "frames", stride=args.stride)
+    print(f"wrote {len(frames)} 2D frames to {out / 'frames'}")
     if args.gif:
         path = plots.animate(trace, out / "episode.gif", fps=args.fps, stride=args.stride)
         print(f"wrote {path}")
     return 0
+
+
+def _capture_3d_frames(runner, out: Path, stride: int, camera: str) -> list[Path]:
+    """Register a world hook that renders the 3D backend every ``stride`` ticks into ``out`` (PNG)."""
+    from matplotlib.image import imsave
+    out.mkdir(parents=True, exist_ok=True)
+    backend = runner.world.backend
+    paths: list[Path] = []
+
+    def hook(rec) -> None:
+        if rec.t % stride:
+            return
+        backend.set_light_positions(np.asarray(rec.sensed.lights))
+        if hasattr(backend, "set_led_colors"):
+            backend.set_led_colors(np.asarray(rec.sensed.leds))
+        path = out / f"frame_{rec.t:06d}.png"
+        imsave(path, backend.render_frame(480, 360, camera=camera))
+        paths.append(path)
+
+    runner.world.hooks.append(hook)
+    return paths
 
 
 def cmd_analyze(args) -> int:
@@ -436,6 +460,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--episode", type=int, default=0, help="which post-evaluation trial to record")
     r.add_argument("--steps", type=int, help="episode length (ticks)")
     r.add_argument("--slots", type=int, help="task slots (e.g. 4 for A-B-A-B)")
+    r.add_argument("--camera", default="oblique", choices=("oblique", "top"), help="3D backends: camera")
     _common(r)
     r.set_defaults(func=cmd_render)
 
@@ -481,7 +506,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.eval or args.render:
             args.run = args.out or str(default_run_dir(Path(args.cfg).stem))
             args.trials, args.csv, args.stride, args.gif, args.fps = 50, None, 20, False, 20
-            args.episode, args.steps, args.slots = 0, None, None
+            args.episode, args.steps, args.slots, args.camera = 0, None, None, "oblique"
             args.func = cmd_eval if args.eval else cmd_render
         else:
             args.generations = None

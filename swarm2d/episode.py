@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from backends import ALIASES
 from neuro.controller import CTRNNController
 from neuro.network import NetworkParams
 from neuro.topology import Topology, TopologyError
@@ -222,6 +223,11 @@ class EpisodeResult:
     wall_s: float
 
 
+#: constructor defaults per backend: pybullet3d casts its sensor rays with the numba kernel on the same
+#: footprints (about 100x cheaper than rayTestBatch and equal to 1e-9, docs/pybullet.md).
+BACKEND_DEFAULTS: dict[str, dict[str, Any]] = {"pybullet3d": {"rays": "numba"}}
+
+
 class EpisodeRunner:
     """Runs episodes of one experiment on one backend, reusing the world between episodes.
 
@@ -237,8 +243,10 @@ class EpisodeRunner:
         self.experiment = experiment
         self.backend_name = backend or experiment.world.engine
         stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in experiment.topology.stimuli}
+        kwargs = {**BACKEND_DEFAULTS.get(ALIASES.get(self.backend_name, self.backend_name), {}),
+                  **dict(backend_kwargs or {})}
         self.world = World(experiment.world, stimuli, backend=self.backend_name, noise=noise,
-                           backend_kwargs=backend_kwargs)
+                           backend_kwargs=kwargs)
         self.fitness = make_fitness(experiment.algorithm.fitness_function)
         self.steps = experiment.algorithm.evaluation_steps
         self.n = experiment.world.n_robots
@@ -247,6 +255,17 @@ class EpisodeRunner:
         world = self.world
         self.light_colors = np.array([world.palette[c] for c in world.light_colors])
         self.ground_colors = np.array([world.palette[c] for c in world.ground_colors])
+        be = world.backend
+        if hasattr(be, "add_lights") and len(self.light_colors):  # 3D visuals (rendering only)
+            be.add_lights(np.asarray(world.view.lights), list(self.light_colors))
+        if hasattr(be, "add_ground_areas") and len(self.ground_colors):
+            be.add_ground_areas(np.asarray(world.view.ground), list(self.ground_colors))
+
+    def close(self) -> None:
+        """Release the backend (pybullet holds a physics client per world)."""
+        close = getattr(self.world.backend, "close", None)
+        if close is not None:
+            close()
 
     @property
     def compile(self):

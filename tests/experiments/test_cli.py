@@ -113,3 +113,25 @@ def test_missing_run_is_one_line(capsys, tmp_path):
     assert main(["eval", str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "no such run directory" in err
+
+
+@pytest.mark.parametrize("name", ["quick_task_switching", "quick_communication"])
+def test_both_experiments_evolve_on_pybullet3d(tmp_path, name):
+    pytest.importorskip("pybullet", reason="pybullet3d needs the bullet extra")
+    run = tmp_path / "run3d"
+    tiny = [a.replace("population_size=6", "population_size=4") for a in TINY]
+    assert main(["evolve", name, *tiny, "--generations", "1", "--backend", "pybullet3d", "--out", str(run)]) == 0
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["experiment"]["world"]["engine"] == "pybullet3d"
+    assert len(read_history_csv(run / "history.csv")) == 1
+
+
+def test_render_3d_frames(tiny_run, tmp_path):
+    pytest.importorskip("pybullet", reason="pybullet3d needs the bullet extra")
+    from PIL import Image
+    out = tmp_path / "r3d"
+    assert main(["render", str(tiny_run), "--backend", "pybullet3d", "--stride", "30", "--out", str(out)]) == 0
+    frames = sorted((out / "frames3d").glob("*.png"))
+    assert [f.name for f in frames] == ["frame_000000.png", "frame_000030.png"]
+    img = np.asarray(Image.open(frames[0]).convert("RGB"))
+    assert img.shape == (360, 480, 3) and img.std() > 5  # not blank
