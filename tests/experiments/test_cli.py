@@ -18,7 +18,8 @@ TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_s
 
 
 def _history(run: Path) -> list[dict]:
-    return [{k: v for k, v in r.items() if k not in WALL_CLOCK_KEYS} for r in read_history_csv(run / "history.csv")]
+    rows = read_history_csv(run / "history.csv")
+    return [{k: v for k, v in r.items() if k not in WALL_CLOCK_KEYS} for r in rows]
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +121,8 @@ def test_both_experiments_evolve_on_pybullet3d(tmp_path, name):
     pytest.importorskip("pybullet", reason="pybullet3d needs the bullet extra")
     run = tmp_path / "run3d"
     tiny = [a.replace("population_size=6", "population_size=4") for a in TINY]
-    assert main(["evolve", name, *tiny, "--generations", "1", "--backend", "pybullet3d", "--out", str(run)]) == 0
+    args = ["evolve", name, *tiny, "--generations", "1", "--backend", "pybullet3d", "--out", str(run)]
+    assert main(args) == 0
     saved = json.loads((run / "config.json").read_text())
     assert saved["experiment"]["world"]["engine"] == "pybullet3d"
     assert len(read_history_csv(run / "history.csv")) == 1
@@ -130,7 +132,8 @@ def test_render_3d_frames(tiny_run, tmp_path):
     pytest.importorskip("pybullet", reason="pybullet3d needs the bullet extra")
     from PIL import Image
     out = tmp_path / "r3d"
-    assert main(["render", str(tiny_run), "--backend", "pybullet3d", "--stride", "30", "--out", str(out)]) == 0
+    args = ["render", str(tiny_run), "--backend", "pybullet3d", "--stride", "30", "--out", str(out)]
+    assert main(args) == 0
     frames = sorted((out / "frames3d").glob("*.png"))
     assert [f.name for f in frames] == ["frame_000000.png", "frame_000030.png"]
     img = np.asarray(Image.open(frames[0]).convert("RGB"))
