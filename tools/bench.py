@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-SECTIONS = ("physics", "neuro", "world", "episode", "evolution")
+SECTIONS = ("physics", "pybullet", "neuro", "world", "episode", "evolution")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,7 +23,8 @@ def main(argv: list[str] | None = None) -> int:
     wanted = argv or list(SECTIONS)
     unknown = [s for s in wanted if s not in SECTIONS]
     if unknown:
-        print(f"bench.py: unknown section(s) {', '.join(unknown)}; valid: {', '.join(SECTIONS)}", file=sys.stderr)
+        print(f"bench.py: unknown section(s) {', '.join(unknown)}; valid: {', '.join(SECTIONS)}",
+              file=sys.stderr)
         return 2
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     for name in wanted:
