@@ -445,39 +445,36 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--generations", type=int, help="override algorithm.generations")
     e.set_defaults(func=cmd_evolve)
 
-    v = sub.add_parser("eval", help="post-evaluate a run's best genome (or a genome file)")
-    v.add_argument("run", help="run directory or genome JSON file")
-    v.add_argument("--trials", type=int, default=50)
+    v = _post(sub, "eval", "post-evaluate a run's best genome (or a genome file)", cmd_eval)
     v.add_argument("--csv", help="write per-trial scores to this CSV file")
-    _common(v)
-    v.set_defaults(func=cmd_eval)
 
-    r = sub.add_parser("render", help="record one episode and draw it as 2D (or 3D) frames")
-    r.add_argument("run", help="run directory or genome JSON file")
+    r = _post(sub, "render", "record one episode and draw it as 2D (or 3D) frames", cmd_render,
+              trials=False, schedule=True)
     r.add_argument("--stride", type=int, default=20, help="draw every k-th tick")
     r.add_argument("--gif", action="store_true", help="also write an animated GIF")
     r.add_argument("--fps", type=int, default=20)
     r.add_argument("--episode", type=int, default=0, help="which post-evaluation trial to record")
-    r.add_argument("--steps", type=int, help="episode length (ticks)")
-    r.add_argument("--slots", type=int, help="task slots (e.g. 4 for A-B-A-B)")
     r.add_argument("--camera", default="oblique", choices=("oblique", "top"), help="3D backends: camera")
-    _common(r)
-    r.set_defaults(func=cmd_render)
 
-    a = sub.add_parser("analyze", help="post-evaluate a run and write the thesis's analysis figures")
-    a.add_argument("run", help="run directory (or genome JSON file)")
-    a.add_argument("--trials", type=int, default=50)
-    a.add_argument("--slots", type=int, help="task slots (e.g. 4 for A-B-A-B)")
-    a.add_argument("--steps", type=int, help="episode length (ticks), e.g. 8000")
-    _common(a)
-    a.set_defaults(func=cmd_analyze)
+    _post(sub, "analyze", "post-evaluate a run and write the thesis's analysis figures", cmd_analyze,
+          schedule=True)
 
-    t = sub.add_parser("transfer", help="evaluate a genome on pymunk2d and pybullet3d side by side")
-    t.add_argument("run", help="run directory or genome JSON file")
-    t.add_argument("--trials", type=int, default=50)
+    t = _post(sub, "transfer", "evaluate a genome on pymunk2d and pybullet3d side by side", cmd_transfer)
     t.add_argument("--backends", default="pymunk2d,pybullet3d")
-    _common(t)
-    t.set_defaults(func=cmd_transfer)
+    return p
+
+
+def _post(sub, name: str, help_text: str, func, *, trials: bool = True, schedule: bool = False):
+    """A post-evaluation subcommand: a run directory or genome file, trials, episode schedule."""
+    p = sub.add_parser(name, help=help_text)
+    p.add_argument("run", help="run directory or genome JSON file")
+    if trials:
+        p.add_argument("--trials", type=int, default=50)
+    if schedule:
+        p.add_argument("--steps", type=int, help="episode length (ticks), e.g. 8000")
+        p.add_argument("--slots", type=int, help="task slots (e.g. 4 for A-B-A-B)")
+    _common(p)
+    p.set_defaults(func=func)
     return p
 
 
