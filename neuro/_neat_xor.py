@@ -4,7 +4,7 @@ Setup as in the NEAT paper: 3 inputs (``x1``, ``x2`` and a constant bias input 1
 neuron, initially connected to the three inputs; fitness ``(4 - sum_p |o_p - y_p|)^2``; solved when every
 output rounds to its target (``o > 0.5`` iff ``y = 1``). The output neuron and the hidden neurons added by
 NEAT have the steepened sigmoid of the paper, ``sigma(4.9 z)``, i.e. a fixed (not evolved) gain 4.9 and
-bias 0; only synapse weights are evolved, in ``[-WEIGHT_BOUND, WEIGHT_BOUND]``.
+bias 0; only synapse weights are evolved, in ``[-3, 3]`` (:data:`WEIGHT_BOUND`).
 
 The genome is evaluated on its compiled :class:`~neuro.network.NetworkParams` by synchronous relaxation
 from rest, ``u <- F(g (W_I x + W_N u + b))``, for ``H + 1`` sweeps (``H`` neurons): exact for a
@@ -25,31 +25,35 @@ XOR_X = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 
 XOR_Y = np.array([0.0, 1.0, 1.0, 0.0])
 """``(4,)`` targets."""
 GAIN = 4.9
-WEIGHT_BOUND = 8.0
+WEIGHT_BOUND = 3.0
 
 XOR_PARAMS = NeatParams(
     population_size=150,
     p_weight_mut=0.5,
-    p_conn_mut=0.1,
+    p_conn_mut=0.05,
     p_node_mut=0.03,
-    sigma_w=0.06,
+    sigma_w=0.08,
     compatib_thresh=3.0,
     c1=1.0,
     c2=1.0,
-    c3=4.0,
+    c3=2.0,
     species_elites=1,
+    elite_min_size=6,
     tournament_size=3,
     sel_fraction=0.3,
     init="uniform",
+    recurrent=False,
 )
-"""Hyperparameters tuned for XOR (see docs/neat.md): Table 4.2's ``delta_t = 0.3`` with unnormalized
-``E + D`` puts every structural variant in its own species, fine for 300 genomes of a 120-synapse network
-but too fragmenting for 150 XOR genomes, so the threshold is the NEAT paper's 3.0 and ``c3`` is scaled to
-the normalized weight differences."""
+"""Hyperparameters tuned for XOR (docs/neat.md). Against Table 4.2: the NEAT paper's ``delta_t = 3`` (with
+unnormalized ``E + D``, Table 4.2's 0.3 makes every genome its own species at population 150), ``c3 = 2``
+on normalized differences (about 0.33 per weight unit in ``[-3, 3]``), one elite only in species of more
+than five members (NEAT paper; with the thesis's elites in every species the many singleton species just
+copy themselves), weights uniform in the box at start, a feed-forward graph, and mutation rates of the NEAT
+paper's XOR (``p_mc = 0.05``, ``p_mn = 0.03``) with heavier weight mutation."""
 
 
 def xor_spec(evolve_bias: bool = False, weight_bound: float = WEIGHT_BOUND) -> NeatSpec:
-    """3 inputs -> 1 sigmoid output (gain 4.9), weights evolved in ``[-8, 8]``.
+    """3 inputs -> 1 sigmoid output (gain 4.9), weights evolved in ``[-3, 3]``.
 
     Args:
         evolve_bias: also evolve neuron biases in the same range (else bias 0; the bias input does the job).
