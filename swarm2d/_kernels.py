@@ -539,6 +539,427 @@ def quantize_messages_ref(messages, levels, temperature, u, out):
     out[...] = grid[chosen]
 
 
+# ---------------------------------------------------------------------------------------------------------
+# the fused sensor pass: every sector client (sensors + IR medium) in two kernels around one ray cast
+# ---------------------------------------------------------------------------------------------------------
+#: Columns of the fused pass's client tables (one row per sector client: a light, distance or colour
+#: sensor of the layout, or the IR medium). ``ci`` (C, 9) int64 and ``cf`` (C, 8) float64:
+CI_S, CI_T0, CI_K, CI_VBASE, CI_REDUCE, CI_OCCL, CI_COL, CI_NOISE, CI_CLIP = range(9)
+CF_PARAMS, CF_SIGMA, CF_SCALE = 0, 6, 7   # cf[:, 0:6] is the SECTOR_PARAMS vector
+#: ``ci[:, CI_REDUCE]`` codes: light (sum, Eq. 3.5), distance (max, Eq. 3.3), colour (any), IR medium.
+REDUCE_SUM, REDUCE_MAX, REDUCE_ANY, REDUCE_SENDER = 0, 1, 2, 3
+#: Target table ``ti`` (K, 3) int64 ``[code (TARGET_*), index, static valid]`` and ``tf`` (K, 2) float64
+#: ``[height^2, range]``; client ``c`` owns rows ``ci[c, CI_T0] .. + ci[c, CI_K]``.
+#: Scalar sensors ``si`` (7,) int64 ``[ground col, grasped col, task col, IR col, IR width, IR noise
+#: offset, IR clip]`` (-1: absent) and ``sf`` (2,) float64 ``[task reading, IR sigma]``.
+SI_GROUND, SI_GRASPED, SI_TASK, SI_IR, SI_IR_W, SI_IR_NOISE, SI_IR_CLIP = range(7)
+
+
+@nb.njit(cache=True, inline="always")
+def _target_point(code, index, i, poses, cubes, lights, walls):
+    """End point of target ``(code, index)`` as seen by robot ``i`` (walls: the closest point)."""
+    if code == TARGET_ROBOT:
+        return poses[index, 0], poses[index, 1]
+    if code == TARGET_CUBE:
+        return cubes[index, 0], cubes[index, 1]
+    if code == TARGET_LIGHT:
+        return lights[index, 0], lights[index, 1]
+    ax = walls[index, 0]
+    ay = walls[index, 1]
+    ex = walls[index, 2] - ax
+    ey = walls[index, 3] - ay
+    ll = ex * ex + ey * ey
+    u = 0.0
+    if ll > 0.0:
+        u = ((poses[i, 0] - ax) * ex + (poses[i, 1] - ay) * ey) / ll
+        u = min(max(u, 0.0), 1.0)
+    return ax + u * ex, ay + u * ey
+
+
+@nb.njit(cache=True)
+def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf,
+                     out_value, out_cand, out_rid, out_start, out_end, out_ignore):
+    """Eq. 3.3-3.5 strengths and candidates of every client, and one ray per occluded candidate.
+
+    The per-client numbers are exactly :func:`sector_candidates` on the client's targets (robot targets
+    exclude the robot itself, cube targets exclude carried cubes), and the rays exactly
+    :func:`gather_rays` from :func:`device_points`. Client ``c``'s entry ``(i, j, k)`` is at flat index
+    ``ci[c, CI_VBASE] + (i * S + j) * K + k`` of ``out_value``/``out_cand``/``out_rid`` (``out_rid``: its
+    ray, -1 for none). Rays are written in ``(c, i, k, j)`` order. Returns the number of rays.
+    """
+    n = poses.shape[0]
+    r = 0
+    for c in range(ci.shape[0]):
+        n_sec = ci[c, CI_S]
+        t0 = ci[c, CI_T0]
+        kk = ci[c, CI_K]
+        base = ci[c, CI_VBASE]
+        occl = ci[c, CI_OCCL] != 0
+        lam_rho = cf[c, 1]
+        lam_phi = cf[c, 2]
+        p_exp = cf[c, 3]
+        half_ap = cf[c, 4]
+        self_occ = cf[c, 5] > 0.5
+        step = TWO_PI / n_sec
+        for i in range(n):
+            xi = poses[i, 0]
+            yi = poses[i, 1]
+            th = poses[i, 2]
+            for k in range(kk):
+                for j in range(n_sec):
+                    f = base + (i * n_sec + j) * kk + k
+                    out_value[f] = 0.0
+                    out_cand[f] = False
+                    out_rid[f] = -1
+                code = ti[t0 + k, 0]
+                idx = ti[t0 + k, 1]
+                if ti[t0 + k, 2] == 0:
+                    continue
+                if code == TARGET_ROBOT and idx == i:
+                    continue
+                if code == TARGET_CUBE and not cube_free[idx]:
+                    continue
+                ex, ey = _target_point(code, idx, i, poses, cubes, lights, walls)
+                dx = ex - xi
+                dy = ey - yi
+                rho = math.sqrt(dx * dx + dy * dy + tf[t0 + k, 0])
+                if rho > tf[t0 + k, 1]:
+                    continue
+                ang = math.atan2(dy, dx)
+                for j in range(n_sec):
+                    tj = th + j * step
+                    d = abs(tj - ang) % TWO_PI
+                    phi = min(d, TWO_PI - d)  # Eq. 3.4
+                    if phi > half_ap:
+                        continue
+                    ux = math.cos(tj)
+                    uy = math.sin(tj)
+                    if self_occ and (dx - radius * ux) * ux + (dy - radius * uy) * uy <= 0.0:
+                        continue
+                    if p_exp == 2.0:
+                        mis = phi * phi
+                    elif p_exp == 1.0:
+                        mis = phi
+                    else:
+                        mis = phi ** p_exp
+                    f = base + (i * n_sec + j) * kk + k
+                    out_value[f] = math.exp(-lam_rho * rho - lam_phi * mis)
+                    out_cand[f] = True
+                    if occl:
+                        out_start[r, 0] = xi + radius * math.cos(tj)
+                        out_start[r, 1] = yi + radius * math.sin(tj)
+                        out_end[r, 0] = ex
+                        out_end[r, 1] = ey
+                        out_ignore[r] = i
+                        out_rid[f] = r
+                        r += 1
+    return r
+
+
+def _client_targets_ref(c, ci, ti, tf, poses, cubes, cube_free, lights, walls):
+    """Numpy helper of the twins: client ``c``'s ``(N, K, 2)`` end points, valid mask and ranges."""
+    n = poses.shape[0]
+    t0, kk = ci[c, CI_T0], ci[c, CI_K]
+    code, idx, static = ti[t0:t0 + kk, 0], ti[t0:t0 + kk, 1], ti[t0:t0 + kk, 2] != 0
+    ends = np.zeros((n, kk, 2))
+    wall_pts = np.zeros((n, len(walls), 2))
+    if len(walls):
+        wall_closest_points_ref(poses, walls, wall_pts)
+    for k in range(kk):
+        if code[k] == TARGET_ROBOT:
+            ends[:, k] = poses[idx[k], :2]
+        elif code[k] == TARGET_CUBE:
+            ends[:, k] = cubes[idx[k], :2]
+        elif code[k] == TARGET_LIGHT:
+            ends[:, k] = lights[idx[k], :2]
+        else:
+            ends[:, k] = wall_pts[:, idx[k]]
+    valid = np.repeat(static[None, :], n, axis=0)
+    robot = code == TARGET_ROBOT
+    valid[:, robot] &= idx[robot][None, :] != np.arange(n)[:, None]
+    cube = code == TARGET_CUBE
+    if np.any(cube):
+        valid[:, cube] &= cube_free[idx[cube]][None, :]
+    rng_ = np.repeat(tf[t0:t0 + kk, 1][None, :], n, axis=0)
+    return ends, valid, tf[t0:t0 + kk, 0].copy(), rng_
+
+
+def fused_candidates_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf,
+                         out_value, out_cand, out_rid, out_start, out_end, out_ignore):
+    """Numpy twin of :func:`fused_candidates` (per client: :func:`sector_candidates_ref` and friends)."""
+    n = poses.shape[0]
+    r = 0
+    for c in range(ci.shape[0]):
+        s, kk, base = ci[c, CI_S], ci[c, CI_K], ci[c, CI_VBASE]
+        ends, valid, h2, rng_ = _client_targets_ref(c, ci, ti, tf, poses, cubes, cube_free, lights, walls)
+        value = np.zeros((n, s, kk))
+        cand = np.zeros((n, s, kk), dtype=bool)
+        sector_candidates_ref(poses, radius, ends, valid, h2, rng_, cf[c, :6], value, cand)
+        size = n * s * kk
+        out_value[base:base + size] = value.ravel()
+        out_cand[base:base + size] = cand.ravel()
+        rid = np.full((n, s, kk), -1, dtype=np.int64)
+        if ci[c, CI_OCCL]:
+            dev = np.zeros((n, s, 2))
+            device_points_ref(poses, radius, s, dev)
+            i, k, j = np.nonzero(cand.transpose(0, 2, 1))       # (c, i, k, j) ray order
+            m = i.size
+            out_start[r:r + m] = dev[i, j]
+            out_end[r:r + m] = ends[i, k]
+            out_ignore[r:r + m] = i
+            rid[i, j, k] = np.arange(r, r + m)
+            r += m
+        out_rid[base:base + size] = rid.ravel()
+    return r
+
+
+@nb.njit(cache=True)
+def fused_readings(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
+                   ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
+    """Every observation column and the IR medium's links from :func:`fused_candidates` and the hits.
+
+    Per client: visibility as :func:`scatter_visibility` (a candidate without occlusion is visible), then
+    :func:`reduce_sum` (light), :func:`reduce_max` (distance), :func:`reduce_any` (colour) into
+    ``obs[:, col:col + S]``, or :func:`strongest_sender` into ``out_sender`` ``(N, S)`` (medium). Noise
+    ``noise[off + i * S + j] * sigma * scale`` (the standard normals of the tick, drawn in layout order);
+    scalar sensors per ``si``/``sf`` (ground Eq. 3.6, grasped, task, the IR hold buffer ``held`` ``(N, S,
+    M)`` plus ``sigma`` noise); finally the perturbations ``obs[pert_i[p, 0], pert_i[p, 1]] = pert_f[p]``.
+    """
+    n = poses.shape[0]
+    for c in range(ci.shape[0]):
+        n_sec = ci[c, CI_S]
+        t0 = ci[c, CI_T0]
+        kk = ci[c, CI_K]
+        base = ci[c, CI_VBASE]
+        red = ci[c, CI_REDUCE]
+        col = ci[c, CI_COL]
+        noff = ci[c, CI_NOISE]
+        clip = ci[c, CI_CLIP] != 0
+        sigma = cf[c, CF_SIGMA]
+        scale = cf[c, CF_SCALE]
+        for i in range(n):
+            for j in range(n_sec):
+                acc = 0.0
+                who = -1
+                best = -1.0
+                for k in range(kk):
+                    f = base + (i * n_sec + j) * kk + k
+                    if not cand[f]:
+                        continue
+                    r = rid[f]
+                    if r >= 0:
+                        kd = hit_kind[r]
+                        code = ti[t0 + k, 0]
+                        if not (kd == 0 or (code > 0 and kd == code and hit_index[r] == ti[t0 + k, 1])):
+                            continue
+                    v = value[f]
+                    if red == REDUCE_SUM:
+                        acc += v
+                    elif red == REDUCE_MAX:
+                        if v > acc:
+                            acc = v
+                    elif red == REDUCE_ANY:
+                        acc = 1.0
+                        break
+                    elif v > best:
+                        best = v
+                        who = ti[t0 + k, 1]
+                if red == REDUCE_SENDER:
+                    out_sender[i, j] = who
+                    continue
+                if noff >= 0:
+                    acc += noise[noff + i * n_sec + j] * sigma * scale
+                if clip and red != REDUCE_ANY:
+                    acc = min(max(acc, 0.0), 1.0)
+                obs[i, col + j] = acc
+    if si[SI_GROUND] >= 0:
+        for i in range(n):
+            v = 0.0
+            for g in range(ground.shape[0]):
+                if not ground_match[g]:
+                    continue
+                dx = poses[i, 0] - ground[g, 0]
+                dy = poses[i, 1] - ground[g, 1]
+                if dx * dx + dy * dy <= ground[g, 2] * ground[g, 2]:
+                    v = 1.0
+                    break
+            obs[i, si[SI_GROUND]] = v
+    if si[SI_GRASPED] >= 0:
+        for i in range(n):
+            obs[i, si[SI_GRASPED]] = 1.0 if carried[i] >= 0 else 0.0
+    if si[SI_TASK] >= 0:
+        for i in range(n):
+            obs[i, si[SI_TASK]] = sf[0]
+    if si[SI_IR] >= 0:
+        col = si[SI_IR]
+        width = si[SI_IR_W]
+        noff = si[SI_IR_NOISE]
+        m_len = held.shape[2]
+        for i in range(n):
+            for q in range(width):
+                v = held[i, q // m_len, q % m_len]
+                if noff >= 0:
+                    v += noise[noff + i * width + q] * sf[1]
+                if si[SI_IR_CLIP] != 0:
+                    v = min(max(v, 0.0), 1.0)
+                obs[i, col + q] = v
+    for p in range(pert_i.shape[0]):
+        obs[pert_i[p, 0], pert_i[p, 1]] = pert_f[p]
+
+
+def fused_readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
+                       ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
+    """Numpy twin of :func:`fused_readings` (per client: the visibility rule and the ``reduce_*_ref``)."""
+    n = poses.shape[0]
+    for c in range(ci.shape[0]):
+        s, t0, kk, base = ci[c, CI_S], ci[c, CI_T0], ci[c, CI_K], ci[c, CI_VBASE]
+        size = n * s * kk
+        val = value[base:base + size].reshape(n, s, kk)
+        cnd = cand[base:base + size].reshape(n, s, kk)
+        r = rid[base:base + size].reshape(n, s, kk)
+        code = ti[t0:t0 + kk, 0][None, None, :]
+        idx = ti[t0:t0 + kk, 1][None, None, :]
+        rr = np.maximum(r, 0)
+        kd = hit_kind[rr] if hit_kind.size else np.zeros(r.shape, np.int8)
+        hi = hit_index[rr] if hit_index.size else np.zeros(r.shape, np.int64)
+        ok = (kd == 0) | ((code > 0) & (kd == code) & (hi == idx))
+        vis = cnd & ((r < 0) | ok)
+        red = ci[c, CI_REDUCE]
+        if red == REDUCE_SENDER:
+            sender = np.zeros((n, s), dtype=np.int64)
+            strongest_sender_ref(val, vis, sender)
+            out_sender[...] = np.where(sender >= 0, ti[t0:t0 + kk, 1][np.maximum(sender, 0)], -1)
+            continue
+        col = ci[c, CI_COL]
+        out = np.zeros((n, s))
+        if red == REDUCE_ANY:
+            reduce_any_ref(vis, out)
+        else:
+            noff = ci[c, CI_NOISE]
+            nz = np.zeros((n, s))
+            if noff >= 0:
+                nz = noise[noff:noff + n * s].reshape(n, s) * cf[c, CF_SIGMA] * cf[c, CF_SCALE]
+            fn = reduce_sum_ref if red == REDUCE_SUM else reduce_max_ref
+            fn(val, vis, nz, bool(ci[c, CI_CLIP]), out)
+        obs[:, col:col + s] = out
+    if si[SI_GROUND] >= 0:
+        out = np.zeros(n)
+        ground_reading_ref(poses, ground, ground_match, out)
+        obs[:, si[SI_GROUND]] = out
+    if si[SI_GRASPED] >= 0:
+        obs[:, si[SI_GRASPED]] = (carried >= 0).astype(np.float64)
+    if si[SI_TASK] >= 0:
+        obs[:, si[SI_TASK]] = sf[0]
+    if si[SI_IR] >= 0:
+        col, width, noff = si[SI_IR], si[SI_IR_W], si[SI_IR_NOISE]
+        v = held.reshape(n, -1).copy()
+        if noff >= 0:
+            v += noise[noff:noff + n * width].reshape(n, width) * sf[1]
+        if si[SI_IR_CLIP]:
+            v = np.clip(v, 0.0, 1.0)
+        obs[:, col:col + width] = v
+    if len(pert_i):
+        obs[pert_i[:, 0], pert_i[:, 1]] = pert_f
+
+
+# ---------------------------------------------------------------------------------------------------------
+# actuators and scripted objects
+# ---------------------------------------------------------------------------------------------------------
+#: :func:`grasp_prepare` results: nothing can happen this tick / the full grasp-and-drop pass must run.
+GRASP_IDLE, GRASP_FULL = 0, 1
+_REACH_PAD = 1e-9  # the quick reach test is padded so it never skips a grasp the full pass would make
+
+
+@nb.njit(cache=True)
+def grasp_prepare(act, carried, cooldown, cycles, reach, poses, cubes, out_blocked):
+    """Step (1) of :class:`swarm2d.actuators.GraspActuator` and a quick test whether (2)-(3) can act.
+
+    ``out_blocked[i] = cooldown[i] > 0`` (before this tick's count-down); the cooldown then counts down by
+    one (``cycles``) or on blocked grasp attempts (``act == 1`` with nothing carried). Returns
+    :data:`GRASP_FULL` if a carrying robot drops (``act == 2``) or a robot that may grasp (``act == 1``,
+    carrying nothing, not blocked) has a cube not carried by anyone within ``reach`` (padded), else
+    :data:`GRASP_IDLE` (then the full pass would change nothing).
+    """
+    n = act.shape[0]
+    m = cubes.shape[0]
+    full = GRASP_IDLE
+    for i in range(n):
+        b = cooldown[i] > 0
+        out_blocked[i] = b
+        if cycles:
+            cooldown[i] = max(cooldown[i] - 1, 0)
+        elif b and act[i] == 1 and carried[i] < 0:
+            cooldown[i] -= 1
+    lim = reach + _REACH_PAD
+    lim2 = lim * lim
+    for i in range(n):
+        if act[i] == 2 and carried[i] >= 0:
+            return GRASP_FULL
+        if act[i] == 1 and carried[i] < 0 and not out_blocked[i]:
+            for c in range(m):
+                held = False
+                for k in range(n):
+                    if carried[k] == c:
+                        held = True
+                if held:
+                    continue
+                dx = cubes[c, 0] - poses[i, 0]
+                dy = cubes[c, 1] - poses[i, 1]
+                if dx * dx + dy * dy <= lim2:
+                    full = GRASP_FULL
+    return full
+
+
+def grasp_prepare_ref(act, carried, cooldown, cycles, reach, poses, cubes, out_blocked):
+    """Numpy twin of :func:`grasp_prepare`."""
+    blocked = cooldown > 0
+    out_blocked[...] = blocked
+    if cycles:
+        np.maximum(cooldown - 1, 0, out=cooldown)
+    else:
+        cooldown[blocked & (act == 1) & (carried < 0)] -= 1
+    if np.any((act == 2) & (carried >= 0)):
+        return GRASP_FULL
+    want = (act == 1) & (carried < 0) & ~blocked
+    if not np.any(want) or len(cubes) == 0:
+        return GRASP_IDLE
+    free = np.ones(len(cubes), dtype=bool)
+    free[carried[carried >= 0]] = False
+    d2 = (cubes[None, :, 0] - poses[want, None, 0]) ** 2 + (cubes[None, :, 1] - poses[want, None, 1]) ** 2
+    lim = reach + _REACH_PAD
+    return GRASP_FULL if np.any((d2 <= lim * lim) & free[None, :]) else GRASP_IDLE
+
+
+@nb.njit(cache=True)
+def orbit_advance(angle, r, params, t, out):
+    """:meth:`swarm2d.scheduler.LightOrbitController.advance` (Eq. 4.1-4.2) writing into ``out`` ``(n, 2)``.
+
+    ``params`` ``[direction * angular_step, target_radius, radius_rate, radius_step, linear (0/1), cx, cy]``.
+    """
+    if t > 0:
+        for q in range(angle.shape[0]):
+            angle[q] += params[0]
+            if params[4] == 0.0:
+                r[q] += (params[1] - r[q]) * params[2]
+            else:
+                r[q] = min(r[q] + params[3], max(params[1], 0.0))
+    for q in range(angle.shape[0]):
+        out[q, 0] = params[5] + r[q] * math.cos(angle[q])
+        out[q, 1] = params[6] + r[q] * math.sin(angle[q])
+
+
+def orbit_advance_ref(angle, r, params, t, out):
+    """Numpy twin of :func:`orbit_advance`."""
+    if t > 0:
+        angle += params[0]
+        if params[4] == 0.0:
+            r += (params[1] - r) * params[2]
+        else:
+            r[...] = np.minimum(r + params[3], max(params[1], 0.0))
+    out[:, 0] = params[5] + r * np.cos(angle)
+    out[:, 1] = params[6] + r * np.sin(angle)
+
+
 #: kernel name -> (numba kernel, numpy twin); the tests bind every pair.
 PAIRS = {
     "sector_candidates": (sector_candidates, sector_candidates_ref),
@@ -555,4 +976,8 @@ PAIRS = {
     "pick_random_sector": (pick_random_sector, pick_random_sector_ref),
     "hold_update": (hold_update, hold_update_ref),
     "quantize_messages": (quantize_messages, quantize_messages_ref),
+    "fused_candidates": (fused_candidates, fused_candidates_ref),
+    "fused_readings": (fused_readings, fused_readings_ref),
+    "grasp_prepare": (grasp_prepare, grasp_prepare_ref),
+    "orbit_advance": (orbit_advance, orbit_advance_ref),
 }

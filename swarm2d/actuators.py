@@ -89,10 +89,13 @@ class WheelActuator:
         self.params = params
         self.width = len(params.joint_ids)
         self._cols = np.asarray(params.joint_ids, dtype=np.int64)
+        self._identity = tuple(params.joint_ids) == (0, 1)
 
     def decode(self, actions: np.ndarray) -> np.ndarray:
         """Wheel speeds ``(N, 2)`` rad/s: ``omega_max * clip(a, -1, 1)`` placed at ``joint_ids``."""
         a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        if self._identity and a.ndim == 2 and a.shape[1] == 2:
+            return np.multiply(self.params.max_velocity, a, out=a)  # a is already a fresh array
         speeds = np.zeros((a.shape[0], 2))
         speeds[:, self._cols] = self.params.max_velocity * a
         return speeds
@@ -123,6 +126,9 @@ class GraspActuator:
         self.params = params
         self.cooldown = np.zeros(n, dtype=np.int64)
         """``(N,)`` remaining cooldown cycles."""
+        self._blocked = np.zeros(n, dtype=np.bool_)
+        self._none = np.full(n, -1, dtype=np.int64)  # "nothing grasped/dropped" (read-only, shared)
+        self._none.setflags(write=False)
 
     def reset(self) -> None:
         """Clear the cooldowns."""
@@ -133,20 +139,28 @@ class GraspActuator:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Apply grasp/drop ``actions`` ``(N,)`` at ``poses`` (``(N, 3)``) and cube poses ``(M, 3)``.
 
-        Returns ``(grasped, dropped)``, ``(N,)`` int64 cube index per robot (-1 for none).
+        Returns ``(grasped, dropped)``, ``(N,)`` int64 cube index per robot (-1 for none; a shared
+        read-only array when nothing happened).
         """
-        act = np.asarray(actions).astype(np.int64).reshape(-1)
+        act = np.asarray(actions)
+        if act.dtype != np.int64 or act.ndim != 1:
+            act = act.astype(np.int64).reshape(-1)
         n = act.size
         p = self.params
-        carried = np.asarray(carried, dtype=np.int64).copy()
+        carried = np.asarray(carried, dtype=np.int64)
+        blocked = self._blocked
+        if blocked.shape != (n,):
+            blocked = self._blocked = np.zeros(n, dtype=np.bool_)
+            self._none = np.full(n, -1, dtype=np.int64)
+            self._none.setflags(write=False)
+        cubes = np.asarray(cubes, dtype=np.float64)
+        # step (1) and a quick "can anything happen?" test in one kernel; usually nothing can
+        if K.grasp_prepare(act, carried, self.cooldown, p.cooldown_mode == "cycles", p.reach,
+                           np.asarray(poses, dtype=np.float64), cubes, blocked) == K.GRASP_IDLE:
+            return self._none, self._none
+        carried = carried.copy()
         grasped = np.full(n, -1, dtype=np.int64)
         dropped = np.full(n, -1, dtype=np.int64)
-        blocked = self.cooldown > 0
-        if p.cooldown_mode == "cycles":
-            np.maximum(self.cooldown - 1, 0, out=self.cooldown)
-        else:
-            attempt = blocked & (act == GRASP_GRASP) & (carried < 0)
-            self.cooldown[attempt] -= 1
         for i in np.flatnonzero((act == GRASP_DROP) & (carried >= 0)):
             x, y, th = poses[i]
             d = p.drop_distance

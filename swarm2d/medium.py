@@ -134,8 +134,17 @@ class IRMedium:
 
         ``rng`` draws the random selection scheme's choice (None: the first sector with a sender).
         """
-        sender = self.links(view)
-        n = view.n_robots
+        self.links(view)
+        self.deliver(messages, rng)
+
+    def deliver(self, messages: np.ndarray | None, rng: np.random.Generator | None) -> None:
+        """The second half of :meth:`route`: this tick's ``messages`` through the links in :attr:`sender`.
+
+        The world's fused sensor pass (:class:`swarm2d.sensors.SensePlan`) fills :attr:`sender` at step 2
+        from the sensed view, exactly as :meth:`links` would; step 5 then only delivers.
+        """
+        sender = self.sender
+        n = sender.shape[0]
         if messages is None:
             sender[:] = -1
             messages = np.zeros((n, self.params.msg_length))

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from swarm2d import _kernels as K
+
 SLOT_MODES = ("equal", "original")
 REPEAT_MODES = ("cycle", "reshuffle")
 RADIUS_MODES = ("relax", "linear")
@@ -131,6 +133,10 @@ class LightOrbitController:
         self.params = params
         self.angle = np.zeros(n)
         self.r = np.zeros(n)
+        p = params
+        self._kparams = np.array([p.direction * p.angular_step, p.target_radius, p.radius_rate, p.radius_step,
+                                  0.0 if p.radius_mode == "relax" else 1.0, p.centre_xy[0], p.centre_xy[1]],
+                                 dtype=np.float64)
 
     def reset(self, initial_xy: np.ndarray) -> np.ndarray:
         """Start the orbit; returns the positions ``(n, 2)`` at ``t = 0``."""
@@ -154,6 +160,11 @@ class LightOrbitController:
             else:
                 self.r = np.minimum(self.r + p.radius_step, max(p.target_radius, 0.0))
         return self.positions()
+
+    def advance_into(self, t: int, out: np.ndarray) -> None:
+        """:meth:`advance` writing the positions into ``out`` ``(n, 2)`` (one numba call, same numbers:
+        :func:`swarm2d._kernels.orbit_advance`)."""
+        K.orbit_advance(self.angle, self.r, self._kparams, t, out)
 
     def positions(self) -> np.ndarray:
         """Eq. 4.2: ``c + r (cos vartheta, sin vartheta)``, ``(n, 2)``."""

@@ -141,6 +141,15 @@ class WorldView:
     rays: RayTable
     _memo: dict = field(default_factory=dict, repr=False)
 
+    @classmethod
+    def _build(cls, **fields) -> WorldView:
+        """Construct without the frozen dataclass's per-field ``__setattr__`` (same object, ~4x cheaper;
+        the world builds one or two views per tick)."""
+        view = object.__new__(cls)
+        fields["_memo"] = {}
+        view.__dict__.update(fields)
+        return view
+
     @property
     def n_robots(self) -> int:
         """Number of robots ``N``."""
@@ -492,7 +501,170 @@ class TaskSensor:
         out[:, 0] = max(view.task, 0) / denom
 
 
+# ---------------------------------------------------------------------------------------------------------
+# the fused pass: all sensors of a layout and the IR medium in two kernels around one cast_rays call
+# ---------------------------------------------------------------------------------------------------------
+class SensePlan:
+    """The whole sensor pass of one world (layout + IR medium) compiled into the tables of the fused
+    kernels :func:`swarm2d._kernels.fused_candidates` and :func:`swarm2d._kernels.fused_readings`.
+
+    One :meth:`run` is: candidates and rays of every sector client (light, distance and colour sensors in
+    layout order, then the IR medium) in one kernel, **one** ``cast_rays`` call for all rays, the tick's
+    standard normals in one draw (layout order, exactly the per-sensor draws of the reference path), then
+    every observation column, the perturbations and the medium's strongest senders in a second kernel.
+    The per-sensor objects (:meth:`LightSensor.read`, ...) compute the same numbers one sensor at a time
+    and are its reference (``tests/world/test_fused.py``).
+
+    Args:
+        entries: ``[(sensor, slice), ...]`` the layout's sensors and their ``obs`` columns.
+        medium: the :class:`swarm2d.medium.IRMedium` or None.
+        n: robots ``N``; m: cubes ``M``.
+        light_colors, light_heights, light_ranges: ``(L,)`` static light data; cube_colors ``(M,)``;
+        ground_colors ``(G,)``; n_walls: ``W``; palette: colour names by code.
+        perturbations: ``[(robots, cols, value), ...]`` (``stimuli_inhibition``).
+    """
+
+    def __init__(self, entries, medium, n, m, light_colors, light_heights, light_ranges, cube_colors,
+                 ground_colors, n_walls, palette, perturbations=()):
+        code = {name: c for c, name in enumerate(palette)}
+        ci, cf, ti, tf = [], [], [], []
+        self.n = n
+        vbase = 0
+        noise = 0
+        si = np.full(7, -1, dtype=np.int64)
+        sf = np.zeros(2)
+        gmatch = np.zeros(len(ground_colors), dtype=np.bool_)
+        self._noise_plan = []
+
+        def client(sp, targets, reduce, col, noise_off, scale):
+            nonlocal vbase
+            t0 = len(ti)
+            for tcode, idx, valid, h2, rng_ in targets:
+                ti.append((tcode, idx, 1 if valid else 0))
+                tf.append((h2, rng_))
+            k = len(ti) - t0
+            ci.append((sp.n_sectors, t0, k, vbase, reduce, 1 if sp.occlusion else 0, col, noise_off,
+                       1 if sp.clip else 0))
+            cf.append((*sp.vector(), sp.noise_sigma, scale))
+            vbase += n * sp.n_sectors * k
+
+        for sensor, sl in entries:
+            col = sl.start
+            if isinstance(sensor, LightSensor):
+                sp = sensor.sp
+                want = code.get(sensor.params.color, -1)
+                sel = [li for li, c in enumerate(light_colors) if c == want]
+                off = -1
+                if sp.noise_sigma > 0:
+                    off, noise = noise, noise + n * sp.n_sectors
+                client(sp, [(K.TARGET_LIGHT, li, True, float(light_heights[li]) ** 2,
+                             min(float(light_ranges[li]), sp.range)) for li in sel],
+                       K.REDUCE_SUM, col, off, math.sqrt(len(sel)))
+            elif isinstance(sensor, DistanceSensor):
+                sp = sensor.sp
+                off = -1
+                if sp.noise_sigma > 0:
+                    off, noise = noise, noise + n * sp.n_sectors
+                targets = ([(K.TARGET_ROBOT, k, True, 0.0, sp.range) for k in range(n)]
+                           + [(K.TARGET_CUBE, k, True, 0.0, sp.range) for k in range(m)]
+                           + [(K.TARGET_WALL, k, True, 0.0, sp.range) for k in range(n_walls)])
+                client(sp, targets, K.REDUCE_MAX, col, off, 1.0)
+            elif isinstance(sensor, ColorSensor):
+                sp = sensor.sp
+                want = code.get(sensor.params.color, -1)
+                client(sp, [(K.TARGET_CUBE, k, cube_colors[k] == want, 0.0, sp.range) for k in range(m)],
+                       K.REDUCE_ANY, col, -1, 1.0)
+            elif isinstance(sensor, GroundSensor):
+                si[K.SI_GROUND] = col
+                if sensor.params.color is None:
+                    gmatch[:] = True
+                else:
+                    gmatch[:] = np.asarray(ground_colors) == code.get(sensor.params.color, -1)
+            elif isinstance(sensor, ObjectGraspedSensor):
+                si[K.SI_GRASPED] = col
+            elif isinstance(sensor, TaskSensor):
+                si[K.SI_TASK] = col
+            elif getattr(sensor, "key", "") == "IR_receiver:msg":
+                si[K.SI_IR] = col
+                si[K.SI_IR_W] = sensor.width
+                si[K.SI_IR_CLIP] = 1 if sensor.params.clip else 0
+                sf[1] = sensor.params.noise_sigma
+                if sensor.params.noise_sigma > 0:
+                    si[K.SI_IR_NOISE] = noise
+                    noise += n * sensor.width
+            else:  # pragma: no cover - every sensor kind of the config is handled above
+                raise TypeError(f"no fused reading for sensor {sensor!r}")
+        self.medium = medium
+        if medium is not None:
+            sp = medium.sp
+            rmax = np.minimum(medium.params.range, medium.send_range)
+            client(sp, [(K.TARGET_ROBOT, k, medium.send_range[k] > 0, 0.0, float(rmax[k]))
+                        for k in range(n)], K.REDUCE_SENDER, -1, -1, 1.0)
+            self._sender = medium.sender
+        else:
+            self._sender = np.zeros((n, 0), dtype=np.int64)
+        self.ci = np.array(ci, dtype=np.int64).reshape(-1, 9)
+        self.cf = np.array(cf, dtype=np.float64).reshape(-1, 8)
+        self.ti = np.array(ti, dtype=np.int64).reshape(-1, 3)
+        self.tf = np.array(tf, dtype=np.float64).reshape(-1, 2)
+        self.si = si
+        self.sf = sf
+        self.ground_match = gmatch
+        self.value = np.zeros(vbase)
+        self.cand = np.zeros(vbase, dtype=np.bool_)
+        self.rid = np.full(vbase, -1, dtype=np.int64)
+        n_rays = int(sum(n * row[0] * row[2] for row in ci if row[5]))
+        self.start = np.zeros((n_rays, 2))
+        self.end = np.zeros((n_rays, 2))
+        self.ignore = np.zeros(n_rays, dtype=np.int64)
+        self.noise = np.zeros(noise)
+        self._zeros = np.zeros(noise)
+        rows, cols, vals = [], [], []
+        for robots, pcols, value in perturbations:
+            for r in np.asarray(robots).tolist():
+                for c in np.asarray(pcols).tolist():
+                    rows.append(r)
+                    cols.append(c)
+                    vals.append(value)
+        self.pert_i = np.array([rows, cols], dtype=np.int64).T.reshape(-1, 2).copy()
+        self.pert_f = np.array(vals, dtype=np.float64)
+        self._no_kind = np.zeros(0, dtype=np.int8)
+        self._no_index = np.zeros(0, dtype=np.int64)
+        self.rays = 0
+        """Rays cast by the last :meth:`run`."""
+
+    def run(self, view: WorldView, cast_rays, rng: np.random.Generator | None, obs: FloatArray) -> None:
+        """Fill ``obs`` ``(N, I)`` for ``view`` (and the medium's ``sender``); ``rng`` None: no noise.
+
+        ``cast_rays`` is the backend's contract method, called once (not at all when no ray is needed).
+        """
+        r = K.fused_candidates(view.poses, view.cubes, view.cube_free, view.lights, view.walls, view.radius,
+                               self.ci, self.cf, self.ti, self.tf, self.value, self.cand, self.rid,
+                               self.start, self.end, self.ignore)
+        self.rays = r
+        if r:
+            hits = cast_rays(self.start[:r], self.end[:r], self.ignore[:r])
+            kind = hits.kind
+            index = hits.index
+            if kind.dtype != np.int8:
+                kind = np.asarray(kind, dtype=np.int8)
+            if index.dtype != np.int64:
+                index = np.asarray(index, dtype=np.int64)
+        else:
+            kind, index = self._no_kind, self._no_index
+        if rng is not None and self.noise.size:
+            rng.standard_normal(out=self.noise)
+            noise = self.noise
+        else:
+            noise = self._zeros
+        if self.si[K.SI_TASK] >= 0:
+            self.sf[0] = max(view.task, 0) / max(view.num_tasks - 1, 1)
+        K.fused_readings(self.value, self.cand, self.rid, kind, index, noise, self.ci, self.cf, self.ti,
+                         view.poses, view.carried, view.ground, self.ground_match, view.ir_heard, self.si,
+                         self.sf, self.pert_i, self.pert_f, obs, self._sender)
+
+
 __all__ = ["WorldView", "RayTable", "SectorParams", "LightSensorParams", "DistanceSensorParams",
-           "ColorSensorParams", "GroundSensorParams", "ScalarSensorParams", "Sensor", "LightSensor",
+           "ColorSensorParams", "GroundSensorParams", "ScalarSensorParams", "Sensor", "SensePlan", "LightSensor",
            "DistanceSensor", "ColorSensor", "GroundSensor", "ObjectGraspedSensor", "TaskSensor", "freeze",
            "DISTANCE_THESIS", "DISTANCE_ORIGINAL", "LIGHT_THESIS", "LIGHT_ORIGINAL"]

@@ -44,6 +44,7 @@ from swarm2d.sensors import (
     LightSensorParams,
     ObjectGraspedSensor,
     RayTable,
+    SensePlan,
     TaskSensor,
     WorldView,
     freeze,
@@ -303,11 +304,28 @@ class World:
         self.t = 0
         self.rngs = WorldRngs.from_seed(0)
         self._lights = first.lights.copy()
+        self._lights_frozen = freeze(self._lights)
         self._ground = freeze(first.ground)
         self._leds = np.zeros(self.n, dtype=np.int64)
         self._task = -1
         self._trace: dict[str, list] = {}
         self._view: WorldView | None = None
+
+        # the fused sensor pass (one cast_rays call, two kernels) and what every tick reuses
+        self._plan = SensePlan(list(zip(self.sensors, (sl for _k, _n, sl in self.layout), strict=True)),
+                               self.medium, self.n, cfg.n_cubes, self.light_colors, self.light_heights,
+                               self.light_ranges, self.cube_colors, self.ground_colors, len(self.walls),
+                               self.palette, self._perturb)
+        self._num_tasks = self.scheduler.params.num_tasks if self.scheduler else 0
+        self._no_heard = freeze(np.zeros((self.n, 0, 0)))
+        self._none = freeze(np.full(self.n, -1, dtype=np.int64))
+        self._no_grasp = freeze(np.zeros(self.n, dtype=np.int64))
+        self._actuator_of = {
+            "joint_velocity_actuator": self.wheels,
+            "grasp_actuator": self.grasp,
+            "led_actuator": self.led,
+            "wireless_transmitter": self.transmitter,
+        }
 
 
     @property
@@ -337,6 +355,7 @@ class World:
         self._ground = freeze(pl.ground)
         for sl, orbit in self._orbits:
             self._lights[sl] = orbit.reset(pl.lights[sl])
+        self._lights_frozen = freeze(self._lights)
         if self.scheduler is not None:
             self.scheduler.reset(self.rngs.init)
         if self.medium is not None:
@@ -353,6 +372,7 @@ class World:
         return self._view
 
     def _make_view(self) -> WorldView:
+        """A fresh snapshot of the backend and the world's state (the backend's copies, read-only)."""
         be = self.backend
         poses = _readonly(be.robot_poses())
         carried = _readonly(be.carried())
@@ -362,9 +382,14 @@ class World:
             if c >= 0:
                 free[c] = False
         free.setflags(write=False)
-        heard = freeze(self.medium.held) if self.medium is not None else freeze(np.zeros((self.n, 0, 0)))
-        return WorldView(
-            t=self.t,
+        heard = freeze(self.medium.held) if self.medium is not None else self._no_heard
+        return self._view_of(self.t, poses, carried, cubes, free, self._lights_frozen, self._task, heard,
+                             freeze(self._leds))
+
+    def _view_of(self, t, poses, carried, cubes, free, lights, task, heard, leds) -> WorldView:
+        """A :class:`WorldView` from ready read-only arrays (the static fields are the world's)."""
+        return WorldView._build(
+            t=t,
             poses=poses,
             radius=self.spec.radius,
             carried=carried,
@@ -372,31 +397,55 @@ class World:
             cube_free=free,
             cube_colors=self.cube_colors,
             cube_side=self.cube_side,
-            lights=freeze(self._lights),
+            lights=lights,
             light_heights=self.light_heights,
             light_ranges=self.light_ranges,
             light_colors=self.light_colors,
             ground=self._ground,
             ground_colors=self.ground_colors,
             walls=self.walls,
-            task=self._task,
-            num_tasks=self.scheduler.params.num_tasks if self.scheduler else 0,
+            task=task,
+            num_tasks=self._num_tasks,
             ir_heard=heard,
-            leds=freeze(self._leds),
+            leds=leds,
             palette=self.palette,
-            rays=RayTable(be.cast_rays),
+            rays=RayTable(self.backend.cast_rays),
         )
+
+    def _sensed_view(self) -> WorldView:
+        """Step 2's view: the last state snapshot with this tick's scripted state (lights, task).
+
+        Only the world writes to the backend, so the state after tick ``t - 1`` (:attr:`view`) is exactly
+        what a fresh snapshot would read at tick ``t``; only steps 1's lights and task are new.
+        """
+        v = self.view
+        return self._view_of(self.t, v.poses, v.carried, v.cubes, v.cube_free, self._lights_frozen,
+                             self._task, v.ir_heard, v.leds)
 
     # ---------------------------------------------------------------------------------------------------
     def advance_scripted(self) -> None:
         """Step 1: light orbits set ``x_l(t)``, the scheduler the task of tick ``t``."""
-        for sl, orbit in self._orbits:
-            self._lights[sl] = orbit.advance(self.t)
+        if self._orbits:
+            for sl, orbit in self._orbits:
+                orbit.advance_into(self.t, self._lights[sl])
+            self._lights_frozen = freeze(self._lights)
         if self.scheduler is not None:
             self._task = self.scheduler.task(self.t)
 
     def sense(self, view: WorldView) -> np.ndarray:
-        """Step 2: the observation matrix ``(N, I)`` for ``view`` (one ``cast_rays`` call for all rays)."""
+        """Step 2: the observation matrix ``(N, I)`` for ``view`` (one ``cast_rays`` call for all rays).
+
+        The fused pass of :class:`swarm2d.sensors.SensePlan`; it also sets the IR medium's links
+        (``medium.sender``) for this view, which step 5 delivers through. :meth:`sense_reference` computes
+        the same matrix sensor by sensor.
+        """
+        obs = np.empty((self.n, self.obs_size))
+        self._plan.run(view, self.backend.cast_rays, self.rngs.sensors if self.noise else None, obs)
+        return obs
+
+    def sense_reference(self, view: WorldView) -> np.ndarray:
+        """:meth:`sense` one sensor object at a time through ``view.rays`` (the reference of the fused
+        pass; the medium's links are then computed at routing by :meth:`IRMedium.links`)."""
         for s in self.sensors:
             s.request(view)
         if self.medium is not None:
@@ -411,37 +460,26 @@ class World:
 
     def decode(self, actions: Mapping[str, np.ndarray]):
         """Step 4: ``(wheel_speeds (N, 2), grasp (N,) | None, leds (N,), messages (N, M) | None)``."""
+        actuator_of = self._actuator_of
         for key in actions:
             if key not in ACTUATOR_KEYS:
                 raise ValueError(f"unknown action key {key!r}" + did_you_mean(key, ACTUATOR_KEYS))
-            if (
-                getattr(
-                    self,
-                    {
-                        "joint_velocity_actuator": "wheels",
-                        "grasp_actuator": "grasp",
-                        "led_actuator": "led",
-                        "wireless_transmitter": "transmitter",
-                    }[key],
-                )
-                is None
-            ):
+            if actuator_of.get(key) is None:
                 raise ValueError(f"action {key!r} given but the robots have no such actuator")
         n = self.n
-        speeds = np.zeros((n, 2))
         if "joint_velocity_actuator" in actions:
             a = np.asarray(actions["joint_velocity_actuator"], dtype=np.float64)
             if a.shape != (n, self.wheels.width):
                 raise ValueError(f"joint_velocity_actuator actions must be ({n}, 2), got {a.shape}")
             speeds = self.wheels.decode(a)
+        else:
+            speeds = np.zeros((n, 2))
         grasp = None
         if "grasp_actuator" in actions:
             grasp = np.asarray(actions["grasp_actuator"]).reshape(-1)
             if grasp.shape != (n,):
                 raise ValueError(f"grasp_actuator actions must be ({n},), got {grasp.shape}")
-        leds = (
-            self.led.decode(actions["led_actuator"]) if "led_actuator" in actions else np.zeros(n, np.int64)
-        )
+        leds = self.led.decode(actions["led_actuator"]) if "led_actuator" in actions else self._no_grasp
         messages = None
         if "wireless_transmitter" in actions:
             m = np.asarray(actions["wireless_transmitter"], dtype=np.float64)
@@ -455,18 +493,16 @@ class World:
     def tick(self, controller: Controller) -> TickRecord:
         """Advance one tick (module docstring: steps 1-7) and return its :class:`TickRecord`."""
         self.advance_scripted()  # 1
-        sensed = self._make_view()
+        sensed = self._sensed_view()
         obs = self.sense(sensed)  # 2
         actions = dict(controller.step(obs))  # 3
         speeds, grasp, leds, messages = self.decode(actions)  # 4
-        if self.medium is not None:  # 5
-            self.medium.route(sensed, messages, self.rngs.medium)
-        n = self.n
-        grasped = np.full(n, -1, dtype=np.int64)  # 6
-        dropped = np.full(n, -1, dtype=np.int64)
+        if self.medium is not None:  # 5 (links set by sense() for this view)
+            self.medium.deliver(messages, self.rngs.medium)
+        grasped = dropped = self._none  # 6
         if self.grasp is not None:
             grasped, dropped = self.grasp.apply(
-                grasp if grasp is not None else np.zeros(n, np.int64),
+                grasp if grasp is not None else self._no_grasp,
                 self.backend,
                 sensed.poses,
                 sensed.cubes,

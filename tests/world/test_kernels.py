@@ -191,6 +191,8 @@ def test_kernels_and_world_without_jit():
         "no:cacheprovider",
         str(ROOT / "tests/world/test_kernels.py"),
         str(ROOT / "tests/world/test_medium.py"),
+        str(ROOT / "tests/world/test_fused.py"),
+        str(ROOT / "tests/backends/test_fast_paths.py"),
         "-k",
         "not without_jit and not hypothesis",
     ]

@@ -1,0 +1,247 @@
+"""The fused sensor pass (SensePlan) equals the per-sensor reference path, and its kernels their twins.
+
+The reference is what the world computed before the fusion: each sensor object's ``request``/``read``
+through the view's RayTable, then the medium's ``links`` at routing. Noise included: both paths draw the
+same standard normals in the same (layout) order, so the observations are equal, not just close.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from swarm2d import _kernels as K
+from swarm2d.controller import FunctionController
+from swarm2d.scheduler import LightOrbitController, OrbitParams
+from swarm2d.world import World
+from tests.world.conftest import EXP1_LAYOUT, robot_world
+
+EXP1_IR = EXP1_LAYOUT + [("IR_receiver:msg", 8)]
+EXP2_LAYOUT = [("yellow_light_sensor", 4), ("red_light_sensor", 4), ("distance_sensor3D", 4),
+               ("IR_receiver:msg", 4), ("task_sensor", 1)]
+
+
+def exp2_world():
+    sensors = {
+        "yellow_light_sensor": {"n_sectors": 4, "range": 20},
+        "red_light_sensor": {"n_sectors": 4, "range": 20},
+        "distance_sensor3D": {"n_sectors": 4, "range": 3},
+        "IR_receiver": {"n_sectors": 4, "range": 5, "msg_length": 1, "selection_scheme": "cyclic"},
+        "task_sensor": {},
+    }
+    actuators = {"joint_velocity_actuator": {"max_velocity": 13},
+                 "wireless_transmitter": {"range": 15, "msg_length": 1}}
+    d = robot_world([(0, -1, 0.3), (-1, -1, 2.0), (1, -1, -1.0), (0, -2, 3.0)], sensors, actuators,
+                    lights=[(0, 3, "red"), (0, -3, "yellow")], scheduler={"num_tasks": 2, "num_slots": 2,
+                                                                          "total_timesteps": 40},
+                    perturbations={"stimuli_inhibition": {"affected_robots": [1, 2, 3],
+                                                          "stimuli": "task_sensor", "replace_value": -1}})
+    return d
+
+
+def original_world(appendix_a):
+    """Every sensor with the original code's constants: occluded, self-shadowed lights, apertures."""
+    d = copy.deepcopy(appendix_a)
+    d["preset"] = "original"
+    return d
+
+
+def wander(n, seed):
+    rng = np.random.default_rng(seed)
+
+    def fn(t, obs):
+        return {"joint_velocity_actuator": rng.uniform(-1, 1, (n, 2)), "grasp_actuator": rng.integers(0, 3, n),
+                "wireless_transmitter": rng.random((n, 2))}
+    return fn
+
+
+def _cases(appendix_a):
+    return [
+        ("appendix_a", appendix_a, EXP1_IR, 3),
+        ("exp1", appendix_a, EXP1_LAYOUT, 3),
+        ("original", original_world(appendix_a), EXP1_IR, 3),
+    ]
+
+
+def _compare_paths(d, layout, n, backend, steps=60, seed=5, noise=True, msg_len=2):
+    """Tick a world with the fused pass; at every tick also run the reference path on a twin world with the
+    same state and rng, and compare observations and IR links."""
+    fused = World(d, layout, backend=backend, noise=noise)
+    ref = World(d, layout, backend=backend, noise=noise)
+    act = wander(n, seed)
+    pick = (lambda a: a) if msg_len == 2 else (
+        lambda a: {**{k: v for k, v in a.items() if k != "wireless_transmitter"},
+                   "wireless_transmitter": a["wireless_transmitter"][:, :msg_len]})
+    keys = set(fused._actuator_of) - {k for k, v in fused._actuator_of.items() if v is None}
+    fused.reset(seed)
+    ref.reset(seed)
+    for _ in range(steps):
+        actions = {k: v for k, v in pick(act(0, None)).items() if k in keys}
+        ctl = FunctionController(lambda t, obs, a=actions: a, n)
+        rec = fused.tick(ctl)
+        # reference tick, by hand: the old step 2 and step 5 on the twin world
+        ref.advance_scripted()
+        view = ref._make_view()
+        obs = ref.sense_reference(view)
+        np.testing.assert_array_equal(rec.obs, obs)
+        speeds, grasp, leds, messages = ref.decode(dict(actions))
+        if ref.medium is not None:
+            ref.medium.route(view, messages, ref.rngs.medium)
+            np.testing.assert_array_equal(fused.medium.sender, ref.medium.sender)
+            np.testing.assert_array_equal(fused.medium.held, ref.medium.held)
+        if ref.grasp is not None:
+            ref.grasp.apply(grasp if grasp is not None else np.zeros(n, np.int64), ref.backend, view.poses,
+                            view.cubes, view.carried)
+        ref._leds[:] = leds
+        ref.backend.set_wheel_speeds(speeds)
+        ref.backend.step()
+        ref.t += 1
+        ref._view = ref._make_view()
+        np.testing.assert_array_equal(rec.state.poses, ref.view.poses)
+        np.testing.assert_array_equal(rec.state.cubes, ref.view.cubes)
+        np.testing.assert_array_equal(rec.state.carried, ref.view.carried)
+    return fused
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
+@pytest.mark.parametrize("case", ["appendix_a", "exp1", "original"])
+def test_fused_pass_equals_the_per_sensor_path(appendix_a, backend, case):
+    name, d, layout, n = next(c for c in _cases(appendix_a) if c[0] == case)
+    w = _compare_paths(d, layout, n, backend)
+    assert w._plan.rays > 0
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
+@pytest.mark.parametrize("noise", [True, False])
+def test_fused_pass_exp2_with_perturbation(backend, noise):
+    _compare_paths(exp2_world(), EXP2_LAYOUT, 4, backend, steps=50, noise=noise, msg_len=1)
+
+
+def test_fused_pass_without_rays_and_empty_light_colour():
+    """No occlusion anywhere (lights only), a light colour with no light: no cast_rays call at all."""
+    d = robot_world([(0, 0, 0), (1, 1, 1)], {"red_light_sensor": {}, "green_light_sensor": {}},
+                    lights=[(2, 0, "red")])
+    w = World(d, [("red_light_sensor", 4), ("green_light_sensor", 4)], backend="kinematic")
+    calls = []
+    real = w.backend.cast_rays
+    w.backend.cast_rays = lambda *a, **k: calls.append(1) or real(*a, **k)
+    w.reset(0)
+    rec = w.tick(FunctionController(lambda t, obs: {}, 2))
+    assert calls == [] and w._plan.rays == 0
+    ref = World(d, [("red_light_sensor", 4), ("green_light_sensor", 4)], backend="kinematic")
+    ref.reset(0)
+    ref.advance_scripted()
+    np.testing.assert_array_equal(rec.obs, ref.sense_reference(ref._make_view()))
+
+
+# -- kernel twins ------------------------------------------------------------------------------------------
+def _plan_inputs(w, rng):
+    n, m = w.n, w.config.n_cubes
+    poses = np.column_stack([rng.uniform(-1.5, 1.5, (n, 2)), rng.uniform(-math.pi, math.pi, n)])
+    cubes = np.column_stack([rng.uniform(-2.5, 2.5, (m, 2)), rng.uniform(-math.pi, math.pi, m)])
+    free = rng.random(m) < 0.7
+    lights = rng.uniform(-4, 4, (len(w.light_colors), 2))
+    return poses, cubes, free, lights
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("original", [False, True])
+def test_fused_kernel_twins(appendix_a, seed, original):
+    d = original_world(appendix_a) if original else appendix_a
+    w = World(d, EXP1_IR, backend="kinematic")
+    p = w._plan
+    rng = np.random.default_rng(seed)
+    poses, cubes, free, lights = _plan_inputs(w, rng)
+    walls = np.array(w.walls)
+    outs = []
+    for fn in K.PAIRS["fused_candidates"]:
+        o = (np.zeros_like(p.value), np.zeros_like(p.cand), np.zeros_like(p.rid), np.zeros_like(p.start),
+             np.zeros_like(p.end), np.zeros_like(p.ignore))
+        r = fn(poses, cubes, free, lights, walls, 0.16, p.ci, p.cf, p.ti, p.tf, *o)
+        outs.append((r, o))
+    (ra, a), (rb, b) = outs
+    assert ra == rb and ra > 0
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2], b[2])
+    np.testing.assert_allclose(a[0], b[0], rtol=1e-12, atol=1e-15)
+    for x, y in zip(a[3:], b[3:], strict=True):
+        np.testing.assert_allclose(x[:ra], y[:ra], rtol=0, atol=1e-14)
+    value, cand, rid = a[0], a[1], a[2]
+    kind = np.where(rng.random(ra) < 0.5, 0, rng.integers(1, 4, ra)).astype(np.int8)
+    index = rng.integers(0, 3, ra).astype(np.int64)
+    noise = rng.standard_normal(p.noise.size)
+    held = rng.random((w.n, 4, 2))
+    carried = np.array([-1, 1, -1])
+    outs = []
+    for fn in K.PAIRS["fused_readings"]:
+        obs = np.full((w.n, w.obs_size), np.nan)
+        sender = np.full((w.n, 4), -7, dtype=np.int64)
+        p.sf[0] = 0.5
+        fn(value, cand, rid, kind, index, noise, p.ci, p.cf, p.ti, poses, carried, w.view.ground,
+           p.ground_match, held, p.si, p.sf, p.pert_i, p.pert_f, obs, sender)
+        outs.append((obs, sender))
+    np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(outs[0][1], outs[1][1])
+    assert np.all(np.isfinite(outs[0][0])) and np.any(outs[0][1] >= 0)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("cycles", [True, False])
+def test_grasp_prepare_twin(seed, cycles):
+    rng = np.random.default_rng(seed)
+    n, m = 4, 3
+    act = rng.integers(0, 3, n)
+    carried = np.where(rng.random(n) < 0.3, rng.integers(0, m, n), -1)
+    cooldown = rng.integers(0, 3, n)
+    poses = np.column_stack([rng.uniform(-1, 1, (n, 2)), np.zeros(n)])
+    cubes = np.column_stack([rng.uniform(-1, 1, (m, 2)), np.zeros(m)])
+    got = []
+    for fn in K.PAIRS["grasp_prepare"]:
+        cd = cooldown.copy()
+        blocked = np.zeros(n, dtype=bool)
+        got.append((fn(act, carried, cd, cycles, 0.5, poses, cubes, blocked), cd, blocked))
+    assert got[0][0] == got[1][0]
+    np.testing.assert_array_equal(got[0][1], got[1][1])
+    np.testing.assert_array_equal(got[0][2], got[1][2])
+
+
+def test_grasp_prepare_idle_means_the_full_pass_does_nothing():
+    """Robots that want to grasp with no cube in reach: IDLE; in reach (or a drop): FULL."""
+    poses = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+    cubes = np.array([[0.6, 0.0, 0.0]])
+    blocked = np.zeros(2, dtype=bool)
+    cd = np.zeros(2, dtype=np.int64)
+    act = np.array([1, 1])
+    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.5, poses, cubes, blocked) == K.GRASP_IDLE
+    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.6, poses, cubes, blocked) == K.GRASP_FULL
+    assert K.grasp_prepare(np.array([2, 0]), np.array([0, -1]), cd, True, 0.1, poses, cubes,
+                           blocked) == K.GRASP_FULL
+    cd[:] = 5  # blocked robots cannot grasp
+    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.6, poses, cubes, blocked) == K.GRASP_IDLE
+    assert cd.tolist() == [4, 4] and blocked.tolist() == [True, True]
+
+
+@pytest.mark.parametrize("mode,start", [("relax", "centre"), ("linear", "initial")])
+def test_orbit_advance_into_equals_advance(mode, start):
+    p = OrbitParams(direction=-1, angular_step=0.013, target_radius=2.2, radius_mode=mode, start=start,
+                    centre_xy=(0.3, -0.2))
+    a, b = LightOrbitController(p, 2), LightOrbitController(p, 2)
+    init = np.array([[1.0, 2.0], [-0.5, 0.1]])
+    a.reset(init)
+    b.reset(init)
+    out = np.zeros((2, 2))
+    for t in range(300):
+        b.advance_into(t, out)
+        np.testing.assert_array_equal(out, a.advance(t))
+    fast, ref = K.PAIRS["orbit_advance"]
+    params = b._kparams
+    x = [np.array([0.1, 2.0]), np.array([0.0, 1.0])]
+    y = [v.copy() for v in x]
+    o1, o2 = np.zeros((2, 2)), np.zeros((2, 2))
+    for t in range(5):
+        fast(x[0], x[1], params, t, o1)
+        ref(y[0], y[1], params, t, o2)
+    np.testing.assert_array_equal(o1, o2)

@@ -1,0 +1,67 @@
+"""Whole episodes of the thesis experiments: microseconds per robot-step and episodes per second.
+
+Everything an evaluation pays is included: the world tick (scripted objects, the fused sensor pass with its
+one ``cast_rays`` call, the IR medium, actuators, physics), the CTRNN + Hebbian controller and its
+decoders, the per-tick arrays of :class:`swarm2d.episode.EpisodeRunner` and the fitness at the end.
+
+Configs: ``quick_task_switching`` (experiment 1: 3 robots, 3 cubes, 1000 ticks) and
+``quick_communication`` (experiment 2: 4 robots, IR, 800 ticks) on ``kinematic`` and ``pymunk2d``, one
+random genome (``init_params``), a warm-up episode (numba compilation, caches), then the best of
+``--repeats`` timed episodes (the machine is shared: the best run is the least disturbed one).
+
+Run ``python tools/bench_episode.py`` (or ``python tools/bench.py episode``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+CONFIGS = ("quick_task_switching", "quick_communication")
+BACKENDS = ("kinematic", "pymunk2d")
+
+
+def measure(config: str, backend: str, repeats: int = 5, seed: int = 1) -> dict:
+    """Best-of-``repeats`` whole-episode timing of ``config`` on ``backend``."""
+    from neuro.topology import init_params
+    from swarm2d.episode import EpisodeRunner, load_experiment
+
+    ex = load_experiment(config)
+    runner = EpisodeRunner(ex, backend)
+    params = init_params(ex.topology, np.random.default_rng(seed))
+    runner.run(params=params, seed=(seed, 0))  # warm-up: numba compilation, first-call caches
+    best = float("inf")
+    for k in range(repeats):
+        t0 = time.perf_counter()
+        runner.run(params=params, seed=(seed, k + 1))
+        best = min(best, time.perf_counter() - t0)
+    steps = runner.steps * runner.n
+    return {"config": config, "backend": backend, "robots": runner.n, "ticks": runner.steps,
+            "us_per_robot_step": best * 1e6 / steps, "us_per_tick": best * 1e6 / runner.steps,
+            "episodes_per_s": 1.0 / best}
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5, help="timed episodes per cell (best is reported)")
+    ap.add_argument("--configs", nargs="*", default=list(CONFIGS))
+    ap.add_argument("--backends", nargs="*", default=list(BACKENDS))
+    args = ap.parse_args(argv if argv is not None else [])
+    rows = []
+    print(f"{'config':24s} {'backend':10s} {'N':>2s} {'ticks':>5s} {'us/robot-step':>14s} "
+          f"{'us/tick':>8s} {'episodes/s':>10s}")
+    for config in args.configs:
+        for backend in args.backends:
+            r = measure(config, backend, args.repeats)
+            rows.append(r)
+            print(f"{config:24s} {backend:10s} {r['robots']:2d} {r['ticks']:5d} "
+                  f"{r['us_per_robot_step']:14.1f} {r['us_per_tick']:8.1f} {r['episodes_per_s']:10.1f}")
+    return rows
+
+
+if __name__ == "__main__":
+    import sys
+
+    main(sys.argv[1:])
