@@ -229,6 +229,23 @@ def cast_rays(start, end, circles, boxes, box_active, segments, ignore_robot=Non
     return fraction, kind, index
 
 
+def cast_rays_fast(start, end, circles, boxes, box_active, segments, ignore_robot=None):
+    """:func:`cast_rays` for callers whose shape arrays are already contiguous float64 / bool (a
+    backend's own buffers): only ``start``, ``end`` and ``ignore_robot`` are checked, the rest is passed
+    as is. Same results; a few microseconds less per call."""
+    n = start.shape[0] if start.ndim == 2 else -1
+    if (n < 0 or start.dtype != np.float64 or end.dtype != np.float64 or not start.flags.c_contiguous
+            or not end.flags.c_contiguous or end.shape != start.shape or start.shape[1] != 2
+            or ignore_robot is None or ignore_robot.dtype != np.int64 or ignore_robot.shape != (n,)
+            or not ignore_robot.flags.c_contiguous):
+        return cast_rays(start, end, circles, boxes, box_active, segments, ignore_robot)
+    fraction = np.empty(n, dtype=np.float64)
+    kind = np.empty(n, dtype=np.int8)
+    index = np.empty(n, dtype=np.int64)
+    cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_robot, fraction, kind, index)
+    return fraction, kind, index
+
+
 def cast_rays_ref(start, end, circles, boxes, box_active, segments, ignore_robot=None):
     """Plain-numpy twin of :func:`cast_rays` (one ray at a time, vectorised over shapes)."""
     start = np.asarray(start, dtype=np.float64).reshape(-1, 2)

@@ -13,6 +13,9 @@ wall's normal (it slides along it). Cubes do not move unless carried; a carried 
 
 from __future__ import annotations
 
+import math
+
+import numba as nb
 import numpy as np
 
 from backends import _rays
@@ -61,6 +64,107 @@ def push_out_of_segments(xy: FloatArray, radius: float, segments: FloatArray) ->
     return xy
 
 
+# -- numba twins of unicycle_step + push_out_of_segments (the numpy functions above are their references) --
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+
+
+@nb.njit(cache=True, inline="always")
+def _wrap(theta):
+    """:func:`backends.base.wrap_angle` of one angle (same operations, same numbers)."""
+    w = (theta + _PI) % _TWO_PI - _PI
+    if w <= -_PI:
+        w += _TWO_PI
+    return w
+
+
+@nb.njit(cache=True, inline="always")
+def _arc(x, y, th, v, omega, dt):
+    """One robot's :func:`unicycle_step`: ``(x', y', theta' unwrapped)``."""
+    dth = omega * dt
+    th1 = th + dth
+    if abs(dth) < _STRAIGHT:
+        mid = th + 0.5 * dth
+        return x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), th1
+    return x + (v / omega) * (math.sin(th1) - math.sin(th)), y + -(v / omega) * (math.cos(th1) - math.cos(th)), th1
+
+
+@nb.njit(cache=True)
+def unicycle_chords(poses, v, omega, dt, out):
+    """``out`` ``(N, 2)``: the chord velocity ``(p(t + dt) - p(t)) / dt`` of each robot's exact arc
+    (:func:`unicycle_step`); pymunk2d's drive. Twin: ``(unicycle_step(...)[:, :2] - poses[:, :2]) / dt``."""
+    for i in range(poses.shape[0]):
+        x1, y1, _th1 = _arc(poses[i, 0], poses[i, 1], poses[i, 2], v[i], omega[i], dt)
+        out[i, 0] = (x1 - poses[i, 0]) / dt
+        out[i, 1] = (y1 - poses[i, 1]) / dt
+
+
+def unicycle_chords_ref(poses, v, omega, dt, out):
+    """Numpy twin of :func:`unicycle_chords`."""
+    out[...] = (unicycle_step(poses, v, omega, dt)[:, :2] - poses[:, :2]) / dt
+
+
+@nb.njit(cache=True)
+def kinematic_step(poses, speeds, params, segments):
+    """One :meth:`KinematicBackend.step` in place: ``poses`` ``(N, 3)`` from wheel ``speeds`` ``(N, 2)``.
+
+    ``params`` ``[wheel_radius, wheel_separation, dt, body_radius]``; ``segments`` ``(W, 5)`` capsules.
+    Same operations as ``RobotSpec.body_velocity`` + :func:`unicycle_step` + :func:`push_out_of_segments`
+    (walls in order, each moving the disc out along the normal), so the same numbers.
+    """
+    r = params[0]
+    b = params[1]
+    dt = params[2]
+    radius = params[3]
+    for i in range(poses.shape[0]):
+        v = 0.5 * r * (speeds[i, 0] + speeds[i, 1])
+        omega = r * (speeds[i, 0] - speeds[i, 1]) / b
+        x, y, th1 = _arc(poses[i, 0], poses[i, 1], poses[i, 2], v, omega, dt)
+        for w in range(segments.shape[0]):
+            x0 = segments[w, 0]
+            y0 = segments[w, 1]
+            ex = segments[w, 2] - x0
+            ey = segments[w, 3] - y0
+            ll = ex * ex + ey * ey
+            u = 0.0
+            if ll > 0:
+                u = min(max(((x - x0) * ex + (y - y0) * ey) / ll, 0.0), 1.0)
+            cx = x0 + u * ex
+            cy = y0 + u * ey
+            dx = x - cx
+            dy = y - cy
+            dist = math.hypot(dx, dy)
+            need = radius + segments[w, 4]
+            if dist < need:
+                if dist > 1e-12:
+                    m = max(dist, 1e-12)
+                    nx = dx / m
+                    ny = dy / m
+                elif ll > 0:
+                    sl = math.sqrt(ll)
+                    nx = -ey / sl
+                    ny = ex / sl
+                else:
+                    nx = 1.0
+                    ny = 0.0
+                x = cx + nx * need
+                y = cy + ny * need
+        poses[i, 0] = x
+        poses[i, 1] = y
+        poses[i, 2] = _wrap(th1)
+
+
+def kinematic_step_ref(poses, speeds, params, segments):
+    """Numpy twin of :func:`kinematic_step` (the original backend step)."""
+    r, b, dt, radius = params
+    v = 0.5 * r * (speeds[:, 0] + speeds[:, 1])
+    omega = r * (speeds[:, 0] - speeds[:, 1]) / b
+    new = unicycle_step(poses, v, omega, dt)
+    if len(segments):
+        new[:, :2] = push_out_of_segments(new[:, :2], radius, segments)
+    poses[...] = new
+
+
 class KinematicBackend:
     """Collision-free exact integrator (walls only). Implements :class:`backends.base.Backend`.
 
@@ -71,10 +175,12 @@ class KinematicBackend:
 
     name = "kinematic"
 
-    def __init__(self, dt: float = 0.02, wall_radius: float = 0.0):
+    def __init__(self, dt: float = 0.02, wall_radius: float = 0.0, *, use_numba: bool = True):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         self.dt = float(dt)
+        self.use_numba = bool(use_numba)
+        self._step_kernel = kinematic_step if use_numba else kinematic_step_ref
         self.wall_radius = float(wall_radius)
         self.spec = RobotSpec()
         self._poses = np.zeros((0, 3))
@@ -84,6 +190,9 @@ class KinematicBackend:
         self._walls = np.zeros((0, 5))
         self._carried = np.zeros(0, dtype=np.int64)   # (N,) cube per robot
         self._holder = np.zeros(0, dtype=np.int64)    # (M,) robot per cube
+        self._params: FloatArray | None = None        # kinematic_step's [r, b, dt, radius]
+        self._circles = np.zeros((0, 3))              # ray shapes, refilled at each cast
+        self._boxes = np.zeros((0, 4))
 
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
@@ -123,10 +232,12 @@ class KinematicBackend:
         self._speeds = np.clip(speeds, -limit, limit)
 
     def step(self) -> None:
-        v, omega = self.spec.body_velocity(self._speeds)
-        new = unicycle_step(self._poses, v, omega, self.dt)
-        if len(self._walls):
-            new[:, :2] = push_out_of_segments(new[:, :2], self.spec.radius, self._walls)
+        spec = self.spec
+        new = self._poses.copy()  # a fresh array per step, as before (subclasses may hold the old one)
+        params = self._params
+        if params is None or params[3] != spec.radius:
+            params = self._params = np.array([spec.wheel_radius, spec.wheel_separation, self.dt, spec.radius])
+        self._step_kernel(new, self._speeds, params, self._walls)
         self._poses = new
         self._sync_carried()
 
@@ -141,10 +252,17 @@ class KinematicBackend:
 
     # -- queries --------------------------------------------------------------------------------
     def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot=None) -> RayHits:
-        circles = np.column_stack([self._poses[:, :2], np.full(len(self._poses), self.spec.radius)])
-        boxes = np.column_stack([self._cubes, np.full(len(self._cubes), 0.5 * self._cube_side)])
-        frac, kind, index = _rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._walls,
-                                            ignore_robot)
+        n, m = len(self._poses), len(self._cubes)
+        circles, boxes = self._circles, self._boxes
+        if circles.shape[0] != n or boxes.shape[0] != m:
+            circles = self._circles = np.zeros((n, 3))
+            boxes = self._boxes = np.zeros((m, 4))
+        circles[:, :2] = self._poses[:, :2]
+        circles[:, 2] = self.spec.radius
+        boxes[:, :3] = self._cubes
+        boxes[:, 3] = 0.5 * self._cube_side
+        frac, kind, index = _rays.cast_rays_fast(start, end, circles, boxes, self._holder < 0, self._walls,
+                                                 ignore_robot)
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:
@@ -179,4 +297,5 @@ def _as_poses(poses: FloatArray) -> FloatArray:
     return arr
 
 
-__all__ = ["KinematicBackend", "unicycle_step", "push_out_of_segments", "BodyKind"]
+__all__ = ["KinematicBackend", "unicycle_step", "push_out_of_segments", "BodyKind", "kinematic_step",
+           "kinematic_step_ref", "unicycle_chords", "unicycle_chords_ref"]

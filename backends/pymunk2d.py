@@ -30,17 +30,114 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 import pymunk
 
 from backends import _rays
 from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
-from backends.kinematic import unicycle_step
+from backends.kinematic import _wrap, unicycle_chords, unicycle_step
+
+try:  # pymunk >= 7.4: all bodies' state in one call (setup.cfg pins pymunk < 7.5 for this API)
+    import pymunk.batch as _batch
+
+    _GET = (_batch.BodyFields.BODY_ID | _batch.BodyFields.POSITION | _batch.BodyFields.ANGLE
+            | _batch.BodyFields.VELOCITY | _batch.BodyFields.ANGULAR_VELOCITY)
+    _SET = _batch.BodyFields.VELOCITY | _batch.BodyFields.ANGULAR_VELOCITY
+    _lay, _slay = _batch.get_body_layout(_GET), _batch.get_body_layout(_SET)
+    # record layouts the kernels below assume: [angle, x, y, vx, vy, w] and [vx, vy, w]
+    if (_lay.float_stride, _lay[_batch.BodyFields.ANGLE][0], _lay[_batch.BodyFields.POSITION][0],
+            _lay[_batch.BodyFields.VELOCITY][0], _lay[_batch.BodyFields.ANGULAR_VELOCITY][0],
+            _slay.float_stride, _slay[_batch.BodyFields.VELOCITY][0],
+            _slay[_batch.BodyFields.ANGULAR_VELOCITY][0], _lay.int_stride) != (6, 0, 1, 3, 5, 3, 0, 2, 1):
+        raise ImportError("unexpected pymunk.batch layout")
+except (ImportError, AttributeError):  # pragma: no cover - older pymunk: per-body calls
+    _batch = None
+
+try:  # Space.step's Python wrapper costs ~2 us per sub-step; step Chipmunk directly when it has nothing to do
+    from pymunk._chipmunk import lib as _cp
+
+    _SPACE_STATE = ("_space", "_bodies_to_check", "_add_later", "_remove_later", "_post_step_callbacks",
+                    "_removed_shapes", "threaded")
+    if not all(hasattr(pymunk.Space(), a) for a in _SPACE_STATE):
+        raise ImportError("unexpected pymunk.Space internals")
+except (ImportError, AttributeError):  # pragma: no cover
+    _cp = None
 
 #: Collision categories (bit masks) of the three body kinds.
 _CAT_ROBOT, _CAT_CUBE, _CAT_WALL = 0b001, 0b010, 0b100
 #: Body angles are re-wrapped into (-pi, pi] once they drift beyond this many radians.
 _REWRAP = 64.0
+
+
+@nb.njit(cache=True)
+def _unpack(rec, robot_rows, cube_rows, carried, radius, half_side, out_robots, out_cubes, out_circles,
+            out_boxes):
+    """Batch records ``(B, 6)`` ``[angle, x, y, vx, vy, w]`` -> robot poses ``(N, 3)`` (theta wrapped),
+    cube poses ``(M, 3)`` (carried cubes at their carrier) and the ray shapes (circles, boxes).
+
+    Returns the number of robots whose body angle drifted beyond ``_REWRAP`` (re-wrapped by the caller).
+    """
+    drift = 0
+    for k in range(robot_rows.shape[0]):
+        r = robot_rows[k]
+        out_robots[k, 0] = rec[r, 1]
+        out_robots[k, 1] = rec[r, 2]
+        out_robots[k, 2] = _wrap(rec[r, 0])
+        if abs(rec[r, 0]) > _REWRAP:
+            drift += 1
+        out_circles[k, 0] = rec[r, 1]
+        out_circles[k, 1] = rec[r, 2]
+        out_circles[k, 2] = radius
+    for c in range(cube_rows.shape[0]):
+        r = cube_rows[c]
+        if r >= 0:
+            out_cubes[c, 0] = rec[r, 1]
+            out_cubes[c, 1] = rec[r, 2]
+            out_cubes[c, 2] = _wrap(rec[r, 0])
+    for k in range(carried.shape[0]):
+        c = carried[k]
+        if c >= 0:
+            out_cubes[c, 0] = out_robots[k, 0]
+            out_cubes[c, 1] = out_robots[k, 1]
+            out_cubes[c, 2] = out_robots[k, 2]
+    for c in range(cube_rows.shape[0]):
+        out_boxes[c, 0] = out_cubes[c, 0]
+        out_boxes[c, 1] = out_cubes[c, 1]
+        out_boxes[c, 2] = out_cubes[c, 2]
+        out_boxes[c, 3] = half_side
+    return drift
+
+
+@nb.njit(cache=True)
+def _wheel_commands(speeds, params, out_v, out_omega):
+    """``RobotSpec.body_velocity(np.clip(speeds, -limit, limit))`` into ``out_v``, ``out_omega`` ``(N,)``;
+    ``params`` ``[wheel_radius, wheel_separation, limit]``."""
+    r = params[0]
+    b = params[1]
+    lim = params[2]
+    for i in range(speeds.shape[0]):
+        s0 = speeds[i, 0]
+        s1 = speeds[i, 1]
+        s0 = -lim if s0 < -lim else (lim if s0 > lim else s0)
+        s1 = -lim if s1 < -lim else (lim if s1 > lim else s1)
+        out_v[i] = 0.5 * r * (s0 + s1)
+        out_omega[i] = r * (s0 - s1) / b
+
+
+@nb.njit(cache=True)
+def _drive(rec, robot_rows, chords, omega, out):
+    """Batch set records ``(B, 3)`` ``[vx, vy, w]``: every body keeps its velocity (``rec``), robots get
+    their chord velocity and turn rate."""
+    for r in range(rec.shape[0]):
+        out[r, 0] = rec[r, 3]
+        out[r, 1] = rec[r, 4]
+        out[r, 2] = rec[r, 5]
+    for k in range(robot_rows.shape[0]):
+        r = robot_rows[k]
+        out[r, 0] = chords[k, 0]
+        out[r, 1] = chords[k, 1]
+        out[r, 2] = omega[k]
 
 
 class Pymunk2DBackend:
@@ -62,6 +159,8 @@ class Pymunk2DBackend:
         substeps: pymunk steps per :meth:`step` (each ``dt / substeps`` long).
         collision_bias: pymunk's fraction of an overlap left uncorrected after 1 s (its default, 0.0018,
             is slow next to robots re-commanded every step; 1e-30 corrects ~30 % per 5 ms sub-step).
+        batch: read and drive all bodies with one ``pymunk.batch`` call each per step (velocity drive,
+            pymunk >= 7.4); False uses per-body property calls. Same numbers either way (tested).
     """
 
     name = "pymunk2d"
@@ -69,7 +168,7 @@ class Pymunk2DBackend:
     def __init__(self, dt: float = 0.02, *, wall_radius: float = 0.05, collision_slop: float = 1e-3,
                  iterations: int = 20, cube_friction: float = 0.5, gravity: float = 9.81,
                  contact_friction: float = 0.3, drive: str = "velocity", drive_max_force: float = 30.0,
-                 substeps: int = 4, collision_bias: float = 1e-30):
+                 substeps: int = 4, collision_bias: float = 1e-30, batch: bool = True):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if drive not in ("velocity", "joints"):
@@ -108,6 +207,21 @@ class Pymunk2DBackend:
         self._holder = np.zeros(0, dtype=np.int64)
         self._robot_cache: FloatArray | None = None
         self._cube_cache: FloatArray | None = None
+        # batched state (velocity drive): one get per step, one set per step (docs/model.md)
+        self._use_batch = bool(batch) and _batch is not None and drive == "velocity"
+        self._rows_dirty = True                 # bodies added/removed: rebuild the record -> body map
+        self._robot_rows = np.zeros(0, dtype=np.int64)
+        self._cube_rows = np.zeros(0, dtype=np.int64)
+        self._rec = np.zeros((0, 6))           # last batch records [angle, x, y, vx, vy, w]
+        self._set_rec = np.zeros((0, 3))
+        self._circles = np.zeros((0, 3))
+        self._boxes = np.zeros((0, 4))
+        self._active = np.zeros(0, dtype=np.bool_)
+        self._chords = np.zeros((0, 2))
+        self._wheel_params: FloatArray | None = None
+        if self._use_batch:
+            self._get_buf = _batch.Buffer()
+            self._set_buf = _batch.Buffer()
 
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
@@ -140,6 +254,7 @@ class Pymunk2DBackend:
         self._omega = np.zeros(n)
         self._carried = np.concatenate([self._carried, np.full(len(poses), -1, dtype=np.int64)])
         self._robot_cache = None
+        self._rows_dirty = True
 
     def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
         poses = _as_poses(poses)
@@ -166,6 +281,7 @@ class Pymunk2DBackend:
             self._cube_parts.append((shape, pivot, gear))
         self._holder = np.concatenate([self._holder, np.full(len(poses), -1, dtype=np.int64)])
         self._cube_cache = None
+        self._rows_dirty = True
 
     def add_walls(self, segments: FloatArray) -> None:
         seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
@@ -209,11 +325,25 @@ class Pymunk2DBackend:
 
     def set_wheel_speeds(self, speeds: FloatArray) -> None:
         speeds = np.asarray(speeds, dtype=np.float64).reshape(len(self._robots), 2)
-        limit = self.spec.max_wheel_speed_rad_s
-        self._v, self._omega = self.spec.body_velocity(np.clip(speeds, -limit, limit))
+        spec = self.spec
+        limit = spec.max_wheel_speed_rad_s
+        if self._use_batch:
+            params = self._wheel_params
+            if params is None or params[2] != limit or params[0] != spec.wheel_radius:
+                params = self._wheel_params = np.array([spec.wheel_radius, spec.wheel_separation, limit])
+            if self._v.shape[0] != speeds.shape[0]:
+                self._v, self._omega = np.zeros(speeds.shape[0]), np.zeros(speeds.shape[0])
+            _wheel_commands(speeds, params, self._v, self._omega)
+            return
+        self._v, self._omega = spec.body_velocity(np.clip(speeds, -limit, limit))
 
     def step(self) -> None:
-        if self._robots:
+        if self._use_batch and self._robots:
+            poses = self._robot_state()  # refreshes self._rec: every body's velocity too
+            unicycle_chords(poses, self._v, self._omega, self.dt, self._chords)
+            _drive(self._rec, self._robot_rows, self._chords, self._omega, self._set_rec)
+            _batch.set_space_bodies(self.space, _SET, self._set_buf)
+        elif self._robots:
             poses = self._robot_state()
             # chord velocity of the exact arc: pymunk's p += v dt then lands on the closed-form pose
             chord = (unicycle_step(poses, self._v, self._omega, self.dt)[:, :2] - poses[:, :2]) / self.dt
@@ -223,8 +353,17 @@ class Pymunk2DBackend:
                 body.velocity = (vx, vy)
                 body.angular_velocity = w
         sub = self.dt / self.substeps
-        for _ in range(self.substeps):
-            self.space.step(sub)
+        space = self.space
+        if self._use_batch and _cp is not None:
+            for _ in range(self.substeps):
+                if (space._bodies_to_check or space._add_later or space._remove_later or space.threaded
+                        or space._post_step_callbacks or space._removed_shapes):
+                    space.step(sub)  # the wrapper has work (new bodies to check, removed shapes, ...)
+                else:
+                    _cp.cpSpaceStep(space._space, sub)  # exactly what Space.step calls
+        else:
+            for _ in range(self.substeps):
+                space.step(sub)
         self._robot_cache = None
         self._cube_cache = None
 
@@ -239,6 +378,12 @@ class Pymunk2DBackend:
 
     # -- queries --------------------------------------------------------------------------------
     def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None) -> RayHits:
+        if self._use_batch:
+            self._robot_state()
+            self._cube_state()
+            frac, kind, index = _rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
+                                                     self._walls, ignore_robot)
+            return RayHits(frac, kind, index)
         poses = self._robot_state()
         circles = np.empty((len(poses), 3))
         circles[:, :2] = poses[:, :2]
@@ -265,6 +410,8 @@ class Pymunk2DBackend:
         self._carried[robot] = cube
         self._holder[cube] = robot
         self._cube_cache = None
+        self._robot_cache = None
+        self._rows_dirty = True
         return True
 
     def release(self, robot: int, pose: FloatArray) -> None:
@@ -298,9 +445,48 @@ class Pymunk2DBackend:
         self.space.add(body, shape, pivot, gear)
         self._carried[robot] = -1
         self._holder[cube] = -1
+        self._robot_cache = None
+        self._cube_cache = None
+        self._rows_dirty = True
+
+    def _pull(self) -> None:
+        """One batched read of every body: robot and cube poses, ray shapes and velocities (cached)."""
+        buf = self._get_buf
+        buf.clear()
+        _batch.get_space_bodies(self.space, _GET, buf)
+        rec = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 6)
+        n, m = len(self._robots), len(self._cubes)
+        if self._rows_dirty or rec.shape[0] != self._rec.shape[0]:
+            ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).tolist()
+            row = {body_id: r for r, body_id in enumerate(ids)}
+            self._robot_rows = np.array([row[b.id] for b in self._robots], dtype=np.int64)
+            self._cube_rows = np.array([row.get(b.id, -1) for b in self._cubes], dtype=np.int64)
+            self._rec = np.zeros((len(ids), 6))
+            self._set_rec = np.zeros((len(ids), 3))
+            self._set_buf.set_float_buf(self._set_rec.reshape(-1))
+            if self._circles.shape[0] != n or self._boxes.shape[0] != m:
+                self._circles = np.zeros((n, 3))
+                self._boxes = np.zeros((m, 4))
+                self._chords = np.zeros((n, 2))
+            self._rows_dirty = False
+        self._rec[...] = rec
+        self._active = self._holder < 0
+        robots = np.empty((n, 3))
+        cubes = np.empty((m, 3))
+        drift = _unpack(self._rec, self._robot_rows, self._cube_rows, self._carried, self.spec.radius,
+                        0.5 * self._cube_side, robots, cubes, self._circles, self._boxes)
+        if drift:  # keep body angles small (precision)
+            for k in np.flatnonzero(np.abs(self._rec[self._robot_rows, 0]) > _REWRAP).tolist():
+                self._robots[k].angle = robots[k, 2]
+        self._robot_cache = robots
+        self._cube_cache = cubes
 
     def _robot_state(self) -> FloatArray:
         """Cached ``(N, 3)`` robot poses, read from the bodies once per step; theta wrapped."""
+        if self._use_batch:
+            if self._robot_cache is None or self._cube_cache is None:
+                self._pull()
+            return self._robot_cache
         if self._robot_cache is None:
             n = len(self._robots)
             flat = np.empty((n, 3))
@@ -318,6 +504,10 @@ class Pymunk2DBackend:
 
     def _cube_state(self) -> FloatArray:
         """Cached ``(M, 3)`` cube poses; carried cubes at their carrier's pose."""
+        if self._use_batch:
+            if self._robot_cache is None or self._cube_cache is None:
+                self._pull()
+            return self._cube_cache
         if self._cube_cache is None:
             flat = np.empty((len(self._cubes), 3))
             for k, body in enumerate(self._cubes):
