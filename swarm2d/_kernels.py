@@ -589,6 +589,10 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
     """
     n = poses.shape[0]
     r = 0
+    s_max = 1
+    for c in range(ci.shape[0]):
+        s_max = max(s_max, ci[c, CI_S])
+    trig = np.empty((s_max, 3))  # per robot and client: theta_j, cos, sin of each sector heading
     for c in range(ci.shape[0]):
         n_sec = ci[c, CI_S]
         t0 = ci[c, CI_T0]
@@ -605,6 +609,11 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
             xi = poses[i, 0]
             yi = poses[i, 1]
             th = poses[i, 2]
+            for j in range(n_sec):
+                tj = th + j * step
+                trig[j, 0] = tj
+                trig[j, 1] = math.cos(tj)
+                trig[j, 2] = math.sin(tj)
             for k in range(kk):
                 for j in range(n_sec):
                     f = base + (i * n_sec + j) * kk + k
@@ -627,13 +636,15 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
                     continue
                 ang = math.atan2(dy, dx)
                 for j in range(n_sec):
-                    tj = th + j * step
-                    d = abs(tj - ang) % TWO_PI
+                    tj = trig[j, 0]
+                    d = abs(tj - ang)
+                    if d >= TWO_PI:  # d % TWO_PI without fmod for d < 4 pi (exact: Sterbenz)
+                        d = d - TWO_PI if d < 2.0 * TWO_PI else d % TWO_PI
                     phi = min(d, TWO_PI - d)  # Eq. 3.4
                     if phi > half_ap:
                         continue
-                    ux = math.cos(tj)
-                    uy = math.sin(tj)
+                    ux = trig[j, 1]
+                    uy = trig[j, 2]
                     if self_occ and (dx - radius * ux) * ux + (dy - radius * uy) * uy <= 0.0:
                         continue
                     if p_exp == 2.0:
@@ -646,8 +657,8 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
                     out_value[f] = math.exp(-lam_rho * rho - lam_phi * mis)
                     out_cand[f] = True
                     if occl:
-                        out_start[r, 0] = xi + radius * math.cos(tj)
-                        out_start[r, 1] = yi + radius * math.sin(tj)
+                        out_start[r, 0] = xi + radius * ux
+                        out_start[r, 1] = yi + radius * uy
                         out_end[r, 0] = ex
                         out_end[r, 1] = ey
                         out_ignore[r] = i

@@ -22,6 +22,11 @@ import numpy as np
 from backends.base import Backend
 from swarm2d import _kernels as K
 
+try:  # the clip ufunc itself: np.clip's Python wrapper costs ~1 us per call (same function, same numbers)
+    from numpy._core.umath import clip as _clip
+except ImportError:  # pragma: no cover - numpy < 2
+    _clip = np.clip
+
 GRASP_SKIP, GRASP_GRASP, GRASP_DROP = 0, 1, 2
 COOLDOWN_MODES = ("cycles", "attempts")
 
@@ -93,7 +98,7 @@ class WheelActuator:
 
     def decode(self, actions: np.ndarray) -> np.ndarray:
         """Wheel speeds ``(N, 2)`` rad/s: ``omega_max * clip(a, -1, 1)`` placed at ``joint_ids``."""
-        a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        a = _clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         if self._identity and a.ndim == 2 and a.shape[1] == 2:
             return np.multiply(self.params.max_velocity, a, out=a)  # a is already a fresh array
         speeds = np.zeros((a.shape[0], 2))
@@ -219,8 +224,9 @@ class Transmitter:
 
     def decode(self, actions: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
         """Messages ``(N, M)``; with ``quantize`` one grid symbol per robot sampled with ``rng``."""
-        m = np.clip(np.asarray(actions, dtype=np.float64).reshape(-1, self.params.msg_length), 0.0, 1.0)
-        m = np.ascontiguousarray(m)
+        m = _clip(np.asarray(actions, dtype=np.float64).reshape(-1, self.params.msg_length), 0.0, 1.0)
+        if not m.flags.c_contiguous:
+            m = np.ascontiguousarray(m)
         if not self.params.quantize:
             return m
         u = rng.random(m.shape[0]) if rng is not None else np.full(m.shape[0], 0.5)

@@ -148,10 +148,10 @@ class IRMedium:
         if messages is None:
             sender[:] = -1
             messages = np.zeros((n, self.params.msg_length))
-        else:
+        elif messages.dtype != np.float64 or not messages.flags.c_contiguous:
             messages = np.ascontiguousarray(messages, dtype=np.float64)
         if self.params.selection_scheme == "cyclic":
-            self.selected[:] = self._cycle % self.params.n_sectors
+            self.selected.fill(self._cycle % self.params.n_sectors)
             self._cycle += 1
         else:
             u = rng.random(n) if rng is not None else np.zeros(n)

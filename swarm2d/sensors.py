@@ -142,13 +142,21 @@ class WorldView:
     _memo: dict = field(default_factory=dict, repr=False)
 
     @classmethod
-    def _build(cls, **fields) -> WorldView:
-        """Construct without the frozen dataclass's per-field ``__setattr__`` (same object, ~4x cheaper;
-        the world builds one or two views per tick)."""
+    def _from_fields(cls, fields: dict) -> WorldView:
+        """Construct from a dict of every field without the frozen dataclass's per-field ``__setattr__``
+        (same object, several times cheaper; the world builds two views per tick). ``rays`` may be given
+        as ``_cast`` (the backend's ``cast_rays``): the :class:`RayTable` is then made on first use."""
         view = object.__new__(cls)
-        fields["_memo"] = {}
-        view.__dict__.update(fields)
+        fields.setdefault("_memo", {})
+        object.__setattr__(view, "__dict__", fields)
         return view
+
+    def __getattr__(self, name):
+        # only reached for a missing attribute: the lazily made RayTable of a view built with ``_cast``
+        if name == "rays" and "_cast" in self.__dict__:
+            table = self.__dict__["rays"] = RayTable(self.__dict__["_cast"])
+            return table
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def n_robots(self) -> int:
@@ -609,6 +617,7 @@ class SensePlan:
         self.tf = np.array(tf, dtype=np.float64).reshape(-1, 2)
         self.si = si
         self.sf = sf
+        self._has_task = bool(si[K.SI_TASK] >= 0)
         self.ground_match = gmatch
         self.value = np.zeros(vbase)
         self.cand = np.zeros(vbase, dtype=np.bool_)
@@ -646,9 +655,9 @@ class SensePlan:
             hits = cast_rays(self.start[:r], self.end[:r], self.ignore[:r])
             kind = hits.kind
             index = hits.index
-            if kind.dtype != np.int8:
+            if not isinstance(kind, np.ndarray) or kind.dtype != np.int8:
                 kind = np.asarray(kind, dtype=np.int8)
-            if index.dtype != np.int64:
+            if not isinstance(index, np.ndarray) or index.dtype != np.int64:
                 index = np.asarray(index, dtype=np.int64)
         else:
             kind, index = self._no_kind, self._no_index
@@ -657,7 +666,7 @@ class SensePlan:
             noise = self.noise
         else:
             noise = self._zeros
-        if self.si[K.SI_TASK] >= 0:
+        if self._has_task:
             self.sf[0] = max(view.task, 0) / max(view.num_tasks - 1, 1)
         K.fused_readings(self.value, self.cand, self.rid, kind, index, noise, self.ci, self.cf, self.ti,
                          view.poses, view.carried, view.ground, self.ground_match, view.ir_heard, self.si,

@@ -320,6 +320,21 @@ class World:
         self._no_heard = freeze(np.zeros((self.n, 0, 0)))
         self._none = freeze(np.full(self.n, -1, dtype=np.int64))
         self._no_grasp = freeze(np.zeros(self.n, dtype=np.int64))
+        self._all_free = freeze(np.ones(cfg.n_cubes, dtype=np.bool_))
+        self._leds_frozen: np.ndarray | None = None
+        self._static_view = {
+            "radius": self.spec.radius,
+            "cube_colors": self.cube_colors,
+            "cube_side": self.cube_side,
+            "light_heights": self.light_heights,
+            "light_ranges": self.light_ranges,
+            "light_colors": self.light_colors,
+            "ground": self._ground,
+            "ground_colors": self.ground_colors,
+            "walls": self.walls,
+            "num_tasks": self._num_tasks,
+            "palette": self.palette,
+        }
         self._actuator_of = {
             "joint_velocity_actuator": self.wheels,
             "grasp_actuator": self.grasp,
@@ -356,6 +371,7 @@ class World:
         for sl, orbit in self._orbits:
             self._lights[sl] = orbit.reset(pl.lights[sl])
         self._lights_frozen = freeze(self._lights)
+        self._static_view["ground"] = self._ground
         if self.scheduler is not None:
             self.scheduler.reset(self.rngs.init)
         if self.medium is not None:
@@ -377,40 +393,36 @@ class World:
         poses = _readonly(be.robot_poses())
         carried = _readonly(be.carried())
         cubes = _readonly(be.cube_poses())
-        free = np.ones(len(cubes), dtype=np.bool_)
+        free = self._all_free
         for c in carried.tolist():  # N is small: a loop beats fancy indexing here
             if c >= 0:
+                if free is self._all_free:
+                    free = np.ones(len(cubes), dtype=np.bool_)
                 free[c] = False
-        free.setflags(write=False)
+        if free is not self._all_free:
+            free.setflags(write=False)
         heard = freeze(self.medium.held) if self.medium is not None else self._no_heard
+        leds = self._leds
+        if self._leds_frozen is None or not np.array_equal(self._leds_frozen, leds):
+            self._leds_frozen = freeze(leds)
         return self._view_of(self.t, poses, carried, cubes, free, self._lights_frozen, self._task, heard,
-                             freeze(self._leds))
+                             self._leds_frozen)
 
     def _view_of(self, t, poses, carried, cubes, free, lights, task, heard, leds) -> WorldView:
         """A :class:`WorldView` from ready read-only arrays (the static fields are the world's)."""
-        return WorldView._build(
-            t=t,
-            poses=poses,
-            radius=self.spec.radius,
-            carried=carried,
-            cubes=cubes,
-            cube_free=free,
-            cube_colors=self.cube_colors,
-            cube_side=self.cube_side,
-            lights=lights,
-            light_heights=self.light_heights,
-            light_ranges=self.light_ranges,
-            light_colors=self.light_colors,
-            ground=self._ground,
-            ground_colors=self.ground_colors,
-            walls=self.walls,
-            task=task,
-            num_tasks=self._num_tasks,
-            ir_heard=heard,
-            leds=leds,
-            palette=self.palette,
-            rays=RayTable(self.backend.cast_rays),
-        )
+        return WorldView._from_fields({
+            **self._static_view,
+            "t": t,
+            "poses": poses,
+            "carried": carried,
+            "cubes": cubes,
+            "cube_free": free,
+            "lights": lights,
+            "task": task,
+            "ir_heard": heard,
+            "leds": leds,
+            "_cast": self.backend.cast_rays,
+        })
 
     def _sensed_view(self) -> WorldView:
         """Step 2's view: the last state snapshot with this tick's scripted state (lights, task).
@@ -514,9 +526,10 @@ class World:
         self.t += 1
         state = self._make_view()  # 7
         self._view = state
-        record = TickRecord(
-            sensed.t, sensed.task, obs, actions, speeds, grasped, dropped, messages, sensed, state
-        )
+        record = object.__new__(TickRecord)  # the frozen dataclass without its per-field __setattr__
+        object.__setattr__(record, "__dict__", {
+            "t": sensed.t, "task": sensed.task, "obs": obs, "actions": actions, "wheel_speeds": speeds,
+            "grasped": grasped, "dropped": dropped, "messages": messages, "sensed": sensed, "state": state})
         if self.record:
             self._append(record)
         for hook in self.hooks:
@@ -573,8 +586,9 @@ class World:
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
-    """Mark a backend's fresh copy read-only (copying only if it is not contiguous)."""
-    a = np.ascontiguousarray(a)
+    """Mark a backend's fresh copy read-only (copying only if it is not contiguous float/int)."""
+    if not a.flags.c_contiguous:
+        a = np.ascontiguousarray(a)
     a.setflags(write=False)
     return a
 

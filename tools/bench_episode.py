@@ -7,7 +7,9 @@ decoders, the per-tick arrays of :class:`swarm2d.episode.EpisodeRunner` and the 
 Configs: ``quick_task_switching`` (experiment 1: 3 robots, 3 cubes, 1000 ticks) and
 ``quick_communication`` (experiment 2: 4 robots, IR, 800 ticks) on ``kinematic`` and ``pymunk2d``, one
 random genome (``init_params``), a warm-up episode (numba compilation, caches), then the best of
-``--repeats`` timed episodes (the machine is shared: the best run is the least disturbed one).
+``--repeats`` timed episodes (the machine is shared: the best run is the least disturbed one). Times are
+the thread's CPU time (``time.thread_time``: what the episode costs, without the time other jobs hold
+the core); the wall-clock figure is printed beside it.
 
 Run ``python tools/bench_episode.py`` (or ``python tools/bench.py episode``).
 """
@@ -32,15 +34,16 @@ def measure(config: str, backend: str, repeats: int = 5, seed: int = 1) -> dict:
     runner = EpisodeRunner(ex, backend)
     params = init_params(ex.topology, np.random.default_rng(seed))
     runner.run(params=params, seed=(seed, 0))  # warm-up: numba compilation, first-call caches
-    best = float("inf")
+    best = wall = float("inf")
     for k in range(repeats):
-        t0 = time.perf_counter()
+        w0, t0 = time.perf_counter(), time.thread_time()
         runner.run(params=params, seed=(seed, k + 1))
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.thread_time() - t0)
+        wall = min(wall, time.perf_counter() - w0)
     steps = runner.steps * runner.n
     return {"config": config, "backend": backend, "robots": runner.n, "ticks": runner.steps,
             "us_per_robot_step": best * 1e6 / steps, "us_per_tick": best * 1e6 / runner.steps,
-            "episodes_per_s": 1.0 / best}
+            "episodes_per_s": 1.0 / best, "wall_us_per_robot_step": wall * 1e6 / steps}
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
@@ -51,13 +54,14 @@ def main(argv: list[str] | None = None) -> list[dict]:
     args = ap.parse_args(argv if argv is not None else [])
     rows = []
     print(f"{'config':24s} {'backend':10s} {'N':>2s} {'ticks':>5s} {'us/robot-step':>14s} "
-          f"{'us/tick':>8s} {'episodes/s':>10s}")
+          f"{'us/tick':>8s} {'episodes/s':>10s} {'wall us/r-s':>11s}")
     for config in args.configs:
         for backend in args.backends:
             r = measure(config, backend, args.repeats)
             rows.append(r)
             print(f"{config:24s} {backend:10s} {r['robots']:2d} {r['ticks']:5d} "
-                  f"{r['us_per_robot_step']:14.1f} {r['us_per_tick']:8.1f} {r['episodes_per_s']:10.1f}")
+                  f"{r['us_per_robot_step']:14.1f} {r['us_per_tick']:8.1f} {r['episodes_per_s']:10.1f} "
+                  f"{r['wall_us_per_robot_step']:11.1f}")
     return rows
 
 
