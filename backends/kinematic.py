@@ -21,6 +21,11 @@ import numpy as np
 from backends import _rays
 from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
 
+try:  # the clip ufunc itself: np.clip's Python wrapper costs ~1 us per call (same function, same numbers)
+    from numpy._core.umath import clip as _clip
+except ImportError:  # pragma: no cover - numpy < 2
+    _clip = np.clip
+
 #: ``|omega dt|`` below which the straight-line limit of the arc formula is used (series to 2nd order).
 _STRAIGHT = 1e-9
 
@@ -165,6 +170,17 @@ def kinematic_step_ref(poses, speeds, params, segments):
     poses[...] = new
 
 
+@nb.njit(cache=True)
+def _sync_carried(carried, poses, cubes):
+    """A carried cube rides on its robot: ``cubes[carried[i]] = poses[i]``."""
+    for i in range(carried.shape[0]):
+        c = carried[i]
+        if 0 <= c < cubes.shape[0]:
+            cubes[c, 0] = poses[i, 0]
+            cubes[c, 1] = poses[i, 1]
+            cubes[c, 2] = poses[i, 2]
+
+
 class KinematicBackend:
     """Collision-free exact integrator (walls only). Implements :class:`backends.base.Backend`.
 
@@ -229,7 +245,7 @@ class KinematicBackend:
     def set_wheel_speeds(self, speeds: FloatArray) -> None:
         speeds = np.asarray(speeds, dtype=np.float64).reshape(len(self._poses), 2)
         limit = self.spec.max_wheel_speed_rad_s
-        self._speeds = np.clip(speeds, -limit, limit)
+        self._speeds = _clip(speeds, -limit, limit)
 
     def step(self) -> None:
         spec = self.spec
@@ -285,9 +301,7 @@ class KinematicBackend:
         self._holder[cube] = -1
 
     def _sync_carried(self) -> None:
-        held = self._carried >= 0
-        if np.any(held):
-            self._cubes[self._carried[held]] = self._poses[held]
+        _sync_carried(self._carried, self._poses, self._cubes)
 
 
 def _as_poses(poses: FloatArray) -> FloatArray:

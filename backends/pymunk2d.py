@@ -55,7 +55,11 @@ except (ImportError, AttributeError):  # pragma: no cover - older pymunk: per-bo
     _batch = None
 
 try:  # Space.step's Python wrapper costs ~2 us per sub-step; step Chipmunk directly when it has nothing to do
+    from pymunk._chipmunk import ffi as _ffi
     from pymunk._chipmunk import lib as _cp
+
+    if _batch is not None:  # what pymunk.batch.get_space_bodies does, with its C arguments made once
+        _GET_ITER = _ffi.addressof(_cp, "pmSpaceBodyGetIteratorFuncBatched")
 
     _SPACE_STATE = ("_space", "_bodies_to_check", "_add_later", "_remove_later", "_post_step_callbacks",
                     "_removed_shapes", "threaded")
@@ -218,10 +222,20 @@ class Pymunk2DBackend:
         self._boxes = np.zeros((0, 4))
         self._active = np.zeros(0, dtype=np.bool_)
         self._chords = np.zeros((0, 2))
+        self._robot_buf = np.zeros((0, 3))
+        self._cube_buf = np.zeros((0, 3))
         self._wheel_params: FloatArray | None = None
         if self._use_batch:
             self._get_buf = _batch.Buffer()
             self._set_buf = _batch.Buffer()
+            self._get_data = None
+            if _cp is not None:
+                self._get_data = _ffi.new("pmBatchedData *")
+                self._get_data.fields = _GET.value
+                self._get_data.floatArray = self._get_buf._float_arr
+                self._get_data.intArray = self._get_buf._int_arr
+            self._rec_ptr = None    # the float array the cached record view reads
+            self._rec_view = np.zeros((0, 6))
 
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
@@ -452,31 +466,43 @@ class Pymunk2DBackend:
     def _pull(self) -> None:
         """One batched read of every body: robot and cube poses, ray shapes and velocities (cached)."""
         buf = self._get_buf
-        buf.clear()
-        _batch.get_space_bodies(self.space, _GET, buf)
-        rec = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 6)
+        data = self._get_data
+        if data is not None:  # get_space_bodies without its per-call cffi allocations
+            farr = buf._float_arr
+            farr.num = 0
+            buf._int_arr.num = 0
+            _cp.cpSpaceEachBody(self.space._space, _GET_ITER, data)
+            ptr = farr.arr
+            if self._rec_ptr is None or ptr != self._rec_ptr or farr.num != self._rec_view.size:
+                self._rec_ptr = ptr
+                self._rec_view = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 6)
+            rec = self._rec_view
+        else:
+            buf.clear()
+            _batch.get_space_bodies(self.space, _GET, buf)
+            rec = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 6)
         n, m = len(self._robots), len(self._cubes)
-        if self._rows_dirty or rec.shape[0] != self._rec.shape[0]:
+        if self._rows_dirty or rec.shape[0] != self._set_rec.shape[0]:
             ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).tolist()
             row = {body_id: r for r, body_id in enumerate(ids)}
             self._robot_rows = np.array([row[b.id] for b in self._robots], dtype=np.int64)
             self._cube_rows = np.array([row.get(b.id, -1) for b in self._cubes], dtype=np.int64)
-            self._rec = np.zeros((len(ids), 6))
             self._set_rec = np.zeros((len(ids), 3))
             self._set_buf.set_float_buf(self._set_rec.reshape(-1))
             if self._circles.shape[0] != n or self._boxes.shape[0] != m:
                 self._circles = np.zeros((n, 3))
                 self._boxes = np.zeros((m, 4))
                 self._chords = np.zeros((n, 2))
+                self._robot_buf = np.zeros((n, 3))
+                self._cube_buf = np.zeros((m, 3))
+            self._active = self._holder < 0
             self._rows_dirty = False
-        self._rec[...] = rec
-        self._active = self._holder < 0
-        robots = np.empty((n, 3))
-        cubes = np.empty((m, 3))
-        drift = _unpack(self._rec, self._robot_rows, self._cube_rows, self._carried, self.spec.radius,
+        self._rec = rec  # valid until the next pull (only _pull reads bodies)
+        robots, cubes = self._robot_buf, self._cube_buf  # internal: robot_poses()/cube_poses() copy
+        drift = _unpack(rec, self._robot_rows, self._cube_rows, self._carried, self.spec.radius,
                         0.5 * self._cube_side, robots, cubes, self._circles, self._boxes)
         if drift:  # keep body angles small (precision)
-            for k in np.flatnonzero(np.abs(self._rec[self._robot_rows, 0]) > _REWRAP).tolist():
+            for k in np.flatnonzero(np.abs(rec[self._robot_rows, 0]) > _REWRAP).tolist():
                 self._robots[k].angle = robots[k, 2]
         self._robot_cache = robots
         self._cube_cache = cubes

@@ -321,7 +321,8 @@ class World:
         self._none = freeze(np.full(self.n, -1, dtype=np.int64))
         self._no_grasp = freeze(np.zeros(self.n, dtype=np.int64))
         self._all_free = freeze(np.ones(cfg.n_cubes, dtype=np.bool_))
-        self._leds_frozen: np.ndarray | None = None
+        self._zero_leds = freeze(self._leds)
+        self._leds_frozen = self._zero_leds  # read-only copy of _leds for the views
         self._static_view = {
             "radius": self.spec.radius,
             "cube_colors": self.cube_colors,
@@ -379,6 +380,7 @@ class World:
         if self.grasp is not None:
             self.grasp.reset()
         self._leds[:] = 0
+        self._leds_frozen = self._zero_leds
         self._task = self.scheduler.task(0) if self.scheduler else -1
         self.t = 0
         self._trace = {}
@@ -402,9 +404,6 @@ class World:
         if free is not self._all_free:
             free.setflags(write=False)
         heard = freeze(self.medium.held) if self.medium is not None else self._no_heard
-        leds = self._leds
-        if self._leds_frozen is None or not np.array_equal(self._leds_frozen, leds):
-            self._leds_frozen = freeze(leds)
         return self._view_of(self.t, poses, carried, cubes, free, self._lights_frozen, self._task, heard,
                              self._leds_frozen)
 
@@ -520,7 +519,9 @@ class World:
                 sensed.cubes,
                 sensed.carried,
             )
-        self._leds[:] = leds
+        if leds is not self._no_grasp or self._leds_frozen is not self._zero_leds:
+            self._leds[:] = leds
+            self._leds_frozen = freeze(self._leds)
         self.backend.set_wheel_speeds(speeds)
         self.backend.step()
         self.t += 1
