@@ -171,6 +171,22 @@ def kinematic_step_ref(poses, speeds, params, segments):
 
 
 @nb.njit(cache=True)
+def _ray_shapes(poses, radius, cubes, half_side, holder, out_circles, out_boxes, out_active):
+    """The ray kernel's shapes: circles ``[x, y, radius]``, boxes ``[x, y, theta, half_side]``, and the
+    free-cube mask ``holder < 0``."""
+    for i in range(poses.shape[0]):
+        out_circles[i, 0] = poses[i, 0]
+        out_circles[i, 1] = poses[i, 1]
+        out_circles[i, 2] = radius
+    for c in range(cubes.shape[0]):
+        out_boxes[c, 0] = cubes[c, 0]
+        out_boxes[c, 1] = cubes[c, 1]
+        out_boxes[c, 2] = cubes[c, 2]
+        out_boxes[c, 3] = half_side
+        out_active[c] = holder[c] < 0
+
+
+@nb.njit(cache=True)
 def _sync_carried(carried, poses, cubes):
     """A carried cube rides on its robot: ``cubes[carried[i]] = poses[i]``."""
     for i in range(carried.shape[0]):
@@ -209,6 +225,7 @@ class KinematicBackend:
         self._params: FloatArray | None = None        # kinematic_step's [r, b, dt, radius]
         self._circles = np.zeros((0, 3))              # ray shapes, refilled at each cast
         self._boxes = np.zeros((0, 4))
+        self._active = np.zeros(0, dtype=np.bool_)
 
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
@@ -269,16 +286,14 @@ class KinematicBackend:
     # -- queries --------------------------------------------------------------------------------
     def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot=None) -> RayHits:
         n, m = len(self._poses), len(self._cubes)
-        circles, boxes = self._circles, self._boxes
+        circles, boxes, active = self._circles, self._boxes, self._active
         if circles.shape[0] != n or boxes.shape[0] != m:
             circles = self._circles = np.zeros((n, 3))
             boxes = self._boxes = np.zeros((m, 4))
-        circles[:, :2] = self._poses[:, :2]
-        circles[:, 2] = self.spec.radius
-        boxes[:, :3] = self._cubes
-        boxes[:, 3] = 0.5 * self._cube_side
-        frac, kind, index = _rays.cast_rays_fast(start, end, circles, boxes, self._holder < 0, self._walls,
-                                                 ignore_robot)
+            active = self._active = np.zeros(m, dtype=np.bool_)
+        _ray_shapes(self._poses, self.spec.radius, self._cubes, 0.5 * self._cube_side, self._holder, circles,
+                    boxes, active)
+        frac, kind, index = _rays.cast_rays_fast(start, end, circles, boxes, active, self._walls, ignore_robot)
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:

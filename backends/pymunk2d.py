@@ -36,7 +36,7 @@ import pymunk
 
 from backends import _rays
 from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
-from backends.kinematic import _wrap, unicycle_chords, unicycle_step
+from backends.kinematic import _arc, _wrap, unicycle_step
 
 try:  # pymunk >= 7.4: all bodies' state in one call (setup.cfg pins pymunk < 7.5 for this API)
     import pymunk.batch as _batch
@@ -60,6 +60,7 @@ try:  # Space.step's Python wrapper costs ~2 us per sub-step; step Chipmunk dire
 
     if _batch is not None:  # what pymunk.batch.get_space_bodies does, with its C arguments made once
         _GET_ITER = _ffi.addressof(_cp, "pmSpaceBodyGetIteratorFuncBatched")
+        _SET_ITER = _ffi.addressof(_cp, "pmSpaceBodySetIteratorFuncBatched")
 
     _SPACE_STATE = ("_space", "_bodies_to_check", "_add_later", "_remove_later", "_post_step_callbacks",
                     "_removed_shapes", "threaded")
@@ -130,17 +131,18 @@ def _wheel_commands(speeds, params, out_v, out_omega):
 
 
 @nb.njit(cache=True)
-def _drive(rec, robot_rows, chords, omega, out):
-    """Batch set records ``(B, 3)`` ``[vx, vy, w]``: every body keeps its velocity (``rec``), robots get
-    their chord velocity and turn rate."""
+def _drive_arcs(rec, robot_rows, poses, v, omega, dt, out):
+    """Batch set records ``(B, 3)`` ``[vx, vy, w]``: every body keeps its velocity (``rec``), robots get the
+    chord velocity of their exact arc (:func:`backends.kinematic.unicycle_chords`) and their turn rate."""
     for r in range(rec.shape[0]):
         out[r, 0] = rec[r, 3]
         out[r, 1] = rec[r, 4]
         out[r, 2] = rec[r, 5]
     for k in range(robot_rows.shape[0]):
         r = robot_rows[k]
-        out[r, 0] = chords[k, 0]
-        out[r, 1] = chords[k, 1]
+        x1, y1, _th1 = _arc(poses[k, 0], poses[k, 1], poses[k, 2], v[k], omega[k], dt)
+        out[r, 0] = (x1 - poses[k, 0]) / dt
+        out[r, 1] = (y1 - poses[k, 1]) / dt
         out[r, 2] = omega[k]
 
 
@@ -228,8 +230,12 @@ class Pymunk2DBackend:
         if self._use_batch:
             self._get_buf = _batch.Buffer()
             self._set_buf = _batch.Buffer()
-            self._get_data = None
+            self._get_data = self._set_data = None
             if _cp is not None:
+                self._set_data = _ffi.new("pmBatchedData *")
+                self._set_data.fields = _SET.value
+                self._set_data.floatArray = self._set_buf._float_arr
+                self._set_data.intArray = self._set_buf._int_arr
                 self._get_data = _ffi.new("pmBatchedData *")
                 self._get_data.fields = _GET.value
                 self._get_data.floatArray = self._get_buf._float_arr
@@ -354,9 +360,16 @@ class Pymunk2DBackend:
     def step(self) -> None:
         if self._use_batch and self._robots:
             poses = self._robot_state()  # refreshes self._rec: every body's velocity too
-            unicycle_chords(poses, self._v, self._omega, self.dt, self._chords)
-            _drive(self._rec, self._robot_rows, self._chords, self._omega, self._set_rec)
-            _batch.set_space_bodies(self.space, _SET, self._set_buf)
+            _drive_arcs(self._rec, self._robot_rows, poses, self._v, self._omega, self.dt, self._set_rec)
+            data = self._set_data
+            if data is not None:  # set_space_bodies without its per-call cffi allocations
+                farr = self._set_buf._float_arr
+                num = farr.num
+                farr.num = 0
+                _cp.cpSpaceEachBody(self.space._space, _SET_ITER, data)
+                farr.num = num
+            else:
+                _batch.set_space_bodies(self.space, _SET, self._set_buf)
         elif self._robots:
             poses = self._robot_state()
             # chord velocity of the exact arc: pymunk's p += v dt then lands on the closed-form pose
@@ -369,12 +382,14 @@ class Pymunk2DBackend:
         sub = self.dt / self.substeps
         space = self.space
         if self._use_batch and _cp is not None:
-            for _ in range(self.substeps):
-                if (space._bodies_to_check or space._add_later or space._remove_later or space.threaded
-                        or space._post_step_callbacks or space._removed_shapes):
-                    space.step(sub)  # the wrapper has work (new bodies to check, removed shapes, ...)
-                else:
-                    _cp.cpSpaceStep(space._space, sub)  # exactly what Space.step calls
+            k = 0
+            if (space._bodies_to_check or space._add_later or space._remove_later or space.threaded
+                    or space._post_step_callbacks or space._removed_shapes):
+                space.step(sub)  # the wrapper has work (new bodies to check, removed shapes, ...)
+                k = 1
+            ptr = space._space
+            for _ in range(k, self.substeps):  # nothing adds or removes bodies between sub-steps
+                _cp.cpSpaceStep(ptr, sub)  # exactly what Space.step calls
         else:
             for _ in range(self.substeps):
                 space.step(sub)

@@ -971,6 +971,28 @@ def orbit_advance_ref(angle, r, params, t, out):
     out[:, 1] = params[6] + r * np.sin(angle)
 
 
+@nb.njit(cache=True)
+def store_xy(t, poses, cubes, lights, robot_xy, cube_xy, light_xy):
+    """Row ``t`` of an episode's position arrays: ``robot_xy[t] = poses[:, :2]``, ``cube_xy[t] =
+    cubes[:, :2]``, ``light_xy[t] = lights`` (what :class:`swarm2d.episode.EpisodeRunner` keeps per tick)."""
+    for i in range(poses.shape[0]):
+        robot_xy[t, i, 0] = poses[i, 0]
+        robot_xy[t, i, 1] = poses[i, 1]
+    for c in range(cubes.shape[0]):
+        cube_xy[t, c, 0] = cubes[c, 0]
+        cube_xy[t, c, 1] = cubes[c, 1]
+    for q in range(lights.shape[0]):
+        light_xy[t, q, 0] = lights[q, 0]
+        light_xy[t, q, 1] = lights[q, 1]
+
+
+def store_xy_ref(t, poses, cubes, lights, robot_xy, cube_xy, light_xy):
+    """Numpy twin of :func:`store_xy`."""
+    robot_xy[t] = poses[:, :2]
+    cube_xy[t] = cubes[:, :2]
+    light_xy[t] = lights
+
+
 #: kernel name -> (numba kernel, numpy twin); the tests bind every pair.
 PAIRS = {
     "sector_candidates": (sector_candidates, sector_candidates_ref),
@@ -991,4 +1013,5 @@ PAIRS = {
     "fused_readings": (fused_readings, fused_readings_ref),
     "grasp_prepare": (grasp_prepare, grasp_prepare_ref),
     "orbit_advance": (orbit_advance, orbit_advance_ref),
+    "store_xy": (store_xy, store_xy_ref),
 }

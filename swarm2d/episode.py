@@ -313,9 +313,7 @@ class EpisodeRunner:
         for t in range(T):
             rec = world.tick(swarm)
             state = rec.state
-            robot_xy[t] = state.poses[:, :2]
-            cube_xy[t] = state.cubes[:, :2]
-            light_xy[t] = rec.sensed.lights
+            world.store_xy(t, state.poses, state.cubes, rec.sensed.lights, robot_xy, cube_xy, light_xy)
             task[t] = rec.task
             if record:
                 poses[t] = state.poses

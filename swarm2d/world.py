@@ -28,6 +28,7 @@ import numpy as np
 from backends import make_backend
 from backends.base import Backend, RobotSpec, arena_walls
 from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
+from swarm2d import _kernels as K
 from swarm2d.controller import ACTUATOR_KEYS, Controller
 from swarm2d.errors import ConfigError, did_you_mean
 from swarm2d.medium import IRMedium, IRReceiverParams, IRReceiverSensor
@@ -336,6 +337,9 @@ class World:
             "num_tasks": self._num_tasks,
             "palette": self.palette,
         }
+        self.store_xy = K.store_xy
+        """``store_xy(t, poses, cubes, lights, robot_xy, cube_xy, light_xy)``: one tick's rows of an
+        episode's position arrays in one call (:func:`swarm2d._kernels.store_xy`)."""
         self._actuator_of = {
             "joint_velocity_actuator": self.wheels,
             "grasp_actuator": self.grasp,

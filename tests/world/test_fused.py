@@ -245,3 +245,17 @@ def test_orbit_advance_into_equals_advance(mode, start):
         fast(x[0], x[1], params, t, o1)
         ref(y[0], y[1], params, t, o2)
     np.testing.assert_array_equal(o1, o2)
+
+
+def test_store_xy_twin():
+    rng = np.random.default_rng(0)
+    poses, cubes, lights = rng.random((3, 3)), rng.random((2, 3)), rng.random((2, 2))
+    outs = []
+    for fn in K.PAIRS["store_xy"]:
+        arrays = (np.zeros((5, 3, 2)), np.zeros((5, 2, 2)), np.zeros((5, 2, 2)))
+        fn(3, poses, cubes, lights, *arrays)
+        outs.append(arrays)
+    for a, b in zip(*outs, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(outs[0][0][3], poses[:, :2])
+    assert not outs[0][0][[0, 1, 2, 4]].any()
