@@ -60,7 +60,7 @@ def test_es_genomes_compile_through_the_query_system():
     assert not np.allclose(moved.W[template.mask], template.W[template.mask])
 
 
-def test_episode_fitness_is_the_mean_free_per_trial_vector(comm):
+def test_episode_fitness_returns_the_combined_score_per_trial(comm):
     ex, _runner, _params = comm
     fn = EpisodeFitness(ex, "pymunk2d")
     from neuro.neat import NEAT
