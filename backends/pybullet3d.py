@@ -7,11 +7,12 @@ disconnects it. Lengths are config units, masses kg, gravity ``9.8`` units/s^2 a
 
 Robot (``backends/data/epuck.urdf.template``, rendered from the :class:`RobotSpec`): a cylindrical body
 of radius ``spec.radius`` and height ``spec.height`` riding ``body_clearance`` above the floor, two wheel
-joints about +y at ``y = -+b/2`` (joint 0 right, joint 1 left) driven by velocity motors, two
-frictionless caster spheres (front and back), four IR device links at the sector headings 0/90/180/270
-deg on the body radius at sensor height, and an LED ring link on top whose colour follows
-:meth:`set_led_colors`. Wheel collision shapes are spheres (one clean rolling contact each) that collide
-with the floor only; the body collides with robots, cubes and walls; the casters with the floor only.
+joints about +y at ``y = -+b/2`` (joint 0 right, joint 1 left) driven by velocity motors and a caster
+link (joint 2) with two frictionless spheres (front and back). The four IR devices (sector headings
+0/90/180/270 deg on the body radius at sensor height) and the LED ring on top, whose colour follows
+:meth:`set_led_colors`, are visual shapes of the body link (visual-only links would cost solver time
+every step). Wheel collision shapes are spheres (one clean rolling contact each) that collide with the
+floor only; the body collides with robots, cubes and walls; the casters with the floor only.
 
 Drive: :meth:`set_wheel_speeds` sets the two joint motors' target velocities (``VELOCITY_CONTROL``,
 force limit ``motor_force``); the body moves through wheel-floor friction, so it spins up in ~0.1 s and
@@ -47,7 +48,7 @@ import numpy as np
 import pybullet as p
 
 from backends import _rays
-from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
+from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec
 
 #: Collision filter groups (bit masks). Bullet pairs collide when ``group_a & mask_b`` and ``group_b &
 #: mask_a``; ray queries use group 1 (``_GROUND``), so anything a ray may hit includes ``_GROUND`` in its
@@ -63,11 +64,12 @@ _MASK = {
 }
 _RAY_MASK = _BODY | _CUBE | _WALL
 
-#: Link indices of the robot URDF.
+#: Link indices of the robot URDF (the body is the base, -1).
 RIGHT_WHEEL, LEFT_WHEEL = 0, 1
-IR_LINKS = (2, 3, 4, 5)
-LED_LINK = 6
-CASTER_LINK = 7
+CASTER_LINK = 2
+#: Visual shape indices of the body link: the LED ring (colour follows set_led_colors), the IR devices.
+LED_SHAPE = 1
+IR_SHAPES = (2, 3, 4, 5)
 
 #: Largest batch ``rayTestBatch`` accepts (pybullet's MAX_RAY_INTERSECTION_BATCH_SIZE is 16384).
 _RAY_CHUNK = 16384
@@ -93,6 +95,8 @@ _CASTER_GAP = 0.002
 #: Cubes stand on four small spheres (one exact contact each, no first-contact tilt) ``_FOOT_GAP`` below
 #: their box, which therefore never touches the floor while upright.
 _FOOT_RADIUS, _FOOT_GAP = 0.01, 0.001
+#: A cube put down that moves more than this in its first step was pushed (not just settling).
+_SETTLE_MAX = 1e-4
 
 
 def _rgba(color, alpha: float | None = None) -> tuple[float, float, float, float]:
@@ -139,28 +143,18 @@ def robot_urdf(spec: RobotSpec, body_clearance: float = 0.01, sensor_height: flo
     axle = g["axle"]
     wheel_mass = 0.05 * spec.mass
     tiny = 1e-4 * spec.mass
-    body_mass = spec.mass - 2 * wheel_mass - 6 * tiny
+    body_mass = spec.mass - 2 * wheel_mass - tiny
     wheel_width = 0.02
     rc = g["caster_radius"]
     devices = []
-    ti = tiny * 1e-4
-    for k, heading in enumerate((0.0, 90.0, 180.0, 270.0)):
+    for heading in (0.0, 90.0, 180.0, 270.0):
         a = math.radians(heading)
-        devices.append(f"""  <link name="ir_{k}">
-    <inertial>
-      <mass value="{tiny:.10g}"/>
-      <inertia ixx="{ti:.10g}" ixy="0" ixz="0" iyy="{ti:.10g}" iyz="0" izz="{ti:.10g}"/>
-    </inertial>
-    <visual>
+        xyz = f"{r * math.cos(a):.10g} {r * math.sin(a):.10g} {g['sensor'] - axle:.10g}"
+        devices.append(f"""    <visual>
+      <origin xyz="{xyz}" rpy="0 0 {a:.10g}"/>
       <geometry><box size="0.02 0.04 0.025"/></geometry>
       <material name="device"/>
     </visual>
-  </link>
-  <joint name="ir_{k}_joint" type="fixed">
-    <parent link="body"/>
-    <child link="ir_{k}"/>
-    <origin xyz="{r * math.cos(a):.10g} {r * math.sin(a):.10g} {g['sensor'] - axle:.10g}" rpy="0 0 {a:.10g}"/>
-  </joint>
 """)
     fields = {
         "radius": f"{r:.10g}", "body_height": f"{h:.10g}",
@@ -189,12 +183,6 @@ def _yaw_quat(theta: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(0.5 * theta), math.cos(0.5 * theta))
 
 
-def _quat_yaw(q: FloatArray) -> FloatArray:
-    """Yaw (rad) of quaternions ``(K, 4)`` ``[x, y, z, w]``."""
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 class PyBullet3DBackend:
     """pybullet world implementing :class:`backends.base.Backend` (see the module docstring).
 
@@ -213,11 +201,14 @@ class PyBullet3DBackend:
         caster_friction: lateral friction of the casters.
         body_friction: lateral friction of the robot bodies (robot-robot, robot-cube, robot-wall).
         cube_friction: lateral friction of cubes (cube-floor friction coefficient).
-        solver_iterations: Bullet's ``numSolverIterations``.
+        solver_iterations: Bullet's ``numSolverIterations`` (20: calibration within 0.25 % of the 2D
+            world; 50 was 0.03 % at +60 % step time; below 20 resting cubes next to robots creep).
         contact_threshold: Bullet's ``contactBreakingThreshold`` (config units; Bullet's default 0.02):
             contacts are made this close before touching. A robot hitting a wall at full speed (0.023
             units per step) overlaps it for one step by 0.028 (0.018 with 0.04, at +57 % step time);
             resting against it, by < 0.0013.
+        damping: linear and angular damping of the robots (Bullet's default 0.04 is a drag the wheel
+            motors must overcome through the unconverged solver: it made robots up to 0.7 % slow).
         rays: ``"bullet"`` (``rayTestBatch``, the engine's own query) or ``"numba"`` (the 2D kernel of
             :mod:`backends._rays` on the same footprints; ~10x faster, tests bind the two together).
         led_palette: colour of LED code ``k`` is ``led_palette[k - 1]`` (names or RGB); code 0 is off.
@@ -229,8 +220,8 @@ class PyBullet3DBackend:
     def __init__(self, dt: float = 0.02, gravity: float = 9.8, *, wall_radius: float = 0.05,
                  wall_height: float = 0.5, sensor_height: float | None = None, body_clearance: float = 0.01,
                  motor_force: float = 5.0, wheel_friction: float = 2.0, caster_friction: float = 0.0,
-                 body_friction: float = 0.3, cube_friction: float = 0.5, solver_iterations: int = 50,
-                 contact_threshold: float = 0.02, rays: str = "bullet",
+                 body_friction: float = 0.3, cube_friction: float = 0.5, solver_iterations: int = 20,
+                 contact_threshold: float = 0.02, damping: float = 0.0, rays: str = "bullet",
                  led_palette: Sequence = DEFAULT_LED_PALETTE, cube_color="blue"):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
@@ -251,6 +242,7 @@ class PyBullet3DBackend:
         self._caster_friction = float(caster_friction)
         self._body_friction = float(body_friction)
         self._cube_friction = float(cube_friction)
+        self._damping = float(damping)
         self._led_palette = [_rgba(c) for c in led_palette]
         self._cube_rgba = _rgba(cube_color)
         self.geometry = robot_geometry(self.spec, self._clearance, sensor_height)
@@ -283,12 +275,17 @@ class PyBullet3DBackend:
         self._segments = np.zeros((0, 5))       # (W, 5) [x0, y0, x1, y1, wall_radius] for the numba rays
         self._cube_side = 0.2
         self._cmd = np.zeros((0, 2))            # (N, 2) commanded wheel speeds, rad/s
-        self._sent = np.zeros((0, 2))           # (N, 2) what the motors were last given
+        self._sent: list[list[float]] = []      # (N, 2) what the motors were last given
         self._carried = np.zeros(0, dtype=np.int64)
+        self._n_carried = 0                     # robots carrying a cube (fast path when 0)
         self._holder = np.zeros(0, dtype=np.int64)
         self._lookup = np.zeros((0, 2), dtype=np.int64)  # body uid -> (kind, index)
         self._robot_cache: FloatArray | None = None
         self._cube_cache: FloatArray | None = None
+        self._settling: dict[int, tuple[float, float, float]] = {}  # cubes put down, first step pending
+        self._circles_of = self._boxes_of = None  # the pose caches the numba ray shapes were built from
+        self._circles = np.zeros((0, 3))
+        self._boxes = np.zeros((0, 4))
         self._leds = np.zeros(0, dtype=np.int64)
         self._leds_shown = np.zeros(0, dtype=np.int64)
         self._lights: list[int] = []
@@ -346,7 +343,8 @@ class PyBullet3DBackend:
             uid = p.loadURDF(path, basePosition=[x, y, z], baseOrientation=_yaw_quat(th),
                              flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
             p.changeDynamics(uid, -1, lateralFriction=self._body_friction, rollingFriction=0.0,
-                             spinningFriction=0.0, restitution=0.0,
+                             spinningFriction=0.0, restitution=0.0, linearDamping=self._damping,
+                             angularDamping=self._damping,
                              activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=cid)
             for link in (RIGHT_WHEEL, LEFT_WHEEL):
                 p.changeDynamics(uid, link, lateralFriction=self._wheel_friction, rollingFriction=0.0,
@@ -364,7 +362,7 @@ class PyBullet3DBackend:
             self._robots.append(uid)
         n = len(self._robots)
         self._cmd = np.vstack([self._cmd, np.zeros((len(poses), 2))])
-        self._sent = np.vstack([self._sent, np.zeros((len(poses), 2))])
+        self._sent = self._sent + [[0.0, 0.0] for _ in range(len(poses))]
         self._carried = np.concatenate([self._carried, np.full(len(poses), -1, dtype=np.int64)])
         self._leds = np.zeros(n, dtype=np.int64)
         self._leds_shown = np.full(n, -1, dtype=np.int64)
@@ -500,13 +498,15 @@ class PyBullet3DBackend:
     def set_wheel_speeds(self, speeds: FloatArray) -> None:
         speeds = np.asarray(speeds, dtype=np.float64).reshape(len(self._robots), 2)
         limit = self.spec.max_wheel_speed_rad_s
-        self._cmd = np.clip(speeds, -limit, limit)
+        self._cmd = np.minimum(np.maximum(speeds, -limit), limit)  # np.clip costs ~2 us more per call
 
     def step(self) -> None:
         self._push_motors()
         p.stepSimulation(physicsClientId=self._cid)
         self._robot_cache = None
         self._cube_cache = None
+        if self._settling:
+            self._settle_cubes()
         self._sync_carried()
 
     def robot_poses(self) -> FloatArray:
@@ -536,16 +536,30 @@ class PyBullet3DBackend:
         Robots are discs, free cubes squares, walls capsules of ``wall_radius`` (the boxes' rectangles
         differ only beyond the segments' ends); poses are read from pybullet.
         """
+        start = np.ascontiguousarray(start, dtype=np.float64).reshape(-1, 2)
+        end = np.ascontiguousarray(end, dtype=np.float64).reshape(-1, 2)
+        n = len(start)
+        if end.shape != start.shape:
+            raise ValueError(f"start {start.shape} and end {end.shape} differ")
+        ignore = (np.full(n, -1, dtype=np.int64) if ignore_robot is None
+                  else np.ascontiguousarray(ignore_robot, dtype=np.int64).reshape(n))
         robots = self._robot_state()
-        circles = np.empty((len(robots), 3))
-        circles[:, :2] = robots[:, :2]
-        circles[:, 2] = self.spec.radius
+        if self._circles_of is not robots:      # shapes are rebuilt once per pose read, not per call
+            circles = np.empty((len(robots), 3))
+            circles[:, :2] = robots[:, :2]
+            circles[:, 2] = self.spec.radius
+            self._circles, self._circles_of = circles, robots
         cubes = self._cube_state()
-        boxes = np.empty((len(cubes), 4))
-        boxes[:, :3] = cubes
-        boxes[:, 3] = 0.5 * self._cube_side
-        frac, kind, index = _rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._segments,
-                                            ignore_robot)
+        if self._boxes_of is not cubes:
+            boxes = np.empty((len(cubes), 4))
+            boxes[:, :3] = cubes
+            boxes[:, 3] = 0.5 * self._cube_side
+            self._boxes, self._boxes_of = boxes, cubes
+        frac = np.empty(n)
+        kind = np.empty(n, dtype=np.int8)
+        index = np.empty(n, dtype=np.int64)
+        _rays.cast_rays_kernel(start, end, self._circles, self._boxes, self._holder < 0, self._segments,
+                               ignore, frac, kind, index)
         return RayHits(frac, kind, index)
 
     def cast_rays_bullet(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None
@@ -612,6 +626,7 @@ class PyBullet3DBackend:
             return False
         p.setCollisionFilterGroupMask(self._cubes[cube], -1, 0, 0, physicsClientId=self._cid)
         self._carried[robot] = cube
+        self._n_carried += 1
         self._holder[cube] = robot
         self._sync_carried()
         self._cube_cache = None
@@ -681,51 +696,52 @@ class PyBullet3DBackend:
 
     def _push_motors(self, force: bool = False) -> None:
         """Send changed wheel commands to the joint motors (one call per robot whose command changed)."""
-        changed = np.flatnonzero(np.any(self._cmd != self._sent, axis=1)) if not force else \
-            np.arange(len(self._robots))
+        cmd = self._cmd.tolist()
+        sent = self._sent
         cid = self._cid
         f = [self._motor_force, self._motor_force]
-        for k in changed.tolist():
-            p.setJointMotorControlArray(self._robots[k], [RIGHT_WHEEL, LEFT_WHEEL], p.VELOCITY_CONTROL,
-                                        targetVelocities=self._cmd[k].tolist(), forces=f,
-                                        physicsClientId=cid)
-        self._sent = self._cmd.copy()
+        joints = [RIGHT_WHEEL, LEFT_WHEEL]
+        for k, (uid, c) in enumerate(zip(self._robots, cmd, strict=True)):
+            if force or c != sent[k]:
+                p.setJointMotorControlArray(uid, joints, p.VELOCITY_CONTROL, targetVelocities=c, forces=f,
+                                            physicsClientId=cid)
+        self._sent = cmd
 
-    def _read_bodies(self, uids: list[int]) -> FloatArray:
-        out = np.empty((len(uids), 7))
+    def _read_poses(self, uids: list[int]) -> FloatArray:
+        """``(K, 3)`` planar poses of bodies ``uids``: base x, y and yaw in (-pi, pi].
+
+        One ``getBasePositionAndOrientation`` per body (pybullet has no batched base-pose query); the
+        yaw is computed per body in Python, which for a handful of bodies beats numpy's per-call cost.
+        """
+        get = p.getBasePositionAndOrientation
+        atan2 = math.atan2
         cid = self._cid
-        for k, uid in enumerate(uids):
-            pos, orn = p.getBasePositionAndOrientation(uid, physicsClientId=cid)
-            out[k, :3] = pos
-            out[k, 3:] = orn
-        return out
+        rows = []
+        for uid in uids:
+            (x, y, _z), (qx, qy, qz, qw) = get(uid, physicsClientId=cid)
+            yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            rows.append((x, y, math.pi if yaw <= -math.pi else yaw))
+        return np.array(rows, dtype=np.float64).reshape(len(uids), 3)
 
     def _robot_state(self) -> FloatArray:
         if self._robot_cache is None:
-            raw = self._read_bodies(self._robots)
-            poses = np.empty((len(raw), 3))
-            poses[:, :2] = raw[:, :2]
-            poses[:, 2] = wrap_angle(_quat_yaw(raw[:, 3:]))
-            self._robot_cache = poses
+            self._robot_cache = self._read_poses(self._robots)
         return self._robot_cache
 
     def _cube_state(self) -> FloatArray:
         if self._cube_cache is None:
-            raw = self._read_bodies(self._cubes)
-            poses = np.empty((len(raw), 3))
-            poses[:, :2] = raw[:, :2]
-            poses[:, 2] = wrap_angle(_quat_yaw(raw[:, 3:]))
-            held = self._carried >= 0
-            if np.any(held):
+            poses = self._read_poses(self._cubes)
+            if self._n_carried:
+                held = self._carried >= 0
                 poses[self._carried[held]] = self._robot_state()[held]
             self._cube_cache = poses
         return self._cube_cache
 
     def _sync_carried(self) -> None:
         """Teleport carried cubes onto their carriers' tops, at rest."""
-        held = np.flatnonzero(self._carried >= 0)
-        if len(held) == 0:
+        if not self._n_carried:
             return
+        held = np.flatnonzero(self._carried >= 0)
         robots = self._robot_state()
         z = self.geometry["led_top"] + 0.5 * self._cube_side + 0.01
         cid = self._cid
@@ -744,11 +760,34 @@ class PyBullet3DBackend:
         p.resetBaseVelocity(uid, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
         # at rest: asleep until an awake body touches it, so solver jitter cannot make it creep
         p.changeDynamics(uid, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=cid)
+        self._settling[cube] = (x, y, th)
+
+    def _settle_cubes(self) -> None:
+        """Undo the first step's settling of cubes just put down (after it they sleep).
+
+        A cube put at rest is still integrated for one step before Bullet's island manager deactivates
+        it; in that step its four new foot contacts are solved from cold and (with few solver
+        iterations) leave it a few micrometres off (1e-5 sinking, ~5e-6 sideways at 10 iterations).
+        Moving it back onto its pose (at the settled height, velocities zero) keeps it asleep there.
+        A cube that moved more than ``_SETTLE_MAX`` in that step was pushed and is left alone.
+        """
+        cid = self._cid
+        for cube, (x, y, th) in self._settling.items():
+            uid = self._cubes[cube]
+            if self._holder[cube] >= 0:
+                continue
+            (cx, cy, cz), _orn = p.getBasePositionAndOrientation(uid, physicsClientId=cid)
+            if max(abs(cx - x), abs(cy - y)) > _SETTLE_MAX:
+                continue
+            p.resetBasePositionAndOrientation(uid, [x, y, cz], _yaw_quat(th), physicsClientId=cid)
+            p.resetBaseVelocity(uid, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
+        self._settling.clear()
 
     def _detach(self, robot: int) -> None:
         cube = int(self._carried[robot])
         p.setCollisionFilterGroupMask(self._cubes[cube], -1, _CUBE, _MASK[_CUBE], physicsClientId=self._cid)
         self._carried[robot] = -1
+        self._n_carried -= 1
         self._holder[cube] = -1
 
     def _containment(self, start: FloatArray, ignore: IntArray, robots: FloatArray
@@ -843,7 +882,8 @@ class PyBullet3DBackend:
         for k in np.flatnonzero(self._leds != self._leds_shown).tolist():
             code = int(self._leds[k])
             rgba = _LED_OFF if code == 0 else self._led_palette[code - 1]
-            p.changeVisualShape(self._robots[k], LED_LINK, rgbaColor=list(rgba), physicsClientId=cid)
+            p.changeVisualShape(self._robots[k], -1, shapeIndex=LED_SHAPE, rgbaColor=list(rgba),
+                               physicsClientId=cid)
         self._leds_shown = self._leds.copy()
         if self._lights_dirty:
             for uid, (x, y) in zip(self._lights, self._light_xy.tolist(), strict=True):

@@ -368,12 +368,19 @@ def check_no_escape(factory: Factory, steps: int = 100_000, n_robots: int = 30, 
 
 
 def check_agrees_with_kinematic(factory: Factory, steps: int = 1000, tol: float = 1e-6,
-                                switch_every: int = 50, seed: int = 11) -> dict:
+                                switch_every: int = 50, seed: int = 11, settle_steps: int = 0) -> dict:
     """Robots far apart (no walls, nothing to touch) follow :class:`backends.kinematic.KinematicBackend`.
 
     Three robots 100 units apart get independent uniform random wheel speeds in ``[-max, max]``, changing
     every ``switch_every`` steps; positions must agree within ``tol`` units and headings within ``tol``
     rad at every step.
+
+    ``settle_steps = 0`` (the default, for kinematic and 2D backends) compares cumulatively from the
+    start. With ``settle_steps = N > 0`` (dynamic backends whose wheels spin up through friction) the
+    reference restarts from the backend's poses ``N`` steps after each command switch and poses are
+    compared only from then until the next switch: the check then bounds the steady-state drive (speed,
+    turn rate, drift) rather than the sum of the physical spin-up lags. ``N`` must be smaller than
+    ``switch_every``.
     """
     name = "check_agrees_with_kinematic"
     rng = np.random.default_rng(seed)
@@ -382,6 +389,9 @@ def check_agrees_with_kinematic(factory: Factory, steps: int = 1000, tol: float 
     reference = KinematicBackend(dt=backend.dt)
     reference.add_robots(RobotSpec(), start)
     limit = backend.spec.max_wheel_speed_rad_s
+    settle = int(settle_steps)
+    if not 0 <= settle < switch_every:
+        raise ValueError(f"settle_steps must lie in [0, switch_every = {switch_every}), got {settle_steps!r}")
     pos_err = ang_err = 0.0
     for t in range(steps):
         if t % switch_every == 0:
@@ -390,6 +400,14 @@ def check_agrees_with_kinematic(factory: Factory, steps: int = 1000, tol: float 
             reference.set_wheel_speeds(cmd)
         backend.step()
         reference.step()
+        if settle:
+            since = t % switch_every + 1          # backend steps since the last switch
+            if since < settle:
+                continue
+            if since == settle:                   # restart the reference from where the backend is
+                reference.set_robot_poses(_poses(backend, name))
+                reference.set_wheel_speeds(cmd)
+                continue
         p, q = _poses(backend, name), reference.robot_poses()
         pos_err = max(pos_err, float(np.max(np.hypot(*(p[:, :2] - q[:, :2]).T))))
         ang_err = max(ang_err, float(np.max(_angle_diff(p[:, 2], q[:, 2]))))
@@ -416,7 +434,7 @@ CHECKS: dict[str, Callable[..., dict]] = {
 def check_backend(factory: Factory, *, straight_tol: float = 0.01, spin_tol: float = 0.02,
                   ray_tol: float = 1e-9, agree_tol: float = 1e-6, escape_tol: float = 0.05,
                   escape_steps: int = 100_000, escape_robots: int = 30, quick: bool = False,
-                  checks: Sequence[str] | None = None) -> dict[str, dict]:
+                  agree_settle_steps: int = 0, checks: Sequence[str] | None = None) -> dict[str, dict]:
     """Run the conformance checks on fresh backends from ``factory()``.
 
     Args:
@@ -425,6 +443,10 @@ def check_backend(factory: Factory, *, straight_tol: float = 0.01, spin_tol: flo
         spin_tol: relative turn-rate error allowed spinning in place (2 %).
         ray_tol: absolute fraction error allowed against analytic ray answers.
         agree_tol: position (units) and heading (rad) error allowed against the kinematic reference.
+        agree_settle_steps: 0 (default) compares with the kinematic reference cumulatively; ``N > 0``
+            restarts the reference from the backend's poses ``N`` steps after each command switch and
+            compares only from then on (steady-state agreement for backends with a physical spin-up,
+            e.g. pybullet3d).
         escape_tol: overlap of a robot's disc with the wall line allowed (units).
         escape_steps: steps of the no-escape run (10^5 in the real suite).
         escape_robots: robots in the no-escape run.
@@ -447,7 +469,8 @@ def check_backend(factory: Factory, *, straight_tol: float = 0.01, spin_tol: flo
         "determinism": {"steps": 200 if quick else 500},
         "no_escape": {"steps": min(escape_steps, 5000) if quick else escape_steps,
                       "n_robots": escape_robots, "tol": escape_tol},
-        "agrees_with_kinematic": {"tol": agree_tol, "steps": 300 if quick else 1000},
+        "agrees_with_kinematic": {"tol": agree_tol, "steps": 300 if quick else 1000,
+                                  "settle_steps": agree_settle_steps},
     }
     names = list(CHECKS) if checks is None else list(checks)
     unknown = [n for n in names if n not in CHECKS]
