@@ -17,8 +17,8 @@ from backends import make_backend
 from backends.base import RobotSpec, arena_walls
 
 SIZES = (4, 30, 100)
-BACKENDS = (("kinematic", {}), ("pymunk2d", {}), ("pymunk2d", {"drive": "joints"}),
-            ("pymunk2d", {"substeps": 1}))
+BACKENDS = (("kinematic", {}), ("kinematic", {"use_numba": False}), ("pymunk2d", {}),
+            ("pymunk2d", {"batch": False}), ("pymunk2d", {"drive": "joints"}), ("pymunk2d", {"substeps": 1}))
 
 
 def _world(name: str, kw: dict, n: int, rng: np.random.Generator):

@@ -4,11 +4,14 @@ Layouts: the thesis's experiment 1 (3 robots, 3 cubes, red orbiting + yellow lig
 the Appendix A sensors) and experiment 2 (4 robots, red + yellow light in counterphase on a clockwise
 orbit, IR communication, task sensor with the uninformed robots' perturbation).
 
-* ``sense+medium``: per tick, the WorldView snapshot, every sensor of the layout (one batched
-  ``cast_rays`` call) and the IR medium's routing, i.e. steps 2 and 5 of the tick;
+* ``sense+medium``: per tick, the scripted step, the sensed WorldView, every sensor of the layout (one
+  batched ``cast_rays`` call) and the IR medium's routing, i.e. steps 1, 2 and 5 of the tick;
 * ``tick``: the whole world tick (DESIGN.md section 4) with a constant scripted controller.
 
-Timing: best of several chunks (the machine is shared). Run ``python tools/bench_world.py``.
+* steps 2 and 5 are the fused pass (:class:`swarm2d.sensors.SensePlan`) and the medium's delivery.
+
+Timing: best of several chunks of the thread's CPU time (the machine is shared). Run
+``python tools/bench_world.py``.
 """
 
 from __future__ import annotations
@@ -176,10 +179,10 @@ def _best(fn, reps: int, chunks: int = 7) -> float:
     per = max(reps // chunks, 1)
     best = float("inf")
     for _ in range(chunks):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         for _ in range(per):
             fn()
-        best = min(best, (time.perf_counter() - t0) / per)
+        best = min(best, (time.thread_time() - t0) / per)
     return best
 
 
@@ -199,16 +202,15 @@ def bench(name: str, world: dict, layout: list, backend: str, reps: int) -> dict
 
     def sense_pass():
         w.advance_scripted()
-        view = w._make_view()
-        w.sense(view)
+        view = w._sensed_view()
+        w.sense(view)  # the fused pass also sets the medium's links for this view
         if w.medium is not None:
-            w.medium.route(view, msgs, w.rngs.medium)
+            w.medium.deliver(msgs, w.rngs.medium)
 
     t_sense = _best(sense_pass, reps)
     t_tick = _best(lambda: w.tick(ctl), reps)
-    view = w._make_view()
-    w.sense(view)
-    rays = view.rays.rays
+    w.sense(w._sensed_view())
+    rays = w._plan.rays
     return {
         "layout": name,
         "backend": backend,
