@@ -278,6 +278,11 @@ def stats_table(scores: np.ndarray, names: Sequence[str]) -> list[dict]:
     rows = []
     for k, name in enumerate(names):
         col = scores[:, k]
+        col = col[~np.isnan(col)]  # a task the schedule never ran is NaN
+        if col.size == 0:
+            rows.append({"task": name, **dict.fromkeys(("median", "q1", "q3", "mean", "std", "min", "max"),
+                                                       math.nan), "trials": 0})
+            continue
         q1, med, q3 = np.percentile(col, [25, 50, 75])
         rows.append({"task": name, "median": med, "q1": q1, "q3": q3, "mean": float(np.mean(col)),
                      "std": float(np.std(col)), "min": float(np.min(col)), "max": float(np.max(col)),

@@ -192,8 +192,9 @@ class TaskScores:
     """Per-task scores of one episode and their combination.
 
     Attributes:
-        per_task: ``(K,)`` each task's score, averaged over its slots.
-        total: the combined fitness (Eq. 4.8).
+        per_task: ``(K,)`` each task's score, averaged over its slots (NaN for a task the episode's
+            schedule never ran, e.g. with ``num_tasks`` = 1 or fewer slots than tasks).
+        total: the combined fitness (Eq. 4.8) over the tasks that were scheduled.
     """
 
     per_task: np.ndarray
@@ -234,8 +235,9 @@ class TaskSwitchingFitness:
                 continue
             sums[task] += self.tasks[task](ep, t0, t1)
             counts[task] += 1
-        per_task = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
-        return TaskScores(per_task=per_task, total=geometric_mean(per_task))
+        per_task = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+        scheduled = per_task[counts > 0]
+        return TaskScores(per_task=per_task, total=geometric_mean(scheduled) if scheduled.size else 0.0)
 
 
 def _task_switching(light=LightPursuitParams(), cubes=CubeTransportParams()) -> TaskSwitchingFitness:

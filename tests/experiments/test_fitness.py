@@ -143,3 +143,10 @@ def test_communication_fitness_pursues_red_then_yellow():
 def test_unknown_fitness_name_suggests_the_closest():
     with pytest.raises(ConfigError, match="did you mean 'task_switching'"):
         make_fitness("task_switchin")
+
+
+def test_a_task_never_scheduled_is_left_out_of_the_geometric_mean():
+    ep = _episode(slots=((0, 0, 400),))
+    scores = make_fitness("task_switching")(ep)
+    assert scores.per_task[0] == pytest.approx(1.0) and np.isnan(scores.per_task[1])
+    assert scores.total == pytest.approx(1.0)
