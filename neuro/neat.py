@@ -398,6 +398,10 @@ class NeatParams:
             or ``None`` to draw it like a new synapse (N(0, 0.1^2), as thesis section 2.2.1 says).
         recurrent: connection mutation may add recurrent synapses and self-connections (the thesis);
             ``False`` keeps the graph acyclic (feed-forward benchmarks such as XOR).
+        normalize_structure: divide ``E`` and ``D`` of Eq. 2.11 by the larger genome's gene count (the NEAT
+            paper, and what the thesis's ``delta_t = 0.3`` was tuned with in the original code); ``False``
+            is Eq. 2.11 as printed. See docs/neat.md: with Table 4.2's values the literal form splits a
+            300-genome population into ~150 two-member species whose elites fill every place.
         encoding: ``"real"`` (the only one).
     """
 
@@ -418,6 +422,7 @@ class NeatParams:
     init: str = "thesis"
     split_in_weight: float | None = 1.0
     recurrent: bool = True
+    normalize_structure: bool = False
     encoding: str = "real"
 
     _PROBS: ClassVar[tuple[str, ...]] = ("p_weight_mut", "p_conn_mut", "p_node_mut", "sel_fraction",
@@ -473,7 +478,7 @@ class NeatParams:
                     raise _fail(p, f"expected a string, got {val!r}")
             elif key == "split_in_weight" and val is None:
                 pass
-            elif key == "recurrent":
+            elif key in ("recurrent", "normalize_structure"):
                 if not isinstance(val, bool):
                     raise _fail(p, f"expected true or false, got {val!r}")
             elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
@@ -1069,7 +1074,7 @@ def _max_innov(g: Genome) -> int:
     return max(m, int(g.conn_innov[-1])) if g.n_connections else m
 
 
-def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float) -> float:
+def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize: bool = False) -> float:
     """Compatibility distance, Eq. 2.11: ``delta = c1 E + c2 D + c3 (1/d_c) ||theta1 - theta2||_1``.
 
     ``E`` and ``D`` count excess and disjoint genes, node genes and connection genes alike (one
@@ -1078,6 +1083,9 @@ def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float) -> float:
     normalized parameters of the matching genes (node parameters, connection weights and, on trainable
     synapses, A-D), and ``d_c`` is their count (the dimension of theta), so the last term is the mean
     absolute difference in ``[0, 1]``; it is 0 when nothing is shared.
+
+    With ``normalize=True`` (not Eq. 2.11; the NEAT paper and the original code) ``E`` and ``D`` are
+    divided by ``N``, the gene count of the larger genome.
     """
     n1, n2 = _match(g1.node_id, g2.node_id)
     k1, k2 = _match(g1.conn_innov, g2.conn_innov)
@@ -1099,6 +1107,9 @@ def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float) -> float:
             total += float(dx.sum())
             dc += k1.size
     term = total / dc if dc else 0.0
+    if normalize:
+        N = max(g1.n_nodes + g1.n_connections, g2.n_nodes + g2.n_connections, 1)
+        return (c1 * E + c2 * D) / N + c3 * term
     return c1 * E + c2 * D + c3 * term
 
 
@@ -1145,6 +1156,7 @@ def speciate(population: Sequence[Genome], species: Sequence[Species], params: N
         the next unused species id.
     """
     c1, c2, c3, thr = params.c1, params.c2, params.c3, params.compatib_thresh
+    norm = params.normalize_structure
     cmin = min(c1, c2)
     reps = [s.representative for s in species]
     sizes = [r.n_nodes + r.n_connections for r in reps]
@@ -1155,9 +1167,12 @@ def speciate(population: Sequence[Genome], species: Sequence[Species], params: N
         n_g = g.n_nodes + g.n_connections
         best, best_d = -1, thr
         for k, r in enumerate(reps):
-            if cmin * abs(sizes[k] - n_g) >= best_d:  # lower bound of delta: cannot beat the current best
+            bound = cmin * abs(sizes[k] - n_g)  # lower bound of delta (E + D >= size difference)
+            if norm:
+                bound /= max(sizes[k], n_g, 1)
+            if bound >= best_d:  # cannot beat the current best
                 continue
-            d = distance(g, r, c1, c2, c3)
+            d = distance(g, r, c1, c2, c3, norm)
             if d < best_d:
                 best, best_d = k, d
         if best < 0:
@@ -1176,7 +1191,7 @@ def speciate(population: Sequence[Genome], species: Sequence[Species], params: N
             continue
         rep = reps[k]
         if k < n_old:
-            dists = [distance(population[i], rep, c1, c2, c3) for i in members[k]]
+            dists = [distance(population[i], rep, c1, c2, c3, norm) for i in members[k]]
             rep = population[members[k][int(np.argmin(dists))]]
         out.append(Species(id=ids[k], representative=rep, members=members[k], born=born[k]))
     return out, next_id

@@ -287,6 +287,8 @@ def test_distance_by_hand():
     assert distance(p1, p2, 1.0, 0.5, 2.0) == pytest.approx(1.0 * 3 + 0.5 * 3 + 2.0 * 3.0 / 4)
     assert distance(p2, p1, 1.0, 0.5, 2.0) == pytest.approx(6.0)
     assert distance(p1, p1, 1.0, 1.0, 1.0) == 0.0
+    # NEAT-paper option: E and D divided by the larger genome's gene count, N = 8
+    assert distance(p1, p2, 1.0, 0.5, 2.0, normalize=True) == pytest.approx((3 + 1.5) / 8 + 1.5)
 
 
 def test_distance_parameters_of_trainable_synapses_include_abcd():
