@@ -91,7 +91,8 @@ def _arc(x, y, th, v, omega, dt):
     if abs(dth) < _STRAIGHT:
         mid = th + 0.5 * dth
         return x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), th1
-    return x + (v / omega) * (math.sin(th1) - math.sin(th)), y + -(v / omega) * (math.cos(th1) - math.cos(th)), th1
+    k = v / omega
+    return x + k * (math.sin(th1) - math.sin(th)), y + -k * (math.cos(th1) - math.cos(th)), th1
 
 
 @nb.njit(cache=True)
@@ -293,7 +294,8 @@ class KinematicBackend:
             active = self._active = np.zeros(m, dtype=np.bool_)
         _ray_shapes(self._poses, self.spec.radius, self._cubes, 0.5 * self._cube_side, self._holder, circles,
                     boxes, active)
-        frac, kind, index = _rays.cast_rays_fast(start, end, circles, boxes, active, self._walls, ignore_robot)
+        frac, kind, index = _rays.cast_rays_fast(start, end, circles, boxes, active, self._walls,
+                                                 ignore_robot)
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:

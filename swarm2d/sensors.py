@@ -674,6 +674,6 @@ class SensePlan:
 
 
 __all__ = ["WorldView", "RayTable", "SectorParams", "LightSensorParams", "DistanceSensorParams",
-           "ColorSensorParams", "GroundSensorParams", "ScalarSensorParams", "Sensor", "SensePlan", "LightSensor",
-           "DistanceSensor", "ColorSensor", "GroundSensor", "ObjectGraspedSensor", "TaskSensor", "freeze",
-           "DISTANCE_THESIS", "DISTANCE_ORIGINAL", "LIGHT_THESIS", "LIGHT_ORIGINAL"]
+           "ColorSensorParams", "GroundSensorParams", "ScalarSensorParams", "Sensor", "SensePlan",
+           "LightSensor", "DistanceSensor", "ColorSensor", "GroundSensor", "ObjectGraspedSensor",
+           "TaskSensor", "freeze", "DISTANCE_THESIS", "DISTANCE_ORIGINAL", "LIGHT_THESIS", "LIGHT_ORIGINAL"]

@@ -27,8 +27,8 @@ import numpy as np
 
 from backends import make_backend
 from backends.base import Backend, RobotSpec, arena_walls
-from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
 from swarm2d import _kernels as K
+from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
 from swarm2d.controller import ACTUATOR_KEYS, Controller
 from swarm2d.errors import ConfigError, did_you_mean
 from swarm2d.medium import IRMedium, IRReceiverParams, IRReceiverSensor
@@ -44,7 +44,6 @@ from swarm2d.sensors import (
     LightSensor,
     LightSensorParams,
     ObjectGraspedSensor,
-    RayTable,
     SensePlan,
     TaskSensor,
     WorldView,

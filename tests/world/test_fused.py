@@ -53,8 +53,8 @@ def wander(n, seed):
     rng = np.random.default_rng(seed)
 
     def fn(t, obs):
-        return {"joint_velocity_actuator": rng.uniform(-1, 1, (n, 2)), "grasp_actuator": rng.integers(0, 3, n),
-                "wireless_transmitter": rng.random((n, 2))}
+        return {"joint_velocity_actuator": rng.uniform(-1, 1, (n, 2)),
+                "grasp_actuator": rng.integers(0, 3, n), "wireless_transmitter": rng.random((n, 2))}
     return fn
 
 
