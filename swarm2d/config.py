@@ -118,9 +118,9 @@ def get_bool(obj: Mapping, key: str, path: str, default: Any = ...) -> bool:
 
 # -- the algorithm section ----------------------------------------------------------------------------
 
-NEAT_PARAM_KEYS = {"encoding", "p_weight_mut", "p_node_mut", "p_conn_mut", "compatib_thresh", "c1", "c2",
-                   "c3", "species_elites", "sigma_w", "tournament_size", "selection_fraction", "p_disable",
-                   "sigma", "elites", "init"}
+ES_PARAM_KEYS = {"encoding", "sigma", "elites"}
+"""``populations.NAME.params`` keys of the ES strategies (GA, CMAES, XNES, SNES); NEAT's are the fields of
+:class:`neuro.neat.NeatParams` (Table 4.2 names) and are validated there."""
 QUERY_OBJECTS = ("synapses:weights:all", "synapses:weights:sensory", "synapses:weights:hidden",
                  "synapses:weights:motor", "neurons:bias:all", "neurons:tau:all", "neurons:gain:all",
                  "learning_rule:params:all")
@@ -200,16 +200,19 @@ def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
                 raise ConfigError(f"{ppath}.min_vals[{k}]", f"min {lo:g} must be < max {hi:g} "
                                   f"(for {objects[k]})")
         params = p.get("params", {})
-        check_keys(params, f"{ppath}.params", NEAT_PARAM_KEYS)
-        for key in ("p_weight_mut", "p_node_mut", "p_conn_mut", "p_disable", "selection_fraction"):
-            if key in params:
-                get_float(params, key, f"{ppath}.params", minimum=0.0, maximum=1.0)
-        for key in ("compatib_thresh", "c1", "c2", "c3", "sigma_w", "sigma"):
-            if key in params:
-                get_float(params, key, f"{ppath}.params", minimum=0.0)
-        for key in ("species_elites", "tournament_size", "elites"):
-            if key in params:
-                get_int(params, key, f"{ppath}.params", minimum=0)
+        if name == "NEAT":
+            from neuro.neat import NeatConfigError, NeatParams
+            try:
+                NeatParams.from_config(params, None, path=f"{ppath}.params")
+            except NeatConfigError as exc:
+                raise ConfigError(*str(exc).split(": ", 1)) from None
+        else:
+            check_keys(params, f"{ppath}.params", ES_PARAM_KEYS)
+            for key in ("sigma",):
+                if key in params:
+                    get_float(params, key, f"{ppath}.params", minimum=0.0, strict_min=True)
+            if "elites" in params:
+                get_int(params, "elites", f"{ppath}.params", minimum=0)
         pops[pname] = PopulationConfig(tuple(objects), bounds["min_vals"], bounds["max_vals"], dict(params))
     fitness = get_str(d, "fitness_function", path)
     if fitness not in FITNESS_FUNCTIONS:
