@@ -107,6 +107,22 @@ def arena_walls(width: float, height: float) -> FloatArray:
                     dtype=np.float64)
 
 
+def as_poses(poses: FloatArray) -> FloatArray:
+    """``poses`` as a float64 ``(N, 3)`` array; ``ValueError`` for any other shape."""
+    arr = np.asarray(poses, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"poses must have shape (N, 3), got {arr.shape}")
+    return arr
+
+
+def check_index(i: int, n: int, what: str) -> int:
+    """``int(i)`` if ``0 <= i < n``, else ``IndexError`` naming ``what``."""
+    i = int(i)
+    if not 0 <= i < n:
+        raise IndexError(f"{what} index {i} out of range [0, {n})")
+    return i
+
+
 @runtime_checkable
 class Backend(Protocol):
     """A physics world stepping differential-drive robots, pushable cubes and static walls.

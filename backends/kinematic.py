@@ -19,7 +19,7 @@ import numba as nb
 import numpy as np
 
 from backends import _rays
-from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
+from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, wrap_angle
 
 try:  # the clip ufunc itself: np.clip's Python wrapper costs ~1 us per call (same function, same numbers)
     from numpy._core.umath import clip as _clip
@@ -230,14 +230,14 @@ class KinematicBackend:
 
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
-        poses = _as_poses(poses)
+        poses = as_poses(poses)
         self.spec = spec
         self._poses = np.vstack([self._poses, poses])
         self._speeds = np.zeros((len(self._poses), 2))
         self._carried = np.concatenate([self._carried, np.full(len(poses), -1, dtype=np.int64)])
 
     def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
-        poses = _as_poses(poses)
+        poses = as_poses(poses)
         self._cube_side = float(side)
         self._cubes = np.vstack([self._cubes, poses])
         self._holder = np.concatenate([self._holder, np.full(len(poses), -1, dtype=np.int64)])
@@ -249,14 +249,14 @@ class KinematicBackend:
 
     # -- state ----------------------------------------------------------------------------------
     def set_robot_poses(self, poses: FloatArray) -> None:
-        poses = _as_poses(poses)
+        poses = as_poses(poses)
         self._poses = poses.copy()
         self._poses[:, 2] = wrap_angle(poses[:, 2])
         self._speeds[:] = 0.0
         self._sync_carried()
 
     def set_cube_poses(self, poses: FloatArray) -> None:
-        self._cubes = _as_poses(poses).copy()
+        self._cubes = as_poses(poses).copy()
         self._carried[:] = -1
         self._holder[:] = -1
 
@@ -320,12 +320,6 @@ class KinematicBackend:
     def _sync_carried(self) -> None:
         _sync_carried(self._carried, self._poses, self._cubes)
 
-
-def _as_poses(poses: FloatArray) -> FloatArray:
-    arr = np.asarray(poses, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(f"poses must have shape (N, 3), got {arr.shape}")
-    return arr
 
 
 __all__ = ["KinematicBackend", "unicycle_step", "push_out_of_segments", "BodyKind", "kinematic_step",

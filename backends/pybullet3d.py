@@ -48,7 +48,7 @@ import numpy as np
 import pybullet as p
 
 from backends import _rays
-from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec
+from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index
 
 #: Collision filter groups (bit masks). Bullet pairs collide when ``group_a & mask_b`` and ``group_b &
 #: mask_a``; ray queries use group 1 (``_GROUND``), so anything a ray may hit includes ``_GROUND`` in its
@@ -327,7 +327,7 @@ class PyBullet3DBackend:
 
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
-        poses = _as_poses(poses)
+        poses = as_poses(poses)
         if self._robots and spec != self.spec:
             raise ValueError("all robots of a backend share one RobotSpec")
         self.spec = spec
@@ -369,7 +369,7 @@ class PyBullet3DBackend:
         self._robot_cache = None
 
     def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
-        poses = _as_poses(poses)
+        poses = as_poses(poses)
         if not (side > 0 and mass > 0):
             raise ValueError(f"cube side and mass must be > 0, got {side!r}, {mass!r}")
         if self._cubes and float(side) != self._cube_side:
@@ -473,7 +473,7 @@ class PyBullet3DBackend:
 
     # -- state ----------------------------------------------------------------------------------
     def set_robot_poses(self, poses: FloatArray) -> None:
-        poses = _as_poses(poses).reshape(len(self._robots), 3)
+        poses = as_poses(poses).reshape(len(self._robots), 3)
         cid = self._cid
         z = self.geometry["com"]  # pybullet's base pose is the inertial (centre-of-mass) frame
         for uid, (x, y, th) in zip(self._robots, poses.tolist(), strict=True):
@@ -488,7 +488,7 @@ class PyBullet3DBackend:
         self._cube_cache = None
 
     def set_cube_poses(self, poses: FloatArray) -> None:
-        poses = _as_poses(poses).reshape(len(self._cubes), 3)
+        poses = as_poses(poses).reshape(len(self._cubes), 3)
         for robot in np.flatnonzero(self._carried >= 0).tolist():
             self._detach(robot)
         for k, pose in enumerate(poses):
@@ -616,8 +616,8 @@ class PyBullet3DBackend:
         return RayHits(fraction, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:
-        robot = _check_index(robot, len(self._robots), "robot")
-        cube = _check_index(cube, len(self._cubes), "cube")
+        robot = check_index(robot, len(self._robots), "robot")
+        cube = check_index(cube, len(self._cubes), "cube")
         if self._carried[robot] >= 0 or self._holder[cube] >= 0:
             return False
         rp = self._robot_state()[robot]
@@ -633,7 +633,7 @@ class PyBullet3DBackend:
         return True
 
     def release(self, robot: int, pose: FloatArray) -> None:
-        robot = _check_index(robot, len(self._robots), "robot")
+        robot = check_index(robot, len(self._robots), "robot")
         cube = int(self._carried[robot])
         if cube < 0:
             return
@@ -939,18 +939,6 @@ def _box_entry(s: FloatArray, d: FloatArray, c: FloatArray, theta: FloatArray, h
     return np.where(miss, np.inf, t0)
 
 
-def _check_index(i: int, n: int, what: str) -> int:
-    i = int(i)
-    if not 0 <= i < n:
-        raise IndexError(f"{what} index {i} out of range [0, {n})")
-    return i
-
-
-def _as_poses(poses: FloatArray) -> FloatArray:
-    arr = np.asarray(poses, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(f"poses must have shape (N, 3), got {arr.shape}")
-    return arr
 
 
 __all__ = ["PyBullet3DBackend", "robot_urdf", "robot_geometry", "CAMERAS", "DEFAULT_LED_PALETTE"]

@@ -35,7 +35,16 @@ import numpy as np
 import pymunk
 
 from backends import _rays
-from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, wrap_angle
+from backends.base import (
+    BodyKind,
+    FloatArray,
+    IntArray,
+    RayHits,
+    RobotSpec,
+    as_poses,
+    check_index,
+    wrap_angle,
+)
 from backends.kinematic import _arc, _wrap, unicycle_step
 
 try:  # pymunk >= 7.4: all bodies' state in one call (setup.cfg pins pymunk < 7.5 for this API)
@@ -245,7 +254,7 @@ class Pymunk2DBackend:
 
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
-        poses = _as_poses(poses)
+        poses = as_poses(poses)
         self.spec = spec
         moment = pymunk.moment_for_circle(spec.mass, 0.0, spec.radius)
         for x, y, th in poses.tolist():
@@ -277,7 +286,7 @@ class Pymunk2DBackend:
         self._rows_dirty = True
 
     def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
-        poses = _as_poses(poses)
+        poses = as_poses(poses)
         self._cube_side = float(side)
         moment = pymunk.moment_for_box(mass, (side, side))
         static = self.space.static_body
@@ -318,7 +327,7 @@ class Pymunk2DBackend:
 
     # -- state ----------------------------------------------------------------------------------
     def set_robot_poses(self, poses: FloatArray) -> None:
-        poses = _as_poses(poses).reshape(len(self._robots), 3)
+        poses = as_poses(poses).reshape(len(self._robots), 3)
         for k, (body, (x, y, th)) in enumerate(zip(self._robots, poses.tolist(), strict=True)):
             body.position = (x, y)
             body.angle = float(wrap_angle(th))
@@ -336,7 +345,7 @@ class Pymunk2DBackend:
         self._cube_cache = None
 
     def set_cube_poses(self, poses: FloatArray) -> None:
-        poses = _as_poses(poses).reshape(len(self._cubes), 3)
+        poses = as_poses(poses).reshape(len(self._cubes), 3)
         for robot in np.flatnonzero(self._carried >= 0).tolist():
             self._detach(robot)
         for body, (x, y, th) in zip(self._cubes, poses.tolist(), strict=True):
@@ -426,7 +435,7 @@ class Pymunk2DBackend:
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:
-        robot, cube = _check_index(robot, len(self._robots), "robot"), _check_index(cube, len(self._cubes),
+        robot, cube = check_index(robot, len(self._robots), "robot"), check_index(cube, len(self._cubes),
                                                                                       "cube")
         if self._carried[robot] >= 0 or self._holder[cube] >= 0:
             return False
@@ -444,7 +453,7 @@ class Pymunk2DBackend:
         return True
 
     def release(self, robot: int, pose: FloatArray) -> None:
-        robot = _check_index(robot, len(self._robots), "robot")
+        robot = check_index(robot, len(self._robots), "robot")
         cube = int(self._carried[robot])
         if cube < 0:
             return
@@ -573,18 +582,6 @@ def _teleport(space: pymunk.Space, body: pymunk.Body, x: float, y: float, th: fl
         space.reindex_shapes_for_body(body)
 
 
-def _check_index(i: int, n: int, what: str) -> int:
-    i = int(i)
-    if not 0 <= i < n:
-        raise IndexError(f"{what} index {i} out of range [0, {n})")
-    return i
-
-
-def _as_poses(poses: FloatArray) -> FloatArray:
-    arr = np.asarray(poses, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(f"poses must have shape (N, 3), got {arr.shape}")
-    return arr
 
 
 __all__ = ["Pymunk2DBackend"]
