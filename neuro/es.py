@@ -19,6 +19,7 @@ the update uses the unbounded sample, so the search distribution is a plain Gaus
 
 from __future__ import annotations
 
+import abc
 import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
@@ -59,7 +60,7 @@ def _x0(x0: Sequence[float] | np.ndarray | None, dim: int) -> np.ndarray:
     return x
 
 
-class _Base:
+class _Base(abc.ABC):
     """Shared bookkeeping: ask/tell order, best-ever tracking, state encoding."""
 
     name: ClassVar[str] = ""
@@ -78,14 +79,17 @@ class _Base:
         self._best.update(genomes, f)
         self.generation += 1
 
+    @abc.abstractmethod
     def _config(self) -> dict:
-        raise NotImplementedError
+        """Constructor keyword arguments that rebuild this strategy."""
 
+    @abc.abstractmethod
     def _raw_state(self) -> dict:
-        raise NotImplementedError
+        """The evolving state (distribution, population, counters) to checkpoint."""
 
+    @abc.abstractmethod
     def _load_raw_state(self, raw: dict) -> None:
-        raise NotImplementedError
+        """Restore what :meth:`_raw_state` returned."""
 
     def state_dict(self) -> dict:
         """JSON-safe state: ``{"strategy", "config", "generation", "best", "state"}``.
@@ -386,8 +390,9 @@ class _NES(_Base):
         """``lambda``."""
         return self.pop_size
 
+    @abc.abstractmethod
     def _sample(self, s: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+        """Map standard-normal draws ``s`` ``(lambda, dim)`` to search points ``z`` (before the box)."""
 
     def ask(self, rng: np.random.Generator) -> np.ndarray:
         """``(lambda, dim)`` genomes ``to_box(z_k)`` with ``z_k`` from the search distribution."""
@@ -396,8 +401,9 @@ class _NES(_Base):
         self._guard.asked((s, genomes), len(genomes))
         return genomes.copy()
 
+    @abc.abstractmethod
     def _update(self, s: np.ndarray, u: np.ndarray) -> None:
-        raise NotImplementedError
+        """Natural-gradient update of the distribution from draws ``s`` and utilities ``u``."""
 
     def tell(self, fitness: Sequence[float] | np.ndarray) -> None:
         """NES update with utilities from the ranks of ``(lambda,)`` fitness (NaN ranks last)."""

@@ -124,6 +124,21 @@ def sector_candidates_ref(poses, radius, targets, valid, height2, max_range, par
     out_cand[...] = ok
 
 
+@nb.njit(cache=True, inline="always")
+def _closest_on_segment(px, py, seg):
+    """Closest point to ``(px, py)`` on the segment ``seg = [x0, y0, x1, y1]``."""
+    ax = seg[0]
+    ay = seg[1]
+    ex = seg[2] - ax
+    ey = seg[3] - ay
+    ll = ex * ex + ey * ey
+    u = 0.0
+    if ll > 0.0:
+        u = ((px - ax) * ex + (py - ay) * ey) / ll
+        u = min(max(u, 0.0), 1.0)
+    return ax + u * ex, ay + u * ey
+
+
 @nb.njit(cache=True)
 def wall_closest_points(poses, walls, out_points):
     """Closest point of each wall segment ``(W, 4)`` to each robot centre; ``out_points`` ``(N, W, 2)``."""
@@ -131,17 +146,7 @@ def wall_closest_points(poses, walls, out_points):
         px = poses[i, 0]
         py = poses[i, 1]
         for w in range(walls.shape[0]):
-            ax = walls[w, 0]
-            ay = walls[w, 1]
-            ex = walls[w, 2] - ax
-            ey = walls[w, 3] - ay
-            ll = ex * ex + ey * ey
-            u = 0.0
-            if ll > 0.0:
-                u = ((px - ax) * ex + (py - ay) * ey) / ll
-                u = min(max(u, 0.0), 1.0)
-            out_points[i, w, 0] = ax + u * ex
-            out_points[i, w, 1] = ay + u * ey
+            out_points[i, w, 0], out_points[i, w, 1] = _closest_on_segment(px, py, walls[w])
 
 
 def wall_closest_points_ref(poses, walls, out_points):
@@ -176,17 +181,7 @@ def distance_targets(poses, cubes, cube_free, walls, out_ends, out_valid):
         px = poses[i, 0]
         py = poses[i, 1]
         for w in range(walls.shape[0]):
-            ax = walls[w, 0]
-            ay = walls[w, 1]
-            ex = walls[w, 2] - ax
-            ey = walls[w, 3] - ay
-            ll = ex * ex + ey * ey
-            u = 0.0
-            if ll > 0.0:
-                u = ((px - ax) * ex + (py - ay) * ey) / ll
-                u = min(max(u, 0.0), 1.0)
-            out_ends[i, n + m + w, 0] = ax + u * ex
-            out_ends[i, n + m + w, 1] = ay + u * ey
+            out_ends[i, n + m + w, 0], out_ends[i, n + m + w, 1] = _closest_on_segment(px, py, walls[w])
             out_valid[i, n + m + w] = True
 
 
