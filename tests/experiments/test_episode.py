@@ -49,7 +49,8 @@ def test_four_slots_alternate_the_tasks():
 
 
 def test_es_genomes_compile_through_the_query_system():
-    ex = load_experiment("quick_communication").with_overrides(**{"algorithm.name": "CMAES"})
+    ex = load_experiment("quick_communication").with_overrides(
+        **{"algorithm.name": "CMAES", "algorithm.populations.p1.params": {"sigma": 0.2}})
     space, template = param_space(ex)
     compile_ = genome_compiler(ex)
     x = space.get(template)
