@@ -31,8 +31,8 @@ XOR_PARAMS = NeatParams(
     population_size=150,
     p_weight_mut=0.5,
     p_conn_mut=0.05,
-    p_node_mut=0.03,
-    sigma_w=0.08,
+    p_node_mut=0.05,
+    sigma_w=0.12,
     compatib_thresh=3.0,
     c1=1.0,
     c2=1.0,
@@ -49,7 +49,7 @@ unnormalized ``E + D``, Table 4.2's 0.3 makes every genome its own species at po
 on normalized differences (about 0.33 per weight unit in ``[-3, 3]``), one elite only in species of more
 than five members (NEAT paper; with the thesis's elites in every species the many singleton species just
 copy themselves), weights uniform in the box at start, a feed-forward graph, and mutation rates of the NEAT
-paper's XOR (``p_mc = 0.05``, ``p_mn = 0.03``) with heavier weight mutation."""
+paper's XOR for connections (``p_mc = 0.05``), Table 4.2's ``p_mn = 0.05``, heavier weight mutation."""
 
 
 def xor_spec(evolve_bias: bool = False, weight_bound: float = WEIGHT_BOUND) -> NeatSpec:
