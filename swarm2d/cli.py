@@ -393,7 +393,7 @@ def _capture_3d_frames(runner, out: Path, stride: int, camera: str) -> list[Path
 
 def cmd_analyze(args) -> int:
     from swarm2d import analysis
-    from swarm2d.episode import EpisodeRunner
+    from swarm2d.episode import EpisodeFitness
     from swarm2d.seeding import SeedTree
     run_dir = Path(args.run)
     experiment, genome, _info = load_genome(args.run)
@@ -404,7 +404,8 @@ def cmd_analyze(args) -> int:
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
     t0 = time.perf_counter()
     with _executor(args) as ex:
-        futures = [ex.submit(_record_episode, experiment.raw, experiment.name, genome, s) for s in seeds]
+        fitness = EpisodeFitness(experiment)
+        futures = [ex.submit(fitness.record, genome, s) for s in seeds]
         traces = [f.result() for f in futures]
     t_eval = time.perf_counter() - t0
     history = read_history_csv(run_dir / "history.csv") if run_dir.is_dir() else []
@@ -414,19 +415,7 @@ def cmd_analyze(args) -> int:
     print(summary.format() if hasattr(summary, "format") else summary)
     print(f"post-evaluation of {args.trials} trials: {t_eval:.1f} s; figures in {out} "
           f"(total {time.perf_counter() - t0:.1f} s)")
-    del EpisodeRunner
     return 0
-
-
-def _record_episode(raw: dict, name: str, genome, seed):
-    """Worker: one recorded episode (module level so process pools can pickle it)."""
-    from swarm2d.episode import _RUNNERS, EpisodeRunner, Experiment
-    key = (json.dumps(raw, sort_keys=True), "record")
-    runner = _RUNNERS.get(key)
-    if runner is None:
-        runner = EpisodeRunner(Experiment.from_dict(raw, name=name))
-        _RUNNERS[key] = runner
-    return runner.run(genome, seed, record=True).trace
 
 
 def cmd_transfer(args) -> int:

@@ -17,6 +17,7 @@ decoders (the softmax grasp action), so an episode is a pure function of (genome
 
 from __future__ import annotations
 
+import atexit
 import copy
 import json
 import time
@@ -361,16 +362,22 @@ def _slots(task: np.ndarray) -> list[tuple[int, int, int]]:
 
 # -- the fitness function the evaluator ships to workers -------------------------------------------------
 
-_RUNNERS: dict[tuple[str, str], EpisodeRunner] = {}
+_RUNNERS: dict[tuple[str, str, str], EpisodeRunner] = {}
+atexit.register(_RUNNERS.clear)  # free the engines' worlds before the interpreter tears their modules down
 
 
-def _runner(raw_json: str, backend: str | None) -> EpisodeRunner:
-    key = (raw_json, backend or "")
+def cached_runner(raw_json: str, backend: str | None, name: str = "experiment") -> EpisodeRunner:
+    """The worker process's :class:`EpisodeRunner` for an experiment given as JSON (built once).
+
+    ``raw_json`` must keep the config's key order (``json.dumps`` without ``sort_keys``): object groups
+    are placed in config order, so a reordered config draws other layouts from the same seeds.
+    """
+    key = (raw_json, backend or "", name)
     runner = _RUNNERS.get(key)
     if runner is None:
         if len(_RUNNERS) > 4:
             _RUNNERS.clear()
-        runner = EpisodeRunner(Experiment.from_dict(json.loads(raw_json)), backend)
+        runner = EpisodeRunner(Experiment.from_dict(json.loads(raw_json), name=name), backend)
         _RUNNERS[key] = runner
     return runner
 
@@ -387,17 +394,22 @@ class EpisodeFitness:
     """
 
     def __init__(self, experiment: Experiment, backend: str | None = None):
-        self.raw_json = json.dumps(experiment.raw, sort_keys=True)
+        self.raw_json = json.dumps(experiment.raw)
+        self.name = experiment.name
         self.backend = backend
         self.__qualname__ = f"EpisodeFitness[{backend or experiment.world.engine}]"
 
     def __call__(self, genome: Any, seeds: Sequence) -> np.ndarray:
-        runner = _runner(self.raw_json, self.backend)
+        runner = cached_runner(self.raw_json, self.backend, self.name)
         return np.array([runner.run(genome, seed).scores.total for seed in seeds])
+
+    def record(self, genome: Any, seed: Any) -> Trace:
+        """One recorded episode (for ``analyze``)."""
+        return cached_runner(self.raw_json, self.backend, self.name).run(genome, seed, record=True).trace
 
     def scores(self, genome: Any, seeds: Sequence) -> np.ndarray:
         """``(trials, n_tasks + 1)``: per-task scores and the combined fitness of each trial."""
-        runner = _runner(self.raw_json, self.backend)
+        runner = cached_runner(self.raw_json, self.backend, self.name)
         rows = []
         for seed in seeds:
             s = runner.run(genome, seed).scores

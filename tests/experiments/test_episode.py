@@ -73,3 +73,17 @@ def test_episode_fitness_returns_the_combined_score_per_trial(comm):
     s = fn.scores(genomes[0], seeds)
     assert f.shape == (2,) and s.shape == (2, 3)
     np.testing.assert_array_equal(f, s[:, 2])
+
+
+def test_worker_fitness_equals_an_in_process_runner(comm):
+    """The evaluator's runner (built from the config's JSON) draws the same episodes as any other."""
+    ex, runner, params = comm
+    from neuro.neat import NEAT
+    from swarm2d.episode import population_config
+    genome = NEAT.from_topology(ex.topology, population_config(ex), population_size=2).ask(
+        np.random.default_rng(1))[0]
+    seeds = SeedTree(3).trial_seeds(0, 3)
+    direct = [runner.run(genome, s).scores.total for s in seeds]
+    np.testing.assert_array_equal(EpisodeFitness(ex, "pymunk2d")(genome, seeds), direct)
+    trace = EpisodeFitness(ex, "pymunk2d").record(genome, seeds[1])
+    assert trace.fitness == direct[1] and trace.meta["config_name"] == ex.name
