@@ -37,7 +37,11 @@ def main(argv: list[str] | None = None) -> int:
             continue
         print(f"== {name}")
         t0 = time.perf_counter()
-        module.main()
+        saved, sys.argv = sys.argv, [f"bench_{name}.py"]  # each section parses its own (default) options
+        try:
+            module.main()
+        finally:
+            sys.argv = saved
         print(f"   ({time.perf_counter() - t0:.1f} s)\n")
     return 0
 
