@@ -348,6 +348,19 @@ def reduce_any_ref(visible, out):
     out[...] = np.any(visible, axis=2).astype(np.float64)
 
 
+@nb.njit(cache=True, inline="always")
+def _on_ground(px, py, areas, match):
+    """Eq. 3.6: 1.0 if ``(px, py)`` lies inside an area of a sensed colour, else 0.0."""
+    for g in range(areas.shape[0]):
+        if not match[g]:
+            continue
+        dx = px - areas[g, 0]
+        dy = py - areas[g, 1]
+        if dx * dx + dy * dy <= areas[g, 2] * areas[g, 2]:
+            return 1.0
+    return 0.0
+
+
 @nb.njit(cache=True)
 def ground_reading(poses, areas, match, out):
     """Ground sensor, Eq. 3.6: 1.0 if the robot centre is inside (``<=`` radius) a matching ground area.
@@ -356,16 +369,7 @@ def ground_reading(poses, areas, match, out):
     ``out`` ``(N,)``.
     """
     for i in range(poses.shape[0]):
-        v = 0.0
-        for g in range(areas.shape[0]):
-            if not match[g]:
-                continue
-            dx = poses[i, 0] - areas[g, 0]
-            dy = poses[i, 1] - areas[g, 1]
-            if dx * dx + dy * dy <= areas[g, 2] * areas[g, 2]:
-                v = 1.0
-                break
-        out[i] = v
+        out[i] = _on_ground(poses[i, 0], poses[i, 1], areas, match)
 
 
 def ground_reading_ref(poses, areas, match, out):
@@ -780,16 +784,7 @@ def fused_readings(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, pos
                 obs[i, col + j] = acc
     if si[SI_GROUND] >= 0:
         for i in range(n):
-            v = 0.0
-            for g in range(ground.shape[0]):
-                if not ground_match[g]:
-                    continue
-                dx = poses[i, 0] - ground[g, 0]
-                dy = poses[i, 1] - ground[g, 1]
-                if dx * dx + dy * dy <= ground[g, 2] * ground[g, 2]:
-                    v = 1.0
-                    break
-            obs[i, si[SI_GROUND]] = v
+            obs[i, si[SI_GROUND]] = _on_ground(poses[i, 0], poses[i, 1], ground, ground_match)
     if si[SI_GRASPED] >= 0:
         for i in range(n):
             obs[i, si[SI_GRASPED]] = 1.0 if carried[i] >= 0 else 0.0
