@@ -184,6 +184,12 @@ class Pymunk2DBackend:
                  iterations: int = 20, cube_friction: float = 0.5, gravity: float = 9.81,
                  contact_friction: float = 0.3, drive: str = "velocity", drive_max_force: float = 30.0,
                  substeps: int = 4, collision_bias: float = 1e-30, batch: bool = True):
+        self._init_kwargs = dict(dt=dt, wall_radius=wall_radius, collision_slop=collision_slop,
+                                 iterations=iterations, cube_friction=cube_friction, gravity=gravity,
+                                 contact_friction=contact_friction, drive=drive,
+                                 drive_max_force=drive_max_force, substeps=substeps,
+                                 collision_bias=collision_bias, batch=batch)
+        self._build_log: list[tuple] = []  # the add_* calls, replayed by _rebuild
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if drive not in ("velocity", "joints"):
@@ -255,6 +261,7 @@ class Pymunk2DBackend:
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
         poses = as_poses(poses)
+        self._build_log.append(("robots", spec, len(poses)))
         self.spec = spec
         moment = pymunk.moment_for_circle(spec.mass, 0.0, spec.radius)
         for x, y, th in poses.tolist():
@@ -287,6 +294,7 @@ class Pymunk2DBackend:
 
     def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
         poses = as_poses(poses)
+        self._build_log.append(("cubes", (float(side), float(mass)), len(poses)))
         self._cube_side = float(side)
         moment = pymunk.moment_for_box(mass, (side, side))
         static = self.space.static_body
@@ -314,6 +322,7 @@ class Pymunk2DBackend:
 
     def add_walls(self, segments: FloatArray) -> None:
         seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+        self._build_log.append(("walls", seg.copy(), len(seg)))
         static = self.space.static_body
         for x0, y0, x1, y1 in seg.tolist():
             shape = pymunk.Segment(static, (x0, y0), (x1, y1), self.wall_radius)
@@ -327,30 +336,37 @@ class Pymunk2DBackend:
 
     # -- state ----------------------------------------------------------------------------------
     def set_robot_poses(self, poses: FloatArray) -> None:
+        """Teleport all robots (zero velocity, no wheel command); cubes stay, carried ones stay carried.
+
+        The world is rebuilt from scratch at the new poses (:meth:`_rebuild`): Chipmunk keeps the
+        contacts of the previous moment (arbiters, their cached impulses) across a plain teleport, so an
+        episode started by teleporting would depend on how the previous one ended.
+        """
         poses = as_poses(poses).reshape(len(self._robots), 3)
-        for k, (body, (x, y, th)) in enumerate(zip(self._robots, poses.tolist(), strict=True)):
-            body.position = (x, y)
-            body.angle = float(wrap_angle(th))
-            body.velocity = (0.0, 0.0)
-            body.angular_velocity = 0.0
-            if self._controls:
-                control = self._controls[k]
-                control.position = (x, y)
-                control.velocity = (0.0, 0.0)
-                control.angular_velocity = 0.0
-            self.space.reindex_shapes_for_body(body)
-        self._v[:] = 0.0
-        self._omega[:] = 0.0
-        self._robot_cache = None
-        self._cube_cache = None
+        carried = self._carried.copy()
+        self._rebuild(poses, self._cube_state().copy())
+        for robot in np.flatnonzero(carried >= 0).tolist():
+            self.grasp(robot, int(carried[robot]))
 
     def set_cube_poses(self, poses: FloatArray) -> None:
+        """Teleport all cubes (at rest; carried cubes are released), rebuilding the world (see above)."""
         poses = as_poses(poses).reshape(len(self._cubes), 3)
-        for robot in np.flatnonzero(self._carried >= 0).tolist():
-            self._detach(robot)
-        for body, (x, y, th) in zip(self._cubes, poses.tolist(), strict=True):
-            _teleport(self.space, body, x, y, th)
-        self._cube_cache = None
+        self._rebuild(self._robot_state().copy(), poses)
+
+    def _rebuild(self, robot_poses: FloatArray, cube_poses: FloatArray) -> None:
+        """Replace the whole state by a fresh backend built with the same calls at the given poses."""
+        fresh = type(self)(**self._init_kwargs)
+        r = c = 0
+        for kind, arg, n in self._build_log:
+            if kind == "robots":
+                fresh.add_robots(arg, robot_poses[r:r + n])
+                r += n
+            elif kind == "cubes":
+                fresh.add_cubes(arg[0], arg[1], cube_poses[c:c + n])
+                c += n
+            else:
+                fresh.add_walls(arg)
+        self.__dict__.update(fresh.__dict__)
 
     def set_wheel_speeds(self, speeds: FloatArray) -> None:
         speeds = np.asarray(speeds, dtype=np.float64).reshape(len(self._robots), 2)

@@ -87,3 +87,18 @@ def test_worker_fitness_equals_an_in_process_runner(comm):
     np.testing.assert_array_equal(EpisodeFitness(ex, "pymunk2d")(genome, seeds), direct)
     trace = EpisodeFitness(ex, "pymunk2d").record(genome, seeds[1])
     assert trace.fitness == direct[1] and trace.meta["config_name"] == ex.name
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
+def test_an_episode_does_not_depend_on_the_previous_one(backend):
+    """Seed A after seed B on one runner equals seed A on a fresh runner (no contact memory)."""
+    ex = load_experiment("quick_task_switching")
+    params = init_params(ex.topology, np.random.default_rng(3))  # seed 2's episode ends at the walls
+    runner = EpisodeRunner(ex, backend)
+    first = runner.run(params=params, seed=1, record=True).trace
+    runner.run(params=params, seed=2)  # ends somewhere else, possibly pressed against walls
+    again = runner.run(params=params, seed=1, record=True).trace
+    fresh = EpisodeRunner(ex, backend).run(params=params, seed=1, record=True).trace
+    np.testing.assert_array_equal(again.robot_pose, fresh.robot_pose)
+    np.testing.assert_array_equal(first.robot_pose, fresh.robot_pose)
+    np.testing.assert_array_equal(again.cube_pose, fresh.cube_pose)
