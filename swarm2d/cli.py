@@ -170,6 +170,9 @@ def cmd_evolve(args) -> int:
     out = Path(args.out) if args.out else default_run_dir(experiment.name)
     cfg_path = out / "config.json"
     if args.resume:
+        if args.set or args.backend:
+            raise CLIError("-r resumes the run's saved config (config.json); --set and --backend cannot "
+                           "change it (start a new run with --out instead)")
         if not cfg_path.is_file():
             raise CLIError(f"{out}: nothing to resume (no config.json); run without -r to start")
         saved = read_json(cfg_path)

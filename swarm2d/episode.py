@@ -297,7 +297,8 @@ class EpisodeRunner:
         rngs = WorldRngs(init=rng_from_seed(seed, "init"), sensors=rng_from_seed(seed, "sensor_noise"),
                          medium=rng_from_seed(seed, "medium"),
                          actuators=rng_from_seed(seed, "actuator_noise"))
-        world.reset(rngs, controller=swarm)
+        start = world.reset(rngs, controller=swarm)
+        cube_start = np.array(start.cubes[:, :2])  # x_c before the first tick (Eq. 4.7 of a slot at t = 0)
         L, M = len(world.light_colors), world.config.n_cubes
         robot_xy = np.empty((T, n, 2))
         cube_xy = np.empty((T, M, 2))
@@ -324,11 +325,14 @@ class EpisodeRunner:
                     messages[t] = rec.messages
                 if H:
                     activity[t] = ctrl.activities
-        slots = _slots(task)
+        sched = world.scheduler
+        slot_of_tick = np.array([sched.slot(t) for t in range(T)]) if sched is not None else np.zeros(T)
+        slots = _slots(task, slot_of_tick)
         ground = np.asarray(world.view.ground)
         ep = EpisodeArrays(robot_xy=robot_xy, light_xy=light_xy, light_colors=list(self.light_colors),
                            cube_xy=cube_xy, ground_xy=ground[:, :2], ground_radius=ground[:, 2],
-                           ground_colors=list(self.ground_colors), slots=slots, informed=self.informed)
+                           ground_colors=list(self.ground_colors), slots=slots, informed=self.informed,
+                           cube_xy_start=cube_start)
         scores = self.fitness(ep)
         trace = None
         if record:
@@ -350,11 +354,16 @@ class EpisodeRunner:
         return EpisodeResult(scores, trace, time.perf_counter() - t_start)
 
 
-def _slots(task: np.ndarray) -> list[tuple[int, int, int]]:
-    """Contiguous runs of the task sequence as ``[(task, t0, t1), ...]``."""
+def _slots(task: np.ndarray, slot_of_tick: np.ndarray | None = None) -> list[tuple[int, int, int]]:
+    """The scheduler's slots as ``[(task, t0, t1), ...]``, cut where the slot index changes.
+
+    Two consecutive slots of the same task (possible with ``repeat: reshuffle``) stay two slots, each
+    scored on its own (its own transit phase, its own cube start positions).
+    """
     if task.size == 0:
         return []
-    cuts = np.flatnonzero(np.diff(task)) + 1
+    key = task if slot_of_tick is None else slot_of_tick
+    cuts = np.flatnonzero(np.diff(key)) + 1
     starts = np.concatenate([[0], cuts])
     ends = np.concatenate([cuts, [task.size]])
     return [(int(task[s]), int(s), int(e)) for s, e in zip(starts, ends, strict=True)]

@@ -157,6 +157,8 @@ class EpisodeArrays:
         ground_xy: ``(G, 2)`` ground-area centres; ``ground_radius`` ``(G,)``; ``ground_colors`` ``(G,)``.
         slots: ``[(task, t0, t1), ...]`` each task slot as a half-open tick range.
         informed: ``(N,)`` bool, robots that sense the task (experiment 2); all True otherwise.
+        cube_xy_start: ``(M, 2)`` cube positions before the first tick (the ``x_c(0)`` of a slot starting
+            at tick 0); a slot starting at ``t0 > 0`` starts from the positions after tick ``t0 - 1``.
     """
 
     robot_xy: np.ndarray
@@ -168,7 +170,14 @@ class EpisodeArrays:
     ground_colors: Sequence[str]
     slots: Sequence[tuple[int, int, int]]
     informed: np.ndarray | None = None
+    cube_xy_start: np.ndarray | None = None
     extras: dict = field(default_factory=dict)
+
+    def cubes_before(self, t0: int) -> np.ndarray:
+        """``(M, 2)`` cube positions just before tick ``t0``."""
+        if t0 > 0:
+            return self.cube_xy[t0 - 1]
+        return self.cube_xy[0] if self.cube_xy_start is None else self.cube_xy_start
 
     def light(self, color: str) -> np.ndarray:
         """``(T, 2)`` track of the first light of ``color``."""
@@ -213,7 +222,7 @@ def _light_slot(color: str, params: LightPursuitParams) -> SlotScore:
 def _cube_slot(beacon: str, params: CubeTransportParams) -> SlotScore:
     def score(ep: EpisodeArrays, t0: int, t1: int) -> float:
         nest_xy, nest_r = ep.nest(beacon)
-        return cube_transport(ep.cube_xy[t0], ep.cube_xy[t1 - 1], nest_xy, nest_r, params)
+        return cube_transport(ep.cubes_before(t0), ep.cube_xy[t1 - 1], nest_xy, nest_r, params)
     return score
 
 

@@ -102,3 +102,11 @@ def test_an_episode_does_not_depend_on_the_previous_one(backend):
     np.testing.assert_array_equal(again.robot_pose, fresh.robot_pose)
     np.testing.assert_array_equal(first.robot_pose, fresh.robot_pose)
     np.testing.assert_array_equal(again.cube_pose, fresh.cube_pose)
+
+
+def test_consecutive_slots_of_one_task_stay_separate_slots():
+    from swarm2d.episode import _slots
+    task = np.array([1, 1, 0, 0, 0, 0, 1, 1])
+    slot = np.array([0, 0, 1, 1, 2, 2, 3, 3])  # reshuffled order 1-0-0-1
+    assert _slots(task, slot) == [(1, 0, 2), (0, 2, 4), (0, 4, 6), (1, 6, 8)]
+    assert _slots(task) == [(1, 0, 2), (0, 2, 6), (1, 6, 8)]  # without slot indices: runs of tasks
