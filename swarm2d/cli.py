@@ -193,68 +193,46 @@ def cmd_evolve(args) -> int:
     strategy = make_experiment_strategy(experiment)
     fitness = EpisodeFitness(experiment)
     t_start = time.perf_counter()
-    state = {"best": -math.inf}
     history_path = out / "history.csv"
-    done_hist: list[dict] = []
+    earlier = read_history_csv(history_path) if args.resume else []
+    rows: list[dict] = []
 
     def progress(rec: dict) -> None:
-        done_hist.append(rec)
+        if not rows:  # a resumed run restarts at its checkpoint: drop rows written after it
+            rows.extend(r for r in earlier if r["generation"] < rec["generation"])
+        rows.append(rec)
+        _write_history_csv(history_path, rows)
         if rec["n_failed"] == alg.population_size:
             raise CLIError(f"every genome failed in generation {int(rec['generation']) + 1}; the errors are "
                            f"in {out / 'log.txt'}")
         g = int(rec["generation"]) + 1
-        elapsed = time.perf_counter() - t_start
-        per_gen = elapsed / max(1, len(done_hist))
-        eta = per_gen * (generations - g)
+        per_gen = (time.perf_counter() - t_start) / max(1, len(rows) - len(earlier))
+        eta = max(per_gen, 0.0) * (generations - g)
         species = f"  species {rec['species']:3d}" if "species" in rec else ""
         print(f"gen {g:4d}/{generations}  best {rec['best']:.4f}  mean {rec['mean']:.4f}  "
               f"best-ever {rec['best_ever']:.4f}{species}  {rec['evals_per_s'] * alg.num_evaluations:7.1f} "
               f"episodes/s  ETA {_fmt_time(eta)}", flush=True)
         log.info("generation %d: %s", g, json.dumps(rec))
 
-    from swarm2d.episode import write_json_atomic  # noqa: F401  (imported for save_genome)
     try:
         with _executor(args) as ex:
-            result = _run_with_outputs(run, strategy, fitness, generations, alg, seed, ex, out, args,
-                                       experiment, progress, history_path, state)
+            result = run(strategy, fitness, generations, trials=alg.num_evaluations, seed_tree=seed,
+                         executor=ex, checkpoint_dir=out / "checkpoints", every=alg.checkpoint_every,
+                         keep=alg.checkpoint_keep, resume=args.resume, progress=progress,
+                         config=experiment.raw, batch_size=alg.extra.get("batch_size"))
     except KeyboardInterrupt:
         print(f"interrupted: checkpoint written in {out / 'checkpoints'}; resume with "
               f"swarm2d evolve {args.config} -r --out {out}", file=sys.stderr)
         return 130
     except CheckpointError as exc:
         raise CLIError(str(exc)) from None
-    print(f"done: {result.generations} generations, best fitness {result.best_fitness:.4f}; "
-          f"run directory {out}")
-    return 0
-
-
-def _run_with_outputs(run, strategy, fitness, generations, alg, seed, ex, out, args, experiment, progress,
-                      history_path, state):
-    """Drive :func:`swarm2d.evolution.run`, writing history.csv and best_genome.json as it goes."""
-    from swarm2d.checkpoint import load_checkpoint  # noqa: F401
-
-    holder: dict[str, Any] = {}
-
-    def on_generation(rec: dict) -> None:
-        progress(rec)
-        holder.setdefault("history", []).append(rec)
-
-    result = run(strategy, fitness, generations, trials=alg.num_evaluations, seed_tree=seed, executor=ex,
-                 checkpoint_dir=out / "checkpoints", every=alg.checkpoint_every, keep=alg.checkpoint_keep,
-                 resume=args.resume, progress=_tee(on_generation, lambda rec: None),
-                 config=experiment.raw, batch_size=alg.extra.get("batch_size"))
     _write_history_csv(history_path, result.history)
     if result.best_genome is not None:
         save_genome(out / "best_genome.json", experiment, strategy.name, result.best_genome,
                     float(result.best_fitness), result.generations)
-    return result
-
-
-def _tee(*fns):
-    def call(rec):
-        for f in fns:
-            f(rec)
-    return call
+    print(f"done: {result.generations} generations, best fitness {result.best_fitness:.4f}; "
+          f"run directory {out}")
+    return 0
 
 
 def _file_log(path: Path, verbose: bool) -> None:
