@@ -466,6 +466,18 @@ def hold_update_ref(sender, messages, selected, held):
     held[rows, selected] = np.where((s >= 0)[:, None], messages[np.maximum(s, 0)], 0.0)
 
 
+@nb.njit(cache=True, inline="always")
+def _symbol_logit(messages, i, q, levels, step, norm, temperature):
+    """``(1 - |m_i - g_q| / sqrt(M)) / temperature`` for grid symbol ``q`` (component 0 = lowest digit)."""
+    code = q
+    d2 = 0.0
+    for c in range(messages.shape[1]):
+        diff = messages[i, c] - (code % levels) * step
+        code //= levels
+        d2 += diff * diff
+    return (1.0 - math.sqrt(d2) / norm) / temperature
+
+
 @nb.njit(cache=True)
 def quantize_messages(messages, levels, temperature, u, out):
     """Original transmitter quantization: sample one of ``levels ** M`` grid symbols per robot.
@@ -479,41 +491,18 @@ def quantize_messages(messages, levels, temperature, u, out):
     step = 1.0 / (levels - 1)
     norm = math.sqrt(m_len)
     for i in range(n):
-        # pass 1: the max logit, for a stable softmax
+        # pass 1: the max logit, for a stable softmax; pass 2: the normaliser; pass 3: invert the CDF
         best = -math.inf
         for q in range(n_sym):
-            code = q
-            d2 = 0.0
-            for c in range(m_len):
-                lv = (code % levels) * step
-                code //= levels
-                diff = messages[i, c] - lv
-                d2 += diff * diff
-            logit = (1.0 - math.sqrt(d2) / norm) / temperature
-            if logit > best:
-                best = logit
+            best = max(best, _symbol_logit(messages, i, q, levels, step, norm, temperature))
         total = 0.0
         for q in range(n_sym):
-            code = q
-            d2 = 0.0
-            for c in range(m_len):
-                lv = (code % levels) * step
-                code //= levels
-                diff = messages[i, c] - lv
-                d2 += diff * diff
-            total += math.exp((1.0 - math.sqrt(d2) / norm) / temperature - best)
+            total += math.exp(_symbol_logit(messages, i, q, levels, step, norm, temperature) - best)
         target = u[i] * total
         acc = 0.0
         chosen = n_sym - 1
         for q in range(n_sym):
-            code = q
-            d2 = 0.0
-            for c in range(m_len):
-                lv = (code % levels) * step
-                code //= levels
-                diff = messages[i, c] - lv
-                d2 += diff * diff
-            acc += math.exp((1.0 - math.sqrt(d2) / norm) / temperature - best)
+            acc += math.exp(_symbol_logit(messages, i, q, levels, step, norm, temperature) - best)
             if acc > target:
                 chosen = q
                 break
