@@ -285,6 +285,10 @@ class KinematicBackend:
         return self._carried.copy()
 
     # -- queries --------------------------------------------------------------------------------
+    def ray_footprints(self):
+        """The ray footprints (:meth:`backends.base.Backend.ray_footprints`)."""
+        return (self.spec.radius, 0.5 * self._cube_side, self._walls)
+
     def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot=None) -> RayHits:
         n, m = len(self._poses), len(self._cubes)
         circles, boxes, active = self._circles, self._boxes, self._active

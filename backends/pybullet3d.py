@@ -524,6 +524,12 @@ class PyBullet3DBackend:
                          for uid in self._robots])
 
     # -- queries --------------------------------------------------------------------------------
+    def ray_footprints(self):
+        """The ray footprints (:meth:`backends.base.Backend.ray_footprints`)."""
+        if self.rays != "numba":
+            return None
+        return (self.spec.radius, 0.5 * self._cube_side, self._segments)
+
     def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None) -> RayHits:
         if self.rays == "numba":
             return self.cast_rays_numba(start, end, ignore_robot)

@@ -431,6 +431,10 @@ class Pymunk2DBackend:
         return self._carried.copy()
 
     # -- queries --------------------------------------------------------------------------------
+    def ray_footprints(self):
+        """The ray footprints (:meth:`backends.base.Backend.ray_footprints`)."""
+        return (self.spec.radius, 0.5 * self._cube_side, self._walls)
+
     def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None) -> RayHits:
         if self._use_batch:
             self._robot_state()

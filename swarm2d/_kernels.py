@@ -30,6 +30,8 @@ import math
 import numba as nb
 import numpy as np
 
+from backends._rays import cast_rays_kernel, cast_rays_ref
+
 TWO_PI = 2.0 * math.pi
 
 #: Target codes of the ray table (the first three equal ``backends.base.BodyKind``). A light is a point:
@@ -853,6 +855,103 @@ def fused_readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti,
 
 
 # ---------------------------------------------------------------------------------------------------------
+# batched worlds: B worlds of one configuration in one call (swarm2d.batch)
+# ---------------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def sense_batch(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, value, cand, rid, start, end,
+                ignore, ray_radius, ray_half_side, ray_segments, noise, carried, ground, ground_match, held,
+                si, sf, task, num_tasks, pert_i, pert_f, obs, out_sender, out_rays):
+    """The whole sensor pass of ``B`` worlds: per world :func:`fused_candidates`, its rays through
+    :func:`backends._rays.cast_rays_kernel` and :func:`fused_readings` (exactly the numbers of one
+    :meth:`swarm2d.sensors.SensePlan.run` per world).
+
+    The rays see the backend's footprints: robots as circles of ``ray_radius`` at their poses, free cubes
+    as squares of half side ``ray_half_side`` (carried cubes are not hit), walls as the capsules
+    ``ray_segments`` ``(W, 5)`` (the tables every 2D-footprint backend's ``cast_rays`` uses).
+
+    Shapes: ``poses`` ``(B, N, 3)``, ``cubes`` ``(B, M, 3)``, ``cube_free`` ``(B, M)``, ``lights``
+    ``(B, L, 2)``, ``noise`` ``(B, Z)`` (each world's standard normals of the tick), ``carried`` ``(B, N)``,
+    ``ground`` ``(B, G, 3)``, ``held`` ``(B, N, S, M)``, ``task`` ``(B,)``, ``obs`` ``(B, N, I)``,
+    ``out_sender`` ``(B, N, S)``, ``out_rays`` ``(B,)`` rays cast per world. ``value``, ``cand``, ``rid``,
+    ``start``, ``end``, ``ignore`` are one world's scratch buffers (:class:`SensePlan`).
+    """
+    n = poses.shape[1]
+    m = cubes.shape[1]
+    n_rays = start.shape[0]
+    circles = np.empty((n, 3))
+    boxes = np.empty((m, 4))
+    frac = np.empty(n_rays)
+    kind = np.zeros(n_rays, dtype=np.int8)
+    index = np.zeros(n_rays, dtype=np.int64)
+    sfb = sf.copy()
+    for b in range(poses.shape[0]):
+        r = fused_candidates(poses[b], cubes[b], cube_free[b], lights[b], walls, radius, ci, cf, ti, tf,
+                             value, cand, rid, start, end, ignore)
+        out_rays[b] = r
+        if r > 0:
+            for i in range(n):
+                circles[i, 0] = poses[b, i, 0]
+                circles[i, 1] = poses[b, i, 1]
+                circles[i, 2] = ray_radius
+            for c in range(m):
+                boxes[c, 0] = cubes[b, c, 0]
+                boxes[c, 1] = cubes[b, c, 1]
+                boxes[c, 2] = cubes[b, c, 2]
+                boxes[c, 3] = ray_half_side
+            cast_rays_kernel(start[:r], end[:r], circles, boxes, cube_free[b], ray_segments, ignore[:r],
+                             frac[:r], kind[:r], index[:r])
+        if si[SI_TASK] >= 0:
+            sfb[0] = max(task[b], 0) / max(num_tasks - 1, 1)
+        fused_readings(value, cand, rid, kind[:r], index[:r], noise[b], ci, cf, ti, poses[b], carried[b],
+                       ground[b], ground_match, held[b], si, sfb, pert_i, pert_f, obs[b], out_sender[b])
+
+
+def sense_batch_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, value, cand, rid, start,
+                    end, ignore, ray_radius, ray_half_side, ray_segments, noise, carried, ground,
+                    ground_match, held, si, sf, task, num_tasks, pert_i, pert_f, obs, out_sender, out_rays):
+    """Numpy twin of :func:`sense_batch` (the ``*_ref`` twins world by world)."""
+    sfb = sf.copy()
+    for b in range(poses.shape[0]):
+        r = fused_candidates_ref(poses[b], cubes[b], cube_free[b], lights[b], walls, radius, ci, cf, ti, tf,
+                                 value, cand, rid, start, end, ignore)
+        out_rays[b] = r
+        circles = np.column_stack([poses[b, :, :2], np.full(poses.shape[1], ray_radius)])
+        boxes = np.column_stack([cubes[b], np.full(cubes.shape[1], ray_half_side)])
+        _f, kind, index = cast_rays_ref(start[:r], end[:r], circles, boxes, cube_free[b], ray_segments,
+                                        ignore[:r])
+        if si[SI_TASK] >= 0:
+            sfb[0] = max(task[b], 0) / max(num_tasks - 1, 1)
+        fused_readings_ref(value, cand, rid, kind, index, noise[b], ci, cf, ti, poses[b], carried[b],
+                           ground[b], ground_match, held[b], si, sfb, pert_i, pert_f, obs[b], out_sender[b])
+
+
+@nb.njit(cache=True)
+def deliver_batch(sender, messages, u, cycle, held, selected):
+    """Step 5 of ``B`` worlds: each receiver's sector (cyclic ``cycle % S`` when ``cycle >= 0``, else
+    :func:`pick_random_sector` with the uniforms ``u`` ``(B, N)``), then :func:`hold_update`.
+
+    ``sender`` ``(B, N, S)``; ``messages`` ``(B, N, M)``; ``held`` ``(B, N, S, M)``; ``selected``
+    ``(B, N)`` int64 (written).
+    """
+    for b in range(sender.shape[0]):
+        if cycle >= 0:
+            selected[b, :] = cycle % sender.shape[2]
+        else:
+            pick_random_sector(sender[b], u[b], selected[b])
+        hold_update(sender[b], messages[b], selected[b], held[b])
+
+
+def deliver_batch_ref(sender, messages, u, cycle, held, selected):
+    """Numpy twin of :func:`deliver_batch`."""
+    for b in range(sender.shape[0]):
+        if cycle >= 0:
+            selected[b, :] = cycle % sender.shape[2]
+        else:
+            pick_random_sector_ref(sender[b], u[b], selected[b])
+        hold_update_ref(sender[b], messages[b], selected[b], held[b])
+
+
+# ---------------------------------------------------------------------------------------------------------
 # actuators and scripted objects
 # ---------------------------------------------------------------------------------------------------------
 #: :func:`grasp_prepare` results: nothing can happen this tick / the full grasp-and-drop pass must run.
@@ -972,6 +1071,59 @@ def store_xy_ref(t, poses, cubes, lights, robot_xy, cube_xy, light_xy):
     light_xy[t] = lights
 
 
+
+@nb.njit(cache=True)
+def grasp_prepare_batch(act, carried, cooldown, cycles, reach, poses, cubes, out_blocked, out_flags):
+    """:func:`grasp_prepare` of ``B`` worlds (``(B, N)`` / ``(B, N, 3)`` / ``(B, M, 3)`` arrays); world
+    ``b``'s result goes to ``out_flags[b]``. Returns the number of worlds that need the full pass."""
+    full = 0
+    for b in range(act.shape[0]):
+        out_flags[b] = grasp_prepare(act[b], carried[b], cooldown[b], cycles, reach, poses[b], cubes[b],
+                                     out_blocked[b])
+        full += out_flags[b]
+    return full
+
+
+def grasp_prepare_batch_ref(act, carried, cooldown, cycles, reach, poses, cubes, out_blocked, out_flags):
+    """Numpy twin of :func:`grasp_prepare_batch`."""
+    for b in range(act.shape[0]):
+        out_flags[b] = grasp_prepare_ref(act[b], carried[b], cooldown[b], cycles, reach, poses[b], cubes[b],
+                                         out_blocked[b])
+    return int(np.sum(out_flags))
+
+
+@nb.njit(cache=True)
+def store_xy_batch(t, poses, cubes, lights, robot_xy, cube_xy, light_xy):
+    """:func:`store_xy` of ``B`` worlds: ``robot_xy`` ``(B, T, N, 2)``, ``cube_xy`` ``(B, T, M, 2)``,
+    ``light_xy`` ``(B, T, L, 2)`` from ``poses`` ``(B, N, 3)``, ``cubes`` ``(B, M, 3)``, ``lights``
+    ``(B, L, 2)``."""
+    for b in range(poses.shape[0]):
+        store_xy(t, poses[b], cubes[b], lights[b], robot_xy[b], cube_xy[b], light_xy[b])
+
+
+def store_xy_batch_ref(t, poses, cubes, lights, robot_xy, cube_xy, light_xy):
+    """Numpy twin of :func:`store_xy_batch`."""
+    robot_xy[:, t] = poses[:, :, :2]
+    cube_xy[:, t] = cubes[:, :, :2]
+    light_xy[:, t] = lights
+
+
+@nb.njit(cache=True)
+def cube_free_batch(carried, out_free):
+    """``out_free[b, c]``: cube ``c`` of world ``b`` is carried by no robot (``carried`` ``(B, N)``)."""
+    for b in range(carried.shape[0]):
+        out_free[b, :] = True
+        for i in range(carried.shape[1]):
+            if carried[b, i] >= 0:
+                out_free[b, carried[b, i]] = False
+
+
+def cube_free_batch_ref(carried, out_free):
+    """Numpy twin of :func:`cube_free_batch`."""
+    out_free[...] = True
+    b, i = np.nonzero(carried >= 0)
+    out_free[b, carried[b, i]] = False
+
 #: kernel name -> (numba kernel, numpy twin); the tests bind every pair.
 PAIRS = {
     "sector_candidates": (sector_candidates, sector_candidates_ref),
@@ -993,4 +1145,9 @@ PAIRS = {
     "grasp_prepare": (grasp_prepare, grasp_prepare_ref),
     "orbit_advance": (orbit_advance, orbit_advance_ref),
     "store_xy": (store_xy, store_xy_ref),
+    "sense_batch": (sense_batch, sense_batch_ref),
+    "deliver_batch": (deliver_batch, deliver_batch_ref),
+    "grasp_prepare_batch": (grasp_prepare_batch, grasp_prepare_batch_ref),
+    "store_xy_batch": (store_xy_batch, store_xy_batch_ref),
+    "cube_free_batch": (cube_free_batch, cube_free_batch_ref),
 }

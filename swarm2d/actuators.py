@@ -163,7 +163,20 @@ class GraspActuator:
         if K.grasp_prepare(act, carried, self.cooldown, p.cooldown_mode == "cycles", p.reach,
                            np.asarray(poses, dtype=np.float64), cubes, blocked) == K.GRASP_IDLE:
             return self._none, self._none
-        carried = carried.copy()
+        return self.resolve(act, backend, poses, cubes, carried, blocked, self.cooldown)
+
+    def resolve(self, act: np.ndarray, backend: Backend, poses: np.ndarray, cubes: np.ndarray,
+                carried: np.ndarray, blocked: np.ndarray, cooldown: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """Steps (2)-(3) after :func:`swarm2d._kernels.grasp_prepare` found that something can happen.
+
+        ``act`` ``(N,)`` int64, ``blocked`` ``(N,)`` from step (1), ``cooldown`` ``(N,)`` (this actuator's,
+        or one world's row of :class:`swarm2d.batch.WorldBatch`) updated in place. Returns ``(grasped,
+        dropped)`` as :meth:`apply`.
+        """
+        p = self.params
+        n = act.size
+        carried = np.array(carried, dtype=np.int64)
         grasped = np.full(n, -1, dtype=np.int64)
         dropped = np.full(n, -1, dtype=np.int64)
         for i in np.flatnonzero((act == GRASP_DROP) & (carried >= 0)):
@@ -172,7 +185,7 @@ class GraspActuator:
             backend.release(int(i), np.array([x + d * math.cos(th), y + d * math.sin(th), th]))
             dropped[i] = carried[i]
             carried[i] = -1
-            self.cooldown[i] = p.cooldown
+            cooldown[i] = p.cooldown
         want = np.flatnonzero((act == GRASP_GRASP) & (carried < 0) & ~blocked)
         if want.size and len(cubes):
             held = np.zeros(len(cubes), dtype=bool)
@@ -222,14 +235,19 @@ class Transmitter:
         self.params = params
         self.width = params.msg_length
 
-    def decode(self, actions: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
-        """Messages ``(N, M)``; with ``quantize`` one grid symbol per robot sampled with ``rng``."""
+    def decode(self, actions: np.ndarray, rng: np.random.Generator | None,
+               uniforms: np.ndarray | None = None) -> np.ndarray:
+        """Messages ``(N, M)``; with ``quantize`` one grid symbol per robot sampled with ``rng`` (one
+        uniform per robot), or with the given ``uniforms`` ``(N,)`` (many worlds' draws, concatenated)."""
         m = _clip(np.asarray(actions, dtype=np.float64).reshape(-1, self.params.msg_length), 0.0, 1.0)
         if not m.flags.c_contiguous:
             m = np.ascontiguousarray(m)
         if not self.params.quantize:
             return m
-        u = rng.random(m.shape[0]) if rng is not None else np.full(m.shape[0], 0.5)
+        if uniforms is not None:
+            u = uniforms
+        else:
+            u = rng.random(m.shape[0]) if rng is not None else np.full(m.shape[0], 0.5)
         out = np.empty_like(m)
         K.quantize_messages(m, self.params.levels, self.params.temperature, u, out)
         return out

@@ -32,6 +32,7 @@ from backends import ALIASES
 from neuro.controller import CTRNNController
 from neuro.network import NetworkParams
 from neuro.topology import Topology, TopologyError
+from swarm2d import _kernels
 from swarm2d.config import TOP_LEVEL_KEYS, AlgorithmConfig, check_keys, load_raw, parse_algorithm
 from swarm2d.errors import ConfigError
 from swarm2d.fitness import EpisodeArrays, TaskScores, make_fitness
@@ -227,6 +228,8 @@ class EpisodeResult:
 #: constructor defaults per backend: pybullet3d casts its sensor rays with the numba kernel on the same
 #: footprints (about 100x cheaper than rayTestBatch and equal to 1e-9, docs/pybullet.md).
 BACKEND_DEFAULTS: dict[str, dict[str, Any]] = {"pybullet3d": {"rays": "numba"}}
+#: episodes per lockstep batch of the evaluator, per backend (default 64)
+MAX_BATCH: dict[str, int] = {"pybullet3d": 1}
 
 
 class EpisodeRunner:
@@ -246,8 +249,13 @@ class EpisodeRunner:
         stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in experiment.topology.stimuli}
         kwargs = {**BACKEND_DEFAULTS.get(ALIASES.get(self.backend_name, self.backend_name), {}),
                   **dict(backend_kwargs or {})}
-        self.world = World(experiment.world, stimuli, backend=self.backend_name, noise=noise,
-                           backend_kwargs=kwargs)
+        self._make_world = lambda: World(experiment.world, stimuli, backend=self.backend_name, noise=noise,
+                                         backend_kwargs=kwargs)
+        self.world = self._make_world()
+        self._batch_worlds: list[World] = []  # the worlds of run_batch (built on first use, then reused)
+        self.max_batch = MAX_BATCH.get(ALIASES.get(self.backend_name, self.backend_name), 64)
+        """Episodes per :meth:`run_batch` call of :meth:`EpisodeFitness.batch` (pybullet3d: 1, its worlds
+        are physics clients and its physics dominates; 64 otherwise)."""
         self.fitness = make_fitness(experiment.algorithm.fitness_function)
         self.steps = experiment.algorithm.evaluation_steps
         self.n = experiment.world.n_robots
@@ -263,10 +271,11 @@ class EpisodeRunner:
             be.add_ground_areas(np.asarray(world.view.ground), list(self.ground_colors))
 
     def close(self) -> None:
-        """Release the backend (pybullet holds a physics client per world)."""
-        close = getattr(self.world.backend, "close", None)
-        if close is not None:
-            close()
+        """Release the backends (pybullet holds a physics client per world)."""
+        for world in [self.world, *self._batch_worlds]:
+            close = getattr(world.backend, "close", None)
+            if close is not None:
+                close()
 
     @property
     def compile(self):
@@ -294,10 +303,7 @@ class EpisodeRunner:
         world, n, T = self.world, self.n, self.steps
         ctrl = CTRNNController([params], self.experiment.topology, rows_per_genome=n)
         swarm = _SwarmController(ctrl, rng_from_seed(seed, "decoder"))
-        rngs = WorldRngs(init=rng_from_seed(seed, "init"), sensors=rng_from_seed(seed, "sensor_noise"),
-                         medium=rng_from_seed(seed, "medium"),
-                         actuators=rng_from_seed(seed, "actuator_noise"))
-        start = world.reset(rngs, controller=swarm)
+        start = world.reset(_world_rngs(seed), controller=swarm)
         cube_start = np.array(start.cubes[:, :2])  # x_c before the first tick (Eq. 4.7 of a slot at t = 0)
         L, M = len(world.light_colors), world.config.n_cubes
         robot_xy = np.empty((T, n, 2))
@@ -325,14 +331,9 @@ class EpisodeRunner:
                     messages[t] = rec.messages
                 if H:
                     activity[t] = ctrl.activities
-        sched = world.scheduler
-        slot_of_tick = np.array([sched.slot(t) for t in range(T)]) if sched is not None else np.zeros(T)
-        slots = _slots(task, slot_of_tick)
         ground = np.asarray(world.view.ground)
-        ep = EpisodeArrays(robot_xy=robot_xy, light_xy=light_xy, light_colors=list(self.light_colors),
-                           cube_xy=cube_xy, ground_xy=ground[:, :2], ground_radius=ground[:, 2],
-                           ground_colors=list(self.ground_colors), slots=slots, informed=self.informed,
-                           cube_xy_start=cube_start)
+        ep = self._episode_arrays(robot_xy, cube_xy, light_xy, task, ground, cube_start)
+        slots = ep.slots
         scores = self.fitness(ep)
         trace = None
         if record:
@@ -352,6 +353,72 @@ class EpisodeRunner:
                                 "robot_radius": world.spec.radius, "cube_side": world.cube_side,
                                 "n_tasks": int(len(scores.per_task))})
         return EpisodeResult(scores, trace, time.perf_counter() - t_start)
+
+
+    def _episode_arrays(self, robot_xy, cube_xy, light_xy, task, ground, cube_start) -> EpisodeArrays:
+        """What the fitness functions read of one episode (``(T, ...)`` position arrays, its slots)."""
+        sched = self.world.scheduler
+        T = task.size
+        slot_of_tick = np.array([sched.slot(t) for t in range(T)]) if sched is not None else np.zeros(T)
+        return EpisodeArrays(robot_xy=robot_xy, light_xy=light_xy, light_colors=list(self.light_colors),
+                             cube_xy=cube_xy, ground_xy=ground[:, :2], ground_radius=ground[:, 2],
+                             ground_colors=list(self.ground_colors), slots=_slots(task, slot_of_tick),
+                             informed=self.informed, cube_xy_start=cube_start)
+
+    def run_batch(self, genomes: Sequence[Any] | None = None, seeds: Sequence[Any] = (), *,
+                  params: Sequence[NetworkParams] | None = None) -> list[TaskScores]:
+        """Episodes ``(genomes[b], seeds[b])`` in lockstep on a :class:`swarm2d.batch.WorldBatch`.
+
+        Episode ``b`` scores exactly what :meth:`run` gives for ``(genomes[b], seeds[b])`` (same numbers,
+        whatever the other episodes of the batch; ``tests/world/test_batch.py``), at a fraction of the
+        cost per robot-step: the sensor pass, the IR medium, the network and the decoders run once per
+        tick for the whole batch.
+
+        Args:
+            genomes: ``B`` strategy genomes, or
+            params: ``B`` compiled networks.
+            seeds: ``B`` trial seeds.
+
+        Returns:
+            ``B`` :class:`TaskScores`.
+        """
+        from swarm2d.batch import WorldBatch
+
+        if params is None:
+            params = [self.compile(g) for g in (genomes or ())]
+        params = list(params)
+        B, n, T = len(params), self.n, self.steps
+        if B != len(seeds):
+            raise ValueError(f"{B} genomes for {len(seeds)} seeds")
+        if B == 0:
+            return []
+        while len(self._batch_worlds) < B:
+            self._batch_worlds.append(self._make_world())
+        batch = WorldBatch(self._batch_worlds[:B])
+        ctrl = CTRNNController(params, self.experiment.topology, rows_per_genome=n)
+        swarm = _SwarmController(ctrl, [rng_from_seed(s, "decoder") for s in seeds])
+        batch.reset([_world_rngs(s) for s in seeds])
+        ctrl.reset()
+        cube_start = batch.cubes[:, :, :2].copy()
+        M, L = batch.cubes.shape[1], batch.lights.shape[1]
+        robot_xy = np.empty((B, T, n, 2))
+        cube_xy = np.empty((B, T, M, 2))
+        light_xy = np.empty((B, T, L, 2))
+        task = np.empty((T, B), dtype=np.int64)
+        store = _kernels.store_xy_batch
+        for t in range(T):
+            batch.tick(swarm)
+            store(t, batch.poses, batch.cubes, batch.lights, robot_xy, cube_xy, light_xy)
+            task[t] = batch.task
+        return [self.fitness(self._episode_arrays(robot_xy[b], cube_xy[b], light_xy[b], task[:, b],
+                                                  batch.ground[b], cube_start[b])) for b in range(B)]
+
+
+def _world_rngs(seed: Any) -> WorldRngs:
+    """The world's generators of one trial seed (its ``init``, ``sensor_noise``, ``medium`` and
+    ``actuator_noise`` components)."""
+    return WorldRngs(init=rng_from_seed(seed, "init"), sensors=rng_from_seed(seed, "sensor_noise"),
+                     medium=rng_from_seed(seed, "medium"), actuators=rng_from_seed(seed, "actuator_noise"))
 
 
 def _slots(task: np.ndarray, slot_of_tick: np.ndarray | None = None) -> list[tuple[int, int, int]]:
@@ -409,8 +476,14 @@ class EpisodeFitness:
         self.__qualname__ = f"EpisodeFitness[{backend or experiment.world.engine}]"
 
     def __call__(self, genome: Any, seeds: Sequence) -> np.ndarray:
+        return self.batch([genome], [seeds])[0]
+
+    def batch(self, genomes: Sequence[Any], seeds: Sequence[Sequence]) -> np.ndarray:
+        """``(len(genomes), trials)``: every trial of every genome, run in lockstep batches
+        (:func:`run_batched`); the same numbers as calling this object genome by genome."""
         runner = cached_runner(self.raw_json, self.backend, self.name)
-        return np.array([runner.run(genome, seed).scores.total for seed in seeds])
+        scores = run_batched(runner, genomes, seeds)
+        return np.array([s.total for s in scores], dtype=np.float64).reshape(len(genomes), -1)
 
     def record(self, genome: Any, seed: Any) -> Trace:
         """One recorded episode (for ``analyze``)."""
@@ -419,11 +492,21 @@ class EpisodeFitness:
     def scores(self, genome: Any, seeds: Sequence) -> np.ndarray:
         """``(trials, n_tasks + 1)``: per-task scores and the combined fitness of each trial."""
         runner = cached_runner(self.raw_json, self.backend, self.name)
-        rows = []
-        for seed in seeds:
-            s = runner.run(genome, seed).scores
-            rows.append(np.concatenate([s.per_task, [s.total]]))
-        return np.array(rows)
+        return np.array([np.concatenate([s.per_task, [s.total]]) for s in run_batched(runner, [genome],
+                                                                                        [seeds])])
+
+
+def run_batched(runner: EpisodeRunner, genomes: Sequence[Any], seeds: Sequence[Sequence]) -> list[TaskScores]:
+    """Scores of every trial ``seeds[g][k]`` of every genome ``genomes[g]`` (genome-major), run in
+    :meth:`EpisodeRunner.run_batch` calls of at most :attr:`EpisodeRunner.max_batch` episodes; each genome
+    is compiled once."""
+    compiled = [runner.compile(g) for g in genomes]
+    jobs = [(p, s) for p, ss in zip(compiled, seeds, strict=True) for s in ss]
+    out: list[TaskScores] = []
+    for k in range(0, len(jobs), runner.max_batch):
+        chunk = jobs[k:k + runner.max_batch]
+        out.extend(runner.run_batch(params=[p for p, _s in chunk], seeds=[s for _p, s in chunk]))
+    return out
 
 
 def write_json_atomic(path: Path, obj: Any) -> None:

@@ -142,7 +142,21 @@ def _worker_count(executor: cf.Executor) -> int:
 
 
 def _run_batch(fn: EpisodeFn, items: list[tuple[int, Any, list]]) -> list[tuple[int, np.ndarray | None, str]]:
-    """Worker side: evaluate ``(index, genome, seeds)`` items; an exception becomes ``(index, None, tb)``."""
+    """Worker side: evaluate ``(index, genome, seeds)`` items; an exception becomes ``(index, None, tb)``.
+
+    A ``fn`` with a ``batch(genomes, seeds) -> (len(genomes), trials)`` method (e.g.
+    :class:`swarm2d.episode.EpisodeFitness`, whose episodes then run in lockstep) gets the whole batch in
+    one call; if that call raises, the items are run one by one so that only the failing genome is NaN.
+    """
+    batch = getattr(fn, "batch", None)
+    if batch is not None and len(items) > 1:
+        try:
+            values = np.asarray(batch([g for _i, g, _s in items], [s for _i, _g, s in items]),
+                                dtype=np.float64)
+            if values.shape == (len(items), len(items[0][2])):
+                return [(index, values[k], "") for k, (index, _g, _s) in enumerate(items)]
+        except Exception:
+            log.debug("batched evaluation failed; evaluating genome by genome:\n%s", traceback.format_exc())
     out = []
     for index, genome, seeds in items:
         try:

@@ -647,9 +647,22 @@ class SensePlan:
 
         ``cast_rays`` is the backend's contract method, called once (not at all when no ray is needed).
         """
-        r = K.fused_candidates(view.poses, view.cubes, view.cube_free, view.lights, view.walls, view.radius,
-                               self.ci, self.cf, self.ti, self.tf, self.value, self.cand, self.rid,
-                               self.start, self.end, self.ignore)
+        if rng is not None and self.noise.size:
+            rng.standard_normal(out=self.noise)
+            noise = self.noise
+        else:
+            noise = self._zeros
+        self.run_arrays(view.poses, view.cubes, view.cube_free, view.lights, view.walls, view.radius,
+                        view.task, view.num_tasks, view.carried, view.ground, view.ir_heard, noise, cast_rays,
+                        obs, self._sender)
+
+    def run_arrays(self, poses, cubes, cube_free, lights, walls, radius, task, num_tasks, carried, ground,
+                   held, noise, cast_rays, obs, sender) -> None:
+        """:meth:`run` on plain arrays: one world's state, its tick's standard normals ``noise`` ``(Z,)``
+        (zeros: no noise), the backend's ``cast_rays``; writes ``obs`` ``(N, I)`` and ``sender`` ``(N, S)``.
+        """
+        r = K.fused_candidates(poses, cubes, cube_free, lights, walls, radius, self.ci, self.cf, self.ti,
+                               self.tf, self.value, self.cand, self.rid, self.start, self.end, self.ignore)
         self.rays = r
         if r:
             hits = cast_rays(self.start[:r], self.end[:r], self.ignore[:r])
@@ -661,17 +674,11 @@ class SensePlan:
                 index = np.asarray(index, dtype=np.int64)
         else:
             kind, index = self._no_kind, self._no_index
-        if rng is not None and self.noise.size:
-            rng.standard_normal(out=self.noise)
-            noise = self.noise
-        else:
-            noise = self._zeros
         if self._has_task:
-            self.sf[0] = max(view.task, 0) / max(view.num_tasks - 1, 1)
+            self.sf[0] = max(task, 0) / max(num_tasks - 1, 1)
         K.fused_readings(self.value, self.cand, self.rid, kind, index, noise, self.ci, self.cf, self.ti,
-                         view.poses, view.carried, view.ground, self.ground_match, view.ir_heard, self.si,
-                         self.sf, self.pert_i, self.pert_f, obs, self._sender)
-
+                         poses, carried, ground, self.ground_match, held, self.si, self.sf, self.pert_i,
+                         self.pert_f, obs, sender)
 
 __all__ = ["WorldView", "RayTable", "SectorParams", "LightSensorParams", "DistanceSensorParams",
            "ColorSensorParams", "GroundSensorParams", "ScalarSensorParams", "Sensor", "SensePlan",
