@@ -220,7 +220,8 @@ class CTRNNController:
         * ``HeavisideDecoding``: ``(R, n)`` int64, 1 where ``u >= threshold``.
 
         Args:
-            rng: numpy Generator for the stochastic decoders, or a sequence of ``B`` Generators, one per
+            rng: numpy Generator for the stochastic decoders (or any object with its ``random(n)``,
+                e.g. :class:`swarm2d.batch.BlockDraws`), or a sequence of ``B`` Generators, one per
                 block of ``R / B`` consecutive rows (many episodes in one controller: each block draws
                 exactly what a controller of its rows alone would draw from its Generator).
             by: key the result by ``"output"`` name (default) or ``"actuator"`` name.
@@ -250,8 +251,9 @@ class CTRNNController:
 
 
 def _uniforms(rng, n_rows: int) -> np.ndarray:
-    """``(n_rows,)`` uniforms in [0, 1) from one Generator, or block by block from a sequence of them."""
-    if isinstance(rng, np.random.Generator):
+    """``(n_rows,)`` uniforms in [0, 1) from one Generator (or any object with its ``random(n)``), or
+    block by block from a sequence of Generators."""
+    if hasattr(rng, "random"):
         return rng.random(n_rows)
     rngs = list(rng)
     if not rngs or n_rows % len(rngs):

@@ -582,7 +582,9 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
     s_max = 1
     for c in range(ci.shape[0]):
         s_max = max(s_max, ci[c, CI_S])
-    trig = np.empty((s_max, 3))  # per robot and client: theta_j, cos, sin of each sector heading
+    # theta_ij, cos, sin of every robot's sector headings, computed once for all clients with S sectors
+    trig_all = np.empty((n, s_max, 3))
+    trig_s = -1
     for c in range(ci.shape[0]):
         n_sec = ci[c, CI_S]
         t0 = ci[c, CI_T0]
@@ -595,15 +597,19 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
         half_ap = cf[c, 4]
         self_occ = cf[c, 5] > 0.5
         step = TWO_PI / n_sec
+        if n_sec != trig_s:
+            for i in range(n):
+                th = poses[i, 2]
+                for j in range(n_sec):
+                    tj = th + j * step
+                    trig_all[i, j, 0] = tj
+                    trig_all[i, j, 1] = math.cos(tj)
+                    trig_all[i, j, 2] = math.sin(tj)
+            trig_s = n_sec
         for i in range(n):
             xi = poses[i, 0]
             yi = poses[i, 1]
-            th = poses[i, 2]
-            for j in range(n_sec):
-                tj = th + j * step
-                trig[j, 0] = tj
-                trig[j, 1] = math.cos(tj)
-                trig[j, 2] = math.sin(tj)
+            trig = trig_all[i]
             for k in range(kk):
                 for j in range(n_sec):
                     f = base + (i * n_sec + j) * kk + k

@@ -37,6 +37,45 @@ from swarm2d.errors import did_you_mean
 from swarm2d.world import World
 
 
+class BlockDraws:
+    """Each world's draws from its own Generator, prefetched many ticks at a time.
+
+    ``take(k)`` returns the next ``k`` values of every world's stream as a ``(B, k)`` view: exactly the
+    values ``B`` separate ``gen.<kind>(k)`` calls would give (numpy Generators fill arrays sequentially,
+    so one draw of ``64 k`` values equals 64 draws of ``k``), for ``B`` calls per 64 ticks instead of per
+    tick. Values drawn ahead and not taken are discarded with the object (an episode's streams end with
+    it).
+
+    Args:
+        gens: ``B`` Generators.
+        kind: ``"random"`` (uniform in [0, 1)) or ``"standard_normal"``.
+        ticks: how many takes one refill covers.
+    """
+
+    def __init__(self, gens, kind: str, ticks: int = 64):
+        self.gens = list(gens)
+        self.kind = kind
+        self.ticks = ticks
+        self.buf = np.zeros((len(self.gens), 0))
+        self.pos = 0
+
+    def take(self, k: int) -> np.ndarray:
+        if self.pos + k > self.buf.shape[1]:
+            rest = self.buf.shape[1] - self.pos
+            new = np.empty((len(self.gens), max(k * self.ticks, k + rest)))
+            new[:, :rest] = self.buf[:, self.pos:]
+            for b, g in enumerate(self.gens):
+                getattr(g, self.kind)(out=new[b, rest:])
+            self.buf, self.pos = new, 0
+        out = self.buf[:, self.pos:self.pos + k]
+        self.pos += k
+        return out
+
+    def random(self, n: int) -> np.ndarray:
+        """``(n,)`` uniforms, ``n / B`` from each world in turn (the decoders' ``rng.random(rows)``)."""
+        return self.take(n // len(self.gens)).reshape(-1)
+
+
 class WorldBatch:
     """``B`` worlds of one configuration ticked together (module docstring).
 
@@ -124,6 +163,9 @@ class WorldBatch:
             if self.scheduler is not None:
                 self._orders[b] = w.scheduler.order
         self.rngs = [w.rngs for w in self.worlds]
+        self._draw_noise = BlockDraws([r.sensors for r in self.rngs], "standard_normal")
+        self._draw_medium = BlockDraws([r.medium for r in self.rngs], "random")
+        self._draw_tx = BlockDraws([r.actuators for r in self.rngs], "random")
         self.held[...] = 0.0
         self.sender[...] = -1
         self.selected[...] = 0
@@ -148,8 +190,7 @@ class WorldBatch:
         """Step 2 in every world: ``obs`` ``(B, N, I)`` (and the IR links) for the current state."""
         plan, w0 = self.plan, self.worlds[0]
         if self.noise_on and self.noise.shape[1]:
-            for b, rngs in enumerate(self.rngs):
-                rngs.sensors.standard_normal(out=self.noise[b])
+            self.noise[...] = self._draw_noise.take(self.noise.shape[1])
         else:
             self.noise[...] = 0.0
         if self._footprints is not None:
@@ -194,7 +235,7 @@ class WorldBatch:
             tx = w0.transmitter
             u = None
             if tx.params.quantize:
-                u = np.concatenate([r.actuators.random(N) for r in self.rngs])
+                u = self._draw_tx.random(B * N)
             messages = tx.decode(actions["wireless_transmitter"], None, uniforms=u).reshape(B, N, -1)
         if w0.medium is not None:  # 5
             if messages is None:
@@ -205,8 +246,7 @@ class WorldBatch:
                 self._cycle += 1
             else:
                 cycle = -1
-                for b, rngs in enumerate(self.rngs):
-                    rngs.medium.random(out=self._u_medium[b])
+                self._u_medium[...] = self._draw_medium.take(N)
             K.deliver_batch(self.sender, messages, self._u_medium, cycle, self.held, self.selected)
         if w0.grasp is not None:  # 6
             g = actions.get("grasp_actuator")
@@ -229,4 +269,4 @@ class WorldBatch:
         return actions
 
 
-__all__ = ["WorldBatch"]
+__all__ = ["WorldBatch", "BlockDraws"]

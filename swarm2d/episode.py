@@ -382,7 +382,7 @@ class EpisodeRunner:
         Returns:
             ``B`` :class:`TaskScores`.
         """
-        from swarm2d.batch import WorldBatch
+        from swarm2d.batch import BlockDraws, WorldBatch
 
         if params is None:
             params = [self.compile(g) for g in (genomes or ())]
@@ -396,7 +396,7 @@ class EpisodeRunner:
             self._batch_worlds.append(self._make_world())
         batch = WorldBatch(self._batch_worlds[:B])
         ctrl = CTRNNController(params, self.experiment.topology, rows_per_genome=n)
-        swarm = _SwarmController(ctrl, [rng_from_seed(s, "decoder") for s in seeds])
+        swarm = _SwarmController(ctrl, BlockDraws([rng_from_seed(s, "decoder") for s in seeds], "random"))
         batch.reset([_world_rngs(s) for s in seeds])
         ctrl.reset()
         cube_start = batch.cubes[:, :, :2].copy()
