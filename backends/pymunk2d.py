@@ -353,6 +353,12 @@ class Pymunk2DBackend:
         poses = as_poses(poses).reshape(len(self._cubes), 3)
         self._rebuild(self._robot_state().copy(), poses)
 
+    def set_poses(self, robot_poses: FloatArray, cube_poses: FloatArray) -> None:
+        """``set_robot_poses(robot_poses)`` then ``set_cube_poses(cube_poses)`` in one rebuild (an
+        episode's start)."""
+        self._rebuild(as_poses(robot_poses).reshape(len(self._robots), 3),
+                      as_poses(cube_poses).reshape(len(self._cubes), 3))
+
     def _rebuild(self, robot_poses: FloatArray, cube_poses: FloatArray) -> None:
         """Replace the whole state by a fresh backend built with the same calls at the given poses."""
         fresh = type(self)(**self._init_kwargs)
@@ -420,6 +426,16 @@ class Pymunk2DBackend:
                 space.step(sub)
         self._robot_cache = None
         self._cube_cache = None
+
+    def step_with(self, speeds: FloatArray, out_poses: FloatArray, out_cubes: FloatArray,
+                  out_carried: IntArray) -> None:
+        """``set_wheel_speeds(speeds)``, ``step()``, then the new :meth:`robot_poses`, :meth:`cube_poses`
+        and :meth:`carried` written into the given arrays (the batched worlds' one call per tick)."""
+        self.set_wheel_speeds(speeds)
+        self.step()
+        out_poses[...] = self._robot_state()
+        out_cubes[...] = self._cube_state()
+        out_carried[...] = self._carried
 
     def robot_poses(self) -> FloatArray:
         return self._robot_state().copy()

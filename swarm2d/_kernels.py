@@ -582,6 +582,9 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
     s_max = 1
     for c in range(ci.shape[0]):
         s_max = max(s_max, ci[c, CI_S])
+    out_value[:] = 0.0  # every entry is written: zero unless a candidate below
+    out_cand[:] = False
+    out_rid[:] = -1
     # theta_ij, cos, sin of every robot's sector headings, computed once for all clients with S sectors
     trig_all = np.empty((n, s_max, 3))
     trig_s = -1
@@ -611,11 +614,6 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
             yi = poses[i, 1]
             trig = trig_all[i]
             for k in range(kk):
-                for j in range(n_sec):
-                    f = base + (i * n_sec + j) * kk + k
-                    out_value[f] = 0.0
-                    out_cand[f] = False
-                    out_rid[f] = -1
                 code = ti[t0 + k, 0]
                 idx = ti[t0 + k, 1]
                 if ti[t0 + k, 2] == 0:

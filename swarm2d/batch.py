@@ -140,7 +140,7 @@ class WorldBatch:
         self._num_tasks = w0._num_tasks
         fp = [getattr(w.backend, "ray_footprints", lambda: None)() for w in worlds]
         self._footprints = fp[0] if all(f is not None for f in fp) else None
-        self._no_segments = np.zeros((0, 5))
+        self._steppers = [getattr(w.backend, "step_with", None) or _stepper(w.backend) for w in worlds]
         self.t = 0
 
     # ---------------------------------------------------------------------------------------------------
@@ -257,16 +257,24 @@ class WorldBatch:
                 for b in np.flatnonzero(self._flags):
                     w0.grasp.resolve(act[b], self.worlds[b].backend, self.poses[b], self.cubes[b],
                                      self.carried[b], self._blocked[b], self.cooldown[b])
-        for b, w in enumerate(self.worlds):
-            be = w.backend
-            be.set_wheel_speeds(speeds[b])
-            be.step()
-            self.poses[b] = be.robot_poses()
-            self.cubes[b] = be.cube_poses()
-            self.carried[b] = be.carried()
+        for b, step in enumerate(self._steppers):
+            step(speeds[b], self.poses[b], self.cubes[b], self.carried[b])
         K.cube_free_batch(self.carried, self.cube_free)
         self.t += 1
         return actions
+
+
+
+def _stepper(backend):
+    """``step(speeds, out_poses, out_cubes, out_carried)`` through the contract's calls (for backends
+    without a ``step_with`` of their own)."""
+    def step(speeds, out_poses, out_cubes, out_carried):
+        backend.set_wheel_speeds(speeds)
+        backend.step()
+        out_poses[...] = backend.robot_poses()
+        out_cubes[...] = backend.cube_poses()
+        out_carried[...] = backend.carried()
+    return step
 
 
 __all__ = ["WorldBatch", "BlockDraws"]

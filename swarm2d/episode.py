@@ -359,7 +359,7 @@ class EpisodeRunner:
         """What the fitness functions read of one episode (``(T, ...)`` position arrays, its slots)."""
         sched = self.world.scheduler
         T = task.size
-        slot_of_tick = np.array([sched.slot(t) for t in range(T)]) if sched is not None else np.zeros(T)
+        slot_of_tick = sched.slots(T) if sched is not None else np.zeros(T)
         return EpisodeArrays(robot_xy=robot_xy, light_xy=light_xy, light_colors=list(self.light_colors),
                              cube_xy=cube_xy, ground_xy=ground[:, :2], ground_radius=ground[:, 2],
                              ground_colors=list(self.ground_colors), slots=_slots(task, slot_of_tick),

@@ -78,6 +78,14 @@ class TaskScheduler:
             s = t // (p.total_timesteps // p.num_slots + 1)
         return int(min(max(s, 0), p.num_slots - 1))
 
+    def slots(self, steps: int) -> np.ndarray:
+        """``(steps,)`` int64: :meth:`slot` of every tick ``0 .. steps - 1`` (vectorised)."""
+        p = self.params
+        t = np.arange(steps, dtype=np.int64)
+        s = (t * p.num_slots) // p.total_timesteps if p.slot_mode == "equal" else (
+            t // (p.total_timesteps // p.num_slots + 1))
+        return np.clip(s, 0, p.num_slots - 1)
+
     def task(self, t: int) -> int:
         """Task index active at tick ``t``."""
         return int(self.order[self.slot(t)])

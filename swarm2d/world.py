@@ -367,9 +367,13 @@ class World:
         """
         self.rngs = WorldRngs.from_seed(seed)
         pl = place(self.config, self.spec.radius, self.rngs.init)
-        self.backend.set_robot_poses(pl.robots)
-        if len(pl.cubes):
-            self.backend.set_cube_poses(pl.cubes)
+        set_poses = getattr(self.backend, "set_poses", None)  # both at once (pymunk2d: one rebuild)
+        if len(pl.cubes) and set_poses is not None:
+            set_poses(pl.robots, pl.cubes)
+        else:
+            self.backend.set_robot_poses(pl.robots)
+            if len(pl.cubes):
+                self.backend.set_cube_poses(pl.cubes)
         self._lights = pl.lights.copy()
         self._ground = freeze(pl.ground)
         for sl, orbit in self._orbits:

@@ -78,6 +78,8 @@ def test_scheduler_equal_and_original_slots():
     assert [s.slot(t) for t in range(10)] == [0, 0, 0, 0, 1, 1, 1, 2, 2, 2]
     o = TaskScheduler(SchedulerParams(2, 2, 4000, slot_mode="original"))  # slot length 4000 // 2 + 1 = 2001
     assert [o.slot(t) for t in (2000, 2001, 4000)] == [0, 1, 1]
+    for sched, steps in ((s, 12), (o, 4100), (TaskScheduler(SchedulerParams(3, 7, 1000)), 1000)):
+        assert sched.slots(steps).tolist() == [sched.slot(t) for t in range(steps)]
 
 
 def test_scheduler_permutations():
