@@ -612,7 +612,6 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
         for i in range(n):
             xi = poses[i, 0]
             yi = poses[i, 1]
-            trig = trig_all[i]
             for k in range(kk):
                 code = ti[t0 + k, 0]
                 idx = ti[t0 + k, 1]
@@ -630,15 +629,15 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
                     continue
                 ang = math.atan2(dy, dx)
                 for j in range(n_sec):
-                    tj = trig[j, 0]
+                    tj = trig_all[i, j, 0]
                     d = abs(tj - ang)
                     if d >= TWO_PI:  # d % TWO_PI without fmod for d < 4 pi (exact: Sterbenz)
                         d = d - TWO_PI if d < 2.0 * TWO_PI else d % TWO_PI
                     phi = min(d, TWO_PI - d)  # Eq. 3.4
                     if phi > half_ap:
                         continue
-                    ux = trig[j, 1]
-                    uy = trig[j, 2]
+                    ux = trig_all[i, j, 1]
+                    uy = trig_all[i, j, 2]
                     if self_occ and (dx - radius * ux) * ux + (dy - radius * uy) * uy <= 0.0:
                         continue
                     if p_exp == 2.0:

@@ -209,6 +209,20 @@ class WorldBatch:
                 self.rays[b] = plan.rays
         return self.obs
 
+    def deliver(self, messages: np.ndarray | None) -> None:
+        """Step 5 in every world: this tick's ``messages`` ``(B, N, M)`` (None: nobody transmits) through
+        the links the last :meth:`sense` found, into the hold buffers :attr:`held`."""
+        if messages is None:
+            self.sender[...] = -1
+            messages = self._silence
+        if self.worlds[0].medium.params.selection_scheme == "cyclic":
+            cycle = self._cycle
+            self._cycle += 1
+        else:
+            cycle = -1
+            self._u_medium[...] = self._draw_medium.take(self.n)
+        K.deliver_batch(self.sender, messages, self._u_medium, cycle, self.held, self.selected)
+
     def tick(self, controller) -> dict[str, np.ndarray]:
         """One tick of every world (module docstring); returns the controller's actions (``B * N`` rows).
 
@@ -238,16 +252,7 @@ class WorldBatch:
                 u = self._draw_tx.random(B * N)
             messages = tx.decode(actions["wireless_transmitter"], None, uniforms=u).reshape(B, N, -1)
         if w0.medium is not None:  # 5
-            if messages is None:
-                self.sender[...] = -1
-                messages = self._silence
-            if w0.medium.params.selection_scheme == "cyclic":
-                cycle = self._cycle
-                self._cycle += 1
-            else:
-                cycle = -1
-                self._u_medium[...] = self._draw_medium.take(N)
-            K.deliver_batch(self.sender, messages, self._u_medium, cycle, self.held, self.selected)
+            self.deliver(messages)
         if w0.grasp is not None:  # 6
             g = actions.get("grasp_actuator")
             act = (np.asarray(g, dtype=np.int64).reshape(B, N) if g is not None else self._no_grasp)

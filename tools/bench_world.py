@@ -8,7 +8,9 @@ orbit, IR communication, task sensor with the uninformed robots' perturbation).
   batched ``cast_rays`` call) and the IR medium's routing, i.e. steps 1, 2 and 5 of the tick;
 * ``tick``: the whole world tick (DESIGN.md section 4) with a constant scripted controller.
 
-* steps 2 and 5 are the fused pass (:class:`swarm2d.sensors.SensePlan`) and the medium's delivery.
+* steps 2 and 5 are the fused pass (:class:`swarm2d.sensors.SensePlan`) and the medium's delivery;
+* ``B > 1``: ``B`` worlds in one :class:`swarm2d.batch.WorldBatch` (one ``sense_batch`` kernel call for
+  all worlds' sensors, rays and IR links; ``--batch``), the figures per robot-step of all worlds.
 
 Timing: best of several chunks of the thread's CPU time (the machine is shared). Run
 ``python tools/bench_world.py``.
@@ -223,26 +225,71 @@ def bench(name: str, world: dict, layout: list, backend: str, reps: int) -> dict
     }
 
 
+def bench_batch(name: str, world: dict, layout: list, backend: str, size: int, reps: int) -> dict:
+    """The same figures for ``size`` worlds of the layout in one :class:`swarm2d.batch.WorldBatch`."""
+    from swarm2d.batch import WorldBatch
+
+    wb = WorldBatch([World(copy.deepcopy(world), layout, backend=backend) for _ in range(size)])
+    w0, n = wb.worlds[0], wb.n
+    actions = {"joint_velocity_actuator": [0.6, 0.4]}
+    if w0.grasp is not None:
+        actions["grasp_actuator"] = 1
+    if w0.transmitter is not None:
+        actions["wireless_transmitter"] = [0.5] * w0.transmitter.width
+    ctl = ConstantController(actions, size * n)
+    wb.reset([np.random.SeedSequence([1, b]) for b in range(size)])
+    for _ in range(20):
+        wb.tick(ctl)
+    msgs = np.full((size, n, w0.transmitter.width), 0.5) if w0.transmitter is not None else None
+
+    def sense_pass():
+        wb.advance_scripted()
+        wb.sense()
+        if w0.medium is not None:
+            wb.deliver(msgs)
+
+    t_sense = _best(sense_pass, max(reps // size, 20))
+    t_tick = _best(lambda: wb.tick(ctl), max(reps // size, 20))
+    wb.sense()
+    return {
+        "layout": name,
+        "backend": backend,
+        "worlds": size,
+        "robots": n,
+        "rays_per_tick": float(wb.rays.mean()),
+        "sense_us_per_robot_step": 1e6 * t_sense / (n * size),
+        "tick_us_per_robot_step": 1e6 * t_tick / (n * size),
+        "sense_us_per_tick": 1e6 * t_sense / size,
+        "tick_us_per_tick": 1e6 * t_tick / size,
+    }
+
+
 def main(argv=None) -> list[dict]:
     """Print and return the figures for experiment 1 and 2 on kinematic and pymunk2d."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=3000)
     ap.add_argument("--backends", default="kinematic,pymunk2d")
+    ap.add_argument("--batch", default="1,64", help="worlds per WorldBatch (1: one World, its own tick)")
     args = ap.parse_args(argv)
     rows = []
     print(
-        f"{'layout':6} {'backend':10} {'N':>2} {'rays':>5} {'sense+medium us/robot-step':>27} "
+        f"{'layout':6} {'backend':10} {'B':>3} {'N':>2} {'rays':>5} {'sense+medium us/robot-step':>27} "
         f"{'tick us/robot-step':>19} {'sense us/tick':>14} {'tick us/tick':>13}"
     )
     for name, (world, layout) in (("exp1", exp1_world()), ("exp2", exp2_world())):
         for backend in args.backends.split(","):
-            r = bench(name, world, layout, backend, args.reps)
-            rows.append(r)
-            print(
-                f"{name:6} {backend:10} {r['robots']:>2} {r['rays_per_tick']:>5} "
-                f"{r['sense_us_per_robot_step']:>27.1f} {r['tick_us_per_robot_step']:>19.1f} "
-                f"{r['sense_us_per_tick']:>14.1f} {r['tick_us_per_tick']:>13.1f}"
-            )
+            for size in (int(b) for b in args.batch.split(",")):
+                if size == 1:
+                    r = {**bench(name, world, layout, backend, args.reps), "worlds": 1}
+                else:
+                    r = bench_batch(name, world, layout, backend, size, args.reps)
+                rows.append(r)
+                print(
+                    f"{name:6} {backend:10} {size:>3} {r['robots']:>2} {r['rays_per_tick']:>5.0f} "
+                    f"{r['sense_us_per_robot_step']:>27.2f} {r['tick_us_per_robot_step']:>19.2f} "
+                    f"{r['sense_us_per_tick']:>14.1f} {r['tick_us_per_tick']:>13.1f}"
+                )
+    print("   B worlds in one WorldBatch: per-tick figures are per world (us per world-tick)")
     return rows
 
 
