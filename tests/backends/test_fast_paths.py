@@ -114,3 +114,40 @@ def test_kinematic_numba_and_numpy_backends_agree():
     for x, y in zip(ra, rb, strict=True):
         for p, q in zip(x, y, strict=True):
             np.testing.assert_array_equal(p, q)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_pymunk2d_step_with_equals_the_contract_calls(seed):
+    """step_with (one call per world and tick in swarm2d.batch) == set_wheel_speeds + step + the reads,
+    through collisions, grasps and releases (which leave work pending in the space: the slow path)."""
+    rng = np.random.default_rng(seed)
+
+    def build():
+        be = Pymunk2DBackend()
+        be.add_robots(RobotSpec(), _poses(np.random.default_rng(seed), 5, spread=1.5))
+        be.add_cubes(0.2, 0.1, _poses(np.random.default_rng(seed + 10), 4, spread=1.5))
+        be.add_walls(arena_walls(4, 4))
+        return be
+
+    a, b = build(), build()
+    poses, cubes, carried = np.zeros((5, 3)), np.zeros((4, 3)), np.zeros(5, dtype=np.int64)
+    carrying = 0
+    for t in range(300):
+        speeds = rng.uniform(-15, 15, (5, 2))
+        if t % 50 == 10:
+            for be in (a, b):
+                for robot in range(5):
+                    for cube in range(4):
+                        be.grasp(robot, cube)
+        if t % 50 == 30:
+            for be in (a, b):
+                for robot in range(5):
+                    be.release(robot, be.robot_poses()[robot] + [0.3, 0.0, 0.0])
+        a.set_wheel_speeds(speeds)
+        a.step()
+        b.step_with(speeds, poses, cubes, carried)
+        np.testing.assert_array_equal(poses, a.robot_poses())
+        np.testing.assert_array_equal(cubes, a.cube_poses())
+        np.testing.assert_array_equal(carried, a.carried())
+        carrying += int((carried >= 0).sum())
+    assert carrying > 0, "some robot should have carried a cube"
