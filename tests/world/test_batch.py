@@ -260,3 +260,31 @@ def test_sense_batch_twin_and_loop_of_single_worlds(name):
                         w.backend.cast_rays, obs, sender)
         np.testing.assert_array_equal(outs[0][0][b], obs)
         np.testing.assert_array_equal(outs[0][1][b], sender)
+
+
+@pytest.mark.parametrize("rays", ["numba", "bullet"])
+def test_batch_on_pybullet_equals_single_worlds(rays):
+    """pybullet3d worlds in a batch (numba footprints, or their own rayTestBatch per world)."""
+    pytest.importorskip("pybullet")
+    ex = load_experiment("quick_task_switching")
+    runner = EpisodeRunner(ex, "pybullet3d", backend_kwargs={"rays": rays})
+    seeds = [(4, b) for b in range(2)]
+    keys = {"joint_velocity_actuator", "grasp_actuator"}
+    alone = runner._make_world()
+    single = []
+    for s in seeds:
+        alone.reset(_world_rngs(s))
+        ctrl = RowController(alone.obs_size, keys, seed=2)
+        single.append([(alone.tick(ctrl).obs, alone.view.poses) for _ in range(60)])
+    batch = WorldBatch([runner._make_world() for _ in seeds])
+    assert (batch._footprints is None) == (rays == "bullet")
+    batch.reset([_world_rngs(s) for s in seeds])
+    ctrl = RowController(alone.obs_size, keys, seed=2)
+    for t in range(60):
+        batch.tick(ctrl)
+        for b in range(2):
+            np.testing.assert_array_equal(batch.obs[b], single[b][t][0])
+            np.testing.assert_array_equal(batch.poses[b], single[b][t][1])
+    for w in [alone, *batch.worlds]:
+        w.backend.close()
+    runner.close()
