@@ -621,7 +621,27 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
                     continue
                 if code == TARGET_CUBE and not cube_free[idx]:
                     continue
-                ex, ey = _target_point(code, idx, i, poses, cubes, lights, walls)
+                if code == TARGET_ROBOT:  # _target_point written out: an inlined call with array
+                    ex = poses[idx, 0]     # arguments costs atomic reference counts per target
+                    ey = poses[idx, 1]
+                elif code == TARGET_CUBE:
+                    ex = cubes[idx, 0]
+                    ey = cubes[idx, 1]
+                elif code == TARGET_LIGHT:
+                    ex = lights[idx, 0]
+                    ey = lights[idx, 1]
+                else:
+                    ax = walls[idx, 0]
+                    ay = walls[idx, 1]
+                    wx = walls[idx, 2] - ax
+                    wy = walls[idx, 3] - ay
+                    ll = wx * wx + wy * wy
+                    u = 0.0
+                    if ll > 0.0:
+                        u = ((xi - ax) * wx + (yi - ay) * wy) / ll
+                        u = min(max(u, 0.0), 1.0)
+                    ex = ax + u * wx
+                    ey = ay + u * wy
                 dx = ex - xi
                 dy = ey - yi
                 rho = math.sqrt(dx * dx + dy * dy + tf[t0 + k, 0])
