@@ -30,7 +30,7 @@ import math
 import numba as nb
 import numpy as np
 
-from backends._rays import cast_rays_kernel, cast_rays_ref
+from backends._rays import cast_rays_core, cast_rays_ref
 
 TWO_PI = 2.0 * math.pi
 
@@ -351,14 +351,15 @@ def reduce_any_ref(visible, out):
 
 
 @nb.njit(cache=True, inline="always")
-def _on_ground(px, py, areas, match):
-    """Eq. 3.6: 1.0 if ``(px, py)`` lies inside an area of a sensed colour, else 0.0."""
-    for g in range(areas.shape[0]):
+def _on_ground(w, px, py, areas, match):
+    """Eq. 3.6: 1.0 if ``(px, py)`` lies inside an area of a sensed colour of world ``w`` (``areas``
+    ``(B, G, 3)``), else 0.0."""
+    for g in range(areas.shape[1]):
         if not match[g]:
             continue
-        dx = px - areas[g, 0]
-        dy = py - areas[g, 1]
-        if dx * dx + dy * dy <= areas[g, 2] * areas[g, 2]:
+        dx = px - areas[w, g, 0]
+        dy = py - areas[w, g, 1]
+        if dx * dx + dy * dy <= areas[w, g, 2] * areas[w, g, 2]:
             return 1.0
     return 0.0
 
@@ -370,8 +371,9 @@ def ground_reading(poses, areas, match, out):
     ``areas`` ``(G, 3)`` ``[x, y, radius]``; ``match`` ``(G,)`` bool colour selectivity ``c_gs``;
     ``out`` ``(N,)``.
     """
+    areas3 = areas.reshape(1, areas.shape[0], 3)
     for i in range(poses.shape[0]):
-        out[i] = _on_ground(poses[i, 0], poses[i, 1], areas, match)
+        out[i] = _on_ground(0, poses[i, 0], poses[i, 1], areas3, match)
 
 
 def ground_reading_ref(poses, areas, match, out):
@@ -567,26 +569,15 @@ def _target_point(code, index, i, poses, cubes, lights, walls):
 
 
 @nb.njit(cache=True)
-def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf,
-                     out_value, out_cand, out_rid, out_start, out_end, out_ignore):
-    """Eq. 3.3-3.5 strengths and candidates of every client, and one ray per occluded candidate.
-
-    The per-client numbers are exactly :func:`sector_candidates` on the client's targets (robot targets
-    exclude the robot itself, cube targets exclude carried cubes), and the rays exactly
-    :func:`gather_rays` from :func:`device_points`. Client ``c``'s entry ``(i, j, k)`` is at flat index
-    ``ci[c, CI_VBASE] + (i * S + j) * K + k`` of ``out_value``/``out_cand``/``out_rid`` (``out_rid``: its
-    ray, -1 for none). Rays are written in ``(c, i, k, j)`` order. Returns the number of rays.
-    """
-    n = poses.shape[0]
+def _candidates_world(world, poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, out_value,
+                      out_cand, out_rid, out_start, out_end, out_ignore, trig_all):
+    """:func:`fused_candidates` of world ``world`` of ``(B, ...)`` arrays (no per-world views: each costs
+    atomic reference counts); ``trig_all`` ``(N, S_max, 3)`` scratch."""
+    n = poses.shape[1]
     r = 0
-    s_max = 1
-    for c in range(ci.shape[0]):
-        s_max = max(s_max, ci[c, CI_S])
     out_value[:] = 0.0  # every entry is written: zero unless a candidate below
     out_cand[:] = False
     out_rid[:] = -1
-    # theta_ij, cos, sin of every robot's sector headings, computed once for all clients with S sectors
-    trig_all = np.empty((n, s_max, 3))
     trig_s = -1
     for c in range(ci.shape[0]):
         n_sec = ci[c, CI_S]
@@ -602,7 +593,7 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
         step = TWO_PI / n_sec
         if n_sec != trig_s:
             for i in range(n):
-                th = poses[i, 2]
+                th = poses[world, i, 2]
                 for j in range(n_sec):
                     tj = th + j * step
                     trig_all[i, j, 0] = tj
@@ -610,8 +601,8 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
                     trig_all[i, j, 2] = math.sin(tj)
             trig_s = n_sec
         for i in range(n):
-            xi = poses[i, 0]
-            yi = poses[i, 1]
+            xi = poses[world, i, 0]
+            yi = poses[world, i, 1]
             for k in range(kk):
                 code = ti[t0 + k, 0]
                 idx = ti[t0 + k, 1]
@@ -619,17 +610,17 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
                     continue
                 if code == TARGET_ROBOT and idx == i:
                     continue
-                if code == TARGET_CUBE and not cube_free[idx]:
+                if code == TARGET_CUBE and not cube_free[world, idx]:
                     continue
                 if code == TARGET_ROBOT:  # _target_point written out: an inlined call with array
-                    ex = poses[idx, 0]     # arguments costs atomic reference counts per target
-                    ey = poses[idx, 1]
+                    ex = poses[world, idx, 0]     # arguments costs atomic reference counts per target
+                    ey = poses[world, idx, 1]
                 elif code == TARGET_CUBE:
-                    ex = cubes[idx, 0]
-                    ey = cubes[idx, 1]
+                    ex = cubes[world, idx, 0]
+                    ey = cubes[world, idx, 1]
                 elif code == TARGET_LIGHT:
-                    ex = lights[idx, 0]
-                    ey = lights[idx, 1]
+                    ex = lights[world, idx, 0]
+                    ey = lights[world, idx, 1]
                 else:
                     ax = walls[idx, 0]
                     ay = walls[idx, 1]
@@ -678,6 +669,29 @@ def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti,
                         out_rid[f] = r
                         r += 1
     return r
+
+
+
+
+@nb.njit(cache=True)
+def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf,
+                     out_value, out_cand, out_rid, out_start, out_end, out_ignore):
+    """Eq. 3.3-3.5 strengths and candidates of every client, and one ray per occluded candidate.
+
+    The per-client numbers are exactly :func:`sector_candidates` on the client's targets (robot targets
+    exclude the robot itself, cube targets exclude carried cubes), and the rays exactly
+    :func:`gather_rays` from :func:`device_points`. Client ``c``'s entry ``(i, j, k)`` is at flat index
+    ``ci[c, CI_VBASE] + (i * S + j) * K + k`` of ``out_value``/``out_cand``/``out_rid`` (``out_rid``: its
+    ray, -1 for none). Rays are written in ``(c, i, k, j)`` order. Returns the number of rays.
+    """
+    n = poses.shape[0]
+    s_max = 1
+    for c in range(ci.shape[0]):
+        s_max = max(s_max, ci[c, CI_S])
+    return _candidates_world(0, poses.reshape(1, n, 3), cubes.reshape(1, cubes.shape[0], 3),
+                             cube_free.reshape(1, cube_free.shape[0]), lights.reshape(1, lights.shape[0], 2),
+                             walls, radius, ci, cf, ti, tf, out_value, out_cand, out_rid, out_start, out_end,
+                             out_ignore, np.empty((n, s_max, 3)))
 
 
 def _client_targets_ref(c, ci, ti, tf, poses, cubes, cube_free, lights, walls):
@@ -738,18 +752,12 @@ def fused_candidates_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf,
 
 
 @nb.njit(cache=True)
-def fused_readings(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
-                   ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
-    """Every observation column and the IR medium's links from :func:`fused_candidates` and the hits.
-
-    Per client: visibility as :func:`scatter_visibility` (a candidate without occlusion is visible), then
-    :func:`reduce_sum` (light), :func:`reduce_max` (distance), :func:`reduce_any` (colour) into
-    ``obs[:, col:col + S]``, or :func:`strongest_sender` into ``out_sender`` ``(N, S)`` (medium). Noise
-    ``noise[off + i * S + j] * sigma * scale`` (the standard normals of the tick, drawn in layout order);
-    scalar sensors per ``si``/``sf`` (ground Eq. 3.6, grasped, task, the IR hold buffer ``held`` ``(N, S,
-    M)`` plus ``sigma`` noise); finally the perturbations ``obs[pert_i[p, 0], pert_i[p, 1]] = pert_f[p]``.
-    """
-    n = poses.shape[0]
+def _readings_world(world, value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
+                    ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
+    """:func:`fused_readings` of world ``world`` of ``(B, ...)`` arrays (``noise`` ``(B, Z)``, ``poses``
+    ``(B, N, 3)``, ``carried`` ``(B, N)``, ``ground`` ``(B, G, 3)``, ``held`` ``(B, N, S, M)``, ``obs``
+    ``(B, N, I)``, ``out_sender`` ``(B, N, S)``); ``value`` ... ``hit_index`` are the world's own."""
+    n = poses.shape[1]
     for c in range(ci.shape[0]):
         n_sec = ci[c, CI_S]
         t0 = ci[c, CI_T0]
@@ -789,37 +797,59 @@ def fused_readings(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, pos
                         best = v
                         who = ti[t0 + k, 1]
                 if red == REDUCE_SENDER:
-                    out_sender[i, j] = who
+                    out_sender[world, i, j] = who
                     continue
                 if noff >= 0:
-                    acc += noise[noff + i * n_sec + j] * sigma * scale
+                    acc += noise[world, noff + i * n_sec + j] * sigma * scale
                 if clip and red != REDUCE_ANY:
                     acc = min(max(acc, 0.0), 1.0)
-                obs[i, col + j] = acc
+                obs[world, i, col + j] = acc
     if si[SI_GROUND] >= 0:
         for i in range(n):
-            obs[i, si[SI_GROUND]] = _on_ground(poses[i, 0], poses[i, 1], ground, ground_match)
+            obs[world, i, si[SI_GROUND]] = _on_ground(world, poses[world, i, 0], poses[world, i, 1], ground,
+                                                      ground_match)
     if si[SI_GRASPED] >= 0:
         for i in range(n):
-            obs[i, si[SI_GRASPED]] = 1.0 if carried[i] >= 0 else 0.0
+            obs[world, i, si[SI_GRASPED]] = 1.0 if carried[world, i] >= 0 else 0.0
     if si[SI_TASK] >= 0:
         for i in range(n):
-            obs[i, si[SI_TASK]] = sf[0]
+            obs[world, i, si[SI_TASK]] = sf[0]
     if si[SI_IR] >= 0:
         col = si[SI_IR]
         width = si[SI_IR_W]
         noff = si[SI_IR_NOISE]
-        m_len = held.shape[2]
+        m_len = held.shape[3]
         for i in range(n):
             for q in range(width):
-                v = held[i, q // m_len, q % m_len]
+                v = held[world, i, q // m_len, q % m_len]
                 if noff >= 0:
-                    v += noise[noff + i * width + q] * sf[1]
+                    v += noise[world, noff + i * width + q] * sf[1]
                 if si[SI_IR_CLIP] != 0:
                     v = min(max(v, 0.0), 1.0)
-                obs[i, col + q] = v
+                obs[world, i, col + q] = v
     for p in range(pert_i.shape[0]):
-        obs[pert_i[p, 0], pert_i[p, 1]] = pert_f[p]
+        obs[world, pert_i[p, 0], pert_i[p, 1]] = pert_f[p]
+
+
+
+
+@nb.njit(cache=True)
+def fused_readings(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
+                   ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
+    """Every observation column and the IR medium's links from :func:`fused_candidates` and the hits.
+
+    Per client: visibility as :func:`scatter_visibility` (a candidate without occlusion is visible), then
+    :func:`reduce_sum` (light), :func:`reduce_max` (distance), :func:`reduce_any` (colour) into
+    ``obs[:, col:col + S]``, or :func:`strongest_sender` into ``out_sender`` ``(N, S)`` (medium). Noise
+    ``noise[off + i * S + j] * sigma * scale`` (the standard normals of the tick, drawn in layout order);
+    scalar sensors per ``si``/``sf`` (ground Eq. 3.6, grasped, task, the IR hold buffer ``held`` ``(N, S,
+    M)`` plus ``sigma`` noise); finally the perturbations ``obs[pert_i[p, 0], pert_i[p, 1]] = pert_f[p]``.
+    """
+    n = poses.shape[0]
+    _readings_world(0, value, cand, rid, hit_kind, hit_index, noise.reshape(1, noise.shape[0]), ci, cf, ti,
+                    poses.reshape(1, n, 3), carried.reshape(1, n), ground.reshape(1, ground.shape[0], 3),
+                    ground_match, held.reshape(1, n, held.shape[1], held.shape[2]), si, sf, pert_i, pert_f,
+                    obs.reshape(1, n, obs.shape[1]), out_sender.reshape(1, n, out_sender.shape[1]))
 
 
 def fused_readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
@@ -901,15 +931,21 @@ def sense_batch(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, 
     n = poses.shape[1]
     m = cubes.shape[1]
     n_rays = start.shape[0]
+    s_max = 1
+    for c in range(ci.shape[0]):
+        s_max = max(s_max, ci[c, CI_S])
+    trig = np.empty((n, s_max, 3))
     circles = np.empty((n, 3))
     boxes = np.empty((m, 4))
+    box_cos = np.empty(m)
+    box_sin = np.empty(m)
     frac = np.empty(n_rays)
     kind = np.zeros(n_rays, dtype=np.int8)
     index = np.zeros(n_rays, dtype=np.int64)
     sfb = sf.copy()
     for b in range(poses.shape[0]):
-        r = fused_candidates(poses[b], cubes[b], cube_free[b], lights[b], walls, radius, ci, cf, ti, tf,
-                             value, cand, rid, start, end, ignore)
+        r = _candidates_world(b, poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, value, cand,
+                              rid, start, end, ignore, trig)
         out_rays[b] = r
         if r > 0:
             for i in range(n):
@@ -921,12 +957,12 @@ def sense_batch(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, 
                 boxes[c, 1] = cubes[b, c, 1]
                 boxes[c, 2] = cubes[b, c, 2]
                 boxes[c, 3] = ray_half_side
-            cast_rays_kernel(start[:r], end[:r], circles, boxes, cube_free[b], ray_segments, ignore[:r],
-                             frac[:r], kind[:r], index[:r])
+            cast_rays_core(r, start, end, circles, boxes, box_cos, box_sin, b, cube_free, ray_segments,
+                           ignore, frac, kind, index)
         if si[SI_TASK] >= 0:
             sfb[0] = max(task[b], 0) / max(num_tasks - 1, 1)
-        fused_readings(value, cand, rid, kind[:r], index[:r], noise[b], ci, cf, ti, poses[b], carried[b],
-                       ground[b], ground_match, held[b], si, sfb, pert_i, pert_f, obs[b], out_sender[b])
+        _readings_world(b, value, cand, rid, kind, index, noise, ci, cf, ti, poses, carried, ground,
+                        ground_match, held, si, sfb, pert_i, pert_f, obs, out_sender)
 
 
 def sense_batch_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, value, cand, rid, start,
