@@ -33,6 +33,7 @@ from neuro.controller import CTRNNController
 from neuro.network import NetworkParams
 from neuro.topology import Topology, TopologyError
 from swarm2d import _kernels
+from swarm2d.batch import BlockDraws, WorldBatch
 from swarm2d.config import TOP_LEVEL_KEYS, AlgorithmConfig, check_keys, load_raw, parse_algorithm
 from swarm2d.errors import ConfigError
 from swarm2d.fitness import EpisodeArrays, TaskScores, make_fitness
@@ -354,7 +355,6 @@ class EpisodeRunner:
                                 "n_tasks": int(len(scores.per_task))})
         return EpisodeResult(scores, trace, time.perf_counter() - t_start)
 
-
     def _episode_arrays(self, robot_xy, cube_xy, light_xy, task, ground, cube_start) -> EpisodeArrays:
         """What the fitness functions read of one episode (``(T, ...)`` position arrays, its slots)."""
         sched = self.world.scheduler
@@ -382,8 +382,6 @@ class EpisodeRunner:
         Returns:
             ``B`` :class:`TaskScores`.
         """
-        from swarm2d.batch import BlockDraws, WorldBatch
-
         if params is None:
             params = [self.compile(g) for g in (genomes or ())]
         params = list(params)
