@@ -32,9 +32,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from swarm2d import _kernels as K
-from swarm2d.controller import ACTUATOR_KEYS
-from swarm2d.errors import did_you_mean
-from swarm2d.world import World
+from swarm2d.world import World, check_action_keys
 
 
 class BlockDraws:
@@ -235,11 +233,7 @@ class WorldBatch:
         self.advance_scripted()  # 1
         obs = self.sense()  # 2
         actions = controller.step(obs.reshape(B * N, -1))  # 3
-        for key in actions:  # 4
-            if key not in ACTUATOR_KEYS:
-                raise ValueError(f"unknown action key {key!r}" + did_you_mean(key, ACTUATOR_KEYS))
-            if w0._actuator_of.get(key) is None:
-                raise ValueError(f"action {key!r} given but the robots have no such actuator")
+        check_action_keys(actions, w0._actuator_of)  # 4
         a = actions.get("joint_velocity_actuator")
         speeds = w0.wheels.decode(a).reshape(B, N, 2) if a is not None else self._zero_speeds.reshape(B, N, 2)
         if "led_actuator" in actions:

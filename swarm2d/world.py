@@ -478,12 +478,7 @@ class World:
 
     def decode(self, actions: Mapping[str, np.ndarray]):
         """Step 4: ``(wheel_speeds (N, 2), grasp (N,) | None, leds (N,), messages (N, M) | None)``."""
-        actuator_of = self._actuator_of
-        for key in actions:
-            if key not in ACTUATOR_KEYS:
-                raise ValueError(f"unknown action key {key!r}" + did_you_mean(key, ACTUATOR_KEYS))
-            if actuator_of.get(key) is None:
-                raise ValueError(f"action {key!r} given but the robots have no such actuator")
+        check_action_keys(actions, self._actuator_of)
         n = self.n
         if "joint_velocity_actuator" in actions:
             a = np.asarray(actions["joint_velocity_actuator"], dtype=np.float64)
@@ -591,6 +586,15 @@ class World:
         out["ground"] = np.array(self._ground)
         out["walls"] = np.array(self.walls)
         return out
+
+
+def check_action_keys(actions: Mapping[str, object], actuator_of: Mapping[str, object]) -> None:
+    """``ValueError`` for an action block keyed by no known actuator or by one the robots lack."""
+    for key in actions:
+        if key not in ACTUATOR_KEYS:
+            raise ValueError(f"unknown action key {key!r}" + did_you_mean(key, ACTUATOR_KEYS))
+        if actuator_of.get(key) is None:
+            raise ValueError(f"action {key!r} given but the robots have no such actuator")
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
