@@ -263,7 +263,6 @@ class WorldBatch:
         return actions
 
 
-
 def _stepper(backend):
     """``step(speeds, out_poses, out_cubes, out_carried)`` through the contract's calls (for backends
     without a ``step_with`` of their own)."""
