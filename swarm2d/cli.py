@@ -92,7 +92,12 @@ def load_genome(run_or_genome: str):
 
 
 def _write_history_csv(path: Path, history: list[dict]) -> None:
-    keys: list[str] = []
+    """``history.csv`` through a temporary file: the columns in :data:`HISTORY_FIELDS` order (records
+    restored from a checkpoint come back with their keys sorted), then any others."""
+    from swarm2d.evolution import HISTORY_FIELDS
+
+    present = {k for rec in history for k in rec}
+    keys = [k for k in HISTORY_FIELDS if k in present]
     for rec in history:
         keys += [k for k in rec if k not in keys]
     tmp = path.with_name(f".{path.name}.tmp")

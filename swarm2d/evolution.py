@@ -93,6 +93,11 @@ def run_config(strategy: Strategy, fitness_fn: EpisodeFn, trials: int, seed_tree
     }
 
 
+#: the columns of a generation's record (``history.csv``), in order; NEAT adds ``species``
+HISTORY_FIELDS = ("generation", "best", "mean", "median", "best_ever", "n_failed", "evaluations",
+                  "wall_time_s", "evals_per_s", "species")
+
+
 def _record(g: int, fitness: np.ndarray, strategy: Strategy, n_evals: int, wall: float) -> dict:
     ok = fitness[~np.isnan(fitness)]
     try:

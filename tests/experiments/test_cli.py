@@ -48,6 +48,9 @@ def test_resume_continues_as_if_never_stopped(tmp_path, tiny_run):
     assert main(["evolve", "quick_communication", *TINY, "--generations", "2", "--out", str(run)]) == 0
     assert main(["evolve", "quick_communication", "-r", "--generations", "3", "--out", str(run)]) == 0
     assert _history(run) == _history(tiny_run)
+    header = (run / "history.csv").read_text().splitlines()[0]  # the columns keep their order on resume
+    assert header == (tiny_run / "history.csv").read_text().splitlines()[0]
+    assert header.startswith("generation,best,mean,median,best_ever")
 
 
 def test_fresh_run_refuses_to_overwrite(tiny_run, capsys):
