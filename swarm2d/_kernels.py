@@ -45,6 +45,28 @@ TARGET_CUBE = 3
 # ---------------------------------------------------------------------------------------------------------
 # geometry
 # ---------------------------------------------------------------------------------------------------------
+@nb.njit(cache=True, inline="always")
+def _misalignment(tj, ang):
+    """Eq. 3.4: ``phi = min(|tj - ang| mod 2 pi, 2 pi - ...)``; the modulo without ``fmod`` for
+    ``|tj - ang| < 4 pi`` (exact: Sterbenz)."""
+    d = abs(tj - ang)
+    if d >= TWO_PI:
+        d = d - TWO_PI if d < 2.0 * TWO_PI else d % TWO_PI
+    return min(d, TWO_PI - d)
+
+
+@nb.njit(cache=True, inline="always")
+def _strength(rho, phi, lam_rho, lam_phi, p_exp):
+    """Eq. 3.3 / 3.5: ``exp(-lambda_rho rho - lambda_phi phi ** p)`` (``p`` 2 thesis, 1 original)."""
+    if p_exp == 2.0:
+        mis = phi * phi
+    elif p_exp == 1.0:
+        mis = phi
+    else:
+        mis = phi ** p_exp
+    return math.exp(-lam_rho * rho - lam_phi * mis)
+
+
 @nb.njit(cache=True)
 def sector_candidates(poses, radius, targets, valid, height2, max_range, params, out_value, out_cand):
     """Eq. 3.3-3.5 sector strengths and candidate flags for all robots, sectors and targets.
@@ -87,21 +109,14 @@ def sector_candidates(poses, radius, targets, valid, height2, max_range, params,
             ang = math.atan2(dy, dx)
             for j in range(n_sec):
                 tj = th + j * step
-                d = abs(tj - ang) % TWO_PI
-                phi = min(d, TWO_PI - d)  # Eq. 3.4
+                phi = _misalignment(tj, ang)
                 if phi > half_ap:
                     continue
                 ux = math.cos(tj)
                 uy = math.sin(tj)
                 if self_occ and (dx - radius * ux) * ux + (dy - radius * uy) * uy <= 0.0:
                     continue
-                if p_exp == 2.0:
-                    mis = phi * phi
-                elif p_exp == 1.0:
-                    mis = phi
-                else:
-                    mis = phi ** p_exp
-                out_value[i, j, k] = math.exp(-lam_rho * rho - lam_phi * mis)
+                out_value[i, j, k] = _strength(rho, phi, lam_rho, lam_phi, p_exp)
                 out_cand[i, j, k] = True
 
 
@@ -640,25 +655,15 @@ def _candidates_world(world, poses, cubes, cube_free, lights, walls, radius, ci,
                     continue
                 ang = math.atan2(dy, dx)
                 for j in range(n_sec):
-                    tj = trig_all[i, j, 0]
-                    d = abs(tj - ang)
-                    if d >= TWO_PI:  # d % TWO_PI without fmod for d < 4 pi (exact: Sterbenz)
-                        d = d - TWO_PI if d < 2.0 * TWO_PI else d % TWO_PI
-                    phi = min(d, TWO_PI - d)  # Eq. 3.4
+                    phi = _misalignment(trig_all[i, j, 0], ang)
                     if phi > half_ap:
                         continue
                     ux = trig_all[i, j, 1]
                     uy = trig_all[i, j, 2]
                     if self_occ and (dx - radius * ux) * ux + (dy - radius * uy) * uy <= 0.0:
                         continue
-                    if p_exp == 2.0:
-                        mis = phi * phi
-                    elif p_exp == 1.0:
-                        mis = phi
-                    else:
-                        mis = phi ** p_exp
                     f = base + (i * n_sec + j) * kk + k
-                    out_value[f] = math.exp(-lam_rho * rho - lam_phi * mis)
+                    out_value[f] = _strength(rho, phi, lam_rho, lam_phi, p_exp)
                     out_cand[f] = True
                     if occl:
                         out_start[r, 0] = xi + radius * ux
