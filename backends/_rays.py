@@ -217,15 +217,39 @@ def cast_rays_core(n_rays, start, end, circles, boxes, box_cos, box_sin, world, 
         out_index[k] = index
 
 
-def cast_rays(start, end, circles, boxes, box_active, segments, ignore_robot=None):
-    """Allocate outputs and run :func:`cast_rays_kernel`. Returns ``(fraction, kind, index)``."""
+def ray_args(start, end, ignore_robot=None):
+    """``(start, end, ignore)`` as contiguous ``(R, 2)``, ``(R, 2)`` float64 and ``(R,)`` int64 (-1: none);
+    ``ValueError`` if ``start`` and ``end`` differ in shape."""
     start = np.ascontiguousarray(start, dtype=np.float64).reshape(-1, 2)
     end = np.ascontiguousarray(end, dtype=np.float64).reshape(-1, 2)
     n = start.shape[0]
-    if ignore_robot is None:
-        ignore_robot = np.full(n, -1, dtype=np.int64)
-    else:
-        ignore_robot = np.ascontiguousarray(ignore_robot, dtype=np.int64).reshape(n)
+    if end.shape != start.shape:
+        raise ValueError(f"start {start.shape} and end {end.shape} differ")
+    ignore = (np.full(n, -1, dtype=np.int64) if ignore_robot is None
+              else np.ascontiguousarray(ignore_robot, dtype=np.int64).reshape(n))
+    return start, end, ignore
+
+
+def circles_of(poses, radius):
+    """``(N, 3)`` ray circles ``[x, y, radius]`` of robots at ``poses`` ``(N, 3)``."""
+    out = np.empty((len(poses), 3))
+    out[:, :2] = poses[:, :2]
+    out[:, 2] = radius
+    return out
+
+
+def boxes_of(cubes, half_side):
+    """``(M, 4)`` ray boxes ``[x, y, theta, half_side]`` of cubes at ``cubes`` ``(M, 3)``."""
+    out = np.empty((len(cubes), 4))
+    out[:, :3] = cubes
+    out[:, 3] = half_side
+    return out
+
+
+def cast_rays(start, end, circles, boxes, box_active, segments, ignore_robot=None):
+    """Allocate outputs and run :func:`cast_rays_kernel`. Returns ``(fraction, kind, index)``."""
+    start, end, ignore_robot = ray_args(start, end, ignore_robot)
+    n = start.shape[0]
     fraction = np.empty(n, dtype=np.float64)
     kind = np.empty(n, dtype=np.int8)
     index = np.empty(n, dtype=np.int64)

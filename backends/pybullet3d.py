@@ -542,42 +542,20 @@ class PyBullet3DBackend:
         Robots are discs, free cubes squares, walls capsules of ``wall_radius`` (the boxes' rectangles
         differ only beyond the segments' ends); poses are read from pybullet.
         """
-        start = np.ascontiguousarray(start, dtype=np.float64).reshape(-1, 2)
-        end = np.ascontiguousarray(end, dtype=np.float64).reshape(-1, 2)
-        n = len(start)
-        if end.shape != start.shape:
-            raise ValueError(f"start {start.shape} and end {end.shape} differ")
-        ignore = (np.full(n, -1, dtype=np.int64) if ignore_robot is None
-                  else np.ascontiguousarray(ignore_robot, dtype=np.int64).reshape(n))
         robots = self._robot_state()
         if self._circles_of is not robots:      # shapes are rebuilt once per pose read, not per call
-            circles = np.empty((len(robots), 3))
-            circles[:, :2] = robots[:, :2]
-            circles[:, 2] = self.spec.radius
-            self._circles, self._circles_of = circles, robots
+            self._circles, self._circles_of = _rays.circles_of(robots, self.spec.radius), robots
         cubes = self._cube_state()
         if self._boxes_of is not cubes:
-            boxes = np.empty((len(cubes), 4))
-            boxes[:, :3] = cubes
-            boxes[:, 3] = 0.5 * self._cube_side
-            self._boxes, self._boxes_of = boxes, cubes
-        frac = np.empty(n)
-        kind = np.empty(n, dtype=np.int8)
-        index = np.empty(n, dtype=np.int64)
-        _rays.cast_rays_kernel(start, end, self._circles, self._boxes, self._holder < 0, self._segments,
-                               ignore, frac, kind, index)
-        return RayHits(frac, kind, index)
+            self._boxes, self._boxes_of = _rays.boxes_of(cubes, 0.5 * self._cube_side), cubes
+        return RayHits(*_rays.cast_rays(start, end, self._circles, self._boxes, self._holder < 0,
+                                        self._segments, ignore_robot))
 
     def cast_rays_bullet(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None
                          ) -> RayHits:
         """pybullet ``rayTestBatch`` at the sensor plane; 2D containment, exact footprint fractions."""
-        start = np.asarray(start, dtype=np.float64).reshape(-1, 2)
-        end = np.asarray(end, dtype=np.float64).reshape(-1, 2)
+        start, end, ignore = _rays.ray_args(start, end, ignore_robot)
         n = len(start)
-        if end.shape != start.shape:
-            raise ValueError(f"start {start.shape} and end {end.shape} differ")
-        ignore = (np.full(n, -1, dtype=np.int64) if ignore_robot is None
-                  else np.asarray(ignore_robot, dtype=np.int64).reshape(n))
         fraction = np.ones(n)
         kind = np.zeros(n, dtype=np.int8)
         index = np.full(n, -1, dtype=np.int64)

@@ -490,14 +490,8 @@ class Pymunk2DBackend:
             frac, kind, index = _rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
                                                      self._walls, ignore_robot)
             return RayHits(frac, kind, index)
-        poses = self._robot_state()
-        circles = np.empty((len(poses), 3))
-        circles[:, :2] = poses[:, :2]
-        circles[:, 2] = self.spec.radius
-        cubes = self._cube_state()
-        boxes = np.empty((len(cubes), 4))
-        boxes[:, :3] = cubes
-        boxes[:, 3] = 0.5 * self._cube_side
+        circles = _rays.circles_of(self._robot_state(), self.spec.radius)
+        boxes = _rays.boxes_of(self._cube_state(), 0.5 * self._cube_side)
         frac, kind, index = _rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._walls,
                                             ignore_robot)
         return RayHits(frac, kind, index)

@@ -30,7 +30,7 @@ import math
 import numba as nb
 import numpy as np
 
-from backends._rays import cast_rays_core, cast_rays_ref
+from backends._rays import boxes_of, cast_rays_core, cast_rays_ref, circles_of
 
 TWO_PI = 2.0 * math.pi
 
@@ -979,8 +979,8 @@ def sense_batch_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, 
         r = fused_candidates_ref(poses[b], cubes[b], cube_free[b], lights[b], walls, radius, ci, cf, ti, tf,
                                  value, cand, rid, start, end, ignore)
         out_rays[b] = r
-        circles = np.column_stack([poses[b, :, :2], np.full(poses.shape[1], ray_radius)])
-        boxes = np.column_stack([cubes[b], np.full(cubes.shape[1], ray_half_side)])
+        circles = circles_of(poses[b], ray_radius)
+        boxes = boxes_of(cubes[b], ray_half_side)
         _f, kind, index = cast_rays_ref(start[:r], end[:r], circles, boxes, cube_free[b], ray_segments,
                                         ignore[:r])
         if si[SI_TASK] >= 0:
