@@ -188,16 +188,21 @@ def _best(fn, reps: int, chunks: int = 7) -> float:
     return best
 
 
+def _driver(world: World, rows: int) -> ConstantController:
+    """Constant actions for ``rows`` robots of ``world``: a gentle arc, grasping, transmitting 0.5."""
+    actions = {"joint_velocity_actuator": [0.6, 0.4]}
+    if world.grasp is not None:
+        actions["grasp_actuator"] = 1
+    if world.transmitter is not None:
+        actions["wireless_transmitter"] = [0.5] * world.transmitter.width
+    return ConstantController(actions, rows)
+
+
 def bench(name: str, world: dict, layout: list, backend: str, reps: int) -> dict:
     """Figures for one layout on one backend."""
     w = World(copy.deepcopy(world), layout, backend=backend)
     n = w.n
-    actions = {"joint_velocity_actuator": [0.6, 0.4]}
-    if w.grasp is not None:
-        actions["grasp_actuator"] = 1
-    if w.transmitter is not None:
-        actions["wireless_transmitter"] = [0.5] * w.transmitter.width
-    ctl = ConstantController(actions, n)
+    ctl = _driver(w, n)
     w.reset(np.random.SeedSequence(1), ctl)
     w.run(ctl, 20)
     msgs = np.full((n, w.transmitter.width), 0.5) if w.transmitter is not None else None
@@ -231,12 +236,7 @@ def bench_batch(name: str, world: dict, layout: list, backend: str, size: int, r
 
     wb = WorldBatch([World(copy.deepcopy(world), layout, backend=backend) for _ in range(size)])
     w0, n = wb.worlds[0], wb.n
-    actions = {"joint_velocity_actuator": [0.6, 0.4]}
-    if w0.grasp is not None:
-        actions["grasp_actuator"] = 1
-    if w0.transmitter is not None:
-        actions["wireless_transmitter"] = [0.5] * w0.transmitter.width
-    ctl = ConstantController(actions, size * n)
+    ctl = _driver(w0, size * n)
     wb.reset([np.random.SeedSequence([1, b]) for b in range(size)])
     for _ in range(20):
         wb.tick(ctl)
