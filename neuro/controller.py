@@ -220,10 +220,9 @@ class CTRNNController:
         * ``HeavisideDecoding``: ``(R, n)`` int64, 1 where ``u >= threshold``.
 
         Args:
-            rng: numpy Generator for the stochastic decoders (or any object with its ``random(n)``,
-                e.g. :class:`swarm2d.batch.BlockDraws`), or a sequence of ``B`` Generators, one per
-                block of ``R / B`` consecutive rows (many episodes in one controller: each block draws
-                exactly what a controller of its rows alone would draw from its Generator).
+            rng: numpy Generator for the stochastic decoders, or any object with its ``random(n)``
+                (:class:`swarm2d.batch.BlockDraws`: many episodes in one controller, each block of rows
+                drawing exactly what a controller of its rows alone would draw from its Generator).
             by: key the result by ``"output"`` name (default) or ``"actuator"`` name.
 
         Returns:
@@ -242,24 +241,9 @@ class CTRNNController:
             else:
                 if rng is None:
                     raise ValueError(f"output '{o.name}' uses SoftmaxDecoding: pass a numpy Generator")
-                uni = _uniforms(rng, self.n_rows)
+                uni = rng.random(self.n_rows)
                 cat = self._cat[o.name]
                 self._sample(u, o.start, o.stop, 1.0 / d.temperature, uni, cat)
                 a = cat.copy()
             out[o.name if by == "output" else o.actuator] = a
         return out
-
-
-def _uniforms(rng, n_rows: int) -> np.ndarray:
-    """``(n_rows,)`` uniforms in [0, 1) from one Generator (or any object with its ``random(n)``), or
-    block by block from a sequence of Generators."""
-    if hasattr(rng, "random"):
-        return rng.random(n_rows)
-    rngs = list(rng)
-    if not rngs or n_rows % len(rngs):
-        raise ValueError(f"{len(rngs)} Generators cannot share {n_rows} rows in equal blocks")
-    k = n_rows // len(rngs)
-    out = np.empty(n_rows)
-    for b, g in enumerate(rngs):
-        out[b * k:(b + 1) * k] = g.random(k)
-    return out
