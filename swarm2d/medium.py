@@ -100,6 +100,7 @@ class IRMedium:
         self._ends = np.zeros((n, n, 2))
         self._height2 = np.zeros(n)
         self._cycle = 0
+        self._no_u = np.zeros(n)  # the cyclic scheme draws no uniforms
         self._view: WorldView | None = None
 
     def reset(self) -> None:
@@ -151,12 +152,14 @@ class IRMedium:
         elif messages.dtype != np.float64 or not messages.flags.c_contiguous:
             messages = np.ascontiguousarray(messages, dtype=np.float64)
         if self.params.selection_scheme == "cyclic":
-            self.selected.fill(self._cycle % self.params.n_sectors)
+            cycle, u = self._cycle, self._no_u
             self._cycle += 1
         else:
+            cycle = -1
             u = rng.random(n) if rng is not None else np.zeros(n)
-            K.pick_random_sector(sender, u, self.selected)
-        K.hold_update(sender, messages, self.selected, self.held)
+        # one world of the batched kernel (swarm2d.batch.WorldBatch.deliver runs the same for B worlds)
+        K.deliver_batch(sender[None], messages[None], u.reshape(1, n), cycle, self.held[None],
+                        self.selected[None])
 
 
 class IRReceiverSensor:
