@@ -45,6 +45,12 @@ TARGET_CUBE = 3
 # ---------------------------------------------------------------------------------------------------------
 # geometry
 # ---------------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def task_reading(task, num_tasks):
+    """The task sensor's value: ``task / (num_tasks - 1)``, 0 without a task or with a single one."""
+    return max(task, 0) / max(num_tasks - 1, 1)
+
+
 @nb.njit(cache=True, inline="always")
 def _misalignment(tj, ang):
     """Eq. 3.4: ``phi = min(|tj - ang| mod 2 pi, 2 pi - ...)``; the modulo without ``fmod`` for
@@ -965,7 +971,7 @@ def sense_batch(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, 
             cast_rays_core(r, start, end, circles, boxes, box_cos, box_sin, b, cube_free, ray_segments,
                            ignore, frac, kind, index)
         if si[SI_TASK] >= 0:
-            sfb[0] = max(task[b], 0) / max(num_tasks - 1, 1)
+            sfb[0] = task_reading(task[b], num_tasks)
         _readings_world(b, value, cand, rid, kind, index, noise, ci, cf, ti, poses, carried, ground,
                         ground_match, held, si, sfb, pert_i, pert_f, obs, out_sender)
 
@@ -984,7 +990,7 @@ def sense_batch_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, 
         _f, kind, index = cast_rays_ref(start[:r], end[:r], circles, boxes, cube_free[b], ray_segments,
                                         ignore[:r])
         if si[SI_TASK] >= 0:
-            sfb[0] = max(task[b], 0) / max(num_tasks - 1, 1)
+            sfb[0] = task_reading(task[b], num_tasks)
         fused_readings_ref(value, cand, rid, kind, index, noise[b], ci, cf, ti, poses[b], carried[b],
                            ground[b], ground_match, held[b], si, sfb, pert_i, pert_f, obs[b], out_sender[b])
 

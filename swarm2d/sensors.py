@@ -505,8 +505,7 @@ class TaskSensor:
         return None
 
     def read(self, view, rng, out):
-        denom = max(view.num_tasks - 1, 1)
-        out[:, 0] = max(view.task, 0) / denom
+        out[:, 0] = K.task_reading(view.task, view.num_tasks)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -675,7 +674,7 @@ class SensePlan:
         else:
             kind, index = self._no_kind, self._no_index
         if self._has_task:
-            self.sf[0] = max(task, 0) / max(num_tasks - 1, 1)
+            self.sf[0] = K.task_reading(task, num_tasks)
         K.fused_readings(self.value, self.cand, self.rid, kind, index, noise, self.ci, self.cf, self.ti,
                          poses, carried, ground, self.ground_match, held, self.si, self.sf, self.pert_i,
                          self.pert_f, obs, sender)
