@@ -155,13 +155,6 @@ def _drive_arcs(rec, robot_rows, poses, v, omega, dt, out):
         out[r, 2] = omega[k]
 
 
-@nb.njit(cache=True)
-def _drive_step(speeds, params, rec, robot_rows, poses, dt, out_v, out_omega, out):
-    """:func:`_wheel_commands` then :func:`_drive_arcs` in one call (:meth:`Pymunk2DBackend.step_with`)."""
-    _wheel_commands(speeds, params, out_v, out_omega)
-    _drive_arcs(rec, robot_rows, poses, out_v, out_omega, dt, out)
-
-
 class Pymunk2DBackend:
     """pymunk world implementing :class:`backends.base.Backend`.
 
@@ -437,34 +430,10 @@ class Pymunk2DBackend:
     def step_with(self, speeds: FloatArray, out_poses: FloatArray, out_cubes: FloatArray,
                   out_carried: IntArray) -> None:
         """``set_wheel_speeds(speeds)``, ``step()``, then the new :meth:`robot_poses`, :meth:`cube_poses`
-        and :meth:`carried` written into the given arrays (the batched worlds' one call per tick).
-
-        The same numbers as those calls; with the batched velocity drive and nothing pending in the space
-        (no body added or removed since the last step) the wheel commands and the arcs are one kernel call
-        and the Chipmunk sub-steps run directly."""
-        space = self.space
-        if (self._wheel_params is None or self._set_data is None or self._robot_cache is None
-                or self._v.shape[0] != speeds.shape[0] or speeds.dtype != np.float64
-                or not speeds.flags.c_contiguous or speeds.shape != (len(self._robots), 2)
-                or self._wheel_params[2] != self.spec.max_wheel_speed_rad_s
-                or space._bodies_to_check or space._add_later or space._remove_later or space.threaded
-                or space._post_step_callbacks or space._removed_shapes):
-            self.set_wheel_speeds(speeds)
-            self.step()
-        else:
-            _drive_step(speeds, self._wheel_params, self._rec, self._robot_rows, self._robot_cache, self.dt,
-                        self._v, self._omega, self._set_rec)
-            farr = self._set_buf._float_arr
-            num = farr.num
-            farr.num = 0
-            ptr = space._space
-            _cp.cpSpaceEachBody(ptr, _SET_ITER, self._set_data)
-            farr.num = num
-            sub = self.dt / self.substeps
-            for _ in range(self.substeps):
-                _cp.cpSpaceStep(ptr, sub)
-            self._robot_cache = None
-            self._cube_cache = None
+        and :meth:`carried` written into the given arrays (the batched worlds' one call per tick: no
+        copies of the state, three method calls fewer)."""
+        self.set_wheel_speeds(speeds)
+        self.step()
         out_poses[...] = self._robot_state()
         out_cubes[...] = self._cube_state()
         out_carried[...] = self._carried
