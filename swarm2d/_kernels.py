@@ -148,12 +148,11 @@ def sector_candidates_ref(poses, radius, targets, valid, height2, max_range, par
 
 
 @nb.njit(cache=True, inline="always")
-def _closest_on_segment(px, py, seg):
-    """Closest point to ``(px, py)`` on the segment ``seg = [x0, y0, x1, y1]``."""
-    ax = seg[0]
-    ay = seg[1]
-    ex = seg[2] - ax
-    ey = seg[3] - ay
+def _closest_on_segment(px, py, ax, ay, bx, by):
+    """Closest point to ``(px, py)`` on the segment ``(ax, ay) - (bx, by)`` (scalars only: an inlined
+    helper with array arguments costs atomic reference counts per call)."""
+    ex = bx - ax
+    ey = by - ay
     ll = ex * ex + ey * ey
     u = 0.0
     if ll > 0.0:
@@ -169,7 +168,8 @@ def wall_closest_points(poses, walls, out_points):
         px = poses[i, 0]
         py = poses[i, 1]
         for w in range(walls.shape[0]):
-            out_points[i, w, 0], out_points[i, w, 1] = _closest_on_segment(px, py, walls[w])
+            out_points[i, w, 0], out_points[i, w, 1] = _closest_on_segment(
+                px, py, walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3])
 
 
 def wall_closest_points_ref(poses, walls, out_points):
@@ -204,7 +204,8 @@ def distance_targets(poses, cubes, cube_free, walls, out_ends, out_valid):
         px = poses[i, 0]
         py = poses[i, 1]
         for w in range(walls.shape[0]):
-            out_ends[i, n + m + w, 0], out_ends[i, n + m + w, 1] = _closest_on_segment(px, py, walls[w])
+            out_ends[i, n + m + w, 0], out_ends[i, n + m + w, 1] = _closest_on_segment(
+                px, py, walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3])
             out_valid[i, n + m + w] = True
 
 
@@ -568,27 +569,6 @@ REDUCE_SUM, REDUCE_MAX, REDUCE_ANY, REDUCE_SENDER = 0, 1, 2, 3
 SI_GROUND, SI_GRASPED, SI_TASK, SI_IR, SI_IR_W, SI_IR_NOISE, SI_IR_CLIP = range(7)
 
 
-@nb.njit(cache=True, inline="always")
-def _target_point(code, index, i, poses, cubes, lights, walls):
-    """End point of target ``(code, index)`` as seen by robot ``i`` (walls: the closest point)."""
-    if code == TARGET_ROBOT:
-        return poses[index, 0], poses[index, 1]
-    if code == TARGET_CUBE:
-        return cubes[index, 0], cubes[index, 1]
-    if code == TARGET_LIGHT:
-        return lights[index, 0], lights[index, 1]
-    ax = walls[index, 0]
-    ay = walls[index, 1]
-    ex = walls[index, 2] - ax
-    ey = walls[index, 3] - ay
-    ll = ex * ex + ey * ey
-    u = 0.0
-    if ll > 0.0:
-        u = ((poses[i, 0] - ax) * ex + (poses[i, 1] - ay) * ey) / ll
-        u = min(max(u, 0.0), 1.0)
-    return ax + u * ex, ay + u * ey
-
-
 @nb.njit(cache=True)
 def _candidates_world(world, poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, out_value,
                       out_cand, out_rid, out_start, out_end, out_ignore, trig_all):
@@ -633,8 +613,8 @@ def _candidates_world(world, poses, cubes, cube_free, lights, walls, radius, ci,
                     continue
                 if code == TARGET_CUBE and not cube_free[world, idx]:
                     continue
-                if code == TARGET_ROBOT:  # _target_point written out: an inlined call with array
-                    ex = poses[world, idx, 0]     # arguments costs atomic reference counts per target
+                if code == TARGET_ROBOT:  # written out here: no per-world views (see the docstring)
+                    ex = poses[world, idx, 0]
                     ey = poses[world, idx, 1]
                 elif code == TARGET_CUBE:
                     ex = cubes[world, idx, 0]
@@ -643,17 +623,8 @@ def _candidates_world(world, poses, cubes, cube_free, lights, walls, radius, ci,
                     ex = lights[world, idx, 0]
                     ey = lights[world, idx, 1]
                 else:
-                    ax = walls[idx, 0]
-                    ay = walls[idx, 1]
-                    wx = walls[idx, 2] - ax
-                    wy = walls[idx, 3] - ay
-                    ll = wx * wx + wy * wy
-                    u = 0.0
-                    if ll > 0.0:
-                        u = ((xi - ax) * wx + (yi - ay) * wy) / ll
-                        u = min(max(u, 0.0), 1.0)
-                    ex = ax + u * wx
-                    ey = ay + u * wy
+                    ex, ey = _closest_on_segment(xi, yi, walls[idx, 0], walls[idx, 1], walls[idx, 2],
+                                                 walls[idx, 3])
                 dx = ex - xi
                 dy = ey - yi
                 rho = math.sqrt(dx * dx + dy * dy + tf[t0 + k, 0])
