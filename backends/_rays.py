@@ -144,17 +144,9 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
     ``ignore_robot`` ``(R,)`` int64: a robot index each ray passes through (its own body), -1 for none.
     """
     n_boxes = boxes.shape[0]
-    cast_rays_core(start.shape[0], start, end, circles, boxes, np.empty(n_boxes), np.empty(n_boxes), 0,
-                   box_active.reshape(1, n_boxes), segments, ignore_robot, out_fraction, out_kind, out_index)
-
-
-@nb.njit(cache=True)
-def cast_rays_core(n_rays, start, end, circles, boxes, box_cos, box_sin, world, box_active, segments,
-                   ignore_robot, out_fraction, out_kind, out_index):
-    """:func:`cast_rays_kernel` on the first ``n_rays`` rays, with ``box_active`` row ``world`` of a
-    ``(B, M)`` mask and ``box_cos``, ``box_sin`` ``(M,)`` scratch (callers that loop over many worlds
-    create no per-world views or arrays: each costs atomic reference counts)."""
-    n_boxes = boxes.shape[0]
+    n_rays = start.shape[0]
+    box_cos = np.empty(n_boxes)
+    box_sin = np.empty(n_boxes)
     for b in range(n_boxes):
         box_cos[b] = math.cos(boxes[b, 2])
         box_sin[b] = math.sin(boxes[b, 2])
@@ -198,7 +190,7 @@ def cast_rays_core(n_rays, start, end, circles, boxes, box_cos, box_sin, world, 
                 kind = KIND_ROBOT
                 index = c
         for b in range(n_boxes):
-            if not box_active[world, b]:
+            if not box_active[b]:
                 continue
             reach = boxes[b, 3] * _SQRT2  # circumradius
             if (boxes[b, 0] - reach > hix or boxes[b, 0] + reach < lox or boxes[b, 1] - reach > hiy

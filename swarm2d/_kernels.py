@@ -30,7 +30,18 @@ import math
 import numba as nb
 import numpy as np
 
-from backends._rays import boxes_of, cast_rays_core, cast_rays_ref, circles_of
+from backends._rays import _BB_PAD as BB_PAD
+from backends._rays import _SQRT2 as SQRT2
+from backends._rays import (
+    KIND_ROBOT,
+    KIND_WALL,
+    _ray_box,
+    _ray_capsule,
+    _ray_circle,
+    boxes_of,
+    cast_rays_ref,
+    circles_of,
+)
 
 TWO_PI = 2.0 * math.pi
 
@@ -554,7 +565,7 @@ def quantize_messages_ref(messages, levels, temperature, u, out):
 
 
 # ---------------------------------------------------------------------------------------------------------
-# the fused sensor pass: every sector client (sensors + IR medium) in two kernels around one ray cast
+# the fused sensor pass: every sector client (sensors + IR medium) of B worlds in one kernel
 # ---------------------------------------------------------------------------------------------------------
 #: Columns of the fused pass's client tables (one row per sector client: a light, distance or colour
 #: sensor of the layout, or the IR medium). ``ci`` (C, 9) int64 and ``cf`` (C, 8) float64:
@@ -565,115 +576,320 @@ REDUCE_SUM, REDUCE_MAX, REDUCE_ANY, REDUCE_SENDER = 0, 1, 2, 3
 #: Target table ``ti`` (K, 3) int64 ``[code (TARGET_*), index, static valid]`` and ``tf`` (K, 2) float64
 #: ``[height^2, range]``; client ``c`` owns rows ``ci[c, CI_T0] .. + ci[c, CI_K]``.
 #: Scalar sensors ``si`` (7,) int64 ``[ground col, grasped col, task col, IR col, IR width, IR noise
-#: offset, IR clip]`` (-1: absent) and ``sf`` (2,) float64 ``[task reading, IR sigma]``.
+#: offset, IR clip]`` (-1: absent) and ``sf`` (2,) float64 ``[unused, IR sigma]``.
 SI_GROUND, SI_GRASPED, SI_TASK, SI_IR, SI_IR_W, SI_IR_NOISE, SI_IR_CLIP = range(7)
+#: :func:`sense_worlds` modes: rays cast inside the kernel against the footprints (``CAST``), or around a
+#: backend's own ``cast_rays``: first every candidate's ray written out (``COLLECT``), then the readings
+#: from the hits of those rays (``LOOKUP``).
+SENSE_CAST, SENSE_COLLECT, SENSE_LOOKUP = 0, 1, 2
 
 
 @nb.njit(cache=True)
-def _candidates_world(world, poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, out_value,
-                      out_cand, out_rid, out_start, out_end, out_ignore, trig_all):
-    """:func:`fused_candidates` of world ``world`` of ``(B, ...)`` arrays (no per-world views: each costs
-    atomic reference counts); ``trig_all`` ``(N, S_max, 3)`` scratch."""
-    n = poses.shape[1]
-    r = 0
-    out_value[:] = 0.0  # every entry is written: zero unless a candidate below
-    out_cand[:] = False
-    out_rid[:] = -1
-    trig_s = -1
-    for c in range(ci.shape[0]):
-        n_sec = ci[c, CI_S]
-        t0 = ci[c, CI_T0]
-        kk = ci[c, CI_K]
-        base = ci[c, CI_VBASE]
-        occl = ci[c, CI_OCCL] != 0
-        lam_rho = cf[c, 1]
-        lam_phi = cf[c, 2]
-        p_exp = cf[c, 3]
-        half_ap = cf[c, 4]
-        self_occ = cf[c, 5] > 0.5
-        step = TWO_PI / n_sec
-        if n_sec != trig_s:
-            for i in range(n):
-                th = poses[world, i, 2]
-                for j in range(n_sec):
-                    tj = th + j * step
-                    trig_all[i, j, 0] = tj
-                    trig_all[i, j, 1] = math.cos(tj)
-                    trig_all[i, j, 2] = math.sin(tj)
-            trig_s = n_sec
-        for i in range(n):
-            xi = poses[world, i, 0]
-            yi = poses[world, i, 1]
-            for k in range(kk):
-                code = ti[t0 + k, 0]
-                idx = ti[t0 + k, 1]
-                if ti[t0 + k, 2] == 0:
-                    continue
-                if code == TARGET_ROBOT and idx == i:
-                    continue
-                if code == TARGET_CUBE and not cube_free[world, idx]:
-                    continue
-                if code == TARGET_ROBOT:  # written out here: no per-world views (see the docstring)
-                    ex = poses[world, idx, 0]
-                    ey = poses[world, idx, 1]
-                elif code == TARGET_CUBE:
-                    ex = cubes[world, idx, 0]
-                    ey = cubes[world, idx, 1]
-                elif code == TARGET_LIGHT:
-                    ex = lights[world, idx, 0]
-                    ey = lights[world, idx, 1]
-                else:
-                    ex, ey = _closest_on_segment(xi, yi, walls[idx, 0], walls[idx, 1], walls[idx, 2],
-                                                 walls[idx, 3])
-                dx = ex - xi
-                dy = ey - yi
-                rho = math.sqrt(dx * dx + dy * dy + tf[t0 + k, 0])
-                if rho > tf[t0 + k, 1]:
-                    continue
-                ang = math.atan2(dy, dx)
-                for j in range(n_sec):
-                    phi = _misalignment(trig_all[i, j, 0], ang)
-                    if phi > half_ap:
-                        continue
-                    ux = trig_all[i, j, 1]
-                    uy = trig_all[i, j, 2]
-                    if self_occ and (dx - radius * ux) * ux + (dy - radius * uy) * uy <= 0.0:
-                        continue
-                    f = base + (i * n_sec + j) * kk + k
-                    out_value[f] = _strength(rho, phi, lam_rho, lam_phi, p_exp)
-                    out_cand[f] = True
-                    if occl:
-                        out_start[r, 0] = xi + radius * ux
-                        out_start[r, 1] = yi + radius * uy
-                        out_end[r, 0] = ex
-                        out_end[r, 1] = ey
-                        out_ignore[r] = i
-                        out_rid[f] = r
-                        r += 1
-    return r
+def sense_worlds(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, ray_radius,
+                 ray_half_side, ray_segments, ray_start, ray_end, ray_ignore, hit_kind, hit_index, noise,
+                 carried, ground, ground_match, held, si, sf, task, num_tasks, pert_i, pert_f, obs,
+                 out_sender, out_rays):
+    """The whole sensor pass of ``B`` worlds: every observation column and the IR medium's links.
 
+    Per world, client (``ci`` row) and robot ``i``:
 
+    1. candidates: every target ``k`` of the client that is valid (robots: not ``i``; cubes: not carried),
+       within range, within the half-aperture of sector ``j`` and in front of its IR device (Eq. 3.1-3.5,
+       module docstring), with its strength ``exp(-lambda_rho rho - lambda_phi phi^p)``;
+    2. the sector's reading from its visible candidates: the sum (lights, Eq. 3.5, then clipped), the
+       maximum (distance, Eq. 3.3), 1 if any (colour), or the strongest sender's index (IR medium,
+       section 3.4); then ``noise[b, off + i * S + j] * sigma * scale`` and the clip;
+    3. the scalar sensors of ``si``/``sf`` (ground Eq. 3.6, object grasped, task
+       ``task_reading(task[b], num_tasks)``, the IR hold buffer ``held`` plus ``sf[1]`` noise) and the
+       perturbations ``obs[b, pert_i[p, 0], pert_i[p, 1]] = pert_f[p]``.
 
+    Visibility (occluded clients): the ray from the sector's IR device ``x_i + radius u_ij`` to the
+    target point (robots, cubes and lights: their centre; walls: the closest point) shows the target
+    when its first hit is the target itself or nothing at all (the rule of every backend's
+    ``cast_rays``: first hit by smallest fraction, ties by kind wall < robot < cube, then index; the
+    robot's own body is ignored).
 
-@nb.njit(cache=True)
-def fused_candidates(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf,
-                     out_value, out_cand, out_rid, out_start, out_end, out_ignore):
-    """Eq. 3.3-3.5 strengths and candidates of every client, and one ray per occluded candidate.
+    Modes:
 
-    The per-client numbers are exactly :func:`sector_candidates` on the client's targets (robot targets
-    exclude the robot itself, cube targets exclude carried cubes), and the rays exactly
-    :func:`gather_rays` from :func:`device_points`. Client ``c``'s entry ``(i, j, k)`` is at flat index
-    ``ci[c, CI_VBASE] + (i * S + j) * K + k`` of ``out_value``/``out_cand``/``out_rid`` (``out_rid``: its
-    ray, -1 for none). Rays are written in ``(c, i, k, j)`` order. Returns the number of rays.
+    * ``SENSE_CAST``: the rays are cast here against the footprints (robots: circles of ``ray_radius``
+      at ``poses``; cubes not carried: squares of half side ``ray_half_side``; walls: the capsules
+      ``ray_segments`` ``(W, 5)``), and only the rays a reading needs: a sum needs every candidate, a
+      maximum or the strongest sender the candidates in decreasing strength down to the first visible
+      one, ``any`` the candidates in target order down to the first visible one. ``out_rays[b]``: the
+      rays cast in world ``b``.
+    * ``SENSE_COLLECT`` (``B = 1``): every occluded candidate's ray into ``ray_start``, ``ray_end``
+      ``(R, 2)``, ``ray_ignore`` ``(R,)`` in ``(client, i, k, j)`` order; no reading. ``out_rays[0]``: R.
+    * ``SENSE_LOOKUP`` (``B = 1``): the readings with the first hits ``hit_kind`` ``(R,)`` int8,
+      ``hit_index`` ``(R,)`` of the rays ``SENSE_COLLECT`` wrote for the same state.
+
+    Shapes: ``poses`` ``(B, N, 3)``, ``cubes`` ``(B, M, 3)``, ``cube_free`` ``(B, M)``, ``lights``
+    ``(B, L, 2)``, ``walls`` ``(W, 4)``, ``noise`` ``(B, Z)`` (each world's standard normals of the tick,
+    layout order), ``carried`` ``(B, N)``, ``ground`` ``(B, G, 3)``, ``held`` ``(B, N, S, M)``, ``task``
+    ``(B,)``, ``obs`` ``(B, N, I)``, ``out_sender`` ``(B, N, S)``, ``out_rays`` ``(B,)``.
+
+    Everything is written out in this one function: a helper taking array arguments (or a per-world
+    view) costs atomic reference counts per call, more than the arithmetic it would hold.
     """
-    n = poses.shape[0]
+    n = poses.shape[1]
+    n_cubes = cubes.shape[1]
     s_max = 1
+    k_max = 1
     for c in range(ci.shape[0]):
         s_max = max(s_max, ci[c, CI_S])
-    return _candidates_world(0, poses.reshape(1, n, 3), cubes.reshape(1, cubes.shape[0], 3),
-                             cube_free.reshape(1, cube_free.shape[0]), lights.reshape(1, lights.shape[0], 2),
-                             walls, radius, ci, cf, ti, tf, out_value, out_cand, out_rid, out_start, out_end,
-                             out_ignore, np.empty((n, s_max, 3)))
+        k_max = max(k_max, ci[c, CI_K])
+    trig = np.empty((n, s_max, 3))              # [theta_ij, cos, sin] of the current client's sectors
+    val = np.empty((s_max, k_max))              # robot i's candidates per sector: strength,
+    slot_k = np.empty((s_max, k_max), dtype=np.int64)   # target, and ray (COLLECT/LOOKUP)
+    slot_r = np.empty((s_max, k_max), dtype=np.int64)
+    cnt = np.empty(s_max, dtype=np.int64)
+    ends = np.empty((k_max, 2))                 # robot i's target points
+    box_cos = np.empty(n_cubes)
+    box_sin = np.empty(n_cubes)
+    inf = math.inf
+    seg = ray_segments  # short names of the footprints for the ray tests below
+    n_walls = seg.shape[0]
+    rad = ray_radius
+    half = ray_half_side
+    reach = half * SQRT2  # a cube's circumradius
+    for w in range(poses.shape[0]):
+        r = 0
+        boxes_ready = False
+        trig_s = -1
+        for c in range(ci.shape[0]):
+            n_sec = ci[c, CI_S]
+            t0 = ci[c, CI_T0]
+            kk = ci[c, CI_K]
+            red = ci[c, CI_REDUCE]
+            occl = ci[c, CI_OCCL] != 0
+            col = ci[c, CI_COL]
+            noff = ci[c, CI_NOISE]
+            clip = ci[c, CI_CLIP] != 0
+            lam_rho = cf[c, 1]
+            lam_phi = cf[c, 2]
+            p_exp = cf[c, 3]
+            half_ap = cf[c, 4]
+            self_occ = cf[c, 5] > 0.5
+            sigma = cf[c, CF_SIGMA]
+            scale = cf[c, CF_SCALE]
+            ranked = red == REDUCE_MAX or red == REDUCE_SENDER
+            if n_sec != trig_s:
+                step = TWO_PI / n_sec
+                for i in range(n):
+                    th = poses[w, i, 2]
+                    for j in range(n_sec):
+                        tj = th + j * step
+                        trig[i, j, 0] = tj
+                        trig[i, j, 1] = math.cos(tj)
+                        trig[i, j, 2] = math.sin(tj)
+                trig_s = n_sec
+            for i in range(n):
+                xi = poses[w, i, 0]
+                yi = poses[w, i, 1]
+                # 1. candidates of robot i
+                for j in range(n_sec):
+                    cnt[j] = 0
+                for k in range(kk):
+                    code = ti[t0 + k, 0]
+                    idx = ti[t0 + k, 1]
+                    if ti[t0 + k, 2] == 0:
+                        continue
+                    if code == TARGET_ROBOT and idx == i:
+                        continue
+                    if code == TARGET_CUBE and not cube_free[w, idx]:
+                        continue
+                    if code == TARGET_ROBOT:
+                        ex = poses[w, idx, 0]
+                        ey = poses[w, idx, 1]
+                    elif code == TARGET_CUBE:
+                        ex = cubes[w, idx, 0]
+                        ey = cubes[w, idx, 1]
+                    elif code == TARGET_LIGHT:
+                        ex = lights[w, idx, 0]
+                        ey = lights[w, idx, 1]
+                    else:
+                        ex, ey = _closest_on_segment(xi, yi, walls[idx, 0], walls[idx, 1], walls[idx, 2],
+                                                     walls[idx, 3])
+                    dx = ex - xi
+                    dy = ey - yi
+                    rho = math.sqrt(dx * dx + dy * dy + tf[t0 + k, 0])
+                    if rho > tf[t0 + k, 1]:
+                        continue
+                    ends[k, 0] = ex
+                    ends[k, 1] = ey
+                    ang = math.atan2(dy, dx)
+                    for j in range(n_sec):
+                        phi = _misalignment(trig[i, j, 0], ang)
+                        if phi > half_ap:
+                            continue
+                        ux = trig[i, j, 1]
+                        uy = trig[i, j, 2]
+                        if self_occ and (dx - radius * ux) * ux + (dy - radius * uy) * uy <= 0.0:
+                            continue
+                        q = cnt[j]
+                        val[j, q] = 1.0 if red == REDUCE_ANY else _strength(rho, phi, lam_rho, lam_phi, p_exp)
+                        slot_k[j, q] = k
+                        if occl and mode != SENSE_CAST:
+                            if mode == SENSE_COLLECT:
+                                ray_start[r, 0] = xi + radius * ux
+                                ray_start[r, 1] = yi + radius * uy
+                                ray_end[r, 0] = ex
+                                ray_end[r, 1] = ey
+                                ray_ignore[r] = i
+                            slot_r[j, q] = r
+                            r += 1
+                        cnt[j] = q + 1
+                if mode == SENSE_COLLECT:
+                    continue
+                # 2. the readings of robot i's sectors
+                for j in range(n_sec):
+                    acc = 0.0
+                    who = -1
+                    left = cnt[j]
+                    for pos in range(left):
+                        if ranked:  # the strongest untried candidate (ties: lowest target) into slot pos
+                            q = pos
+                            for s in range(pos + 1, left):
+                                if val[j, s] > val[j, q] or (val[j, s] == val[j, q]
+                                                             and slot_k[j, s] < slot_k[j, q]):
+                                    q = s
+                            if q != pos:
+                                v_, k_, r_ = val[j, q], slot_k[j, q], slot_r[j, q]
+                                val[j, q] = val[j, pos]
+                                slot_k[j, q] = slot_k[j, pos]
+                                slot_r[j, q] = slot_r[j, pos]
+                                val[j, pos] = v_
+                                slot_k[j, pos] = k_
+                                slot_r[j, pos] = r_
+                        k = slot_k[j, pos]
+                        code = ti[t0 + k, 0]
+                        idx = ti[t0 + k, 1]
+                        visible = True
+                        if occl and mode == SENSE_LOOKUP:
+                            rr = slot_r[j, pos]
+                            kd = hit_kind[rr]
+                            visible = kd == 0 or (code > 0 and kd == code and hit_index[rr] == idx)
+                        elif occl:  # SENSE_CAST: this one ray, the target's own hit first
+                            r += 1
+                            if not boxes_ready:
+                                for b in range(n_cubes):
+                                    box_cos[b] = math.cos(cubes[w, b, 2])
+                                    box_sin[b] = math.sin(cubes[w, b, 2])
+                                boxes_ready = True
+                            sx = xi + radius * trig[i, j, 1]
+                            sy = yi + radius * trig[i, j, 2]
+                            dx = ends[k, 0] - sx
+                            dy = ends[k, 1] - sy
+                            # the target's own hit; an occluder of kind K and index o hits first when
+                            # t < tt, or t == tt and (K, o) < (code, idx): o < the kind's tie bound
+                            tt = inf
+                            tie_wall = n_walls if code > KIND_WALL else 0
+                            tie_robot = n if code > KIND_ROBOT else 0
+                            tie_cube = 0
+                            if code == TARGET_WALL:
+                                tt = _ray_capsule(sx, sy, dx, dy, seg[idx, 0], seg[idx, 1], seg[idx, 2],
+                                                  seg[idx, 3], seg[idx, 4])
+                                tie_wall = idx
+                            elif code == TARGET_ROBOT:
+                                tt = _ray_circle(sx, sy, dx, dy, poses[w, idx, 0], poses[w, idx, 1], rad)
+                                tie_robot = idx
+                            elif code == TARGET_CUBE:
+                                tt = _ray_box(sx, sy, dx, dy, cubes[w, idx, 0], cubes[w, idx, 1],
+                                              box_cos[idx], box_sin[idx], half)
+                                tie_cube = idx
+                            tb = min(tt, 1.0)
+                            lox = min(sx, sx + tb * dx) - BB_PAD
+                            hix = max(sx, sx + tb * dx) + BB_PAD
+                            loy = min(sy, sy + tb * dy) - BB_PAD
+                            hiy = max(sy, sy + tb * dy) + BB_PAD
+                            for o in range(n_walls):
+                                if code == TARGET_WALL and o == idx:
+                                    continue
+                                rw = seg[o, 4]
+                                if (min(seg[o, 0], seg[o, 2]) - rw > hix
+                                        or max(seg[o, 0], seg[o, 2]) + rw < lox
+                                        or min(seg[o, 1], seg[o, 3]) - rw > hiy
+                                        or max(seg[o, 1], seg[o, 3]) + rw < loy):
+                                    continue
+                                t = _ray_capsule(sx, sy, dx, dy, seg[o, 0], seg[o, 1], seg[o, 2], seg[o, 3],
+                                                 rw)
+                                if t < tt or (t == tt and t < inf and o < tie_wall):
+                                    visible = False
+                                    break
+                            if visible:
+                                for o in range(n):
+                                    if o == i or (code == TARGET_ROBOT and o == idx):
+                                        continue
+                                    ox = poses[w, o, 0]
+                                    oy = poses[w, o, 1]
+                                    if ox - rad > hix or ox + rad < lox or oy - rad > hiy or oy + rad < loy:
+                                        continue
+                                    t = _ray_circle(sx, sy, dx, dy, ox, oy, rad)
+                                    if t < tt or (t == tt and t < inf and o < tie_robot):
+                                        visible = False
+                                        break
+                            if visible:
+                                for o in range(n_cubes):
+                                    if not cube_free[w, o] or (code == TARGET_CUBE and o == idx):
+                                        continue
+                                    ox = cubes[w, o, 0]
+                                    oy = cubes[w, o, 1]
+                                    if (ox - reach > hix or ox + reach < lox or oy - reach > hiy
+                                            or oy + reach < loy):
+                                        continue
+                                    t = _ray_box(sx, sy, dx, dy, ox, oy, box_cos[o], box_sin[o], half)
+                                    if t < tt or (t == tt and t < inf and o < tie_cube):
+                                        visible = False
+                                        break
+                        if not visible:
+                            continue
+                        if red == REDUCE_SUM:
+                            acc += val[j, pos]
+                        elif red == REDUCE_MAX:
+                            acc = val[j, pos]
+                            break
+                        elif red == REDUCE_ANY:
+                            acc = 1.0
+                            break
+                        else:
+                            who = idx
+                            break
+                    if red == REDUCE_SENDER:
+                        out_sender[w, i, j] = who
+                        continue
+                    if noff >= 0:
+                        acc += noise[w, noff + i * n_sec + j] * sigma * scale
+                    if clip and red != REDUCE_ANY:
+                        acc = min(max(acc, 0.0), 1.0)
+                    obs[w, i, col + j] = acc
+        out_rays[w] = r
+        if mode == SENSE_COLLECT:
+            continue
+        # 3. scalar sensors and perturbations
+        if si[SI_GROUND] >= 0:
+            for i in range(n):
+                obs[w, i, si[SI_GROUND]] = _on_ground(w, poses[w, i, 0], poses[w, i, 1], ground, ground_match)
+        if si[SI_GRASPED] >= 0:
+            for i in range(n):
+                obs[w, i, si[SI_GRASPED]] = 1.0 if carried[w, i] >= 0 else 0.0
+        if si[SI_TASK] >= 0:
+            tv = task_reading(task[w], num_tasks)
+            for i in range(n):
+                obs[w, i, si[SI_TASK]] = tv
+        if si[SI_IR] >= 0:
+            col = si[SI_IR]
+            width = si[SI_IR_W]
+            noff = si[SI_IR_NOISE]
+            m_len = held.shape[3]
+            for i in range(n):
+                for q in range(width):
+                    v = held[w, i, q // m_len, q % m_len]
+                    if noff >= 0:
+                        v += noise[w, noff + i * width + q] * sf[1]
+                    if si[SI_IR_CLIP] != 0:
+                        v = min(max(v, 0.0), 1.0)
+                    obs[w, i, col + q] = v
+        for p in range(pert_i.shape[0]):
+            obs[w, pert_i[p, 0], pert_i[p, 1]] = pert_f[p]
 
 
 def _client_targets_ref(c, ci, ti, tf, poses, cubes, cube_free, lights, walls):
@@ -704,9 +920,12 @@ def _client_targets_ref(c, ci, ti, tf, poses, cubes, cube_free, lights, walls):
     return ends, valid, tf[t0:t0 + kk, 0].copy(), rng_
 
 
-def fused_candidates_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf,
+def _candidates_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf,
                          out_value, out_cand, out_rid, out_start, out_end, out_ignore):
-    """Numpy twin of :func:`fused_candidates` (per client: :func:`sector_candidates_ref` and friends)."""
+    """Every client's candidates as dense ``(N, S, K)`` blocks (client ``c``'s at flat index
+    ``ci[c, CI_VBASE] + (i * S + j) * K + k`` of ``out_value``, ``out_cand``, ``out_rid`` (its ray, -1 for
+    none)) and one ray per occluded candidate in ``(c, i, k, j)`` order (:func:`sector_candidates_ref` and
+    friends); returns the number of rays."""
     n = poses.shape[0]
     r = 0
     for c in range(ci.shape[0]):
@@ -733,111 +952,12 @@ def fused_candidates_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf,
     return r
 
 
-@nb.njit(cache=True)
-def _readings_world(world, value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
-                    ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
-    """:func:`fused_readings` of world ``world`` of ``(B, ...)`` arrays (``noise`` ``(B, Z)``, ``poses``
-    ``(B, N, 3)``, ``carried`` ``(B, N)``, ``ground`` ``(B, G, 3)``, ``held`` ``(B, N, S, M)``, ``obs``
-    ``(B, N, I)``, ``out_sender`` ``(B, N, S)``); ``value`` ... ``hit_index`` are the world's own."""
-    n = poses.shape[1]
-    for c in range(ci.shape[0]):
-        n_sec = ci[c, CI_S]
-        t0 = ci[c, CI_T0]
-        kk = ci[c, CI_K]
-        base = ci[c, CI_VBASE]
-        red = ci[c, CI_REDUCE]
-        col = ci[c, CI_COL]
-        noff = ci[c, CI_NOISE]
-        clip = ci[c, CI_CLIP] != 0
-        sigma = cf[c, CF_SIGMA]
-        scale = cf[c, CF_SCALE]
-        for i in range(n):
-            for j in range(n_sec):
-                acc = 0.0
-                who = -1
-                best = -1.0
-                for k in range(kk):
-                    f = base + (i * n_sec + j) * kk + k
-                    if not cand[f]:
-                        continue
-                    r = rid[f]
-                    if r >= 0:
-                        kd = hit_kind[r]
-                        code = ti[t0 + k, 0]
-                        if not (kd == 0 or (code > 0 and kd == code and hit_index[r] == ti[t0 + k, 1])):
-                            continue
-                    v = value[f]
-                    if red == REDUCE_SUM:
-                        acc += v
-                    elif red == REDUCE_MAX:
-                        if v > acc:
-                            acc = v
-                    elif red == REDUCE_ANY:
-                        acc = 1.0
-                        break
-                    elif v > best:
-                        best = v
-                        who = ti[t0 + k, 1]
-                if red == REDUCE_SENDER:
-                    out_sender[world, i, j] = who
-                    continue
-                if noff >= 0:
-                    acc += noise[world, noff + i * n_sec + j] * sigma * scale
-                if clip and red != REDUCE_ANY:
-                    acc = min(max(acc, 0.0), 1.0)
-                obs[world, i, col + j] = acc
-    if si[SI_GROUND] >= 0:
-        for i in range(n):
-            obs[world, i, si[SI_GROUND]] = _on_ground(world, poses[world, i, 0], poses[world, i, 1], ground,
-                                                      ground_match)
-    if si[SI_GRASPED] >= 0:
-        for i in range(n):
-            obs[world, i, si[SI_GRASPED]] = 1.0 if carried[world, i] >= 0 else 0.0
-    if si[SI_TASK] >= 0:
-        for i in range(n):
-            obs[world, i, si[SI_TASK]] = sf[0]
-    if si[SI_IR] >= 0:
-        col = si[SI_IR]
-        width = si[SI_IR_W]
-        noff = si[SI_IR_NOISE]
-        m_len = held.shape[3]
-        for i in range(n):
-            for q in range(width):
-                v = held[world, i, q // m_len, q % m_len]
-                if noff >= 0:
-                    v += noise[world, noff + i * width + q] * sf[1]
-                if si[SI_IR_CLIP] != 0:
-                    v = min(max(v, 0.0), 1.0)
-                obs[world, i, col + q] = v
-    for p in range(pert_i.shape[0]):
-        obs[world, pert_i[p, 0], pert_i[p, 1]] = pert_f[p]
-
-
-
-
-@nb.njit(cache=True)
-def fused_readings(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
-                   ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
-    """Every observation column and the IR medium's links from :func:`fused_candidates` and the hits.
-
-    Per client: visibility as :func:`scatter_visibility` (a candidate without occlusion is visible), then
-    :func:`reduce_sum` (light), :func:`reduce_max` (distance), :func:`reduce_any` (colour) into
-    ``obs[:, col:col + S]``, or :func:`strongest_sender` into ``out_sender`` ``(N, S)`` (medium). Noise
-    ``noise[off + i * S + j] * sigma * scale`` (the standard normals of the tick, drawn in layout order);
-    scalar sensors per ``si``/``sf`` (ground Eq. 3.6, grasped, task, the IR hold buffer ``held`` ``(N, S,
-    M)`` plus ``sigma`` noise); finally the perturbations ``obs[pert_i[p, 0], pert_i[p, 1]] = pert_f[p]``.
-    """
-    n = poses.shape[0]
-    _readings_world(0, value, cand, rid, hit_kind, hit_index, noise.reshape(1, noise.shape[0]), ci, cf, ti,
-                    poses.reshape(1, n, 3), carried.reshape(1, n), ground.reshape(1, ground.shape[0], 3),
-                    ground_match, held.reshape(1, n, held.shape[1], held.shape[2]), si, sf, pert_i, pert_f,
-                    obs.reshape(1, n, obs.shape[1]), out_sender.reshape(1, n, out_sender.shape[1]))
-
-
-def fused_readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
+def _readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
                        ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
-    """Numpy twin of :func:`fused_readings` (per client: the visibility rule and the ``reduce_*_ref``)."""
+    """Every reading from :func:`_candidates_ref`'s blocks and the rays' first hits (per client: the
+    visibility rule and the ``reduce_*_ref``); returns the flat visibility of every candidate."""
     n = poses.shape[0]
+    visible = np.zeros(cand.size, dtype=bool)
     for c in range(ci.shape[0]):
         s, t0, kk, base = ci[c, CI_S], ci[c, CI_T0], ci[c, CI_K], ci[c, CI_VBASE]
         size = n * s * kk
@@ -851,6 +971,7 @@ def fused_readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti,
         hi = hit_index[rr] if hit_index.size else np.zeros(r.shape, np.int64)
         ok = (kd == 0) | ((code > 0) & (kd == code) & (hi == idx))
         vis = cnd & ((r < 0) | ok)
+        visible[base:base + size] = vis.ravel()
         red = ci[c, CI_REDUCE]
         if red == REDUCE_SENDER:
             sender = np.zeros((n, s), dtype=np.int64)
@@ -887,83 +1008,71 @@ def fused_readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti,
         obs[:, col:col + width] = v
     if len(pert_i):
         obs[pert_i[:, 0], pert_i[:, 1]] = pert_f
+    return visible
+
+def _cast_count_ref(value, cand, visible, ci, n):
+    """Rays :data:`SENSE_CAST` casts in one world: per occluded sector every candidate of a sum, else the
+    candidates in reading order (strongest first, ties by target; ``any``: target order) down to the first
+    visible one."""
+    total = 0
+    for c in range(ci.shape[0]):
+        if not ci[c, CI_OCCL]:
+            continue
+        s, kk, base, red = ci[c, CI_S], ci[c, CI_K], ci[c, CI_VBASE], ci[c, CI_REDUCE]
+        size = n * s * kk
+        val = value[base:base + size].reshape(n * s, kk)
+        cnd = cand[base:base + size].reshape(n * s, kk)
+        vis = visible[base:base + size].reshape(n * s, kk)
+        for row in range(n * s):
+            ks = np.flatnonzero(cnd[row])
+            if red in (REDUCE_MAX, REDUCE_SENDER):
+                ks = ks[np.lexsort((ks, -val[row, ks]))]
+            first = np.flatnonzero(vis[row, ks])
+            total += first[0] + 1 if red != REDUCE_SUM and first.size else ks.size
+    return total
+
+
+def sense_worlds_ref(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, ray_radius,
+                     ray_half_side, ray_segments, ray_start, ray_end, ray_ignore, hit_kind, hit_index, noise,
+                     carried, ground, ground_match, held, si, sf, task, num_tasks, pert_i, pert_f, obs,
+                     out_sender, out_rays):
+    """Numpy twin of :func:`sense_worlds`: per world, every candidate and its ray (:func:`_candidates_ref`),
+    all rays cast by :func:`backends._rays.cast_rays_ref` on the footprints (``SENSE_CAST``) or the given
+    hits (``SENSE_LOOKUP``), then every reading (:func:`_readings_ref`)."""
+    n = poses.shape[1]
+    sizes = n * ci[:, CI_S] * ci[:, CI_K]
+    size = int(sizes.sum())
+    n_max = int(np.sum(sizes * (ci[:, CI_OCCL] != 0)))
+    sfb = sf.copy()
+    for b in range(poses.shape[0]):
+        value, cand = np.zeros(size), np.zeros(size, dtype=bool)
+        rid = np.full(size, -1, dtype=np.int64)
+        start, end, ignore = np.zeros((n_max, 2)), np.zeros((n_max, 2)), np.zeros(n_max, dtype=np.int64)
+        r = _candidates_ref(poses[b], cubes[b], cube_free[b], lights[b], walls, radius, ci, cf, ti, tf,
+                            value, cand, rid, start, end, ignore)
+        out_rays[b] = r
+        if mode == SENSE_COLLECT:
+            ray_start[:r], ray_end[:r], ray_ignore[:r] = start[:r], end[:r], ignore[:r]
+            continue
+        if mode == SENSE_CAST:
+            _f, kind, index = cast_rays_ref(start[:r], end[:r], circles_of(poses[b], ray_radius),
+                                            boxes_of(cubes[b], ray_half_side), cube_free[b], ray_segments,
+                                            ignore[:r])
+        else:
+            kind, index = hit_kind, hit_index
+        if si[SI_TASK] >= 0:
+            sfb[0] = task_reading(task[b], num_tasks)
+        vis = _readings_ref(value, cand, rid, kind, index, noise[b], ci, cf, ti, poses[b], carried[b],
+                            ground[b], ground_match, held[b], si, sfb, pert_i, pert_f, obs[b], out_sender[b])
+        if mode == SENSE_CAST:
+            out_rays[b] = _cast_count_ref(value, cand, vis, ci, n)
 
 
 # ---------------------------------------------------------------------------------------------------------
 # batched worlds: B worlds of one configuration in one call (swarm2d.batch)
 # ---------------------------------------------------------------------------------------------------------
-@nb.njit(cache=True)
-def sense_batch(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, value, cand, rid, start, end,
-                ignore, ray_radius, ray_half_side, ray_segments, noise, carried, ground, ground_match, held,
-                si, sf, task, num_tasks, pert_i, pert_f, obs, out_sender, out_rays):
-    """The whole sensor pass of ``B`` worlds: per world :func:`fused_candidates`, its rays through
-    :func:`backends._rays.cast_rays_kernel` and :func:`fused_readings` (exactly the numbers of one
-    :meth:`swarm2d.sensors.SensePlan.run` per world).
-
-    The rays see the backend's footprints: robots as circles of ``ray_radius`` at their poses, free cubes
-    as squares of half side ``ray_half_side`` (carried cubes are not hit), walls as the capsules
-    ``ray_segments`` ``(W, 5)`` (the tables every 2D-footprint backend's ``cast_rays`` uses).
-
-    Shapes: ``poses`` ``(B, N, 3)``, ``cubes`` ``(B, M, 3)``, ``cube_free`` ``(B, M)``, ``lights``
-    ``(B, L, 2)``, ``noise`` ``(B, Z)`` (each world's standard normals of the tick), ``carried`` ``(B, N)``,
-    ``ground`` ``(B, G, 3)``, ``held`` ``(B, N, S, M)``, ``task`` ``(B,)``, ``obs`` ``(B, N, I)``,
-    ``out_sender`` ``(B, N, S)``, ``out_rays`` ``(B,)`` rays cast per world. ``value``, ``cand``, ``rid``,
-    ``start``, ``end``, ``ignore`` are one world's scratch buffers (:class:`SensePlan`).
-    """
-    n = poses.shape[1]
-    m = cubes.shape[1]
-    n_rays = start.shape[0]
-    s_max = 1
-    for c in range(ci.shape[0]):
-        s_max = max(s_max, ci[c, CI_S])
-    trig = np.empty((n, s_max, 3))
-    circles = np.empty((n, 3))
-    boxes = np.empty((m, 4))
-    box_cos = np.empty(m)
-    box_sin = np.empty(m)
-    frac = np.empty(n_rays)
-    kind = np.zeros(n_rays, dtype=np.int8)
-    index = np.zeros(n_rays, dtype=np.int64)
-    sfb = sf.copy()
-    for b in range(poses.shape[0]):
-        r = _candidates_world(b, poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, value, cand,
-                              rid, start, end, ignore, trig)
-        out_rays[b] = r
-        if r > 0:
-            for i in range(n):
-                circles[i, 0] = poses[b, i, 0]
-                circles[i, 1] = poses[b, i, 1]
-                circles[i, 2] = ray_radius
-            for c in range(m):
-                boxes[c, 0] = cubes[b, c, 0]
-                boxes[c, 1] = cubes[b, c, 1]
-                boxes[c, 2] = cubes[b, c, 2]
-                boxes[c, 3] = ray_half_side
-            cast_rays_core(r, start, end, circles, boxes, box_cos, box_sin, b, cube_free, ray_segments,
-                           ignore, frac, kind, index)
-        if si[SI_TASK] >= 0:
-            sfb[0] = task_reading(task[b], num_tasks)
-        _readings_world(b, value, cand, rid, kind, index, noise, ci, cf, ti, poses, carried, ground,
-                        ground_match, held, si, sfb, pert_i, pert_f, obs, out_sender)
 
 
-def sense_batch_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, value, cand, rid, start,
-                    end, ignore, ray_radius, ray_half_side, ray_segments, noise, carried, ground,
-                    ground_match, held, si, sf, task, num_tasks, pert_i, pert_f, obs, out_sender, out_rays):
-    """Numpy twin of :func:`sense_batch` (the ``*_ref`` twins world by world)."""
-    sfb = sf.copy()
-    for b in range(poses.shape[0]):
-        r = fused_candidates_ref(poses[b], cubes[b], cube_free[b], lights[b], walls, radius, ci, cf, ti, tf,
-                                 value, cand, rid, start, end, ignore)
-        out_rays[b] = r
-        circles = circles_of(poses[b], ray_radius)
-        boxes = boxes_of(cubes[b], ray_half_side)
-        _f, kind, index = cast_rays_ref(start[:r], end[:r], circles, boxes, cube_free[b], ray_segments,
-                                        ignore[:r])
-        if si[SI_TASK] >= 0:
-            sfb[0] = task_reading(task[b], num_tasks)
-        fused_readings_ref(value, cand, rid, kind, index, noise[b], ci, cf, ti, poses[b], carried[b],
-                           ground[b], ground_match, held[b], si, sfb, pert_i, pert_f, obs[b], out_sender[b])
 
 
 @nb.njit(cache=True)
@@ -1181,12 +1290,10 @@ PAIRS = {
     "pick_random_sector": (pick_random_sector, pick_random_sector_ref),
     "hold_update": (hold_update, hold_update_ref),
     "quantize_messages": (quantize_messages, quantize_messages_ref),
-    "fused_candidates": (fused_candidates, fused_candidates_ref),
-    "fused_readings": (fused_readings, fused_readings_ref),
     "grasp_prepare": (grasp_prepare, grasp_prepare_ref),
     "orbit_advance": (orbit_advance, orbit_advance_ref),
     "store_xy": (store_xy, store_xy_ref),
-    "sense_batch": (sense_batch, sense_batch_ref),
+    "sense_worlds": (sense_worlds, sense_worlds_ref),
     "deliver_batch": (deliver_batch, deliver_batch_ref),
     "grasp_prepare_batch": (grasp_prepare_batch, grasp_prepare_batch_ref),
     "store_xy_batch": (store_xy_batch, store_xy_batch_ref),

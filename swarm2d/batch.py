@@ -6,8 +6,8 @@ at once. Every stage that the single world pays per call runs once for the whole
 
 1. light orbits (Eq. 4.1-4.2): one :func:`~swarm2d._kernels.orbit_advance` over all worlds' lights of a
    group; the task of tick ``t`` of every world from its scheduler's slot order;
-2. sensors and IR links: **one** :func:`~swarm2d._kernels.sense_batch` call for all worlds (candidates,
-   rays, readings), the rays cast against the backends' footprints
+2. sensors and IR links: **one** :func:`~swarm2d._kernels.sense_worlds` call for all worlds (candidates,
+   rays, readings), the rays a reading needs cast against the backends' footprints
    (:meth:`backends.base.Backend.ray_footprints`); a backend without footprints (pybullet with
    ``rays="bullet"``) gets its own ``cast_rays`` call per world;
 3. the controller steps the ``B * N`` rows at once (rows world-major: row ``b * N + i`` is robot ``i`` of
@@ -193,17 +193,17 @@ class WorldBatch:
             self.noise[...] = 0.0
         if self._footprints is not None:
             ray_r, half, segments = self._footprints
-            K.sense_batch(self.poses, self.cubes, self.cube_free, self.lights, w0.walls, w0.spec.radius,
-                          plan.ci, plan.cf, plan.ti, plan.tf, plan.value, plan.cand, plan.rid, plan.start,
-                          plan.end, plan.ignore, ray_r, half, segments, self.noise, self.carried, self.ground,
-                          plan.ground_match, self.held, plan.si, plan.sf, self.task, self._num_tasks,
-                          plan.pert_i, plan.pert_f, self.obs, self.sender, self.rays)
+            K.sense_worlds(K.SENSE_CAST, self.poses, self.cubes, self.cube_free, self.lights, w0.walls,
+                           w0.spec.radius, plan.ci, plan.cf, plan.ti, plan.tf, ray_r, half, segments, plan.start,
+                           plan.end, plan.ignore, plan._no_kind, plan._no_index, self.noise, self.carried,
+                           self.ground, plan.ground_match, self.held, plan.si, plan.sf, self.task,
+                           self._num_tasks, plan.pert_i, plan.pert_f, self.obs, self.sender, self.rays)
         else:
             for b, w in enumerate(self.worlds):
                 plan.run_arrays(self.poses[b], self.cubes[b], self.cube_free[b], self.lights[b], w0.walls,
                                 w0.spec.radius, int(self.task[b]), self._num_tasks, self.carried[b],
-                                self.ground[b], self.held[b], self.noise[b], w.backend.cast_rays,
-                                self.obs[b], self.sender[b])
+                                self.ground[b], self.held[b], self.noise[b], w.backend, self.obs[b],
+                                self.sender[b])
                 self.rays[b] = plan.rays
         return self.obs
 

@@ -512,15 +512,17 @@ class TaskSensor:
 # the fused pass: all sensors of a layout and the IR medium in two kernels around one cast_rays call
 # ---------------------------------------------------------------------------------------------------------
 class SensePlan:
-    """The whole sensor pass of one world (layout + IR medium) compiled into the tables of the fused
-    kernels :func:`swarm2d._kernels.fused_candidates` and :func:`swarm2d._kernels.fused_readings`.
+    """The whole sensor pass of one world (layout + IR medium) compiled into the client tables of the
+    fused kernel :func:`swarm2d._kernels.sense_worlds`.
 
-    One :meth:`run` is: candidates and rays of every sector client (light, distance and colour sensors in
-    layout order, then the IR medium) in one kernel, **one** ``cast_rays`` call for all rays, the tick's
-    standard normals in one draw (layout order, exactly the per-sensor draws of the reference path), then
-    every observation column, the perturbations and the medium's strongest senders in a second kernel.
-    The per-sensor objects (:meth:`LightSensor.read`, ...) compute the same numbers one sensor at a time
-    and are its reference (``tests/world/test_fused.py``).
+    One :meth:`run` is: the tick's standard normals in one draw (layout order, exactly the per-sensor
+    draws of the reference path), then one kernel for the candidates of every sector client (light,
+    distance and colour sensors in layout order, then the IR medium), their rays, every observation
+    column, the perturbations and the medium's strongest senders. The rays are cast inside the kernel
+    against the backend's footprints (only the rays a reading needs), or, for a backend without
+    footprints, all in **one** ``cast_rays`` call between two kernel calls. The per-sensor objects
+    (:meth:`LightSensor.read`, ...) compute the same numbers one sensor at a time and are its reference
+    (``tests/world/test_fused.py``).
 
     Args:
         entries: ``[(sensor, slice), ...]`` the layout's sensors and their ``obs`` columns.
@@ -616,11 +618,7 @@ class SensePlan:
         self.tf = np.array(tf, dtype=np.float64).reshape(-1, 2)
         self.si = si
         self.sf = sf
-        self._has_task = bool(si[K.SI_TASK] >= 0)
         self.ground_match = gmatch
-        self.value = np.zeros(vbase)
-        self.cand = np.zeros(vbase, dtype=np.bool_)
-        self.rid = np.full(vbase, -1, dtype=np.int64)
         n_rays = int(sum(n * row[0] * row[2] for row in ci if row[5]))
         self.start = np.zeros((n_rays, 2))
         self.end = np.zeros((n_rays, 2))
@@ -638,13 +636,18 @@ class SensePlan:
         self.pert_f = np.array(vals, dtype=np.float64)
         self._no_kind = np.zeros(0, dtype=np.int8)
         self._no_index = np.zeros(0, dtype=np.int64)
+        self._no_segments = np.zeros((0, 5))
+        self._task = np.zeros(1, dtype=np.int64)
+        self._rays = np.zeros(1, dtype=np.int64)
         self.rays = 0
         """Rays cast by the last :meth:`run`."""
 
-    def run(self, view: WorldView, cast_rays, rng: np.random.Generator | None, obs: FloatArray) -> None:
+    def run(self, view: WorldView, backend, rng: np.random.Generator | None, obs: FloatArray) -> None:
         """Fill ``obs`` ``(N, I)`` for ``view`` (and the medium's ``sender``); ``rng`` None: no noise.
 
-        ``cast_rays`` is the backend's contract method, called once (not at all when no ray is needed).
+        ``backend``: the world's backend; its rays are cast in the kernel on its
+        :meth:`~backends.base.Backend.ray_footprints`, or with one call of its ``cast_rays`` when it has
+        none (:meth:`run_arrays`).
         """
         if rng is not None and self.noise.size:
             rng.standard_normal(out=self.noise)
@@ -652,32 +655,40 @@ class SensePlan:
         else:
             noise = self._zeros
         self.run_arrays(view.poses, view.cubes, view.cube_free, view.lights, view.walls, view.radius,
-                        view.task, view.num_tasks, view.carried, view.ground, view.ir_heard, noise, cast_rays,
+                        view.task, view.num_tasks, view.carried, view.ground, view.ir_heard, noise, backend,
                         obs, self._sender)
 
     def run_arrays(self, poses, cubes, cube_free, lights, walls, radius, task, num_tasks, carried, ground,
-                   held, noise, cast_rays, obs, sender) -> None:
+                   held, noise, backend, obs, sender) -> None:
         """:meth:`run` on plain arrays: one world's state, its tick's standard normals ``noise`` ``(Z,)``
-        (zeros: no noise), the backend's ``cast_rays``; writes ``obs`` ``(N, I)`` and ``sender`` ``(N, S)``.
+        (zeros: no noise); writes ``obs`` ``(N, I)`` and ``sender`` ``(N, S)``.
+
+        With the backend's footprints, one :func:`~swarm2d._kernels.sense_worlds` call casts the rays the
+        readings need; without, ``SENSE_COLLECT`` writes every candidate's ray, the backend's
+        ``cast_rays`` casts them in one call (none when no ray is needed), and ``SENSE_LOOKUP`` reads.
         """
-        r = K.fused_candidates(poses, cubes, cube_free, lights, walls, radius, self.ci, self.cf, self.ti,
-                               self.tf, self.value, self.cand, self.rid, self.start, self.end, self.ignore)
-        self.rays = r
+        fp = getattr(backend, "ray_footprints", None)
+        fp = fp() if fp is not None else None
+        self._task[0] = task
+        one = (poses[None], cubes[None], cube_free[None], lights[None], walls, radius, self.ci, self.cf,
+               self.ti, self.tf)
+        rest = (noise[None], carried[None], ground[None], self.ground_match, held[None], self.si, self.sf,
+                self._task, num_tasks, self.pert_i, self.pert_f, obs[None], sender[None], self._rays)
+        if fp is not None:
+            ray_r, half, segments = fp
+            K.sense_worlds(K.SENSE_CAST, *one, ray_r, half, segments, self.start, self.end, self.ignore,
+                           self._no_kind, self._no_index, *rest)
+            self.rays = int(self._rays[0])
+            return
+        no_fp = (0.0, 0.0, self._no_segments, self.start, self.end, self.ignore)
+        K.sense_worlds(K.SENSE_COLLECT, *one, *no_fp, self._no_kind, self._no_index, *rest)
+        r = self.rays = int(self._rays[0])
+        kind, index = self._no_kind, self._no_index
         if r:
-            hits = cast_rays(self.start[:r], self.end[:r], self.ignore[:r])
-            kind = hits.kind
-            index = hits.index
-            if not isinstance(kind, np.ndarray) or kind.dtype != np.int8:
-                kind = np.asarray(kind, dtype=np.int8)
-            if not isinstance(index, np.ndarray) or index.dtype != np.int64:
-                index = np.asarray(index, dtype=np.int64)
-        else:
-            kind, index = self._no_kind, self._no_index
-        if self._has_task:
-            self.sf[0] = K.task_reading(task, num_tasks)
-        K.fused_readings(self.value, self.cand, self.rid, kind, index, noise, self.ci, self.cf, self.ti,
-                         poses, carried, ground, self.ground_match, held, self.si, self.sf, self.pert_i,
-                         self.pert_f, obs, sender)
+            hits = backend.cast_rays(self.start[:r], self.end[:r], self.ignore[:r])
+            kind = np.asarray(hits.kind, dtype=np.int8)
+            index = np.asarray(hits.index, dtype=np.int64)
+        K.sense_worlds(K.SENSE_LOOKUP, *one, *no_fp, kind, index, *rest)
 
 __all__ = ["WorldView", "RayTable", "SectorParams", "LightSensorParams", "DistanceSensorParams",
            "ColorSensorParams", "GroundSensorParams", "ScalarSensorParams", "Sensor", "SensePlan",

@@ -451,14 +451,15 @@ class World:
             self._task = self.scheduler.task(self.t)
 
     def sense(self, view: WorldView) -> np.ndarray:
-        """Step 2: the observation matrix ``(N, I)`` for ``view`` (one ``cast_rays`` call for all rays).
+        """Step 2: the observation matrix ``(N, I)`` for ``view`` (one kernel; rays on the backend's
+        footprints, or one ``cast_rays`` call for all rays).
 
         The fused pass of :class:`swarm2d.sensors.SensePlan`; it also sets the IR medium's links
         (``medium.sender``) for this view, which step 5 delivers through. :meth:`sense_reference` computes
         the same matrix sensor by sensor.
         """
         obs = np.empty((self.n, self.obs_size))
-        self._plan.run(view, self.backend.cast_rays, self.rngs.sensors if self.noise else None, obs)
+        self._plan.run(view, self.backend, self.rngs.sensors if self.noise else None, obs)
         return obs
 
     def sense_reference(self, view: WorldView) -> np.ndarray:

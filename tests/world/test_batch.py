@@ -125,12 +125,16 @@ def test_batch_without_ray_footprints_casts_per_world(monkeypatch):
     for wb in (fast, slow):
         wb.reset([_world_rngs(s) for s in seeds])
     ca, cb = RowController(fast.obs.shape[2], keys), RowController(fast.obs.shape[2], keys)
+    lazy = eager = 0
     for _ in range(100):
         fast.tick(ca)
         slow.tick(cb)
         np.testing.assert_array_equal(fast.obs, slow.obs)
         np.testing.assert_array_equal(fast.poses, slow.poses)
-        np.testing.assert_array_equal(fast.rays, slow.rays)
+        assert np.all(fast.rays <= slow.rays)  # the eager path casts every candidate's ray
+        lazy += fast.rays.sum()
+        eager += slow.rays.sum()
+    assert lazy < eager
 
 
 @pytest.mark.parametrize("name", ["quick_task_switching", "quick_communication"])
@@ -224,8 +228,15 @@ def test_batched_kernel_twins():
         np.testing.assert_array_equal(a, b)
 
 
+class _NoFootprints:
+    """A backend seen without its footprints: the eager path (every ray through its ``cast_rays``)."""
+
+    def __init__(self, backend):
+        self.cast_rays = backend.cast_rays
+
+
 @pytest.mark.parametrize("name", ["quick_task_switching", "quick_communication"])
-def test_sense_batch_twin_and_loop_of_single_worlds(name):
+def test_sense_worlds_twin_and_loop_of_single_worlds(name):
     ex = load_experiment(name)
     runner = EpisodeRunner(ex, "kinematic")
     B = 4
@@ -241,25 +252,29 @@ def test_sense_batch_twin_and_loop_of_single_worlds(name):
     wb.noise[...] = np.random.default_rng(1).standard_normal(wb.noise.shape)
     ray_r, half, seg = wb._footprints
     outs = []
-    for fn in K.PAIRS["sense_batch"]:
+    for fn in K.PAIRS["sense_worlds"]:
         obs, sender, rays = np.zeros_like(wb.obs), np.zeros_like(wb.sender), np.zeros(B, dtype=np.int64)
-        fn(wb.poses, wb.cubes, wb.cube_free, wb.lights, w0.walls, w0.spec.radius, plan.ci, plan.cf, plan.ti,
-           plan.tf, plan.value, plan.cand, plan.rid, plan.start, plan.end, plan.ignore, ray_r, half, seg,
-           wb.noise, wb.carried, wb.ground, plan.ground_match, wb.held, plan.si, plan.sf, wb.task,
-           wb._num_tasks, plan.pert_i, plan.pert_f, obs, sender, rays)
+        fn(K.SENSE_CAST, wb.poses, wb.cubes, wb.cube_free, wb.lights, w0.walls, w0.spec.radius, plan.ci,
+           plan.cf, plan.ti, plan.tf, ray_r, half, seg, plan.start, plan.end, plan.ignore, plan._no_kind,
+           plan._no_index, wb.noise, wb.carried, wb.ground, plan.ground_match, wb.held, plan.si, plan.sf,
+           wb.task, wb._num_tasks, plan.pert_i, plan.pert_f, obs, sender, rays)
         outs.append((obs, sender, rays))
     np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-14)
     np.testing.assert_array_equal(outs[0][1], outs[1][1])
     np.testing.assert_array_equal(outs[0][2], outs[1][2])
     assert outs[0][2].min() > 0
-    # one world at a time through the single-world plan and the backend's own cast_rays
+    # one world at a time through the single-world plan: the same kernel (footprints), and the eager
+    # path through the backend's own cast_rays, which casts every candidate's ray
     for b, w in enumerate(wb.worlds):
-        obs, sender = np.zeros(wb.obs.shape[1:]), np.zeros(wb.sender.shape[1:], dtype=np.int64)
-        plan.run_arrays(wb.poses[b], wb.cubes[b], wb.cube_free[b], wb.lights[b], w0.walls, w0.spec.radius,
-                        int(wb.task[b]), wb._num_tasks, wb.carried[b], wb.ground[b], wb.held[b], wb.noise[b],
-                        w.backend.cast_rays, obs, sender)
-        np.testing.assert_array_equal(outs[0][0][b], obs)
-        np.testing.assert_array_equal(outs[0][1][b], sender)
+        for backend in (w.backend, _NoFootprints(w.backend)):
+            obs, sender = np.zeros(wb.obs.shape[1:]), np.zeros(wb.sender.shape[1:], dtype=np.int64)
+            plan.run_arrays(wb.poses[b], wb.cubes[b], wb.cube_free[b], wb.lights[b], w0.walls,
+                            w0.spec.radius, int(wb.task[b]), wb._num_tasks, wb.carried[b], wb.ground[b],
+                            wb.held[b], wb.noise[b], backend, obs, sender)
+            np.testing.assert_array_equal(outs[0][0][b], obs)
+            np.testing.assert_array_equal(outs[0][1][b], sender)
+            assert (plan.rays == outs[0][2][b]) == (backend is w.backend)
+            assert plan.rays >= outs[0][2][b]
 
 
 @pytest.mark.parametrize("rays", ["numba", "bullet"])

@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from backends._rays import boxes_of, cast_rays, circles_of
 from swarm2d import _kernels as K
 from swarm2d.controller import FunctionController
 from swarm2d.scheduler import LightOrbitController, OrbitParams
@@ -66,10 +67,13 @@ def _cases(appendix_a):
     ]
 
 
-def _compare_paths(d, layout, n, backend, steps=60, seed=5, noise=True, msg_len=2):
+def _compare_paths(d, layout, n, backend, steps=60, seed=5, noise=True, msg_len=2, eager=False):
     """Tick a world with the fused pass; at every tick also run the reference path on a twin world with the
-    same state and rng, and compare observations and IR links."""
+    same state and rng, and compare observations and IR links. ``eager``: the fused pass without the
+    backend's footprints (every candidate's ray through its ``cast_rays``)."""
     fused = World(d, layout, backend=backend, noise=noise)
+    if eager:
+        fused.backend.ray_footprints = lambda: None
     ref = World(d, layout, backend=backend, noise=noise)
     act = wander(n, seed)
     pick = (lambda a: a) if msg_len == 2 else (
@@ -108,16 +112,18 @@ def _compare_paths(d, layout, n, backend, steps=60, seed=5, noise=True, msg_len=
 
 @pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
 @pytest.mark.parametrize("case", ["appendix_a", "exp1", "original"])
-def test_fused_pass_equals_the_per_sensor_path(appendix_a, backend, case):
+@pytest.mark.parametrize("eager", [False, True])
+def test_fused_pass_equals_the_per_sensor_path(appendix_a, backend, case, eager):
     name, d, layout, n = next(c for c in _cases(appendix_a) if c[0] == case)
-    w = _compare_paths(d, layout, n, backend)
+    w = _compare_paths(d, layout, n, backend, eager=eager)
     assert w._plan.rays > 0
 
 
 @pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
 @pytest.mark.parametrize("noise", [True, False])
-def test_fused_pass_exp2_with_perturbation(backend, noise):
-    _compare_paths(exp2_world(), EXP2_LAYOUT, 4, backend, steps=50, noise=noise, msg_len=1)
+@pytest.mark.parametrize("eager", [False, True])
+def test_fused_pass_exp2_with_perturbation(backend, noise, eager):
+    _compare_paths(exp2_world(), EXP2_LAYOUT, 4, backend, steps=50, noise=noise, msg_len=1, eager=eager)
 
 
 def test_fused_pass_without_rays_and_empty_light_colour():
@@ -147,45 +153,76 @@ def _plan_inputs(w, rng):
     return poses, cubes, free, lights
 
 
+def _sense_args(w, p, poses, cubes, free, lights, rng):
+    """The (B = 1) argument tuples of ``sense_worlds`` around the ray arguments, for plan ``p``."""
+    n = w.n
+    held = rng.random((1, n, 4, 2))
+    carried = np.array([[-1, 1, -1]])
+    noise = rng.standard_normal((1, p.noise.size))
+    state = (poses[None], cubes[None], free[None], lights[None], np.array(w.walls), 0.16, p.ci, p.cf, p.ti,
+             p.tf)
+    ray_r, half, seg = w.backend.ray_footprints()
+
+    def rest():
+        obs = np.full((1, n, w.obs_size), np.nan)
+        sender = np.full((1, n, 4), -7, dtype=np.int64)
+        return (noise, carried, w.view.ground[None], p.ground_match, held, p.si, p.sf, np.array([1]), 2,
+                p.pert_i, p.pert_f, obs, sender, np.zeros(1, dtype=np.int64))
+    return state, (ray_r, half, seg), rest
+
+
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("original", [False, True])
-def test_fused_kernel_twins(appendix_a, seed, original):
+def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
+    """numba == numpy twin for SENSE_COLLECT (the rays), SENSE_LOOKUP (readings from given hits) and
+    SENSE_CAST (rays cast in the kernel: only those a reading needs); and in numba, SENSE_CAST equals
+    COLLECT + cast_rays + LOOKUP exactly with no more rays."""
     d = original_world(appendix_a) if original else appendix_a
     w = World(d, EXP1_IR, backend="kinematic")
     p = w._plan
     rng = np.random.default_rng(seed)
     poses, cubes, free, lights = _plan_inputs(w, rng)
-    walls = np.array(w.walls)
-    outs = []
-    for fn in K.PAIRS["fused_candidates"]:
-        o = (np.zeros_like(p.value), np.zeros_like(p.cand), np.zeros_like(p.rid), np.zeros_like(p.start),
-             np.zeros_like(p.end), np.zeros_like(p.ignore))
-        r = fn(poses, cubes, free, lights, walls, 0.16, p.ci, p.cf, p.ti, p.tf, *o)
-        outs.append((r, o))
-    (ra, a), (rb, b) = outs
+    state, fp, rest = _sense_args(w, p, poses, cubes, free, lights, rng)
+    no_hits = (np.zeros(0, np.int8), np.zeros(0, np.int64))
+    # COLLECT: the rays of every occluded candidate
+    rays = []
+    for fn in K.PAIRS["sense_worlds"]:
+        buf = (np.zeros_like(p.start), np.zeros_like(p.end), np.zeros_like(p.ignore))
+        args = rest()
+        fn(K.SENSE_COLLECT, *state, *fp, *buf, *no_hits, *args)
+        rays.append((int(args[-1][0]), buf))
+    (ra, a), (rb, b) = rays
     assert ra == rb and ra > 0
-    np.testing.assert_array_equal(a[1], b[1])
-    np.testing.assert_array_equal(a[2], b[2])
-    np.testing.assert_allclose(a[0], b[0], rtol=1e-12, atol=1e-15)
-    for x, y in zip(a[3:], b[3:], strict=True):
-        np.testing.assert_allclose(x[:ra], y[:ra], rtol=0, atol=1e-14)
-    value, cand, rid = a[0], a[1], a[2]
+    np.testing.assert_allclose(a[0][:ra], b[0][:ra], rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(a[1][:ra], b[1][:ra])
+    np.testing.assert_array_equal(a[2][:ra], b[2][:ra])
+    # LOOKUP with arbitrary hits
     kind = np.where(rng.random(ra) < 0.5, 0, rng.integers(1, 4, ra)).astype(np.int8)
     index = rng.integers(0, 3, ra).astype(np.int64)
-    noise = rng.standard_normal(p.noise.size)
-    held = rng.random((w.n, 4, 2))
-    carried = np.array([-1, 1, -1])
     outs = []
-    for fn in K.PAIRS["fused_readings"]:
-        obs = np.full((w.n, w.obs_size), np.nan)
-        sender = np.full((w.n, 4), -7, dtype=np.int64)
-        p.sf[0] = 0.5
-        fn(value, cand, rid, kind, index, noise, p.ci, p.cf, p.ti, poses, carried, w.view.ground,
-           p.ground_match, held, p.si, p.sf, p.pert_i, p.pert_f, obs, sender)
-        outs.append((obs, sender))
-    np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-15)
-    np.testing.assert_array_equal(outs[0][1], outs[1][1])
-    assert np.all(np.isfinite(outs[0][0])) and np.any(outs[0][1] >= 0)
+    for fn in K.PAIRS["sense_worlds"]:
+        args = rest()
+        fn(K.SENSE_LOOKUP, *state, *fp, *a, kind, index, *args)
+        outs.append(args)
+    np.testing.assert_allclose(outs[0][11], outs[1][11], rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(outs[0][12], outs[1][12])
+    assert np.all(np.isfinite(outs[0][11]))
+    # CAST, numba against its twin and against numba's COLLECT + cast_rays_kernel + LOOKUP
+    outs = []
+    for fn in K.PAIRS["sense_worlds"]:
+        args = rest()
+        fn(K.SENSE_CAST, *state, *fp, *a, *no_hits, *args)
+        outs.append(args)
+    np.testing.assert_allclose(outs[0][11], outs[1][11], rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(outs[0][12], outs[1][12])
+    np.testing.assert_array_equal(outs[0][13], outs[1][13])
+    _f, kd, ix = cast_rays(a[0][:ra], a[1][:ra], circles_of(poses, fp[0]), boxes_of(cubes, fp[1]), free, fp[2],
+                           a[2][:ra])
+    eager = rest()
+    K.sense_worlds(K.SENSE_LOOKUP, *state, *fp, *a, kd, ix, *eager)
+    np.testing.assert_array_equal(outs[0][11], eager[11])
+    np.testing.assert_array_equal(outs[0][12], eager[12])
+    assert 0 < outs[0][13][0] < ra
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -113,7 +113,9 @@ def test_noise_is_seeded_and_on_by_default(appendix_a):
     np.testing.assert_array_equal(a.sense(a.view), oa)
 
 
-def test_one_cast_rays_call_per_tick(appendix_a):
+def test_one_cast_rays_call_per_tick_without_footprints(appendix_a):
+    """A backend without ray footprints gets every ray of a tick in one ``cast_rays`` call; with them the
+    kernel casts the rays itself and ``cast_rays`` is not called."""
     w = World(appendix_a, EXP1_IR, backend="kinematic")
     calls = []
     real = w.backend.cast_rays
@@ -123,6 +125,10 @@ def test_one_cast_rays_call_per_tick(appendix_a):
         return real(*args, **kw)
 
     w.backend.cast_rays = spy
+    w.reset(1)
+    w.run(drive(3), 10)
+    assert calls == [] and w._plan.rays > 0
+    w.backend.ray_footprints = lambda: None
     w.reset(1)
     w.run(drive(3), 10)
     assert len(calls) == 10 and min(calls) > 0
