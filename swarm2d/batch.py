@@ -194,10 +194,11 @@ class WorldBatch:
         if self._footprints is not None:
             ray_r, half, segments = self._footprints
             K.sense_worlds(K.SENSE_CAST, self.poses, self.cubes, self.cube_free, self.lights, w0.walls,
-                           w0.spec.radius, plan.ci, plan.cf, plan.ti, plan.tf, ray_r, half, segments, plan.start,
-                           plan.end, plan.ignore, plan._no_kind, plan._no_index, self.noise, self.carried,
-                           self.ground, plan.ground_match, self.held, plan.si, plan.sf, self.task,
-                           self._num_tasks, plan.pert_i, plan.pert_f, self.obs, self.sender, self.rays)
+                           w0.spec.radius, plan.ci, plan.cf, plan.ti, plan.tf, ray_r, half, segments,
+                           plan.start, plan.end, plan.ignore, plan._no_kind, plan._no_index, self.noise,
+                           self.carried, self.ground, plan.ground_match, self.held, plan.si, plan.sf,
+                           self.task, self._num_tasks, plan.pert_i, plan.pert_f, self.obs, self.sender,
+                           self.rays)
         else:
             for b, w in enumerate(self.worlds):
                 plan.run_arrays(self.poses[b], self.cubes[b], self.cube_free[b], self.lights[b], w0.walls,
