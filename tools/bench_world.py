@@ -4,13 +4,13 @@ Layouts: the thesis's experiment 1 (3 robots, 3 cubes, red orbiting + yellow lig
 the Appendix A sensors) and experiment 2 (4 robots, red + yellow light in counterphase on a clockwise
 orbit, IR communication, task sensor with the uninformed robots' perturbation).
 
-* ``sense+medium``: per tick, the scripted step, the sensed WorldView, every sensor of the layout (one
-  batched ``cast_rays`` call) and the IR medium's routing, i.e. steps 1, 2 and 5 of the tick;
-* ``tick``: the whole world tick (DESIGN.md section 4) with a constant scripted controller.
-
-* steps 2 and 5 are the fused pass (:class:`swarm2d.sensors.SensePlan`) and the medium's delivery;
-* ``B > 1``: ``B`` worlds in one :class:`swarm2d.batch.WorldBatch` (one ``sense_batch`` kernel call for
-  all worlds' sensors, rays and IR links; ``--batch``), the figures per robot-step of all worlds.
+* ``sense+medium``: per tick, the scripted step, the sensed WorldView, every sensor of the layout and the
+  IR medium's links (one ``sense_worlds`` kernel call, which casts the rays a reading needs), and the
+  medium's delivery, i.e. steps 1, 2 and 5 of the tick;
+* ``tick``: the whole world tick (DESIGN.md section 4) with a constant scripted controller;
+* ``B > 1``: ``B`` worlds in one :class:`swarm2d.batch.WorldBatch` (one ``sense_worlds`` call for all
+  worlds' sensors, rays and IR links; ``--batch``), the figures per robot-step of all worlds;
+* ``rays``: rays cast per world-tick.
 
 Timing: best of several chunks of the thread's CPU time (the machine is shared). Run
 ``python tools/bench_world.py``.

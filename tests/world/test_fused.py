@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from backends._rays import boxes_of, cast_rays, circles_of
 from swarm2d import _kernels as K
@@ -223,6 +225,40 @@ def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
     np.testing.assert_array_equal(outs[0][11], eager[11])
     np.testing.assert_array_equal(outs[0][12], eager[12])
     assert 0 < outs[0][13][0] < ra
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**31 - 1), spread=st.sampled_from([0.4, 1.0, 2.5]),
+       original=st.booleans())
+def test_hypothesis_lazy_rays_give_the_eager_readings(appendix_a, seed, spread, original):
+    """SENSE_CAST (only the rays a reading needs, cast in the kernel) == SENSE_COLLECT + the ray kernel on
+    every candidate's ray + SENSE_LOOKUP, bit for bit, on crowded random layouts (bodies overlapping,
+    rays starting inside bodies, robots on top of cubes) and sparse ones."""
+    d = original_world(appendix_a) if original else appendix_a
+    w = World(d, EXP1_IR, backend="kinematic")
+    p = w._plan
+    rng = np.random.default_rng(seed)
+    n, m = w.n, w.config.n_cubes
+    poses = np.column_stack([rng.uniform(-spread, spread, (n, 2)), rng.uniform(-math.pi, math.pi, n)])
+    cubes = np.column_stack([rng.uniform(-spread, spread, (m, 2)), rng.uniform(-math.pi, math.pi, m)])
+    if rng.random() < 0.3:
+        cubes[0, :2] = poses[0, :2] + rng.normal(0, 0.05, 2)  # a robot on a cube
+    free = rng.random(m) < 0.7
+    lights = rng.uniform(-4, 4, (len(w.light_colors), 2))
+    state, fp, rest = _sense_args(w, p, poses, cubes, free, lights, rng)
+    no_hits = (np.zeros(0, np.int8), np.zeros(0, np.int64))
+    buf = (np.zeros_like(p.start), np.zeros_like(p.end), np.zeros_like(p.ignore))
+    collect = rest()
+    K.sense_worlds(K.SENSE_COLLECT, *state, *fp, *buf, *no_hits, *collect)
+    r = int(collect[-1][0])
+    _f, kd, ix = cast_rays(buf[0][:r], buf[1][:r], circles_of(poses, fp[0]), boxes_of(cubes, fp[1]), free,
+                           fp[2], buf[2][:r])
+    eager, lazy = rest(), rest()
+    K.sense_worlds(K.SENSE_LOOKUP, *state, *fp, *buf, kd, ix, *eager)
+    K.sense_worlds(K.SENSE_CAST, *state, *fp, *buf, *no_hits, *lazy)
+    np.testing.assert_array_equal(lazy[11], eager[11])
+    np.testing.assert_array_equal(lazy[12], eager[12])
+    assert lazy[13][0] <= r
 
 
 @pytest.mark.parametrize("seed", range(6))
