@@ -136,6 +136,15 @@ def _ray_capsule(sx, sy, dx, dy, x0, y0, x1, y1, r):
     return best
 
 
+@nb.njit(cache=True, inline="always")
+def _misses_box(x0, y0, x1, y1, r, lox, hix, loy, hiy):
+    """True when the bounding box of segment ``(x0, y0)-(x1, y1)`` grown by ``r`` (a capsule; a disc when
+    the two ends are equal) misses the box ``[lox, hix] x [loy, hiy]``: a ray inside that box cannot hit
+    the shape."""
+    return (min(x0, x1) - r > hix or max(x0, x1) + r < lox or min(y0, y1) - r > hiy
+            or max(y0, y1) + r < loy)
+
+
 @nb.njit(cache=True)
 def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_robot,
                      out_fraction, out_kind, out_index):
@@ -165,10 +174,8 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
         hiy = max(sy, sy + dy) + _BB_PAD
         for w in range(segments.shape[0]):
             rw = segments[w, 4]
-            if (min(segments[w, 0], segments[w, 2]) - rw > hix
-                    or max(segments[w, 0], segments[w, 2]) + rw < lox
-                    or min(segments[w, 1], segments[w, 3]) - rw > hiy
-                    or max(segments[w, 1], segments[w, 3]) + rw < loy):
+            if _misses_box(segments[w, 0], segments[w, 1], segments[w, 2], segments[w, 3], rw, lox, hix, loy,
+                           hiy):
                 continue
             t = _ray_capsule(sx, sy, dx, dy, segments[w, 0], segments[w, 1], segments[w, 2],
                              segments[w, 3], segments[w, 4])
@@ -180,11 +187,11 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
         for c in range(circles.shape[0]):
             if c == skip:
                 continue
-            rc = circles[c, 2]
-            if (circles[c, 0] - rc > hix or circles[c, 0] + rc < lox or circles[c, 1] - rc > hiy
-                    or circles[c, 1] + rc < loy):
+            cx = circles[c, 0]
+            cy = circles[c, 1]
+            if _misses_box(cx, cy, cx, cy, circles[c, 2], lox, hix, loy, hiy):
                 continue
-            t = _ray_circle(sx, sy, dx, dy, circles[c, 0], circles[c, 1], circles[c, 2])
+            t = _ray_circle(sx, sy, dx, dy, cx, cy, circles[c, 2])
             if t < best:
                 best = t
                 kind = KIND_ROBOT
@@ -193,8 +200,7 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
             if not box_active[b]:
                 continue
             reach = boxes[b, 3] * _SQRT2  # circumradius
-            if (boxes[b, 0] - reach > hix or boxes[b, 0] + reach < lox or boxes[b, 1] - reach > hiy
-                    or boxes[b, 1] + reach < loy):
+            if _misses_box(boxes[b, 0], boxes[b, 1], boxes[b, 0], boxes[b, 1], reach, lox, hix, loy, hiy):
                 continue
             t = _ray_box(sx, sy, dx, dy, boxes[b, 0], boxes[b, 1], box_cos[b], box_sin[b], boxes[b, 3])
             if t < best:

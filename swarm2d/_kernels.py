@@ -33,8 +33,10 @@ import numpy as np
 from backends._rays import _BB_PAD as BB_PAD
 from backends._rays import _SQRT2 as SQRT2
 from backends._rays import (
+    KIND_CUBE,
     KIND_ROBOT,
     KIND_WALL,
+    _misses_box,
     _ray_box,
     _ray_capsule,
     _ray_circle,
@@ -645,6 +647,10 @@ def sense_worlds(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, t
     ends = np.empty((k_max, 2))                 # robot i's target points
     box_cos = np.empty(n_cubes)
     box_sin = np.empty(n_cubes)
+    # angle(x_k - x_i) of robot and cube targets, shared by the clients of a world (the distance sensor
+    # and the colour sensor see the same cubes, the distance sensor and the IR medium the same robots)
+    ang_of = np.empty((n, n + n_cubes))
+    ang_world = np.full((n, n + n_cubes), -1, dtype=np.int64)  # the world the angle is of
     inf = math.inf
     seg = ray_segments  # short names of the footprints for the ray tests below
     n_walls = seg.shape[0]
@@ -716,7 +722,14 @@ def sense_worlds(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, t
                         continue
                     ends[k, 0] = ex
                     ends[k, 1] = ey
-                    ang = math.atan2(dy, dx)
+                    if code == TARGET_ROBOT or code == TARGET_CUBE:
+                        slot = idx if code == TARGET_ROBOT else n + idx
+                        if ang_world[i, slot] != w:
+                            ang_of[i, slot] = math.atan2(dy, dx)
+                            ang_world[i, slot] = w
+                        ang = ang_of[i, slot]
+                    else:
+                        ang = math.atan2(dy, dx)
                     for j in range(n_sec):
                         phi = _misalignment(trig[i, j, 0], ang)
                         if phi > half_ap:
@@ -768,78 +781,82 @@ def sense_worlds(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, t
                             rr = slot_r[j, pos]
                             kd = hit_kind[rr]
                             visible = kd == 0 or (code > 0 and kd == code and hit_index[rr] == idx)
-                        elif occl:  # SENSE_CAST: this one ray, the target's own hit first
+                        elif occl:  # SENSE_CAST: this one ray
                             r += 1
-                            if not boxes_ready:
-                                for b in range(n_cubes):
-                                    box_cos[b] = math.cos(cubes[w, b, 2])
-                                    box_sin[b] = math.sin(cubes[w, b, 2])
-                                boxes_ready = True
                             sx = xi + radius * trig[i, j, 1]
                             sy = yi + radius * trig[i, j, 2]
                             dx = ends[k, 0] - sx
                             dy = ends[k, 1] - sy
-                            # the target's own hit; an occluder of kind K and index o hits first when
-                            # t < tt, or t == tt and (K, o) < (code, idx): o < the kind's tie bound
-                            tt = inf
-                            tie_wall = n_walls if code > KIND_WALL else 0
-                            tie_robot = n if code > KIND_ROBOT else 0
-                            tie_cube = 0
-                            if code == TARGET_WALL:
-                                tt = _ray_capsule(sx, sy, dx, dy, seg[idx, 0], seg[idx, 1], seg[idx, 2],
-                                                  seg[idx, 3], seg[idx, 4])
-                                tie_wall = idx
-                            elif code == TARGET_ROBOT:
-                                tt = _ray_circle(sx, sy, dx, dy, poses[w, idx, 0], poses[w, idx, 1], rad)
-                                tie_robot = idx
-                            elif code == TARGET_CUBE:
-                                tt = _ray_box(sx, sy, dx, dy, cubes[w, idx, 0], cubes[w, idx, 1],
-                                              box_cos[idx], box_sin[idx], half)
-                                tie_cube = idx
-                            tb = min(tt, 1.0)
-                            lox = min(sx, sx + tb * dx) - BB_PAD
-                            hix = max(sx, sx + tb * dx) + BB_PAD
-                            loy = min(sy, sy + tb * dy) - BB_PAD
-                            hiy = max(sy, sy + tb * dy) + BB_PAD
-                            for o in range(n_walls):
-                                if code == TARGET_WALL and o == idx:
+                            # The bodies in the order of the first-hit rule (walls, robots, cubes). Once
+                            # one's box meets the ray's: the target's own hit ``tt`` (inf: a light, or
+                            # missed) and the ray's box cut there. A body of kind K, index q occludes when
+                            # it hits at t < tt, or at t == tt with (K, q) < (code, idx).
+                            lox = min(sx, sx + dx) - BB_PAD
+                            hix = max(sx, sx + dx) + BB_PAD
+                            loy = min(sy, sy + dy) - BB_PAD
+                            hiy = max(sy, sy + dy) + BB_PAD
+                            tt = -1.0  # not computed yet
+                            for o in range(n_walls + n + n_cubes):
+                                if o < n_walls:
+                                    kd = KIND_WALL
+                                    q = o
+                                    x0 = seg[q, 0]
+                                    y0 = seg[q, 1]
+                                    x1 = seg[q, 2]
+                                    y1 = seg[q, 3]
+                                    grow = seg[q, 4]
+                                elif o < n_walls + n:
+                                    kd = KIND_ROBOT
+                                    q = o - n_walls
+                                    if q == i:
+                                        continue
+                                    x0 = x1 = poses[w, q, 0]
+                                    y0 = y1 = poses[w, q, 1]
+                                    grow = rad
+                                else:
+                                    kd = KIND_CUBE
+                                    q = o - n_walls - n
+                                    if not cube_free[w, q]:
+                                        continue
+                                    x0 = x1 = cubes[w, q, 0]
+                                    y0 = y1 = cubes[w, q, 1]
+                                    grow = reach
+                                if (kd == code and q == idx) or _misses_box(x0, y0, x1, y1, grow, lox, hix,
+                                                                            loy, hiy):
                                     continue
-                                rw = seg[o, 4]
-                                if (min(seg[o, 0], seg[o, 2]) - rw > hix
-                                        or max(seg[o, 0], seg[o, 2]) + rw < lox
-                                        or min(seg[o, 1], seg[o, 3]) - rw > hiy
-                                        or max(seg[o, 1], seg[o, 3]) + rw < loy):
-                                    continue
-                                t = _ray_capsule(sx, sy, dx, dy, seg[o, 0], seg[o, 1], seg[o, 2], seg[o, 3],
-                                                 rw)
-                                if t < tt or (t == tt and t < inf and o < tie_wall):
+                                if tt < 0.0:
+                                    if not boxes_ready:
+                                        for b in range(n_cubes):
+                                            box_cos[b] = math.cos(cubes[w, b, 2])
+                                            box_sin[b] = math.sin(cubes[w, b, 2])
+                                        boxes_ready = True
+                                    tt = inf
+                                    if code == TARGET_WALL:
+                                        tt = _ray_capsule(sx, sy, dx, dy, seg[idx, 0], seg[idx, 1],
+                                                          seg[idx, 2], seg[idx, 3], seg[idx, 4])
+                                    elif code == TARGET_ROBOT:
+                                        tt = _ray_circle(sx, sy, dx, dy, poses[w, idx, 0], poses[w, idx, 1],
+                                                         rad)
+                                    elif code == TARGET_CUBE:
+                                        tt = _ray_box(sx, sy, dx, dy, cubes[w, idx, 0], cubes[w, idx, 1],
+                                                      box_cos[idx], box_sin[idx], half)
+                                    tb = min(tt, 1.0)
+                                    lox = min(sx, sx + tb * dx) - BB_PAD
+                                    hix = max(sx, sx + tb * dx) + BB_PAD
+                                    loy = min(sy, sy + tb * dy) - BB_PAD
+                                    hiy = max(sy, sy + tb * dy) + BB_PAD
+                                    if _misses_box(x0, y0, x1, y1, grow, lox, hix, loy, hiy):
+                                        continue
+                                if kd == KIND_WALL:
+                                    t = _ray_capsule(sx, sy, dx, dy, x0, y0, x1, y1, grow)
+                                elif kd == KIND_ROBOT:
+                                    t = _ray_circle(sx, sy, dx, dy, x0, y0, rad)
+                                else:
+                                    t = _ray_box(sx, sy, dx, dy, x0, y0, box_cos[q], box_sin[q], half)
+                                if t < tt or (t == tt and t < inf
+                                              and (kd < code or (kd == code and q < idx))):
                                     visible = False
                                     break
-                            if visible:
-                                for o in range(n):
-                                    if o == i or (code == TARGET_ROBOT and o == idx):
-                                        continue
-                                    ox = poses[w, o, 0]
-                                    oy = poses[w, o, 1]
-                                    if ox - rad > hix or ox + rad < lox or oy - rad > hiy or oy + rad < loy:
-                                        continue
-                                    t = _ray_circle(sx, sy, dx, dy, ox, oy, rad)
-                                    if t < tt or (t == tt and t < inf and o < tie_robot):
-                                        visible = False
-                                        break
-                            if visible:
-                                for o in range(n_cubes):
-                                    if not cube_free[w, o] or (code == TARGET_CUBE and o == idx):
-                                        continue
-                                    ox = cubes[w, o, 0]
-                                    oy = cubes[w, o, 1]
-                                    if (ox - reach > hix or ox + reach < lox or oy - reach > hiy
-                                            or oy + reach < loy):
-                                        continue
-                                    t = _ray_box(sx, sy, dx, dy, ox, oy, box_cos[o], box_sin[o], half)
-                                    if t < tt or (t == tt and t < inf and o < tie_cube):
-                                        visible = False
-                                        break
                         if not visible:
                             continue
                         if red == REDUCE_SUM:
