@@ -12,8 +12,9 @@ orbit, IR communication, task sensor with the uninformed robots' perturbation).
   worlds' sensors, rays and IR links; ``--batch``), the figures per robot-step of all worlds;
 * ``rays``: rays cast per world-tick.
 
-Timing: best of several chunks of the thread's CPU time (the machine is shared). Run
-``python tools/bench_world.py``.
+Timing: the thread's CPU time (the machine is shared), best of several chunks; the sensor pass averaged
+over 8 states 40 ticks apart (ticks 60-340 of an episode driven along a gentle arc), since its cost depends
+on where the robots are. Run ``python tools/bench_world.py``.
 """
 
 from __future__ import annotations
@@ -188,6 +189,16 @@ def _best(fn, reps: int, chunks: int = 7) -> float:
     return best
 
 
+def _over_states(fn, advance, reps: int, states: int = 8) -> float:
+    """Seconds per call of ``fn`` averaged over ``states`` world states ``advance()`` moves between (each
+    state's figure the best of 5 chunks): the sensor pass's cost depends on where the robots are."""
+    total = 0.0
+    for _ in range(states):
+        advance()
+        total += _best(fn, max(5 * reps // states, 5), chunks=5)
+    return total / states
+
+
 def _driver(world: World, rows: int) -> ConstantController:
     """Constant actions for ``rows`` robots of ``world``: a gentle arc, grasping, transmitting 0.5."""
     actions = {"joint_velocity_actuator": [0.6, 0.4]}
@@ -214,7 +225,7 @@ def bench(name: str, world: dict, layout: list, backend: str, reps: int) -> dict
         if w.medium is not None:
             w.medium.deliver(msgs, w.rngs.medium)
 
-    t_sense = _best(sense_pass, reps)
+    t_sense = _over_states(sense_pass, lambda: w.run(ctl, 40), reps)
     t_tick = _best(lambda: w.tick(ctl), reps)
     w.sense(w._sensed_view())
     rays = w._plan.rays
@@ -248,7 +259,11 @@ def bench_batch(name: str, world: dict, layout: list, backend: str, size: int, r
         if w0.medium is not None:
             wb.deliver(msgs)
 
-    t_sense = _best(sense_pass, max(reps // size, 20))
+    def advance():
+        for _ in range(40):
+            wb.tick(ctl)
+
+    t_sense = _over_states(sense_pass, advance, max(reps // size, 20))
     t_tick = _best(lambda: wb.tick(ctl), max(reps // size, 20))
     wb.sense()
     return {
