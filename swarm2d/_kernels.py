@@ -970,9 +970,10 @@ def _candidates_ref(poses, cubes, cube_free, lights, walls, radius, ci, cf, ti, 
 
 
 def _readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, poses, carried, ground,
-                       ground_match, held, si, sf, pert_i, pert_f, obs, out_sender):
-    """Every reading from :func:`_candidates_ref`'s blocks and the rays' first hits (per client: the
-    visibility rule and the ``reduce_*_ref``); returns the flat visibility of every candidate."""
+                  ground_match, held, si, sf, task_value, pert_i, pert_f, obs, out_sender):
+    """Every reading of one world from :func:`_candidates_ref`'s blocks and the rays' first hits (per
+    client: the visibility rule and the ``reduce_*_ref``; ``task_value`` the task sensor's); returns the
+    flat visibility of every candidate."""
     n = poses.shape[0]
     visible = np.zeros(cand.size, dtype=bool)
     for c in range(ci.shape[0]):
@@ -1014,7 +1015,7 @@ def _readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, pose
     if si[SI_GRASPED] >= 0:
         obs[:, si[SI_GRASPED]] = (carried >= 0).astype(np.float64)
     if si[SI_TASK] >= 0:
-        obs[:, si[SI_TASK]] = sf[0]
+        obs[:, si[SI_TASK]] = task_value
     if si[SI_IR] >= 0:
         col, width, noff = si[SI_IR], si[SI_IR_W], si[SI_IR_NOISE]
         v = held.reshape(n, -1).copy()
@@ -1060,7 +1061,6 @@ def sense_worlds_ref(mode, poses, cubes, cube_free, lights, walls, radius, ci, c
     sizes = n * ci[:, CI_S] * ci[:, CI_K]
     size = int(sizes.sum())
     n_max = int(np.sum(sizes * (ci[:, CI_OCCL] != 0)))
-    sfb = sf.copy()
     for b in range(poses.shape[0]):
         value, cand = np.zeros(size), np.zeros(size, dtype=bool)
         rid = np.full(size, -1, dtype=np.int64)
@@ -1077,10 +1077,9 @@ def sense_worlds_ref(mode, poses, cubes, cube_free, lights, walls, radius, ci, c
                                             ignore[:r])
         else:
             kind, index = hit_kind, hit_index
-        if si[SI_TASK] >= 0:
-            sfb[0] = task_reading(task[b], num_tasks)
         vis = _readings_ref(value, cand, rid, kind, index, noise[b], ci, cf, ti, poses[b], carried[b],
-                            ground[b], ground_match, held[b], si, sfb, pert_i, pert_f, obs[b], out_sender[b])
+                            ground[b], ground_match, held[b], si, sf, task_reading(task[b], num_tasks),
+                            pert_i, pert_f, obs[b], out_sender[b])
         if mode == SENSE_CAST:
             out_rays[b] = _cast_count_ref(value, cand, vis, ci, n)
 

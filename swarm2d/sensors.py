@@ -509,7 +509,7 @@ class TaskSensor:
 
 
 # ---------------------------------------------------------------------------------------------------------
-# the fused pass: all sensors of a layout and the IR medium in two kernels around one cast_rays call
+# the fused pass: all sensors of a layout and the IR medium in one kernel
 # ---------------------------------------------------------------------------------------------------------
 class SensePlan:
     """The whole sensor pass of one world (layout + IR medium) compiled into the client tables of the
