@@ -250,9 +250,8 @@ class EpisodeRunner:
         stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in experiment.topology.stimuli}
         kwargs = {**BACKEND_DEFAULTS.get(ALIASES.get(self.backend_name, self.backend_name), {}),
                   **dict(backend_kwargs or {})}
-        self._make_world = lambda: World(experiment.world, stimuli, backend=self.backend_name, noise=noise,
-                                         backend_kwargs=kwargs)
-        self.world = self._make_world()
+        self._world_args = (stimuli, noise, kwargs)
+        self.world = self.make_world()
         self._batch_worlds: list[World] = []  # the worlds of run_batch (built on first use, then reused)
         self.max_batch = MAX_BATCH.get(ALIASES.get(self.backend_name, self.backend_name), 64)
         """Episodes per :meth:`run_batch` call of :meth:`EpisodeFitness.batch` (pybullet3d: 1, its worlds
@@ -283,6 +282,14 @@ class EpisodeRunner:
         if self._compile is None:
             self._compile = genome_compiler(self.experiment)
         return self._compile
+
+    def make_world(self) -> World:
+        """A new :class:`~swarm2d.world.World` of the experiment on the runner's backend, observations in
+        the topology's stimulus order (the runner's own is :attr:`world`; :class:`swarm2d.batch.WorldBatch`
+        takes several)."""
+        stimuli, noise, kwargs = self._world_args
+        return World(self.experiment.world, stimuli, backend=self.backend_name, noise=noise,
+                     backend_kwargs=kwargs)
 
     def run(self, genome: Any = None, seed: Any = 0, *, params: NetworkParams | None = None,
             record: bool = False, record_activity: bool = True) -> EpisodeResult:
@@ -391,7 +398,7 @@ class EpisodeRunner:
         if B == 0:
             return []
         while len(self._batch_worlds) < B:
-            self._batch_worlds.append(self._make_world())
+            self._batch_worlds.append(self.make_world())
         batch = WorldBatch(self._batch_worlds[:B])
         ctrl = CTRNNController(params, self.experiment.topology, rows_per_genome=n)
         swarm = _SwarmController(ctrl, BlockDraws([rng_from_seed(s, "decoder") for s in seeds], "random"))

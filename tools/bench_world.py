@@ -1,8 +1,9 @@
 """Microseconds per robot-step of the world: the sensor + IR-medium pass and the whole tick.
 
-Layouts: the thesis's experiment 1 (3 robots, 3 cubes, red orbiting + yellow light, 3 grey ground areas,
-the Appendix A sensors) and experiment 2 (4 robots, red + yellow light in counterphase on a clockwise
-orbit, IR communication, task sensor with the uninformed robots' perturbation).
+Layouts: the bundled thesis experiments, ``experiments/task_switching.json`` (experiment 1: 3 robots, 3
+cubes, red orbiting + yellow light, 3 grey ground areas, the Appendix A sensors) and
+``experiments/communication.json`` (experiment 2: 4 robots, red + yellow light in counterphase on a
+clockwise orbit, IR communication, task sensor with the uninformed robots' perturbation).
 
 * ``sense+medium``: per tick, the scripted step, the sensed WorldView, every sensor of the layout and the
   IR medium's links (one ``sense_worlds`` kernel call, which casts the rays a reading needs), and the
@@ -20,160 +21,23 @@ on where the robots are. Run ``python tools/bench_world.py``.
 from __future__ import annotations
 
 import argparse
-import copy
 import time
 
 import numpy as np
 
+from swarm2d.batch import WorldBatch
 from swarm2d.controller import ConstantController
+from swarm2d.episode import EpisodeRunner, load_experiment
 from swarm2d.world import World
 
-
-def _fixed(points):
-    return {"name": "fixed", "params": {"fixed_values": [list(p) for p in points]}}
-
-
-def exp1_world() -> tuple[dict, list]:
-    """Experiment 1 (thesis 4.1.1) with the Appendix A sensors."""
-    robot = {
-        "type": "robot",
-        "num_instances": 3,
-        "sensors": {
-            "color_sensor": {"n_sectors": 4, "range": 3},
-            "yellow_light_sensor": {"n_sectors": 4, "range": 20},
-            "red_light_sensor": {"n_sectors": 4, "range": 20},
-            "distance_sensor3D": {"n_sectors": 4, "range": 3},
-            "object_grasped_sensor": {},
-            "ground_sensor": {},
-            "task_sensor": {},
-        },
-        "actuators": {"joint_velocity_actuator": {"max_velocity": 15}, "grasp_actuator": {}},
-        "initializers": {
-            "positions": {"name": "random_uniform", "params": {"low": [-1, -3], "high": [1, -2]}},
-            "orientations": {"name": "random_uniform", "params": {"low": 0, "high": 6.28}},
-        },
-    }
-    world = {
-        "engine": "2D",
-        "width": 10,
-        "height": 10,
-        "objects": {
-            "robotA": robot,
-            "light_yellow": {
-                "type": "light_source",
-                "num_instances": 1,
-                "initializers": {
-                    "positions": {
-                        "name": "fixed_random",
-                        "params": {"possible_values": [[0, 3.5], [3.5, 0], [-3.5, 0]]},
-                    }
-                },
-                "params": {"range": 20, "color": "yellow"},
-            },
-            "ground": {
-                "type": "ground_area",
-                "num_instances": 3,
-                "initializers": {"positions": _fixed([(0, 3.5), (3.5, 0), (-3.5, 0)])},
-                "params": {"radius": 1.5, "color": "grey"},
-            },
-            "cubes": {
-                "type": "cube",
-                "num_instances": 3,
-                "initializers": {
-                    "positions": {"name": "random_uniform", "params": {"low": [-1, -1], "high": [1, 2]}}
-                },
-                "params": {"mass": 0.1, "side_len": 0.2, "color": "blue"},
-            },
-            "light_red": {
-                "type": "light_source",
-                "num_instances": 1,
-                "controller": "light_orbit_controller",
-                "initializers": {"positions": _fixed([(0, 0)])},
-                "params": {"range": 20, "color": "red"},
-            },
-            "sched": {
-                "type": "task_scheduler",
-                "num_instances": 1,
-                "params": {"num_tasks": 2, "num_slots": 2, "total_timesteps": 2000},
-            },
-        },
-    }
-    layout = [
-        ("yellow_light_sensor", 4),
-        ("red_light_sensor", 4),
-        ("distance_sensor3D", 4),
-        ("color_sensor", 4),
-        ("ground_sensor", 1),
-        ("object_grasped_sensor", 1),
-        ("task_sensor", 1),
-    ]
-    return world, layout
+#: the layouts benchmarked: the bundled thesis experiments, as ``swarm2d evolve`` runs them
+LAYOUTS = (("exp1", "task_switching"), ("exp2", "communication"))
 
 
-def exp2_world() -> tuple[dict, list]:
-    """Experiment 2 (thesis 4.1.2): 4 robots, two counterphase lights, IR communication."""
-    robot = {
-        "type": "robot",
-        "num_instances": 4,
-        "sensors": {
-            "red_light_sensor": {"range": 20},
-            "yellow_light_sensor": {"range": 20},
-            "distance_sensor3D": {"range": 3},
-            "IR_receiver": {"n_sectors": 4, "range": 5, "msg_length": 1, "selection_scheme": "cyclic"},
-            "task_sensor": {},
-        },
-        "actuators": {
-            "joint_velocity_actuator": {"max_velocity": 13},
-            "wireless_transmitter": {"range": 15, "msg_length": 1},
-        },
-        "initializers": {
-            "positions": _fixed([(0, -1), (-1, -1), (1, -1), (0, -2)]),
-            "orientations": {"name": "random_uniform", "params": {"low": 0, "high": 6.28}},
-        },
-        "perturbations": {
-            "stimuli_inhibition": {
-                "affected_robots": [1, 2, 3],
-                "stimuli": "task_sensor",
-                "replace_value": -1,
-            }
-        },
-    }
-    orbit = {"direction": "cw", "start": "initial"}
-    world = {
-        "engine": "2D",
-        "width": 10,
-        "height": 10,
-        "objects": {
-            "robots": robot,
-            "light_red": {
-                "type": "light_source",
-                "num_instances": 1,
-                "controller": "light_orbit_controller",
-                "initializers": {"positions": _fixed([(0, 1.5)])},
-                "params": {"range": 20, "color": "red", "orbit": orbit},
-            },
-            "light_yellow": {
-                "type": "light_source",
-                "num_instances": 1,
-                "controller": "light_orbit_controller",
-                "initializers": {"positions": _fixed([(0, -1.5)])},
-                "params": {"range": 20, "color": "yellow", "orbit": orbit},
-            },
-            "sched": {
-                "type": "task_scheduler",
-                "num_instances": 1,
-                "params": {"num_tasks": 2, "num_slots": 2, "total_timesteps": 2000},
-            },
-        },
-    }
-    layout = [
-        ("red_light_sensor", 4),
-        ("yellow_light_sensor", 4),
-        ("IR_receiver:msg", 4),
-        ("distance_sensor3D", 4),
-        ("task_sensor", 1),
-    ]
-    return world, layout
+def make_worlds(experiment: str, backend: str, count: int) -> list[World]:
+    """``count`` worlds of a bundled experiment (sensors in its topology's stimulus order)."""
+    runner = EpisodeRunner(load_experiment(experiment), backend)
+    return [runner.world] + [runner.make_world() for _ in range(count - 1)]
 
 
 def _best(fn, reps: int, chunks: int = 7) -> float:
@@ -209,9 +73,9 @@ def _driver(world: World, rows: int) -> ConstantController:
     return ConstantController(actions, rows)
 
 
-def bench(name: str, world: dict, layout: list, backend: str, reps: int) -> dict:
+def bench(name: str, experiment: str, backend: str, reps: int) -> dict:
     """Figures for one layout on one backend."""
-    w = World(copy.deepcopy(world), layout, backend=backend)
+    w = make_worlds(experiment, backend, 1)[0]
     n = w.n
     ctl = _driver(w, n)
     w.reset(np.random.SeedSequence(1), ctl)
@@ -241,11 +105,9 @@ def bench(name: str, world: dict, layout: list, backend: str, reps: int) -> dict
     }
 
 
-def bench_batch(name: str, world: dict, layout: list, backend: str, size: int, reps: int) -> dict:
+def bench_batch(name: str, experiment: str, backend: str, size: int, reps: int) -> dict:
     """The same figures for ``size`` worlds of the layout in one :class:`swarm2d.batch.WorldBatch`."""
-    from swarm2d.batch import WorldBatch
-
-    wb = WorldBatch([World(copy.deepcopy(world), layout, backend=backend) for _ in range(size)])
+    wb = WorldBatch(make_worlds(experiment, backend, size))
     w0, n = wb.worlds[0], wb.n
     ctl = _driver(w0, size * n)
     wb.reset([np.random.SeedSequence([1, b]) for b in range(size)])
@@ -291,13 +153,13 @@ def main(argv=None) -> list[dict]:
         f"{'layout':6} {'backend':10} {'B':>3} {'N':>2} {'rays':>5} {'sense+medium us/robot-step':>27} "
         f"{'tick us/robot-step':>19} {'sense us/tick':>14} {'tick us/tick':>13}"
     )
-    for name, (world, layout) in (("exp1", exp1_world()), ("exp2", exp2_world())):
+    for name, experiment in LAYOUTS:
         for backend in args.backends.split(","):
             for size in (int(b) for b in args.batch.split(",")):
                 if size == 1:
-                    r = {**bench(name, world, layout, backend, args.reps), "worlds": 1}
+                    r = {**bench(name, experiment, backend, args.reps), "worlds": 1}
                 else:
-                    r = bench_batch(name, world, layout, backend, size, args.reps)
+                    r = bench_batch(name, experiment, backend, size, args.reps)
                 rows.append(r)
                 print(
                     f"{name:6} {backend:10} {size:>3} {r['robots']:>2} {r['rays_per_tick']:>5.0f} "

@@ -77,7 +77,7 @@ def test_batch_ticks_equal_single_worlds(name, overrides, backend):
     runner = EpisodeRunner(ex, backend)
     B, T = 3, 300
     seeds = [(11, b) for b in range(B)]
-    alone = runner._make_world()
+    alone = runner.make_world()
     keys = set(alone._actuator_of) & {k for k, v in alone._actuator_of.items() if v is not None}
     single = []
     for s in seeds:
@@ -89,7 +89,7 @@ def test_batch_ticks_equal_single_worlds(name, overrides, backend):
             rows.append((rec.obs, rec.state.poses, rec.state.cubes, rec.state.carried,
                          alone.medium.held.copy() if alone.medium is not None else None))
         single.append(rows)
-    batch = WorldBatch([runner._make_world() for _ in range(B)])
+    batch = WorldBatch([runner.make_world() for _ in range(B)])
     batch.reset([_world_rngs(s) for s in seeds])
     ctrl = RowController(alone.obs_size, keys, seed=2)
     grasps = 0
@@ -115,8 +115,8 @@ def test_batch_without_ray_footprints_casts_per_world(monkeypatch):
     ex = load_experiment("quick_task_switching")
     runner = EpisodeRunner(ex, "kinematic")
     seeds = [(5, b) for b in range(2)]
-    fast = WorldBatch([runner._make_world() for _ in range(2)])
-    worlds = [runner._make_world() for _ in range(2)]
+    fast = WorldBatch([runner.make_world() for _ in range(2)])
+    worlds = [runner.make_world() for _ in range(2)]
     for w in worlds:
         monkeypatch.setattr(w.backend, "ray_footprints", lambda: None)
     slow = WorldBatch(worlds)
@@ -240,7 +240,7 @@ def test_sense_worlds_twin_and_loop_of_single_worlds(name):
     ex = load_experiment(name)
     runner = EpisodeRunner(ex, "kinematic")
     B = 4
-    wb = WorldBatch([runner._make_world() for _ in range(B)])
+    wb = WorldBatch([runner.make_world() for _ in range(B)])
     wb.reset([_world_rngs((9, b)) for b in range(B)])
     keys = {"joint_velocity_actuator", "grasp_actuator", "wireless_transmitter"} & set(
         k for k, v in wb.worlds[0]._actuator_of.items() if v is not None)
@@ -285,13 +285,13 @@ def test_batch_on_pybullet_equals_single_worlds(rays):
     runner = EpisodeRunner(ex, "pybullet3d", backend_kwargs={"rays": rays})
     seeds = [(4, b) for b in range(2)]
     keys = {"joint_velocity_actuator", "grasp_actuator"}
-    alone = runner._make_world()
+    alone = runner.make_world()
     single = []
     for s in seeds:
         alone.reset(_world_rngs(s))
         ctrl = RowController(alone.obs_size, keys, seed=2)
         single.append([(alone.tick(ctrl).obs, alone.view.poses) for _ in range(60)])
-    batch = WorldBatch([runner._make_world() for _ in seeds])
+    batch = WorldBatch([runner.make_world() for _ in seeds])
     assert (batch._footprints is None) == (rays == "bullet")
     batch.reset([_world_rngs(s) for s in seeds])
     ctrl = RowController(alone.obs_size, keys, seed=2)
