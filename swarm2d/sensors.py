@@ -475,10 +475,9 @@ class GroundSensor:
         K.ground_reading(view.poses, view.ground, np.ascontiguousarray(match), out[:, 0])
 
 
-class ObjectGraspedSensor:
-    """1 while the robot carries a cube, else 0."""
+class _ScalarSensor:
+    """A one-column sensor of the robots' own state, read from the view (no rays)."""
 
-    key = "object_grasped_sensor"
     width = 1
 
     def __init__(self, params: ScalarSensorParams | None = None):
@@ -486,23 +485,22 @@ class ObjectGraspedSensor:
 
     def request(self, view):
         return None
+
+
+class ObjectGraspedSensor(_ScalarSensor):
+    """1 while the robot carries a cube, else 0."""
+
+    key = "object_grasped_sensor"
 
     def read(self, view, rng, out):
         out[:, 0] = (view.carried >= 0).astype(np.float64)
 
 
-class TaskSensor:
+class TaskSensor(_ScalarSensor):
     """Current task as ``task / (num_tasks - 1)`` (0 with a single task); the world's
     ``stimuli_inhibition`` perturbation replaces it (e.g. by -1) for uninformed robots."""
 
     key = "task_sensor"
-    width = 1
-
-    def __init__(self, params: ScalarSensorParams | None = None):
-        self.params = params or ScalarSensorParams()
-
-    def request(self, view):
-        return None
 
     def read(self, view, rng, out):
         out[:, 0] = K.task_reading(view.task, view.num_tasks)
