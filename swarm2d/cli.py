@@ -16,11 +16,13 @@ code 2; Ctrl-C during ``evolve`` writes a checkpoint first and exits with 130.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import logging
 import math
 import os
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -158,6 +160,32 @@ def _executor(args):
     return make_executor(kind, args.ncpu if kind != "serial" else None)
 
 
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """While active, SIGTERM (``kill PID``, a cluster scheduler's notice before the end of a job) stops
+    the run as Ctrl-C does: a checkpoint of the last completed generation, then exit code 130. A run
+    started in the background by a non-interactive shell ignores SIGINT, so this is its way to stop
+    cleanly. Worker processes forked meanwhile keep SIGTERM's default (they just end)."""
+    main_pid = os.getpid()
+
+    def handler(signum, frame):
+        if os.getpid() != main_pid:  # a forked worker: die as if no handler were installed
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread of the interpreter: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _fmt_time(s: float) -> str:
     if not math.isfinite(s):
         return "?"
@@ -220,7 +248,7 @@ def cmd_evolve(args) -> int:
         log.info("generation %d: %s", g, json.dumps(rec))
 
     try:
-        with _executor(args) as ex:
+        with _terminate_as_interrupt(), _executor(args) as ex:
             result = run(strategy, fitness, generations, trials=alg.num_evaluations, seed_tree=seed,
                          executor=ex, checkpoint_dir=out / "checkpoints", every=alg.checkpoint_every,
                          keep=alg.checkpoint_keep, resume=args.resume, progress=progress,

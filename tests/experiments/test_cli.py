@@ -2,6 +2,10 @@
 
 import csv
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +16,7 @@ from swarm2d.evolution import WALL_CLOCK_KEYS
 from swarm2d.trace import Trace
 from swarm2d.transfer import mann_whitney_u
 
+REPO = Path(__file__).resolve().parents[2]
 TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_steps=60",
         "--set", "world.objects.task_scheduler.params.total_timesteps=60",
         "--set", "algorithm.num_evaluations=2"]
@@ -51,6 +56,32 @@ def test_resume_continues_as_if_never_stopped(tmp_path, tiny_run):
     header = (run / "history.csv").read_text().splitlines()[0]  # the columns keep their order on resume
     assert header == (tiny_run / "history.csv").read_text().splitlines()[0]
     assert header.startswith("generation,best,mean,median,best_ever")
+
+
+def test_sigterm_stops_like_ctrl_c_and_the_run_resumes(tmp_path):
+    """``kill PID`` (SIGTERM) on a running evolve with worker processes: exit 130, a checkpoint of the
+    last completed generation, and ``-r`` continues exactly as an uninterrupted run."""
+    run = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "swarm2d.cli", "evolve", "quick_communication", *TINY, "-n", "2",
+           "--generations", "500", "--out", str(run)]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (run / "history.csv").is_file() and len(read_history_csv(run / "history.csv")) >= 2:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()[-2000:]
+    assert "interrupted: checkpoint written" in err.decode()
+    done = max(int(p.stem.split("_g")[1]) for p in (run / "checkpoints").glob("ckpt_g*.json"))
+    assert 2 <= done < 500
+    resume = ["evolve", "quick_communication", "-r", "--generations", str(done + 1), "--out", str(run)]
+    assert main(resume) == 0
+    ref = tmp_path / "straight"
+    assert main(["evolve", "quick_communication", *TINY, "--generations", str(done + 1), "--out",
+                 str(ref)]) == 0
+    assert _history(run) == _history(ref)
 
 
 def test_fresh_run_refuses_to_overwrite(tiny_run, capsys):
