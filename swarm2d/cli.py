@@ -246,6 +246,11 @@ def cmd_evolve(args) -> int:
               f"best-ever {rec['best_ever']:.4f}{species}  {rec['evals_per_s'] * alg.num_evaluations:7.1f} "
               f"episodes/s  ETA {_fmt_time(eta)}", flush=True)
         log.info("generation %d: %s", g, json.dumps(rec))
+        try:  # the best genome so far, after every generation: an interrupted run can be evaluated too
+            genome, fit = strategy.best()
+        except RuntimeError:
+            return
+        save_genome(out / "best_genome.json", experiment, strategy.name, genome, float(fit), g)
 
     try:
         with _terminate_as_interrupt(), _executor(args) as ex:

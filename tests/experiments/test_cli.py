@@ -76,6 +76,8 @@ def test_sigterm_stops_like_ctrl_c_and_the_run_resumes(tmp_path):
     assert "interrupted: checkpoint written" in err.decode()
     done = max(int(p.stem.split("_g")[1]) for p in (run / "checkpoints").glob("ckpt_g*.json"))
     assert 2 <= done < 500
+    best = json.loads((run / "best_genome.json").read_text())  # written after every generation
+    assert best["generation"] >= done - 1
     resume = ["evolve", "quick_communication", "-r", "--generations", str(done + 1), "--out", str(run)]
     assert main(resume) == 0
     ref = tmp_path / "straight"
