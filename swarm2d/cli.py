@@ -10,7 +10,7 @@ Examples::
     swarm2d -f task_switching -r -n 20 -v              # the thesis's own command line (Table 3.2)
 
 Every error a user can cause (a bad config, checkpoint, trace or argument) is one line on stderr and exit
-code 2; Ctrl-C during ``evolve`` writes a checkpoint first and exits with 130.
+code 2; Ctrl-C or SIGTERM during ``evolve`` writes a checkpoint first and exits with 130.
 """
 
 from __future__ import annotations
