@@ -137,6 +137,14 @@ def _ray_capsule(sx, sy, dx, dy, x0, y0, x1, y1, r):
 
 
 @nb.njit(cache=True, inline="always")
+def _ray_bounds(sx, sy, dx, dy):
+    """``(lox, hix, loy, hiy)``: the bounding box of the ray ``(sx, sy) -> (sx + dx, sy + dy)``, padded by
+    ``_BB_PAD`` so that a reject never drops a touching hit."""
+    return (min(sx, sx + dx) - _BB_PAD, max(sx, sx + dx) + _BB_PAD, min(sy, sy + dy) - _BB_PAD,
+            max(sy, sy + dy) + _BB_PAD)
+
+
+@nb.njit(cache=True, inline="always")
 def _misses_box(x0, y0, x1, y1, r, lox, hix, loy, hiy):
     """True when the bounding box of segment ``(x0, y0)-(x1, y1)`` grown by ``r`` (a capsule; a disc when
     the two ends are equal) misses the box ``[lox, hix] x [loy, hiy]``: a ray inside that box cannot hit
@@ -168,10 +176,7 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
         kind = KIND_NONE
         index = -1
         # the ray's bounding box (a conservative early reject for capsules and boxes, which cost the most)
-        lox = min(sx, sx + dx) - _BB_PAD
-        hix = max(sx, sx + dx) + _BB_PAD
-        loy = min(sy, sy + dy) - _BB_PAD
-        hiy = max(sy, sy + dy) + _BB_PAD
+        lox, hix, loy, hiy = _ray_bounds(sx, sy, dx, dy)
         for w in range(segments.shape[0]):
             rw = segments[w, 4]
             if _misses_box(segments[w, 0], segments[w, 1], segments[w, 2], segments[w, 3], rw, lox, hix, loy,

@@ -30,13 +30,13 @@ import math
 import numba as nb
 import numpy as np
 
-from backends._rays import _BB_PAD as BB_PAD
 from backends._rays import _SQRT2 as SQRT2
 from backends._rays import (
     KIND_CUBE,
     KIND_ROBOT,
     KIND_WALL,
     _misses_box,
+    _ray_bounds,
     _ray_box,
     _ray_capsule,
     _ray_circle,
@@ -578,8 +578,9 @@ REDUCE_SUM, REDUCE_MAX, REDUCE_ANY, REDUCE_SENDER = 0, 1, 2, 3
 #: Target table ``ti`` (K, 3) int64 ``[code (TARGET_*), index, static valid]`` and ``tf`` (K, 2) float64
 #: ``[height^2, range]``; client ``c`` owns rows ``ci[c, CI_T0] .. + ci[c, CI_K]``.
 #: Scalar sensors ``si`` (7,) int64 ``[ground col, grasped col, task col, IR col, IR width, IR noise
-#: offset, IR clip]`` (-1: absent) and ``sf`` (2,) float64 ``[unused, IR sigma]``.
+#: offset, IR clip]`` (-1: absent) and ``sf`` (1,) float64 ``[IR sigma]``.
 SI_GROUND, SI_GRASPED, SI_TASK, SI_IR, SI_IR_W, SI_IR_NOISE, SI_IR_CLIP = range(7)
+SF_IR_SIGMA = 0
 #: :func:`sense_worlds` modes: rays cast inside the kernel against the footprints (``CAST``), or around a
 #: backend's own ``cast_rays``: first every candidate's ray written out (``COLLECT``), then the readings
 #: from the hits of those rays (``LOOKUP``).
@@ -602,8 +603,8 @@ def sense_worlds(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, t
        maximum (distance, Eq. 3.3), 1 if any (colour), or the strongest sender's index (IR medium,
        section 3.4); then ``noise[b, off + i * S + j] * sigma * scale`` and the clip;
     3. the scalar sensors of ``si``/``sf`` (ground Eq. 3.6, object grasped, task
-       ``task_reading(task[b], num_tasks)``, the IR hold buffer ``held`` plus ``sf[1]`` noise) and the
-       perturbations ``obs[b, pert_i[p, 0], pert_i[p, 1]] = pert_f[p]``.
+       ``task_reading(task[b], num_tasks)``, the IR hold buffer ``held`` plus ``sf[SF_IR_SIGMA]`` noise)
+       and the perturbations ``obs[b, pert_i[p, 0], pert_i[p, 1]] = pert_f[p]``.
 
     Visibility (occluded clients): the ray from the sector's IR device ``x_i + radius u_ij`` to the
     target point (robots, cubes and lights: their centre; walls: the closest point) shows the target
@@ -791,10 +792,7 @@ def sense_worlds(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, t
                             # one's box meets the ray's: the target's own hit ``tt`` (inf: a light, or
                             # missed) and the ray's box cut there. A body of kind K, index q occludes when
                             # it hits at t < tt, or at t == tt with (K, q) < (code, idx).
-                            lox = min(sx, sx + dx) - BB_PAD
-                            hix = max(sx, sx + dx) + BB_PAD
-                            loy = min(sy, sy + dy) - BB_PAD
-                            hiy = max(sy, sy + dy) + BB_PAD
+                            lox, hix, loy, hiy = _ray_bounds(sx, sy, dx, dy)
                             tt = -1.0  # not computed yet
                             for o in range(n_walls + n + n_cubes):
                                 if o < n_walls:
@@ -841,10 +839,7 @@ def sense_worlds(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, t
                                         tt = _ray_box(sx, sy, dx, dy, cubes[w, idx, 0], cubes[w, idx, 1],
                                                       box_cos[idx], box_sin[idx], half)
                                     tb = min(tt, 1.0)
-                                    lox = min(sx, sx + tb * dx) - BB_PAD
-                                    hix = max(sx, sx + tb * dx) + BB_PAD
-                                    loy = min(sy, sy + tb * dy) - BB_PAD
-                                    hiy = max(sy, sy + tb * dy) + BB_PAD
+                                    lox, hix, loy, hiy = _ray_bounds(sx, sy, tb * dx, tb * dy)
                                     if _misses_box(x0, y0, x1, y1, grow, lox, hix, loy, hiy):
                                         continue
                                 if kd == KIND_WALL:
@@ -901,7 +896,7 @@ def sense_worlds(mode, poses, cubes, cube_free, lights, walls, radius, ci, cf, t
                 for q in range(width):
                     v = held[w, i, q // m_len, q % m_len]
                     if noff >= 0:
-                        v += noise[w, noff + i * width + q] * sf[1]
+                        v += noise[w, noff + i * width + q] * sf[SF_IR_SIGMA]
                     if si[SI_IR_CLIP] != 0:
                         v = min(max(v, 0.0), 1.0)
                     obs[w, i, col + q] = v
@@ -1020,7 +1015,7 @@ def _readings_ref(value, cand, rid, hit_kind, hit_index, noise, ci, cf, ti, pose
         col, width, noff = si[SI_IR], si[SI_IR_W], si[SI_IR_NOISE]
         v = held.reshape(n, -1).copy()
         if noff >= 0:
-            v += noise[noff:noff + n * width].reshape(n, width) * sf[1]
+            v += noise[noff:noff + n * width].reshape(n, width) * sf[SF_IR_SIGMA]
         if si[SI_IR_CLIP]:
             v = np.clip(v, 0.0, 1.0)
         obs[:, col:col + width] = v

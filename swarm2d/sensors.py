@@ -539,7 +539,7 @@ class SensePlan:
         vbase = 0
         noise = 0
         si = np.full(7, -1, dtype=np.int64)
-        sf = np.zeros(2)
+        sf = np.zeros(1)
         gmatch = np.zeros(len(ground_colors), dtype=np.bool_)
         self._noise_plan = []
 
@@ -595,7 +595,7 @@ class SensePlan:
                 si[K.SI_IR] = col
                 si[K.SI_IR_W] = sensor.width
                 si[K.SI_IR_CLIP] = 1 if sensor.params.clip else 0
-                sf[1] = sensor.params.noise_sigma
+                sf[K.SF_IR_SIGMA] = sensor.params.noise_sigma
                 if sensor.params.noise_sigma > 0:
                     si[K.SI_IR_NOISE] = noise
                     noise += n * sensor.width
