@@ -218,6 +218,7 @@ def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
     np.testing.assert_allclose(outs[0][11], outs[1][11], rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(outs[0][12], outs[1][12])
     np.testing.assert_array_equal(outs[0][13], outs[1][13])
+    assert np.any(outs[0][12] >= 0), "some robot should hear a sender"
     _f, kd, ix = cast_rays(a[0][:ra], a[1][:ra], circles_of(poses, fp[0]), boxes_of(cubes, fp[1]), free,
                            fp[2], a[2][:ra])
     eager = rest()
