@@ -41,6 +41,8 @@ TIMING_ORIGINAL = 1
 """Hebbian update from the third step on, from the previous step's activities (the original code)."""
 HEBBIAN_TIMINGS = {"thesis": TIMING_THESIS, "original": TIMING_ORIGINAL}
 
+#: Default softmax temperature of ``SoftmaxDecoding`` (the original code's ``softmax(5 * u)``).
+SOFTMAX_TEMPERATURE = 0.2
 DECODING_SCHEMES = ("IdentityDecoding", "SoftmaxDecoding", "HeavisideDecoding")
 
 DEFAULT_ETA = 5e-3
@@ -121,13 +123,16 @@ class Decoder:
         scheme: ``"IdentityDecoding"`` (the activities, floats), ``"SoftmaxDecoding"`` (a category
             ``k`` sampled with probability ``softmax(u / temperature)_k``) or ``"HeavisideDecoding"``
             (``1`` where ``u >= threshold``, else ``0``).
-        temperature: softmax temperature (> 0), default 1.
+        temperature: softmax temperature (> 0). Default :data:`SOFTMAX_TEMPERATURE` = 1/5, the original
+            code's (it sampled grasp/drop from ``softmax(5 * u)``; the thesis gives no temperature). With
+            sigmoid activities in [0, 1] the least likely of 3 categories keeps probability
+            ``1 / (1 + 2 e^(1/T))``: 0.34 % per tick at T = 1/5, 15.5 % at T = 1.
         threshold: Heaviside threshold, default 0.5.
         is_cat: the config's ``is_cat`` flag (categorical action), kept for the actuators.
     """
 
     scheme: str
-    temperature: float = 1.0
+    temperature: float = SOFTMAX_TEMPERATURE
     threshold: float = 0.5
     is_cat: bool = False
 
@@ -615,7 +620,7 @@ def _parse_decoder(d: Any, path: str) -> Decoder:
                 "HeavisideDecoding": ("is_cat", "threshold")}[scheme]
     _check_keys(prm, f"{path}.params", (), optional)
     is_cat = _boolean(prm.get("is_cat", scheme != "IdentityDecoding"), f"{path}.params.is_cat")
-    temperature = _number(prm.get("temperature", 1.0), f"{path}.params.temperature", lo=0.0, lo_open=True)
+    temperature = _number(prm.get("temperature", SOFTMAX_TEMPERATURE), f"{path}.params.temperature", lo=0.0, lo_open=True)
     threshold = _number(prm.get("threshold", 0.5), f"{path}.params.threshold")
     return Decoder(scheme=scheme, temperature=temperature, threshold=threshold, is_cat=is_cat)
 

@@ -69,3 +69,32 @@ def test_heaviside_decoding():
     ctrl.step(rng.random((10, 19)))
     out = ctrl.decode()["outD"]
     np.testing.assert_array_equal(out, (ctrl.activities[:, 7:10] >= 0.6).astype(np.int64))
+
+
+@pytest.mark.parametrize("temperature, floor", [(0.2, 1 / (1 + 2 * np.exp(5.0))), (1.0, 1 / (1 + 2 * np.e))])
+def test_grasp_drop_rate_floor(temperature, floor):
+    """A robot whose drop neuron is at 0 and the other two at 1 (the least likely drop with sigmoid
+    activities) still drops with probability 1 / (1 + 2 e^(1/T)): 0.34 % per tick at the original's T = 1/5,
+    15.5 % at T = 1 (docs/world.md, grasp decision)."""
+    cfg = exp1_config()
+    if temperature != 0.2:
+        cfg["decoding"]["outD"]["params"]["temperature"] = temperature
+    else:
+        cfg["decoding"]["outD"]["params"].pop("temperature", None)   # the default is the original's 1/5
+    topo = Topology.from_config(cfg)
+    assert topo.outputs[1].decoder.temperature == temperature
+    R = 200000
+    ctrl = CTRNNController([init_params(topo, np.random.default_rng(0))], topo, rows_per_genome=R)
+    ctrl._u[:, 7:10] = [1.0, 1.0, 0.0]          # skip, grasp at 1; drop at 0
+    cat = ctrl.decode(np.random.default_rng(9))["outD"]
+    rate = np.mean(cat == 2)
+    assert abs(rate - floor) < 4 * np.sqrt(floor * (1 - floor) / R)
+    assert floor == pytest.approx({0.2: 0.00336, 1.0: 0.1554}[temperature], abs=5e-5)
+
+
+def test_experiment_1_configs_sample_grasps_at_one_fifth():
+    from swarm2d.episode import load_experiment
+    for name in ("task_switching", "quick_task_switching"):
+        exp = load_experiment(name)
+        dec = {o.actuator: o.decoder for o in exp.topology.outputs}
+        assert dec["grasp_actuator"].temperature == 0.2
