@@ -442,6 +442,43 @@ def cmd_transfer(args) -> int:
     return transfer.main(args)
 
 
+def cmd_experiments(args) -> int:
+    """``swarm2d experiments``: the bundled configs (package data), one line each."""
+    from swarm2d.config import EXPERIMENTS_DIR, bundled_experiments
+    found = bundled_experiments()
+    width = max((len(n) for n in found), default=0)
+    for name, desc in found.items():
+        line = desc.split("; ")[0].split(". ")[0].rstrip(".")
+        line = line if len(line) <= 100 else line[:97].rstrip() + "..."
+        print(f"{name:<{width}}  {line}")
+    if args.verbose:
+        print(f"({EXPERIMENTS_DIR})")
+    return 0
+
+
+def cmd_config_convert(args) -> int:
+    """``swarm2d config convert FILE [-o OUT]``: a config in the original implementation's spelling
+    rewritten in swarm2d's (swarm2d/legacy.py), validated, to OUT (atomically) or stdout."""
+    from swarm2d.config import read_json, resolve_config_path
+    from swarm2d.episode import Experiment, write_json_atomic
+    from swarm2d.legacy import from_original_if_needed, is_original
+    path = resolve_config_path(args.file)
+    raw = read_json(path)
+    if not isinstance(raw, dict):
+        raise ConfigError("(top level)", "expected an object", source=str(path))
+    if not is_original(raw):
+        print(f"swarm2d: note: {path}: no key in the original implementation's spelling; written unchanged",
+              file=sys.stderr)
+    cfg = from_original_if_needed(raw, source=str(path))
+    Experiment.from_dict(cfg, name=path.stem, source=str(path))  # the converted file must validate
+    if args.output:
+        write_json_atomic(Path(args.output), cfg)
+        print(f"wrote {args.output}", file=sys.stderr)
+    else:
+        print(json.dumps(cfg, indent=1))
+    return 0
+
+
 # -- parser ----------------------------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -474,7 +511,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = _post(sub, "transfer", "evaluate a genome on pymunk2d and pybullet3d side by side", cmd_transfer)
     t.add_argument("--backends", default="pymunk2d,pybullet3d")
+
+    x = sub.add_parser("experiments", help="list the bundled experiment configs")
+    _common(x)
+    x.set_defaults(func=cmd_experiments)
+    c = sub.add_parser("config", help="config file tools")
+    csub = c.add_subparsers(dest="config_command", parser_class=_Parser, required=True)
+    cc = csub.add_parser("convert",
+                         help="rewrite a config of the original implementation in swarm2d's spelling")
+    cc.add_argument("file", help="config file (or bundled name)")
+    cc.add_argument("-o", "--output", help="output file (default: stdout)")
+    cc.set_defaults(func=cmd_config_convert)
+    p.add_argument("--version", action="version", version=f"swarm2d {_version()}")
     return p
+
+
+def _version() -> str:
+    from swarm2d import __version__
+    return __version__
 
 
 def _post(sub, name: str, help_text: str, func, *, trials: bool = True, schedule: bool = False):

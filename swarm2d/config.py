@@ -24,8 +24,17 @@ from typing import Any
 
 from swarm2d.errors import ConfigError, did_you_mean
 
+
+def _experiments_dir() -> Path:
+    """The bundled experiments as package data: ``swarm2d/experiments`` (in the repository a symlink to the
+    top-level ``experiments/`` folder, the source of truth; in a wheel the copied files), found through
+    :mod:`importlib.resources`, so a name resolves from any directory in editable and wheel installs."""
+    from importlib.resources import files
+    return Path(str(files("swarm2d") / "experiments"))
+
+
 #: folder of the bundled experiments (configs given by name are looked up here).
-EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
+EXPERIMENTS_DIR = _experiments_dir()
 
 TOP_LEVEL_KEYS = {"checkpoint_file", "topology", "algorithm", "world", "description", "analysis"}
 STRATEGY_NAMES = ("NEAT", "GA", "CMAES", "XNES", "SNES")
@@ -235,6 +244,16 @@ def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
 
 # -- files and overrides ------------------------------------------------------------------------------
 
+def bundled_experiments() -> dict[str, str]:
+    """``{name: description}`` of the bundled experiment configs (``swarm2d experiments``), sorted."""
+    out = {}
+    for f in sorted(EXPERIMENTS_DIR.glob("*.json")):
+        if f.stem != "schema":
+            desc = read_json(f).get("description", "")
+            out[f.stem] = desc if isinstance(desc, str) else ""
+    return out
+
+
 def resolve_config_path(name_or_path: str) -> Path:
     """A path as given, or a bundled experiment by name (``communication`` -> experiments/communication.json).
     """
@@ -313,7 +332,8 @@ def load_raw(name_or_path: str, overrides: list[str] = ()) -> tuple[dict, Path]:
     cfg = read_json(path)
     if not isinstance(cfg, dict):
         raise ConfigError("(top level)", f"expected an object, got {_type_name(cfg)}", source=str(path))
-    cfg = copy.deepcopy(cfg)
+    from swarm2d.legacy import from_original_if_needed  # the original implementation's spelling
+    cfg = from_original_if_needed(copy.deepcopy(cfg), source=str(path))
     for assignment in overrides:
         try:
             apply_override(cfg, assignment)

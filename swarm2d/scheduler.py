@@ -14,7 +14,7 @@ import numpy as np
 from swarm2d import _kernels as K
 
 SLOT_MODES = ("equal", "original")
-REPEAT_MODES = ("cycle", "reshuffle")
+REPEAT_MODES = ("cycle", "reshuffle", "independent")
 RADIUS_MODES = ("relax", "linear")
 START_MODES = ("centre", "initial")
 
@@ -31,7 +31,9 @@ class SchedulerParams:
             [T/2, T)) or ``original`` (slot length ``T // num_slots + 1``).
         repeat: with more slots than tasks, ``cycle`` repeats the episode's permutation (A-B-A-B) and
             ``reshuffle`` draws a fresh permutation for every block of ``num_tasks`` slots (A-B-B-A
-            possible).
+            possible); ``independent`` draws every slot's task uniformly and independently, with
+            replacement (A-A possible even with two slots: the original implementation's
+            ``"replacement": true``).
     """
 
     num_tasks: int = 2
@@ -46,7 +48,8 @@ class TaskScheduler:
 
     The order is one ``rng.permutation(num_tasks)`` per episode (``repeat="cycle"``: repeated until
     ``num_slots`` slots are filled; ``"reshuffle"``: a new permutation per block); with fewer slots than
-    tasks the permutation is truncated, so the slots get distinct tasks.
+    tasks the permutation is truncated, so the slots get distinct tasks. ``"independent"``: one
+    ``rng.integers(num_tasks, size=num_slots)`` draw (with replacement).
     """
 
     def __init__(self, params: SchedulerParams):
@@ -65,6 +68,8 @@ class TaskScheduler:
         if p.repeat == "cycle":
             perm = rng.permutation(p.num_tasks)
             order = np.tile(perm, blocks)
+        elif p.repeat == "independent":
+            order = rng.integers(0, p.num_tasks, size=p.num_slots)
         else:
             order = np.concatenate([rng.permutation(p.num_tasks) for _ in range(blocks)])
         self.order = order[:p.num_slots].astype(np.int64)
