@@ -356,7 +356,10 @@ class _Core:
         self.t = t + 1
         done = self.t == self.T
         if done or (self.reward_mode == "increment" and self.running is None):  # the fitness function itself
-            new = np.array([self.fitness(self.arrays(k, self.t)).total for k in range(self.B)])
+            scores = [self.fitness(self.arrays(k, self.t)) for k in range(self.B)]
+            new = np.array([sc.total for sc in scores])
+            if done:
+                self.per_task = np.array([sc.per_task for sc in scores])
         elif self.reward_mode == "increment":  # the same S(t), updated from this tick alone
             new = self.running.update(int(self.slot_of_tick[t]), task, b.poses[:, :, :2], lights,
                                       b.cubes[:, :, :2])
@@ -508,6 +511,9 @@ class SwarmParallelEnv(ParallelEnv):
         score = float(self.core.score[0])
         rewards = {a: r for a in self.agents}
         infos = {a: {"t": self.core.t, "task": task, "score": score} for a in self.agents}
+        if done:  # each task's score over its slots (Eq. 4.3-4.7), as EpisodeRunner's TaskScores.per_task
+            for a in self.agents:
+                infos[a]["per_task"] = self.core.per_task[0].copy()
         terminations = {a: False for a in self.agents}
         truncations = {a: done for a in self.agents}
         if done:
@@ -574,6 +580,8 @@ class SwarmVecEnv:
                 a.reshape(B * n, sp.shape[0]).astype(np.float64, copy=False)
         obs, reward, done = self.core.step(block)
         info = {"t": self.core.t, "score": self.core.score.copy(), "task": self.core.task[:, self.core.t - 1]}
+        if done:
+            info["per_task"] = self.core.per_task.copy()
         return (None if obs is None else obs.copy()), np.repeat(reward[:, None], n, axis=1), done, info
 
     def render(self, index: int = 0) -> np.ndarray:
@@ -606,8 +614,11 @@ class GenomePolicy:
         self.ctrl = CTRNNController(plist, experiment.topology, rows_per_genome=self.n)
         self.rng: Any = None
 
-    def reset(self, seeds: Sequence[Any]) -> None:
-        """Start an episode: ``seeds`` are the worlds' trial seeds (``env.core.seeds``)."""
+    def reset(self, seeds: Sequence[Any] | SwarmParallelEnv | SwarmVecEnv) -> None:
+        """Start an episode (after ``env.reset``): ``seeds`` are the worlds' trial seeds, or the env whose
+        current episode's seeds to take."""
+        if hasattr(seeds, "core"):
+            seeds = seeds.core.seeds
         self.ctrl.reset()
         gens = [rng_from_seed(s, "decoder") for s in seeds]
         self.rng = gens[0] if self.B == 1 else BlockDraws(gens, "random")

@@ -16,9 +16,9 @@ from swarm2d.env import SwarmVecEnv
 
 
 def bench(config: str, backend: str, envs: int, steps: int, reward: str) -> dict:
-    env = SwarmVecEnv(config, envs, backend, overrides=[f"algorithm.evaluation_steps={steps}",
-                                                       f"world.objects.task_scheduler.params.total_timesteps={steps}"],
-                      reward=reward)
+    overrides = [f"algorithm.evaluation_steps={steps}",
+                 f"world.objects.task_scheduler.params.total_timesteps={steps}"]
+    env = SwarmVecEnv(config, envs, backend, overrides=overrides, reward=reward)
     rng = np.random.default_rng(0)
     acts = []
     for _ in range(steps):
@@ -37,7 +37,8 @@ def bench(config: str, backend: str, envs: int, steps: int, reward: str) -> dict
         cpu = time.process_time() - t0
     env.close()
     return {"config": config, "backend": backend, "envs": envs, "steps": steps, "reward": reward,
-            "cpu_s": cpu, "env_steps_per_s": envs * steps / cpu, "robot_steps_per_s": envs * steps * env.n_agents / cpu}
+            "cpu_s": cpu, "env_steps_per_s": envs * steps / cpu,
+            "robot_steps_per_s": envs * steps * env.n_agents / cpu}
 
 
 def main() -> None:
@@ -51,8 +52,9 @@ def main() -> None:
     for reward in args.reward:
         for B in args.envs:
             r = bench(args.config, args.backend, B, args.steps, reward)
-            print(f"{r['config']:<22} {r['backend']:<10} B={B:<4} reward={reward:<9} {r['cpu_s']:7.2f} s CPU  "
-                  f"{r['env_steps_per_s']:9.0f} env-steps/s  {r['robot_steps_per_s']:9.0f} robot-steps/s", flush=True)
+            print(f"{r['config']:<22} {r['backend']:<10} B={B:<4} reward={reward:<9} {r['cpu_s']:7.2f} s "
+                  f"CPU  {r['env_steps_per_s']:9.0f} env-steps/s  "
+                  f"{r['robot_steps_per_s']:9.0f} robot-steps/s", flush=True)
 
 
 if __name__ == "__main__":
