@@ -459,20 +459,19 @@ def cmd_experiments(args) -> int:
 def cmd_config_convert(args) -> int:
     """``swarm2d config convert FILE [-o OUT]``: a config in the original implementation's spelling
     rewritten in swarm2d's (swarm2d/legacy.py), validated, to OUT (atomically) or stdout."""
-    from swarm2d.config import read_json, resolve_config_path
+    from swarm2d.config import load_raw, read_json
     from swarm2d.episode import Experiment, write_json_atomic
-    from swarm2d.legacy import from_original_if_needed, is_original
-    path = resolve_config_path(args.file)
-    raw = read_json(path)
-    if not isinstance(raw, dict):
-        raise ConfigError("(top level)", "expected an object", source=str(path))
-    if not is_original(raw):
+    from swarm2d.legacy import is_original
+    cfg, path = load_raw(args.file)  # translated there (the notes go to stderr)
+    if not is_original(read_json(path)):
         print(f"swarm2d: note: {path}: no key in the original implementation's spelling; written unchanged",
               file=sys.stderr)
-    cfg = from_original_if_needed(raw, source=str(path))
     Experiment.from_dict(cfg, name=path.stem, source=str(path))  # the converted file must validate
     if args.output:
-        write_json_atomic(Path(args.output), cfg)
+        try:
+            write_json_atomic(Path(args.output), cfg)
+        except OSError as exc:
+            raise CLIError(f"{args.output}: cannot write the converted config: {exc.strerror}") from None
         print(f"wrote {args.output}", file=sys.stderr)
     else:
         print(json.dumps(cfg, indent=1))

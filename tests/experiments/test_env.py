@@ -78,14 +78,21 @@ def test_spaces_follow_the_layout_and_the_actuators(comm, ts):
     assert flat[1:, 12].tolist() == [-1.0, -1.0, -1.0] and flat[0, 12] in (0.0, 1.0)  # task input column
 
 
-@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
+BACKENDS = ["kinematic", "pymunk2d", pytest.param("pybullet3d", marks=pytest.mark.bullet)]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("which", ["comm", "ts"])
 def test_a_genome_driven_through_the_env_scores_what_the_episode_runner_scores(which, backend, request):
+    if backend == "pybullet3d":
+        pytest.importorskip("pybullet")
     ex = request.getfixturevalue(which)
     params = init_params(ex.topology, np.random.default_rng(11))
     env = SwarmParallelEnv(ex, backend)
     rewards, last = _play(env, GenomePolicy(ex, params=params), seed=(4, 2))
-    ref = EpisodeRunner(ex, backend).run(params=params, seed=(4, 2))
+    runner = EpisodeRunner(ex, backend)
+    ref = runner.run(params=params, seed=(4, 2))
+    runner.close()
     assert last["score"] == ref.scores.total  # the running score at the end is the episode's score
     assert abs(rewards.sum() - ref.scores.total) < 1e-12
     assert last["t"] == T and len(rewards) == T
@@ -94,6 +101,7 @@ def test_a_genome_driven_through_the_env_scores_what_the_episode_runner_scores(w
     running = np.cumsum(rewards)
     for t in range(1, T + 1):
         assert running[t - 1] == pytest.approx(core.fitness(core.arrays(0, t)).total, abs=1e-12)
+    env.close()
 
 
 @pytest.mark.parametrize("name", ["task_switching", "communication"])

@@ -155,3 +155,13 @@ def test_appendix_a_is_not_a_file_of_the_original():
     raw = json.loads((DATA.parent / "appendix_a.json").read_text())
     assert not legacy.is_original(raw)  # the thesis's printed file: swarm2d's own spelling (thesis meaning)
     assert legacy.is_original(json.loads((DATA / "exp1_task_switching.json").read_text()))
+
+
+def test_convert_errors_are_one_line_exit_2(tmp_path, capsys):
+    assert main(["config", "convert", str(tmp_path / "missing.json")]) == 2
+    assert main(["config", "convert", str(DATA / "exp1_task_switching.json"), "-o",
+                 str(tmp_path / "no" / "dir" / "c.json")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("swarm2d: error: config: no config file ")
+    assert err[-1] == (f"swarm2d: error: {tmp_path / 'no' / 'dir' / 'c.json'}: cannot write the converted "
+                       "config: No such file or directory")
