@@ -450,7 +450,8 @@ class SwarmParallelEnv(ParallelEnv):
     tuple of ints, as :meth:`EpisodeRunner.run` takes it); ``reset()`` continues from the last seed.
     """
 
-    metadata = {"name": "swarm2d_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
+    metadata = {"name": "swarm2d_v0", "render_modes": ["rgb_array"], "is_parallelizable": True,
+                "render_fps": 50}  # one tick is 0.02 s of simulated time
 
     def __init__(self, experiment: Experiment | str = "quick_communication", backend: str | None = None, *,
                  overrides: Sequence[str] = (), noise: bool = True, reward: str = "increment",
@@ -493,6 +494,11 @@ class SwarmParallelEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("the episode is over: call reset()")
         n = self.core.n
+        for agent, act in actions.items():
+            unknown = set(act) - set(self.core.actuators)
+            if unknown:
+                raise KeyError(f"{agent}: no actuator {sorted(unknown)} (the robots have: "
+                               f"{', '.join(self.core.actuators)})")
         block: dict[str, np.ndarray] = {}
         for key, sp in self.core.actuators.items():
             if isinstance(sp, spaces.Discrete):

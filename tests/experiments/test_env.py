@@ -76,6 +76,8 @@ def test_spaces_follow_the_layout_and_the_actuators(comm, ts):
     flat = env.flat_observation(obs)
     assert flat.shape == (4, comm.topology.n_inputs)
     assert flat[1:, 12].tolist() == [-1.0, -1.0, -1.0] and flat[0, 12] in (0.0, 1.0)  # task input column
+    with pytest.raises(KeyError, match="no actuator \\['grasp_actuator'\\]"):
+        env.step({"robot_0": {"grasp_actuator": 1}})  # experiment 2's robots cannot grasp
 
 
 BACKENDS = ["kinematic", "pymunk2d", pytest.param("pybullet3d", marks=pytest.mark.bullet)]
