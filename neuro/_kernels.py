@@ -20,8 +20,10 @@ span without a synapse are phantom entries (weight 0, A = B = C = D = 0, infinit
 * per row, one array ``state (R, Lm + 2 Hm + C) float64`` = ``[w | v | u | xprev]``: plastic weights,
   membrane potentials, activities (``u(t-1)`` on entry, ``u(t)`` on exit) and the previous step's
   ``[phi, u]`` (kept only by the ``original`` Hebbian timing). Padded entries stay 0.
-* ``xbuf (C,)`` float64 scratch; ``eta`` the learning rate;
-  ``opts (4,) int64 = [bias_mode, learn, timing, k]`` with ``k`` the 1-based index of this step.
+* ``xbuf (C,)`` float64 scratch; ``eta`` the learning rate; ``decay`` the weight decay lambda per step
+  (default 0, the thesis rule);
+  ``opts (4,) int64 = [bias_mode, learn, timing, k]`` with ``k`` the 1-based index of this step and
+  ``learn`` 0 (no learning), :data:`LEARN_CLIP` (the thesis rule, hard clip) or :data:`LEARN_BOUNDED`.
 
 Per row, one step is (thesis section 3.1.3):
 
@@ -33,6 +35,17 @@ Per row, one step is (thesis section 3.1.3):
    ``w = clip(w, -clip, clip)`` (Eq. 2.13 with B on the presynaptic and C on the postsynaptic activity).
    Timing 0 (thesis): at every step, ``x = [phi(t), u(t)]``, ``y = u(t)``. Timing 1 (original): only for
    ``k >= 3``, ``x = [phi(t-1), u(t-1)]``, ``y = u(t-1)`` (``xprev``); then ``xprev <- [phi(t), u(t)]``.
+
+   Opt-in variants (docs/neuro.md, section 3; neither is in the thesis), on plastic synapses only, with
+   ``dw = eta (A x y + B x + C y + D)`` and ``b`` the synapse's clip:
+
+   * ``learn = LEARN_BOUNDED``, soft bound, sign-aware: ``dw <- dw (1 - sign(dw) w / b)``: an update
+     towards a bound shrinks linearly to 0 at the bound, one away from it is not damped;
+   * ``decay = lambda > 0``: ``w <- w + dw - lambda w`` (weights relax to 0 with a time constant of
+     ``1 / lambda`` steps where the Hebbian term is 0);
+
+   then the clip as above. With ``learn = LEARN_CLIP`` and ``decay = 0`` the update is the thesis's, bit
+   for bit (the same loop as before the variants existed).
 """
 
 from __future__ import annotations
@@ -40,9 +53,16 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+LEARN_OFF = 0
+"""``opts[1]``: no Hebbian update."""
+LEARN_CLIP = 1
+"""``opts[1]``: Eq. 2.13 then a hard clip to ``+-bound`` (the thesis's rule, the original's clip)."""
+LEARN_BOUNDED = 2
+"""``opts[1]``: Eq. 2.13 scaled by the distance to the bound the update points to, then the clip."""
+
 
 @nb.njit(cache=True, error_model="numpy")
-def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
+def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts, decay=0.0):
     """One Euler step (Eq. 2.8-2.9) then one Hebbian update (Eq. 2.13-2.14) of every row, in place.
 
     Args:
@@ -52,7 +72,8 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
         state: ``(R, Lm + 2 Hm + I + Hm)`` float64 ``[w | v | u | xprev]``, updated in place.
         xbuf: ``(I + Hm,)`` float64 scratch.
         eta: learning rate.
-        opts: ``(4,)`` int64 ``[bias_mode, learn, timing, k]``.
+        opts: ``(4,)`` int64 ``[bias_mode, learn, timing, k]`` (``learn``: ``LEARN_*``).
+        decay: weight decay ``lambda`` per step (0: none, the thesis rule).
     """
     # Unsigned indices: numba then skips its negative-index wraparound code, which otherwise costs
     # about half of the time of the synapse loops.
@@ -68,6 +89,8 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
     learn = opts[1] != 0
     timing = opts[2]
     do_learn = learn and (timing == 0 or opts[3] >= 3)
+    bounded = opts[1] == LEARN_BOUNDED
+    plain = opts[1] == LEARN_CLIP and decay == 0.0
     for r in range(R):
         g = np.uint64(genome[r])
         nh = np.uint64(net_i[g, 0])
@@ -110,12 +133,29 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
                 if s1 == s0:
                     continue
                 c0 = np.uint64(pre[g, s0])
-                for s in range(s0, s1):
-                    xj = xbuf[c0 + (s - s0)]
-                    wn = state[r, s] + eta * (syn_f[g, 0, s] * xj * yi + syn_f[g, 1, s] * xj
-                                              + syn_f[g, 2, s] * yi + syn_f[g, 3, s])
-                    b = syn_f[g, 4, s]
-                    state[r, s] = min(max(wn, -b), b)
+                if plain:
+                    for s in range(s0, s1):
+                        xj = xbuf[c0 + (s - s0)]
+                        wn = state[r, s] + eta * (syn_f[g, 0, s] * xj * yi + syn_f[g, 1, s] * xj
+                                                  + syn_f[g, 2, s] * yi + syn_f[g, 3, s])
+                        b = syn_f[g, 4, s]
+                        state[r, s] = min(max(wn, -b), b)
+                else:
+                    for s in range(s0, s1):
+                        b = syn_f[g, 4, s]
+                        if b == np.inf:                  # fixed synapse or phantom entry: unchanged
+                            continue
+                        xj = xbuf[c0 + (s - s0)]
+                        w = state[r, s]
+                        dw = eta * (syn_f[g, 0, s] * xj * yi + syn_f[g, 1, s] * xj
+                                    + syn_f[g, 2, s] * yi + syn_f[g, 3, s])
+                        if bounded:
+                            if dw > 0.0:
+                                dw *= 1.0 - w / b
+                            else:
+                                dw *= 1.0 + w / b
+                        wn = w + dw - decay * w
+                        state[r, s] = min(max(wn, -b), b)
         if learn and timing == 1:
             for j in range(n_in):
                 state[r, ox + j] = obs[r, j]
@@ -123,7 +163,7 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
                 state[r, ox + n_in + i] = state[r, ou + i]
 
 
-def ctrnn_step_ref(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
+def ctrnn_step_ref(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts, decay=0.0):
     """Numpy twin of :func:`ctrnn_step` (same arguments, same in-place results), vectorized over rows."""
     R, n_in = obs.shape
     Lm = pre.shape[1]
@@ -157,9 +197,15 @@ def ctrnn_step_ref(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts
         xj = np.take_along_axis(xs, pre_r, axis=1)
         yi = np.take_along_axis(xs[:, n_in:], post, axis=1)
         sf = syn_f[genome]                                                # (R, 5, Lm)
-        wn = w + eta * (sf[:, 0] * xj * yi + sf[:, 1] * xj + sf[:, 2] * yi + sf[:, 3])
+        dw = eta * (sf[:, 0] * xj * yi + sf[:, 1] * xj + sf[:, 2] * yi + sf[:, 3])
+        if learn == LEARN_BOUNDED:
+            dw = dw * (1.0 - np.sign(dw) * w / sf[:, 4])
+        wn = w + dw
+        if decay != 0.0:
+            wn = wn - decay * w
         wn = np.minimum(np.maximum(wn, -sf[:, 4]), sf[:, 4])
-        w[...] = np.where(valid_syn, wn, w)
+        plastic = valid_syn if learn == LEARN_CLIP and decay == 0.0 else valid_syn & np.isfinite(sf[:, 4])
+        w[...] = np.where(plastic, wn, w)
     if learn and timing == 1:
         xprev[:, :n_in] = obs
         xprev[:, n_in:] = np.where(valid_neu, u, xprev[:, n_in:])

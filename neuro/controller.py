@@ -143,7 +143,9 @@ class CTRNNController:
         self._u = self._state[:, Lm + Hm:Lm + 2 * Hm]
         self._xbuf = np.zeros(self.n_inputs + Hm)
         self._eta = float(rule.eta)
-        self._opts = np.array([topology.bias_mode_code, int(rule.enabled), topology.timing_code, 0],
+        self._decay = float(rule.decay)
+        # opts[1]: 0 = no learning, 1 = the thesis rule (hard clip), 2 = soft-bounded (_kernels.LEARN_*)
+        self._opts = np.array([topology.bias_mode_code, rule.mode_code, topology.timing_code, 0],
                               dtype=np.int64)
         # u(0) = F(g (v(0) + b)) with v(0) = 0 (Eq. 2.8-2.9); padded neurons stay at 0
         gain, bias, act = self._neu_f[:, :, 1], self._neu_f[:, :, 2], self._neu_f[:, :, 3]
@@ -206,7 +208,7 @@ class CTRNNController:
         self.steps += 1
         self._opts[3] = self.steps
         self._kernel(obs, self.genome_index, self._net_i, self._pre, self._neu_f, self._syn_f, self._state,
-                     self._xbuf, self._eta, self._opts)
+                     self._xbuf, self._eta, self._opts, self._decay)
         return self._u
 
     def decode(self, rng: np.random.Generator | None = None, *, by: str = "output") -> dict[str, np.ndarray]:

@@ -41,6 +41,11 @@ TIMING_ORIGINAL = 1
 """Hebbian update from the third step on, from the previous step's activities (the original code)."""
 HEBBIAN_TIMINGS = {"thesis": TIMING_THESIS, "original": TIMING_ORIGINAL}
 
+#: ``learning_rule.mode``: ``clip`` (thesis Eq. 2.13 then a hard clip, the default) or ``bounded`` (the
+#: update scaled by the distance to the bound it points to; docs/neuro.md section 3). Values are the
+#: kernel's ``opts[1]`` codes (:data:`neuro._kernels.LEARN_CLIP`, ``LEARN_BOUNDED``).
+HEBBIAN_MODES = {"clip": 1, "bounded": 2}
+
 #: Default softmax temperature of ``SoftmaxDecoding`` (the original code's ``softmax(5 * u)``).
 SOFTMAX_TEMPERATURE = 0.2
 DECODING_SCHEMES = ("IdentityDecoding", "SoftmaxDecoding", "HeavisideDecoding")
@@ -205,6 +210,10 @@ class LearningRule:
         weight_bound: plastic weights are clipped to ``[-weight_bound, weight_bound]`` after each update.
         timing: ``"thesis"`` or ``"original"``, see :data:`TIMING_THESIS`, :data:`TIMING_ORIGINAL`.
         reward: the config's ``reward`` (only ``None`` is supported: the rule is unsupervised).
+        mode: ``"clip"`` (default, the thesis: ``w = clip(w + dw, -b, b)``) or ``"bounded"`` (soft
+            bound: ``w = clip(w + dw (1 - sign(dw) w / b), -b, b)``), :data:`HEBBIAN_MODES`.
+        decay: weight decay ``lambda`` per network step, ``w += dw - lambda w`` (default 0: none; in
+            [0, 1]). Not in the thesis; docs/neuro.md section 3.
     """
 
     rule: str = "generalized_hebbian"
@@ -212,11 +221,18 @@ class LearningRule:
     weight_bound: float = DEFAULT_WEIGHT_BOUND
     timing: str = "thesis"
     reward: None = None
+    mode: str = "clip"
+    decay: float = 0.0
 
     @property
     def enabled(self) -> bool:
-        """Whether the Hebbian update runs at all."""
-        return self.rule == "generalized_hebbian" and self.eta != 0.0
+        """Whether the Hebbian update runs at all (``rule: none``, or ``eta`` and ``decay`` both 0: no)."""
+        return self.rule == "generalized_hebbian" and (self.eta != 0.0 or self.decay != 0.0)
+
+    @property
+    def mode_code(self) -> int:
+        """The kernel's ``opts[1]``: 0 when disabled, else :data:`HEBBIAN_MODES` of :attr:`mode`."""
+        return HEBBIAN_MODES[self.mode] if self.enabled else 0
 
 
 @dataclass(frozen=True)
@@ -629,15 +645,17 @@ def _parse_learning_rule(d: Any, path: str) -> LearningRule:
     if d is None:
         return LearningRule(rule="none")
     d = _mapping(d, path)
-    _check_keys(d, path, ("rule",), ("eta", "weight_bound", "timing", "reward"))
+    _check_keys(d, path, ("rule",), ("eta", "weight_bound", "timing", "reward", "mode", "decay"))
     rule = _choice(d["rule"], f"{path}.rule", ("generalized_hebbian", "none"))
     eta = _number(d.get("eta", DEFAULT_ETA), f"{path}.eta", lo=0.0)
     bound = _number(d.get("weight_bound", DEFAULT_WEIGHT_BOUND), f"{path}.weight_bound", lo=0.0, lo_open=True)
     timing = _choice(d.get("timing", "thesis"), f"{path}.timing", tuple(HEBBIAN_TIMINGS))
+    mode = _choice(d.get("mode", "clip"), f"{path}.mode", tuple(HEBBIAN_MODES))
+    decay = _number(d.get("decay", 0.0), f"{path}.decay", lo=0.0, hi=1.0)
     if d.get("reward") is not None:
         raise _fail(f"{path}.reward",
                     f"expected null (only the unsupervised rule is implemented), got {d['reward']!r}")
-    return LearningRule(rule=rule, eta=eta, weight_bound=bound, timing=timing)
+    return LearningRule(rule=rule, eta=eta, weight_bound=bound, timing=timing, mode=mode, decay=decay)
 
 
 # ----------------------------------------------------------------------------------------------------

@@ -9,7 +9,8 @@ from neuro.topology import Topology
 
 
 def tiny_topology(n_inputs: int, n_neurons: int, *, dt: float = 0.1, eta: float = 5e-3, bound: float = 6.0,
-                  timing: str = "thesis", bias_mode: str = "thesis", learn: bool = True) -> Topology:
+                  timing: str = "thesis", bias_mode: str = "thesis", learn: bool = True, mode: str = "clip",
+                  decay: float = 0.0) -> Topology:
     """Stimulus ``S`` (``n_inputs`` columns), ensemble ``N`` (``n_neurons``), output ``o`` reading N."""
     cfg = {
         "dt": dt,
@@ -21,7 +22,7 @@ def tiny_topology(n_inputs: int, n_neurons: int, *, dt: float = 0.1, eta: float 
     }
     if learn:
         cfg["learning_rule"] = {"rule": "generalized_hebbian", "eta": eta, "weight_bound": bound,
-                                "timing": timing}
+                                "timing": timing, "mode": mode, "decay": decay}
     return Topology.from_config(cfg)
 
 

@@ -89,7 +89,8 @@ def test_small_suite_without_jit():
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
     out = subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", "small or hand or relaxes",
-         "tests/neuro/test_kernels.py", "tests/neuro/test_dynamics.py"],
+         "tests/neuro/test_kernels.py", "tests/neuro/test_dynamics.py",
+         "tests/neuro/test_plasticity_variants.py"],
         cwd=root, env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     assert " passed" in out.stdout and "failed" not in out.stdout
