@@ -257,7 +257,9 @@ def cmd_evolve(args) -> int:
             result = run(strategy, fitness, generations, trials=alg.num_evaluations, seed_tree=seed,
                          executor=ex, checkpoint_dir=out / "checkpoints", every=alg.checkpoint_every,
                          keep=alg.checkpoint_keep, resume=args.resume, progress=progress,
-                         config=experiment.raw, batch_size=alg.extra.get("batch_size"))
+                         config=experiment.raw, batch_size=alg.extra.get("batch_size"),
+                         seeds=alg.evaluation.seeds, reevaluate=alg.evaluation.reevaluate_elites,
+                         reevaluate_trials=alg.evaluation.reevaluate_trials)
     except KeyboardInterrupt:
         print(f"interrupted: checkpoint written in {out / 'checkpoints'}; resume with "
               f"swarm2d evolve {args.config} -r --out {out}", file=sys.stderr)

@@ -157,11 +157,43 @@ class AlgorithmConfig:
     checkpoint_every: int = 5
     checkpoint_keep: int = 3
     extra: Mapping[str, Any] = field(default_factory=dict)
+    evaluation: EvaluationConfig = field(default_factory=lambda: EvaluationConfig())
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    """``algorithm.evaluation``: how genomes are evaluated (docs/evolution.md section 5; not in the thesis).
+
+    Attributes:
+        seeds: ``"common"`` (default: every genome of a generation on the same trial seeds, common random
+            numbers, as the thesis's simulator) or ``"independent"`` (per-genome trial seeds).
+        reevaluate_elites: re-evaluate the K best genomes of each generation before selection (0: off).
+        reevaluate_trials: further trials per re-evaluated genome (``None``: ``num_evaluations``); their
+            fitness becomes the aggregate over all of their trials.
+    """
+
+    seeds: str = "common"
+    reevaluate_elites: int = 0
+    reevaluate_trials: int | None = None
+
+
+def parse_evaluation(d: Any, path: str, population_size: int) -> EvaluationConfig:
+    """Validate ``algorithm.evaluation`` (absent: the defaults)."""
+    if d is None:
+        return EvaluationConfig()
+    check_keys(d, path, {"seeds", "reevaluate_elites", "reevaluate_trials"})
+    seeds = get_str(d, "seeds", path, default="common", choices=("common", "independent"))
+    k = get_int(d, "reevaluate_elites", path, default=0, minimum=0)
+    if k > population_size:
+        raise ConfigError(f"{path}.reevaluate_elites", f"expected at most the population size "
+                                                       f"{population_size}, got {k}")
+    m = get_int(d, "reevaluate_trials", path, default=None, minimum=1)
+    return EvaluationConfig(seeds=seeds, reevaluate_elites=k, reevaluate_trials=m)
 
 
 ALGORITHM_KEYS = {"name", "evolvable_object", "population_size", "generations", "evaluation_steps",
                   "num_evaluations", "fitness_function", "populations", "checkpoint_every", "checkpoint_keep",
-                  "seed", "batch_size"}
+                  "seed", "batch_size", "evaluation"}
 
 
 def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
@@ -230,6 +262,8 @@ def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
         checkpoint_every=get_int(d, "checkpoint_every", path, default=5, minimum=1),
         checkpoint_keep=get_int(d, "checkpoint_keep", path, default=3, minimum=1),
         extra={k: d[k] for k in ("seed", "batch_size") if k in d},
+        evaluation=parse_evaluation(d.get("evaluation"), f"{path}.evaluation",
+                                    get_int(d, "population_size", path, minimum=2)),
     )
 
 

@@ -7,7 +7,16 @@ episode function and executor. Per generation ``g`` (0-based)::
     seeds   = seed_tree.trial_seeds(g, trials)           # shared by every genome of generation g
     F       = evaluate(fitness_fn, genomes, seeds, executor)     # (pop, trials), NaN rows = failed
     fitness = aggregate(F, axis=1)                       # (pop,), mean by default; a NaN trial -> NaN
+    [re-evaluate the K best on M more trials; fitness = aggregate over all trials + M]   (opt-in)
     strategy.tell(fitness)
+
+Evaluation variants (``algorithm.evaluation`` in a config; docs/evolution.md section 5): ``seeds``
+``"common"`` (default, the thesis's and the original's: every genome of a generation on the same trial
+seeds, common random numbers) or ``"independent"`` (genome ``i`` on ``seed_tree.genome_trial_seeds(g, i,
+trials)``); ``reevaluate_elites = K`` re-evaluates the ``K`` genomes of highest fitness on ``M``
+(``reevaluate_trials``, default ``trials``) further trials, the trial indices ``trials .. trials + M - 1``
+of the same branch of the seed tree, and their fitness becomes the aggregate of all ``trials + M``. Every
+seed comes from the tree, so results stay identical on any executor and worker count.
 
 then a history record is appended and, every ``every`` generations (and after the last), a checkpoint is
 written (:mod:`swarm2d.checkpoint`) holding the strategy state, the RNG state, the history and the
@@ -23,7 +32,7 @@ import logging
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,7 +44,8 @@ from swarm2d.checkpoint import CheckpointError, CheckpointManager, config_hash
 from swarm2d.evaluation import EpisodeFn, Evaluator
 from swarm2d.seeding import SeedTree, generator_from_state, generator_state
 
-__all__ = ["run", "RunResult", "WALL_CLOCK_KEYS", "AGGREGATES", "run_config", "strip_wall_clock"]
+__all__ = ["run", "RunResult", "WALL_CLOCK_KEYS", "AGGREGATES", "SEED_MODES", "run_config", "strip_wall_clock",
+           "reevaluate_elites"]
 
 log = logging.getLogger("swarm2d.evolution")
 
@@ -44,6 +54,10 @@ WALL_CLOCK_KEYS = ("wall_time_s", "evals_per_s")
 
 AGGREGATES: dict[str, Callable[..., np.ndarray]] = {"mean": np.mean, "median": np.median, "min": np.min}
 """How the ``(pop, trials)`` fitness of the trials combine into one fitness per genome."""
+
+SEED_MODES = ("common", "independent")
+"""``algorithm.evaluation.seeds``: trial seeds shared by the generation (common random numbers, the
+thesis's and the default) or drawn per genome."""
 
 PAYLOAD_KIND = "swarm2d-evolution"
 
@@ -77,13 +91,14 @@ def strip_wall_clock(history: list[dict]) -> list[dict]:
 
 
 def run_config(strategy: Strategy, fitness_fn: EpisodeFn, trials: int, seed_tree: SeedTree,
-               aggregate: str, config: Any) -> dict:
+               aggregate: str, config: Any, evaluation: dict | None = None) -> dict:
     """What a checkpoint must agree with to be resumed (its hash goes into every checkpoint).
 
     ``n_generations``, the executor, ``every`` and ``keep`` are not part of it: a run may be resumed on
-    another machine, with another executor, and for more generations.
+    another machine, with another executor, and for more generations. ``evaluation`` (the non-default
+    evaluation variants) is included only when given, so runs with the defaults keep their hash.
     """
-    return {
+    out = {
         "strategy": strategy.name,
         "fitness_fn": f"{getattr(fitness_fn, '__module__', '?')}.{getattr(fitness_fn, '__qualname__', '?')}",
         "trials": int(trials),
@@ -91,6 +106,48 @@ def run_config(strategy: Strategy, fitness_fn: EpisodeFn, trials: int, seed_tree
         "aggregate": aggregate,
         "config": config,
     }
+    if evaluation:
+        out["evaluation"] = evaluation
+    return out
+
+
+def _genome_seeds(seed_tree: SeedTree, g: int, indices: Sequence[int], start: int, stop: int,
+                  mode: str) -> list[list[tuple[int, ...]]]:
+    """Trial seeds ``start .. stop - 1`` of generation ``g`` for the genomes ``indices`` (one list each).
+
+    ``common``: ``(run_seed, g, BRANCH_TRIAL, t)`` for every genome; ``independent``:
+    ``(run_seed, g, BRANCH_GENOME, i, t)`` for genome ``i``.
+    """
+    if mode == "common":
+        shared = seed_tree.trial_seeds(g, stop)[start:]
+        return [shared] * len(indices)
+    return [seed_tree.genome_trial_seeds(g, int(i), stop)[start:] for i in indices]
+
+
+def reevaluate_elites(evaluator: Evaluator, genomes: Any, F: np.ndarray, fitness: np.ndarray, agg: Callable,
+                      seed_tree: SeedTree, g: int, k: int, extra_trials: int, mode: str) -> int:
+    """Re-evaluate the ``k`` genomes of highest ``fitness`` (failed ones excluded) on ``extra_trials``
+    further trials and overwrite their ``fitness`` in place with the aggregate over all their trials.
+
+    Ties are broken by population order (stable sort), so the choice is deterministic. The further trials
+    are trials ``n .. n + extra_trials - 1`` (``n = F.shape[1]``) of the seed-tree branch of ``mode``.
+
+    Returns:
+        the number of episodes run.
+    """
+    if k <= 0 or extra_trials <= 0:
+        return 0
+    order = np.argsort(-as_fitness(fitness), kind="stable")[:k]
+    elites = [int(i) for i in order if np.isfinite(fitness[i])]
+    if not elites:
+        return 0
+    n = F.shape[1]
+    F2 = evaluator([genomes[i] for i in elites],
+                   genome_seeds=_genome_seeds(seed_tree, g, elites, n, n + extra_trials, mode))
+    with np.errstate(invalid="ignore"):
+        for row, i in enumerate(elites):
+            fitness[i] = float(agg(np.concatenate([F[i], F2[row]])))
+    return int(F2.size)
 
 
 #: the columns of a generation's record (``history.csv``), in order; NEAT adds ``species``
@@ -134,6 +191,9 @@ def run(
     config: Any = None,
     aggregate: str = "mean",
     batch_size: int | None = None,
+    seeds: str = "common",
+    reevaluate: int = 0,
+    reevaluate_trials: int | None = None,
 ) -> RunResult:
     """Evolve for ``n_generations`` generations (in total, counting those before a resume).
 
@@ -152,6 +212,11 @@ def run(
         config: the experiment configuration (JSON-able); its hash guards resumes.
         aggregate: ``"mean"``, ``"median"`` or ``"min"`` over the trials.
         batch_size: genomes per executor task (default: see :class:`~swarm2d.evaluation.Evaluator`).
+        seeds: ``"common"`` (every genome of a generation on the same trial seeds, the default) or
+            ``"independent"`` (per-genome trial seeds), :data:`SEED_MODES`.
+        reevaluate: re-evaluate this many best genomes of each generation before ``tell`` (0 = off);
+            see :func:`reevaluate_elites`.
+        reevaluate_trials: further trials per re-evaluated genome (default ``trials``).
 
     History record per generation: ``generation``, ``best`` / ``mean`` / ``median`` fitness of the
     generation (mean and median over non-failed genomes, ``best`` is ``-inf`` if all failed), ``best_ever``,
@@ -167,9 +232,21 @@ def run(
         raise ValueError(f"unknown aggregate {aggregate!r}; valid: {', '.join(AGGREGATES)}")
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
+    if seeds not in SEED_MODES:
+        raise ValueError(f"unknown seeds mode {seeds!r}; valid: {', '.join(SEED_MODES)}")
+    if reevaluate < 0:
+        raise ValueError(f"reevaluate must be >= 0, got {reevaluate}")
+    extra_trials = trials if reevaluate_trials is None else int(reevaluate_trials)
+    if extra_trials < 1:
+        raise ValueError(f"reevaluate_trials must be >= 1, got {reevaluate_trials}")
     agg = AGGREGATES[aggregate]
     evaluator = Evaluator(fitness_fn, executor, batch_size)
-    chash = config_hash(run_config(strategy, fitness_fn, trials, seed_tree, aggregate, config))
+    evaluation = {}
+    if seeds != "common":
+        evaluation["seeds"] = seeds
+    if reevaluate:
+        evaluation.update(reevaluate_elites=int(reevaluate), reevaluate_trials=extra_trials)
+    chash = config_hash(run_config(strategy, fitness_fn, trials, seed_tree, aggregate, config, evaluation))
 
     manager = None
     if checkpoint_dir is not None:
@@ -219,11 +296,17 @@ def run(
         for g in range(start, n_generations):
             t0 = time.perf_counter()
             genomes = strategy.ask(rng)
-            F = evaluator(genomes, seed_tree.trial_seeds(g, trials))
+            if seeds == "common":
+                F = evaluator(genomes, seed_tree.trial_seeds(g, trials))
+            else:
+                F = evaluator(genomes, genome_seeds=_genome_seeds(seed_tree, g, range(len(genomes)), 0,
+                                                                  trials, seeds))
             with np.errstate(invalid="ignore"):
                 fitness = np.asarray(agg(F, axis=1), dtype=np.float64)
-            strategy.tell(fitness)
             n_evals += F.size
+            n_evals += reevaluate_elites(evaluator, genomes, F, fitness, agg, seed_tree, g, reevaluate,
+                                         extra_trials, seeds)
+            strategy.tell(fitness)
             history.append(_record(g, fitness, strategy, n_evals, time.perf_counter() - t0))
             done = g + 1
             last_state = snapshot(done)
