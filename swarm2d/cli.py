@@ -1,4 +1,4 @@
-"""The ``swarm2d`` command: evolve, eval, render, analyze, transfer (thesis Table 3.2 flags included).
+"""The ``swarm2d`` command: evolve, eval, render, analyze, transfer, study (thesis Table 3.2 flags included).
 
 Examples::
 
@@ -8,6 +8,7 @@ Examples::
     swarm2d eval runs/ts --trials 50                   # per-task fitness statistics
     swarm2d render runs/ts --gif                       # recreated 2D frames of one episode
     swarm2d -f task_switching -r -n 20 -v              # the thesis's own command line (Table 3.2)
+    swarm2d study quick_task_switching --vary topology.learning_rule.decay=0,0.01 --seeds 3 -n 2
 
 Every error a user can cause (a bad config, checkpoint, trace or argument) is one line on stderr and exit
 code 2; Ctrl-C or SIGTERM during ``evolve`` writes a checkpoint first and exits with 130.
@@ -444,6 +445,11 @@ def cmd_transfer(args) -> int:
     return transfer.main(args)
 
 
+def cmd_study(args) -> int:
+    from swarm2d import study
+    return study.main(args)
+
+
 # -- parser ----------------------------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -476,6 +482,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = _post(sub, "transfer", "evaluate a genome on pymunk2d and pybullet3d side by side", cmd_transfer)
     t.add_argument("--backends", default="pymunk2d,pybullet3d")
+
+    st = sub.add_parser("study", help="evolve every variant x seed, post-evaluate, compare (U tests)")
+    st.add_argument("config", help="config file or bundled name")
+    st.add_argument("--vary", action="append", required=True, metavar="KEY=V1,V2,...",
+                    help="a config key and its values (JSON); several --vary: their cross product")
+    st.add_argument("--seeds", type=int, default=3, help="runs per variant, run seeds SEED..SEED+K-1")
+    st.add_argument("--post-trials", type=int, default=50, help="fresh trials of each run's best genome")
+    st.add_argument("--post-seed", type=int, default=0, help="seed of the post-evaluation trials (as eval)")
+    st.add_argument("--generations", type=int, help="override algorithm.generations")
+    _common(st)
+    st.set_defaults(func=cmd_study)
     return p
 
 
