@@ -44,8 +44,8 @@ from swarm2d.checkpoint import CheckpointError, CheckpointManager, config_hash
 from swarm2d.evaluation import EpisodeFn, Evaluator
 from swarm2d.seeding import SeedTree, generator_from_state, generator_state
 
-__all__ = ["run", "RunResult", "WALL_CLOCK_KEYS", "AGGREGATES", "SEED_MODES", "run_config", "strip_wall_clock",
-           "reevaluate_elites"]
+__all__ = ["run", "RunResult", "WALL_CLOCK_KEYS", "AGGREGATES", "SEED_MODES", "run_config",
+           "strip_wall_clock", "reevaluate_elites"]
 
 log = logging.getLogger("swarm2d.evolution")
 

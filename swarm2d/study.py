@@ -95,7 +95,8 @@ def parse_vary(items: Sequence[str]) -> list[tuple[str, list[Any]]]:
         key, sep, raw = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise CLIError(f"--vary {item!r}: expected KEY=V1,V2,... (e.g. topology.learning_rule.decay=0,0.01)")
+            raise CLIError(f"--vary {item!r}: expected KEY=V1,V2,... "
+                           f"(e.g. topology.learning_rule.decay=0,0.01)")
         values = split_values(raw)
         if any(v == "" for v in values):
             raise CLIError(f"--vary {key}: empty value in {raw!r}")
@@ -356,9 +357,8 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
     the run directory as post_eval.json, keyed by the trials, the seed and the genome)."""
     from swarm2d.cli import EVAL_GENERATION, _executor, load_genome
     from swarm2d.config import read_json
-    from swarm2d.episode import EpisodeFitness
+    from swarm2d.episode import EpisodeFitness, write_json_atomic
     from swarm2d.evaluation import _worker_count
-    from swarm2d.episode import write_json_atomic
     from swarm2d.seeding import SeedTree
     seeds = SeedTree(args.post_seed).trial_seeds(EVAL_GENERATION, args.post_trials)
     out: dict[int, np.ndarray] = {}
@@ -366,8 +366,8 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
     for i, run in enumerate(runs):
         genome_file = run.dir / "best_genome.json"
         g = read_json(genome_file)
-        key = {"trials": args.post_trials, "post_seed": args.post_seed, "genome_generation": g.get("generation"),
-               "genome_fitness": g.get("fitness")}
+        key = {"trials": args.post_trials, "post_seed": args.post_seed,
+               "genome_generation": g.get("generation"), "genome_fitness": g.get("fitness")}
         cache = run.dir / POST_FILE
         if cache.is_file():
             c = read_json(cache)
@@ -384,7 +384,8 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
             t0 = time.perf_counter()
             experiment, genome, _info = load_genome(str(run.dir))
             fitness = EpisodeFitness(experiment)
-            futures = [ex.submit(fitness.scores, genome, seeds[k:k + size]) for k in range(0, len(seeds), size)]
+            futures = [ex.submit(fitness.scores, genome, seeds[k:k + size])
+                       for k in range(0, len(seeds), size)]
             scores = np.vstack([f.result() for f in futures])
             write_json_atomic(run.dir / POST_FILE, {"key": key, "names": names_of(experiment),
                                                     "scores": [[None if not math.isfinite(v) else v
@@ -420,8 +421,8 @@ def _main(args) -> int:
         "generations": args.generations, "post_trials": args.post_trials, "post_seed": args.post_seed,
         "variants": [{"label": v.label, "set": v.overrides, "dir": f"runs/{_dir_name(v.label)}"}
                      for v in variants]})
-    print(f"study {out}: {len(variants)} variant(s) x {args.seeds} seed(s) = {len(runs)} runs of {base.name}: "
-          + "; ".join(v.label for v in variants), flush=True)
+    print(f"study {out}: {len(variants)} variant(s) x {args.seeds} seed(s) = {len(runs)} runs of "
+          f"{base.name}: " + "; ".join(v.label for v in variants), flush=True)
 
     # 1. the runs (seed-major, so that an interrupted study has compared every variant on the first seeds)
     t_study = time.perf_counter()
@@ -462,11 +463,12 @@ def _main(args) -> int:
         bsf = best_so_far(best)
         wall = np.cumsum([h.get("wall_time_s", math.nan) for h in hist])
         for h, b, w in zip(hist, bsf, wall, strict=True):
-            gen_rows.append({"variant": run.variant.label, "seed": run.seed, "generation": int(h["generation"]),
-                             "best": h["best"], "mean": h["mean"], "best_so_far": float(b), "wall_time_s": float(w),
+            gen_rows.append({"variant": run.variant.label, "seed": run.seed,
+                             "generation": int(h["generation"]), "best": h["best"], "mean": h["mean"],
+                             "best_so_far": float(b), "wall_time_s": float(w),
                              "evaluations": int(h["evaluations"])})
-        curves[run.variant.label].append({"gen": np.array([h["generation"] for h in hist]), "best_so_far": bsf,
-                                          "mean": mean, "wall": wall})
+        curves[run.variant.label].append({"gen": np.array([h["generation"] for h in hist]),
+                                          "best_so_far": bsf, "mean": mean, "wall": wall})
     _write_csv(out / "generations.csv", ["variant", "seed", "generation", "best", "mean", "best_so_far",
                                          "wall_time_s", "evaluations"], gen_rows)
     post_rows = []

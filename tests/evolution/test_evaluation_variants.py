@@ -23,7 +23,8 @@ def _base(x):
 
 def test_genome_seeds_common_and_independent():
     tree = SeedTree(5)
-    assert _genome_seeds(tree, 3, [0, 4], 0, 2, "common") == [[(5, 3, BRANCH_TRIAL, 0), (5, 3, BRANCH_TRIAL, 1)]] * 2
+    shared = [(5, 3, BRANCH_TRIAL, 0), (5, 3, BRANCH_TRIAL, 1)]
+    assert _genome_seeds(tree, 3, [0, 4], 0, 2, "common") == [shared, shared]
     assert _genome_seeds(tree, 3, [0, 4], 2, 4, "independent") == [
         [(5, 3, BRANCH_GENOME, 0, 2), (5, 3, BRANCH_GENOME, 0, 3)],
         [(5, 3, BRANCH_GENOME, 4, 2), (5, 3, BRANCH_GENOME, 4, 3)]]

@@ -118,7 +118,8 @@ def test_mann_whitney_u_hand_computed():
     assert (r["task"], r["variant_a"], r["variant_b"]) == ("task0", "a", "b")
     assert r["U_trials"] == 2.5
     assert r["p_trials"] == pytest.approx(p_hand, rel=1e-12)
-    # run medians: a -> [2, 4.5], b -> [7.5]: U = 0, no ties, sigma^2 = 2 * 1 / 12 * 4, z = (0 - 1 + 0.5) / sigma
+    # run medians: a -> [2, 4.5], b -> [7.5]: U = 0, no ties, sigma^2 = 2 * 1 / 12 * 4,
+    # z = (0 - 1 + 0.5) / sigma
     assert r["U_runs"] == 0.0
     assert r["p_runs"] == pytest.approx(math.erfc(0.5 / math.sqrt(8 / 12) / math.sqrt(2)), rel=1e-12)
     s = {(q["variant"], q["task"]): q for q in study.summarize(post, ["task0", "combined"])}
@@ -127,12 +128,14 @@ def test_mann_whitney_u_hand_computed():
 
 
 def test_variants_values_and_bands():
-    assert study.split_values('[1,2], [3,4],"a,b",{"x":1,"y":2}') == ['[1,2]', '[3,4]', '"a,b"', '{"x":1,"y":2}']
+    assert (study.split_values('[1,2], [3,4],"a,b",{"x":1,"y":2}')
+            == ['[1,2]', '[3,4]', '"a,b"', '{"x":1,"y":2}'])
     vs = study.make_variants(study.parse_vary(["topology.learning_rule.decay=0,0.01",
                                                "algorithm.evaluation.seeds=common,independent"]))
     assert [v.label for v in vs] == ["decay=0,seeds=common", "decay=0,seeds=independent",
                                      "decay=0.01,seeds=common", "decay=0.01,seeds=independent"]
-    assert vs[3].overrides == ["topology.learning_rule.decay=0.01", 'algorithm.evaluation.seeds="independent"']
+    assert vs[3].overrides == ["topology.learning_rule.decay=0.01",
+                               'algorithm.evaluation.seeds="independent"']
     vs = study.make_variants(study.parse_vary(["a.x.mode=1,2", "b.y.mode=3"]))
     assert [v.label for v in vs] == ["x.mode=1,y.mode=3", "x.mode=2,y.mode=3"]
     q1, med, q3 = study.band_over_time([np.array([1.0, 2.0, 3.0]), np.array([2.0, 4.0])],
@@ -143,10 +146,11 @@ def test_variants_values_and_bands():
 
 
 @pytest.mark.parametrize("vary,needle", [
-    ("topology.learning_rule.decai=0,0.1", "--vary topology.learning_rule.decai=0: "
-                                           "topology.learning_rule.decai: unknown key (did you mean 'decay'?)"),
-    ("topology.learning_rule.decay=0,7", "--vary topology.learning_rule.decay=7: topology.learning_rule.decay: "
-                                         "expected a number <= 1"),
+    ("topology.learning_rule.decai=0,0.1",
+     "--vary topology.learning_rule.decai=0: topology.learning_rule.decai: unknown key "
+     "(did you mean 'decay'?)"),
+    ("topology.learning_rule.decay=0,7",
+     "--vary topology.learning_rule.decay=7: topology.learning_rule.decay: expected a number <= 1"),
     ("decay", "--vary 'decay': expected KEY=V1,V2,..."),
 ])
 def test_bad_vary_is_one_error_line_naming_the_key(tmp_path, capsys, vary, needle):

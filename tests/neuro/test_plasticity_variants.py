@@ -119,8 +119,8 @@ def test_defaults_are_the_thesis_rule_bit_for_bit():
         ctrl.step(phi[None, :])
         np.testing.assert_array_equal(ctrl.weights(0), expected)
     cfg = {"stimuli": {"S": {"n": 1, "sensor": "s"}}, "ensembles": {"N": {"n": 1}},
-           "outputs": {"o": {"ensemble": "N", "actuator": "a"}}, "synapses": {"S-N": {"pre": "S", "post": "N"}},
-           "learning_rule": {"rule": "generalized_hebbian"}}
+           "outputs": {"o": {"ensemble": "N", "actuator": "a"}},
+           "synapses": {"S-N": {"pre": "S", "post": "N"}}, "learning_rule": {"rule": "generalized_hebbian"}}
     t0 = Topology.from_config(cfg)
     cfg["learning_rule"] = {"rule": "generalized_hebbian", "mode": "clip", "decay": 0}
     assert Topology.from_config(cfg) == t0
@@ -145,7 +145,8 @@ def test_learning_off(rule):
 
 def test_bad_variant_keys_are_one_line_errors():
     base = {"stimuli": {"S": {"n": 1, "sensor": "s"}}, "ensembles": {"N": {"n": 1}},
-            "outputs": {"o": {"ensemble": "N", "actuator": "a"}}, "synapses": {"S-N": {"pre": "S", "post": "N"}}}
+            "outputs": {"o": {"ensemble": "N", "actuator": "a"}},
+            "synapses": {"S-N": {"pre": "S", "post": "N"}}}
     with pytest.raises(TopologyError, match=r"^topology\.learning_rule\.mode: expected one of \['clip', "
                                             r"'bounded'\], got 'bound'"):
         Topology.from_config({**base, "learning_rule": {"rule": "generalized_hebbian", "mode": "bound"}})
