@@ -272,6 +272,11 @@ class _Run:
     experiment: Any
 
 
+def _base_sets(args) -> list[str]:
+    """``--set`` overrides, then ``--backend`` as ``world.engine`` (before the variant's own)."""
+    return list(args.set or []) + ([f"world.engine={args.backend}"] if args.backend else [])
+
+
 def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
     """Validate everything before any work: the config, every variant's config, the run directories."""
     from swarm2d.cli import CLIError
@@ -283,9 +288,7 @@ def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
         raise CLIError(f"--post-trials must be >= 1, got {args.post_trials}")
     if args.generations is not None and args.generations < 1:
         raise CLIError(f"--generations must be >= 1, got {args.generations}")
-    base_sets = list(args.set or [])
-    if args.backend:
-        base_sets.append(f"world.engine={args.backend}")
+    base_sets = _base_sets(args)
     base = load_experiment(args.config, base_sets)
     vary = parse_vary(args.vary)
     variants = make_variants(vary)
@@ -337,10 +340,10 @@ def _evolve(args, run: _Run, generations: int) -> int:
     """One run through ``swarm2d evolve`` itself (fresh, or ``-r`` when its directory holds one)."""
     from swarm2d.cli import cmd_evolve
     resume = (run.dir / "config.json").is_file()
+    sets = _base_sets(args) + run.variant.overrides  # the order _plan validated (a --vary beats --backend)
     ev = argparse.Namespace(
-        config=args.config, set=None if resume else list(args.set or []) + run.variant.overrides,
-        backend=None if resume else args.backend, out=str(run.dir), resume=resume, seed=run.seed,
-        generations=generations, verbose=args.verbose, executor=args.executor, ncpu=args.ncpu)
+        config=args.config, set=None if resume else sets, backend=None, out=str(run.dir), resume=resume,
+        seed=run.seed, generations=generations, verbose=args.verbose, executor=args.executor, ncpu=args.ncpu)
     root = logging.getLogger()
     handlers = list(root.handlers)
     try:

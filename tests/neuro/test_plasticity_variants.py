@@ -163,3 +163,26 @@ def test_variant_twins_small(mode, decay):
             topo = tiny_topology(I, H, eta=0.05, bound=4.0, timing=timing, mode=mode, decay=decay)
             params = [random_network(rng, I, H + extra) for extra in (0, 2, 0, 5)]
             _run_pair(params, topo, 3, 12, rng)
+
+
+def test_variants_reach_the_episodes():
+    """Through a whole episode (whatever path the episode uses to step the network), decay and the soft
+    bound change the scores, and the explicit defaults do not."""
+    from swarm2d.cli import make_experiment_strategy
+    from swarm2d.episode import EpisodeFitness, load_experiment
+    short = ["algorithm.evaluation_steps=200", "world.objects.task_scheduler.params.total_timesteps=200"]
+    exp = load_experiment("quick_communication", short)
+    genome = make_experiment_strategy(exp).ask(np.random.default_rng(1))[0]
+    seeds = [(7, 0, 1, 0), (7, 0, 1, 1)]
+
+    def scores(*sets):
+        exp = load_experiment("quick_communication", short + list(sets))
+        return EpisodeFitness(exp).scores(genome, seeds)
+
+    base = scores()
+    defaults = scores("topology.learning_rule.mode=clip", "topology.learning_rule.decay=0")
+    np.testing.assert_array_equal(defaults, base)
+    assert not np.array_equal(scores("topology.learning_rule.decay=0.2"), base)
+    assert not np.array_equal(scores("topology.learning_rule.mode=bounded", "topology.learning_rule.eta=1"),
+                              scores("topology.learning_rule.eta=1"))
+    assert not np.array_equal(scores("topology.learning_rule.rule=none"), base)
