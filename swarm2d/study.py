@@ -393,7 +393,7 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
             write_json_atomic(run.dir / POST_FILE, {"key": key, "names": names_of(experiment),
                                                     "scores": [[None if not math.isfinite(v) else v
                                                                 for v in row] for row in scores.tolist()]})
-            out[i] = np.where(np.isnan(scores), np.nan, scores)
+            out[i] = scores
             print(f"post-evaluation {n + 1}/{len(todo)}: {run.variant.label} seed {run.seed}: combined "
                   f"median {np.nanmedian(scores[:, -1]):.4f} over {len(seeds)} trials "
                   f"({time.perf_counter() - t0:.1f} s)", flush=True)
