@@ -1,4 +1,4 @@
-"""The ``swarm2d`` command: evolve, eval, render, analyze, transfer (thesis Table 3.2 flags included).
+"""The ``swarm2d`` command: evolve, eval, render, analyze, transfer, study (thesis Table 3.2 flags included).
 
 Examples::
 
@@ -8,6 +8,7 @@ Examples::
     swarm2d eval runs/ts --trials 50                   # per-task fitness statistics
     swarm2d render runs/ts --gif                       # recreated 2D frames of one episode
     swarm2d -f task_switching -r -n 20 -v              # the thesis's own command line (Table 3.2)
+    swarm2d study quick_task_switching --vary topology.learning_rule.decay=0,0.01 --seeds 3 -n 2
 
 Every error a user can cause (a bad config, checkpoint, trace or argument) is one line on stderr and exit
 code 2; Ctrl-C or SIGTERM during ``evolve`` writes a checkpoint first and exits with 130.
@@ -257,7 +258,9 @@ def cmd_evolve(args) -> int:
             result = run(strategy, fitness, generations, trials=alg.num_evaluations, seed_tree=seed,
                          executor=ex, checkpoint_dir=out / "checkpoints", every=alg.checkpoint_every,
                          keep=alg.checkpoint_keep, resume=args.resume, progress=progress,
-                         config=experiment.raw, batch_size=alg.extra.get("batch_size"))
+                         config=experiment.raw, batch_size=alg.extra.get("batch_size"),
+                         seeds=alg.evaluation.seeds, reevaluate=alg.evaluation.reevaluate_elites,
+                         reevaluate_trials=alg.evaluation.reevaluate_trials)
     except KeyboardInterrupt:
         print(f"interrupted: checkpoint written in {out / 'checkpoints'}; resume with "
               f"swarm2d evolve {args.config} -r --out {out}", file=sys.stderr)
@@ -478,6 +481,11 @@ def cmd_config_convert(args) -> int:
     return 0
 
 
+def cmd_study(args) -> int:
+    from swarm2d import study
+    return study.main(args)
+
+
 # -- parser ----------------------------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -522,6 +530,16 @@ def build_parser() -> argparse.ArgumentParser:
     cc.add_argument("-o", "--output", help="output file (default: stdout)")
     cc.set_defaults(func=cmd_config_convert)
     p.add_argument("--version", action="version", version=f"swarm2d {_version()}")
+    st = sub.add_parser("study", help="evolve every variant x seed, post-evaluate, compare (U tests)")
+    st.add_argument("config", help="config file or bundled name")
+    st.add_argument("--vary", action="append", required=True, metavar="KEY=V1,V2,...",
+                    help="a config key and its values (JSON); several --vary: their cross product")
+    st.add_argument("--seeds", type=int, default=3, help="runs per variant, run seeds SEED..SEED+K-1")
+    st.add_argument("--post-trials", type=int, default=50, help="fresh trials of each run's best genome")
+    st.add_argument("--post-seed", type=int, default=0, help="seed of the post-evaluation trials (as eval)")
+    st.add_argument("--generations", type=int, help="override algorithm.generations")
+    _common(st)
+    st.set_defaults(func=cmd_study)
     return p
 
 
