@@ -80,6 +80,11 @@ class WorldBatch:
     Args:
         worlds: the worlds; all built from the same config and layout (their first one's plan, actuators
             and scheduler parameters serve the batch).
+        prefetch: ticks of noise and uniforms drawn ahead per refill (:class:`BlockDraws`); 1 draws
+            exactly one tick's values per tick, so the worlds' generators stay where a tick leaves them
+            (what a :class:`~swarm2d.world.World` ticking through its own one-world batch needs).
+        fresh_obs: a new ``obs`` array every tick (the controller and the tick records may keep it);
+            otherwise one buffer, overwritten by the next tick.
 
     Attributes:
         size: ``B``.
@@ -88,10 +93,13 @@ class WorldBatch:
         poses: ``(B, N, 3)`` robot poses after the last tick; ``cubes`` ``(B, M, 3)``, ``carried``
             ``(B, N)``, ``cube_free`` ``(B, M)``, ``lights`` ``(B, L, 2)`` (this tick's, as sensed),
             ``ground`` ``(B, G, 3)``, ``task`` ``(B,)``, ``held`` ``(B, N, S, M)`` the IR hold buffers,
-            ``obs`` ``(B, N, I)`` the last observations, ``leds`` ``(B, N)``.
+            ``obs`` ``(B, N, I)`` the last observations, ``leds`` ``(B, N)``; of the last tick also
+            ``speeds`` ``(B, N, 2)`` the decoded wheel speeds, ``messages`` ``(B, N, M)`` the decoded
+            messages (None: no transmitter driven), ``grasped`` / ``dropped`` ``(B, N)`` the cube each
+            robot grasped / dropped (-1 none).
     """
 
-    def __init__(self, worlds: Sequence[World]):
+    def __init__(self, worlds: Sequence[World], prefetch: int = 64, fresh_obs: bool = False):
         worlds = list(worlds)
         if not worlds:
             raise ValueError("a WorldBatch needs at least one world")
@@ -102,8 +110,10 @@ class WorldBatch:
         self.worlds = worlds
         self.size = B = len(worlds)
         self.n = N = w0.n
-        self.plan = w0._plan
+        self.plan = w0.plan
         self.noise_on = w0.noise
+        self.prefetch = int(prefetch)
+        self.fresh_obs = bool(fresh_obs)
         cfg = w0.config
         M, L, G = cfg.n_cubes, len(w0.light_colors), len(w0.ground_colors)
         self.poses = np.zeros((B, N, 3))
@@ -131,45 +141,67 @@ class WorldBatch:
         self._no_grasp = np.zeros((B, N), dtype=np.int64)
         self._zero_speeds = np.zeros((B * N, 2))
         # light orbit groups: (slice, kernel params, angle (B * n,), r (B * n,), positions (B * n, 2))
-        self._orbits = [(sl, orbit._kparams, np.zeros(B * orbit.angle.size), np.zeros(B * orbit.angle.size),
-                         np.zeros((B * orbit.angle.size, 2))) for sl, orbit in w0._orbits]
+        self._orbits = [(sl, orbit.kparams, np.zeros(B * orbit.angle.size), np.zeros(B * orbit.angle.size),
+                         np.zeros((B * orbit.angle.size, 2))) for sl, orbit in w0.orbits]
         self.scheduler = w0.scheduler
         self._orders = np.zeros((B, self.scheduler.params.num_slots if self.scheduler else 0), dtype=np.int64)
-        self._num_tasks = w0._num_tasks
-        fp = [getattr(w.backend, "ray_footprints", lambda: None)() for w in worlds]
-        self._footprints = fp[0] if all(f is not None for f in fp) else None
-        self._steppers = [getattr(w.backend, "step_with", None) or _stepper(w.backend) for w in worlds]
+        self._num_tasks = w0.num_tasks
+        self.speeds = np.zeros((B, N, 2))
+        self.messages: np.ndarray | None = None
+        self.grasped = np.full((B, N), -1, dtype=np.int64)
+        self.dropped = np.full((B, N), -1, dtype=np.int64)
+        self._bind_backends()
         self.t = 0
+
+    def _bind_backends(self) -> None:
+        """The backends' ray footprints (None unless every world has them) and step functions (read at
+        construction and again at every :meth:`load`)."""
+        fp = [getattr(w.backend, "ray_footprints", lambda: None)() for w in self.worlds]
+        self._footprints = fp[0] if all(f is not None for f in fp) else None
+        self._steppers = [getattr(w.backend, "step_with", None) or _stepper(w.backend) for w in self.worlds]
 
     # ---------------------------------------------------------------------------------------------------
     def reset(self, seeds: Sequence) -> None:
         """Start an episode in every world: ``seeds[b]`` as :meth:`World.reset` takes it."""
         if len(seeds) != self.size:
             raise ValueError(f"{len(seeds)} seeds for {self.size} worlds")
-        for b, (w, seed) in enumerate(zip(self.worlds, seeds, strict=True)):
-            v = w.reset(seed)
+        for w, seed in zip(self.worlds, seeds, strict=True):
+            w.reset(seed)
+        self.load()
+
+    def load(self) -> None:
+        """Take every world's state after its :meth:`World.reset` (poses, cubes, lights, ground, orbits,
+        scheduler order, generators) and start the batch's own state (IR buffers, cooldowns, LEDs) afresh:
+        the batch's tick 0."""
+        for b, w in enumerate(self.worlds):
+            v = w.view
             self.poses[b] = v.poses
             self.cubes[b] = v.cubes
             self.carried[b] = v.carried
             self.cube_free[b] = v.cube_free
             self.lights[b] = v.lights
             self.ground[b] = v.ground
-            for (_sl, _p, angle, r, _out), (_sl2, orbit) in zip(self._orbits, w._orbits, strict=True):
+            for (_sl, _p, angle, r, _out), (_sl2, orbit) in zip(self._orbits, w.orbits, strict=True):
                 k = orbit.angle.size
                 angle[b * k:(b + 1) * k] = orbit.angle
                 r[b * k:(b + 1) * k] = orbit.r
             if self.scheduler is not None:
                 self._orders[b] = w.scheduler.order
         self.rngs = [w.rngs for w in self.worlds]
-        self._draw_noise = BlockDraws([r.sensors for r in self.rngs], "standard_normal")
-        self._draw_medium = BlockDraws([r.medium for r in self.rngs], "random")
-        self._draw_tx = BlockDraws([r.actuators for r in self.rngs], "random")
+        self._bind_backends()
+        k = self.prefetch
+        self._draw_noise = BlockDraws([r.sensors for r in self.rngs], "standard_normal", k)
+        self._draw_medium = BlockDraws([r.medium for r in self.rngs], "random", k)
+        self._draw_tx = BlockDraws([r.actuators for r in self.rngs], "random", k)
         self.held[...] = 0.0
         self.sender[...] = -1
         self.selected[...] = 0
         self._cycle = 0
         self.cooldown[...] = 0
         self.leds[...] = 0
+        self.grasped[...] = -1
+        self.dropped[...] = -1
+        self.messages = None
         self.t = 0
         if self.scheduler is not None:
             self.task[:] = self._orders[:, self.scheduler.slot(0)]
@@ -187,6 +219,8 @@ class WorldBatch:
     def sense(self) -> np.ndarray:
         """Step 2 in every world: ``obs`` ``(B, N, I)`` (and the IR links) for the current state."""
         plan, w0 = self.plan, self.worlds[0]
+        if self.fresh_obs:
+            self.obs = np.empty_like(self.obs)
         if self.noise_on and self.noise.shape[1]:
             self.noise[...] = self._draw_noise.take(self.noise.shape[1])
         else:
@@ -227,36 +261,57 @@ class WorldBatch:
 
         ``controller.step(obs)`` gets ``(B * N, I)`` observations (rows world-major) and returns action
         blocks keyed by actuator, as the :class:`swarm2d.controller.Controller` protocol with ``B * N``
-        robots.
+        robots. The decoded commands stay in :attr:`speeds`, :attr:`messages`, :attr:`grasped` and
+        :attr:`dropped`.
         """
         w0 = self.worlds[0]
         B, N = self.size, self.n
+        R = B * N
         self.advance_scripted()  # 1
         obs = self.sense()  # 2
-        actions = controller.step(obs.reshape(B * N, -1))  # 3
-        check_action_keys(actions, w0._actuator_of)  # 4
+        actions = dict(controller.step(obs.reshape(R, -1)))  # 3
+        check_action_keys(actions, w0.actuator_of)  # 4
         a = actions.get("joint_velocity_actuator")
-        speeds = w0.wheels.decode(a).reshape(B, N, 2) if a is not None else self._zero_speeds.reshape(B, N, 2)
+        if a is not None:
+            a = np.asarray(a, dtype=np.float64)
+            if a.shape != (R, w0.wheels.width):
+                raise ValueError(f"joint_velocity_actuator actions must be ({R}, 2), got {a.shape}")
+            self.speeds = speeds = w0.wheels.decode(a).reshape(B, N, 2)
+        else:
+            self.speeds = speeds = np.zeros((B, N, 2))
         if "led_actuator" in actions:
             self.leds[...] = w0.led.decode(actions["led_actuator"]).reshape(B, N)
+        else:
+            self.leds[...] = 0
         messages = None
         if "wireless_transmitter" in actions:
             tx = w0.transmitter
+            m = np.asarray(actions["wireless_transmitter"], dtype=np.float64)
+            if m.shape != (R, tx.width):
+                raise ValueError(f"wireless_transmitter actions must be ({R}, {tx.width}), got {m.shape}")
             u = None
             if tx.params.quantize:
-                u = self._draw_tx.random(B * N)
-            messages = tx.decode(actions["wireless_transmitter"], None, uniforms=u).reshape(B, N, -1)
+                u = self._draw_tx.random(R)
+            messages = tx.decode(m, None, uniforms=u).reshape(B, N, -1)
+        self.messages = messages
         if w0.medium is not None:  # 5
             self.deliver(messages)
+        self.grasped[...] = -1
+        self.dropped[...] = -1
         if w0.grasp is not None:  # 6
             g = actions.get("grasp_actuator")
+            if g is not None:
+                g = np.asarray(g)
+                if g.size != R:
+                    raise ValueError(f"grasp_actuator actions must be ({R},), got {g.shape}")
             act = (np.asarray(g, dtype=np.int64).reshape(B, N) if g is not None else self._no_grasp)
             p = w0.grasp.params
             if K.grasp_prepare_batch(act, self.carried, self.cooldown, p.cooldown_mode == "cycles", p.reach,
                                      self.poses, self.cubes, self._blocked, self._flags):
                 for b in np.flatnonzero(self._flags):
-                    w0.grasp.resolve(act[b], self.worlds[b].backend, self.poses[b], self.cubes[b],
-                                     self.carried[b], self._blocked[b], self.cooldown[b])
+                    self.grasped[b], self.dropped[b] = w0.grasp.resolve(
+                        act[b], self.worlds[b].backend, self.poses[b], self.cubes[b], self.carried[b],
+                        self._blocked[b], self.cooldown[b])
         for b, step in enumerate(self._steppers):
             step(speeds[b], self.poses[b], self.cubes[b], self.carried[b])
         K.cube_free_batch(self.carried, self.cube_free)

@@ -146,6 +146,11 @@ class LightOrbitController:
                                   0.0 if p.radius_mode == "relax" else 1.0, p.centre_xy[0], p.centre_xy[1]],
                                  dtype=np.float64)
 
+    @property
+    def kparams(self) -> np.ndarray:
+        """The ``params`` row of :func:`swarm2d._kernels.orbit_advance` for this orbit ``(7,)``."""
+        return self._kparams
+
     def reset(self, initial_xy: np.ndarray) -> np.ndarray:
         """Start the orbit; returns the positions ``(n, 2)`` at ``t = 0``."""
         c = np.asarray(self.params.centre_xy, dtype=np.float64)

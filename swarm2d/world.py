@@ -12,6 +12,12 @@
     6. commands go to the backend (wheel speeds, grasp/release), the backend steps physics once;
     7. hooks (task/fitness accumulators) get a TickRecord with the new state.
 
+The tick is written once, as :meth:`swarm2d.batch.WorldBatch.tick`: a ``World`` ticks as a one-world
+batch (drawing exactly one tick's noise and uniforms per tick from its own generators) and turns the
+batch's state into its :class:`TickRecord` and views. :meth:`advance_scripted`, :meth:`sense`,
+:meth:`sense_reference` and :meth:`decode` are the single-world forms of steps 1, 2 and 4 (references for
+tests and tools; the tick does not call them).
+
 A light moved at tick ``t`` is therefore sensed at tick ``t``; the task of tick ``t`` is sensed at ``t``;
 a message sent at ``t`` is heard at ``t + 1``; a cube grasped at ``t`` is reported by the
 ``object_grasped_sensor`` at ``t + 1``.
@@ -345,6 +351,21 @@ class World:
             "led_actuator": self.led,
             "wireless_transmitter": self.transmitter,
         }
+        # what a WorldBatch of this world's config reads (public names of the same objects)
+        self.plan: SensePlan = self._plan
+        """The fused sensor pass of this layout (:class:`swarm2d.sensors.SensePlan`)."""
+        self.orbits = self._orbits
+        """``[(slice, LightOrbitController), ...]``: the light groups driven by an orbit controller."""
+        self.actuator_of = self._actuator_of
+        """Actuator object of each action key (None: the robots lack it)."""
+        self.num_tasks = self._num_tasks
+        """Tasks of the scheduler (0 without one)."""
+
+        # the tick exists once, in batch form: this world ticks as a one-world batch that draws exactly
+        # one tick's noise and uniforms per tick (so its generators stay where the tick leaves them)
+        from swarm2d.batch import WorldBatch
+        self._batch = WorldBatch([self], prefetch=1, fresh_obs=True)
+        self._batch.load()
 
 
     @property
@@ -394,6 +415,7 @@ class World:
         if controller is not None:
             controller.reset()
         self._view = self._make_view()
+        self._batch.load()
         return self._view
 
     def _make_view(self) -> WorldView:
@@ -505,35 +527,51 @@ class World:
         return speeds, grasp, leds, messages
 
     def tick(self, controller: Controller) -> TickRecord:
-        """Advance one tick (module docstring: steps 1-7) and return its :class:`TickRecord`."""
-        self.advance_scripted()  # 1
-        sensed = self._sensed_view()
-        obs = self.sense(sensed)  # 2
-        actions = dict(controller.step(obs))  # 3
-        speeds, grasp, leds, messages = self.decode(actions)  # 4
-        if self.medium is not None:  # 5 (links set by sense() for this view)
-            self.medium.deliver(messages, self.rngs.medium)
-        grasped = dropped = self._none  # 6
+        """Advance one tick (module docstring: steps 1-7) and return its :class:`TickRecord`.
+
+        The tick is :meth:`swarm2d.batch.WorldBatch.tick` of this world alone (the world is a one-world
+        batch); the world then takes the batch's new state into its views, medium, grasp actuator and
+        orbits, so that :attr:`view`, :attr:`medium` and the step methods above see what the tick did.
+        """
+        bt = self._batch
+        prev = self.view
+        actions = bt.tick(controller)  # 1-6
+        lights = freeze(bt.lights[0])
+        task = int(bt.task[0])
+        sensed = self._view_of(self.t, prev.poses, prev.carried, prev.cubes, prev.cube_free, lights, task,
+                               prev.ir_heard, prev.leds)
+        self._lights[:] = lights
+        self._lights_frozen = lights
+        self._task = task
+        for (_sl, _p, angle, r, _out), (_sl2, orbit) in zip(bt._orbits, self._orbits, strict=True):
+            orbit.angle[:] = angle
+            orbit.r[:] = r
+        self._plan.rays = int(bt.rays[0])
+        if self.medium is not None:
+            self.medium.held[...] = bt.held[0]
+            self.medium.sender[...] = bt.sender[0]
+            self.medium.selected[...] = bt.selected[0]
         if self.grasp is not None:
-            grasped, dropped = self.grasp.apply(
-                grasp if grasp is not None else self._no_grasp,
-                self.backend,
-                sensed.poses,
-                sensed.cubes,
-                sensed.carried,
-            )
-        if leds is not self._no_grasp or self._leds_frozen is not self._zero_leds:
+            self.grasp.cooldown[:] = bt.cooldown[0]
+        leds = bt.leds[0]
+        if leds.any() or self._leds_frozen is not self._zero_leds:
             self._leds[:] = leds
             self._leds_frozen = freeze(self._leds)
-        self.backend.set_wheel_speeds(speeds)
-        self.backend.step()
         self.t += 1
-        state = self._make_view()  # 7
+        free = bt.cube_free[0]
+        state = self._view_of(self.t, freeze(bt.poses[0]), freeze(bt.carried[0]), freeze(bt.cubes[0]),
+                              self._all_free if free.all() else freeze(free), lights, task,
+                              freeze(bt.held[0]) if self.medium is not None else self._no_heard,
+                              self._leds_frozen)  # 7
         self._view = state
+        grasped = freeze(bt.grasped[0]) if (bt.grasped[0] >= 0).any() else self._none
+        dropped = freeze(bt.dropped[0]) if (bt.dropped[0] >= 0).any() else self._none
+        messages = bt.messages[0] if bt.messages is not None else None
         record = object.__new__(TickRecord)  # the frozen dataclass without its per-field __setattr__
         object.__setattr__(record, "__dict__", {
-            "t": sensed.t, "task": sensed.task, "obs": obs, "actions": actions, "wheel_speeds": speeds,
-            "grasped": grasped, "dropped": dropped, "messages": messages, "sensed": sensed, "state": state})
+            "t": sensed.t, "task": sensed.task, "obs": bt.obs[0], "actions": actions,
+            "wheel_speeds": bt.speeds[0], "grasped": grasped, "dropped": dropped, "messages": messages,
+            "sensed": sensed, "state": state})
         if self.record:
             self._append(record)
         for hook in self.hooks:
