@@ -1285,6 +1285,239 @@ def cube_free_batch_ref(carried, out_free):
     b, i = np.nonzero(carried >= 0)
     out_free[b, carried[b, i]] = False
 
+# ---------------------------------------------------------------------------------------------------------
+# the rest of the tick as kernels on ``(B, ...)`` arrays: both the per-tick batch (swarm2d.batch) and the
+# compiled episode (swarm2d.compiled) call these, so both compute the same numbers
+# ---------------------------------------------------------------------------------------------------------
+#: layout of the scheduler vector ``sched`` of :func:`scripted_batch`:
+#: ``[num_slots, total_timesteps, slot_mode (0 equal, 1 original), enabled (0/1)]``.
+SCHED_SLOTS, SCHED_TOTAL, SCHED_MODE, SCHED_ON = 0, 1, 2, 3
+
+
+@nb.njit(cache=True)
+def slot_of(t, sched):
+    """:meth:`swarm2d.scheduler.TaskScheduler.slot` of tick ``t`` (``sched`` as :func:`scripted_batch`)."""
+    if sched[SCHED_MODE] == 0:
+        s = (t * sched[SCHED_SLOTS]) // sched[SCHED_TOTAL]
+    else:
+        s = t // (sched[SCHED_TOTAL] // sched[SCHED_SLOTS] + 1)
+    return min(max(s, 0), sched[SCHED_SLOTS] - 1)
+
+
+def slot_of_ref(t, sched):
+    """Numpy twin of :func:`slot_of`."""
+    n, total = int(sched[SCHED_SLOTS]), int(sched[SCHED_TOTAL])
+    s = (t * n) // total if sched[SCHED_MODE] == 0 else t // (total // n + 1)
+    return int(np.clip(s, 0, n - 1))
+
+
+@nb.njit(cache=True)
+def scripted_batch(t, orbit_of, oparams, angle, r, lights, sched, orders, task):
+    """Step 1 of the tick in ``B`` worlds: light orbits (Eq. 4.1-4.2) and the task of tick ``t``.
+
+    Light ``q`` driven by orbit group ``g = orbit_of[q]`` (-1: a fixed light, untouched) advances as
+    :func:`orbit_advance` with ``oparams[g]`` ``(G, 7)`` on ``angle`` / ``r`` ``(B, L)`` and writes
+    ``lights`` ``(B, L, 2)``; with the scheduler on, ``task[b] = orders[b, slot_of(t)]``.
+    """
+    for b in range(angle.shape[0]):
+        for q in range(orbit_of.shape[0]):
+            g = orbit_of[q]
+            if g < 0:
+                continue
+            if t > 0:
+                angle[b, q] += oparams[g, 0]
+                if oparams[g, 4] == 0.0:
+                    r[b, q] += (oparams[g, 1] - r[b, q]) * oparams[g, 2]
+                else:
+                    r[b, q] = min(r[b, q] + oparams[g, 3], max(oparams[g, 1], 0.0))
+            lights[b, q, 0] = oparams[g, 5] + r[b, q] * math.cos(angle[b, q])
+            lights[b, q, 1] = oparams[g, 6] + r[b, q] * math.sin(angle[b, q])
+    if sched[SCHED_ON]:
+        s = slot_of(t, sched)
+        for b in range(task.shape[0]):
+            task[b] = orders[b, s]
+
+
+def scripted_batch_ref(t, orbit_of, oparams, angle, r, lights, sched, orders, task):
+    """Numpy twin of :func:`scripted_batch` (group by group through :func:`orbit_advance_ref`)."""
+    for g in range(oparams.shape[0]):
+        q = np.flatnonzero(orbit_of == g)
+        if q.size == 0:
+            continue
+        a, rr = angle[:, q].reshape(-1), r[:, q].reshape(-1)
+        out = np.zeros((a.size, 2))
+        orbit_advance_ref(a, rr, oparams[g], t, out)
+        angle[:, q] = a.reshape(angle.shape[0], -1)
+        r[:, q] = rr.reshape(angle.shape[0], -1)
+        lights[:, q] = out.reshape(angle.shape[0], -1, 2)
+    if sched[SCHED_ON]:
+        task[:] = orders[:, slot_of_ref(t, sched)]
+
+
+@nb.njit(cache=True)
+def wheel_commands(a, max_velocity, cols, out):
+    """Wheel speeds ``out`` ``(R, 2)`` rad/s from actions ``a`` ``(R, k)``: ``omega_max clip(a, -1, 1)``
+    in column ``cols[j]`` for action column ``j``, 0 in a column no action drives (thesis 3.3.1)."""
+    for i in range(a.shape[0]):
+        out[i, 0] = 0.0
+        out[i, 1] = 0.0
+        for j in range(cols.shape[0]):
+            out[i, cols[j]] = max_velocity * min(max(a[i, j], -1.0), 1.0)
+
+
+def wheel_commands_ref(a, max_velocity, cols, out):
+    """Numpy twin of :func:`wheel_commands`."""
+    out[...] = 0.0
+    out[:, cols] = max_velocity * np.clip(a, -1.0, 1.0)
+
+
+@nb.njit(cache=True)
+def tx_commands(a, quantize, levels, temperature, u, scratch, out):
+    """Messages ``out`` ``(R, M)`` from actions ``a`` ``(R, M)``: clipped to [0, 1] (thesis 3.4), then with
+    ``quantize`` one grid symbol per row drawn with the uniforms ``u`` ``(R,)`` (:func:`quantize_messages`;
+    ``scratch`` ``(R, M)`` holds the clipped messages)."""
+    dst = scratch if quantize else out
+    for i in range(a.shape[0]):
+        for c in range(a.shape[1]):
+            dst[i, c] = min(max(a[i, c], 0.0), 1.0)
+    if quantize:
+        quantize_messages(scratch, levels, temperature, u, out)
+
+
+def tx_commands_ref(a, quantize, levels, temperature, u, scratch, out):
+    """Numpy twin of :func:`tx_commands`."""
+    if quantize:
+        scratch[...] = np.clip(a, 0.0, 1.0)
+        quantize_messages_ref(scratch, levels, temperature, u, out)
+    else:
+        out[...] = np.clip(a, 0.0, 1.0)
+
+
+@nb.njit(cache=True)
+def grasp_drops(act, poses, carried, drop_distance, cooldown_value, cooldown, dropped, drop_poses):
+    """Step (2) of :class:`swarm2d.actuators.GraspActuator`: every robot with ``act == 2`` that carries a
+    cube drops it ``drop_distance`` ahead, ``drop_poses[i] = [x + d cos th, y + d sin th, th]``;
+    ``dropped[i]`` gets the cube, ``carried[i]`` -1, ``cooldown[i]`` ``cooldown_value``. Returns the
+    number of drops (the caller releases them on its backend)."""
+    k = 0
+    for i in range(act.shape[0]):
+        if act[i] == 2 and carried[i] >= 0:
+            x = poses[i, 0]
+            y = poses[i, 1]
+            th = poses[i, 2]
+            drop_poses[i, 0] = x + drop_distance * math.cos(th)
+            drop_poses[i, 1] = y + drop_distance * math.sin(th)
+            drop_poses[i, 2] = th
+            dropped[i] = carried[i]
+            carried[i] = -1
+            cooldown[i] = cooldown_value
+            k += 1
+    return k
+
+
+def grasp_drops_ref(act, poses, carried, drop_distance, cooldown_value, cooldown, dropped, drop_poses):
+    """Numpy twin of :func:`grasp_drops`."""
+    idx = np.flatnonzero((act == 2) & (carried >= 0))
+    for i in idx:
+        x, y, th = poses[i]
+        drop_poses[i] = [x + drop_distance * math.cos(th), y + drop_distance * math.sin(th), th]
+        dropped[i] = carried[i]
+        carried[i] = -1
+        cooldown[i] = cooldown_value
+    return int(idx.size)
+
+
+@nb.njit(cache=True)
+def grasp_candidates(act, carried, blocked, poses, cubes, reach, want, dist, order, held):
+    """Step (3) set-up of :class:`swarm2d.actuators.GraspActuator` (after the drops).
+
+    ``want[:k]``: robots with ``act == 1`` that carry nothing and are not blocked, ascending; ``held``
+    ``(M,)``: cubes carried by someone; ``dist[row, c]``: the centre distance of robot ``want[row]`` to
+    cube ``c`` (``inf`` when held or beyond ``reach``); ``order[:k]``: rows by nearest cube, ties by robot
+    index. Returns ``k`` (0 when there are no cubes). The caller then grasps row by row in ``order``
+    (:func:`grasp_pick`).
+    """
+    m = cubes.shape[0]
+    k = 0
+    for i in range(act.shape[0]):
+        if act[i] == 1 and carried[i] < 0 and not blocked[i]:
+            want[k] = i
+            k += 1
+    if k == 0 or m == 0:
+        return 0
+    for c in range(m):
+        held[c] = False
+    for i in range(carried.shape[0]):
+        if carried[i] >= 0:
+            held[carried[i]] = True
+    for row in range(k):
+        i = want[row]
+        for c in range(m):
+            d = math.hypot(cubes[c, 0] - poses[i, 0], cubes[c, 1] - poses[i, 1])
+            if held[c] or d > reach:
+                d = math.inf
+            dist[row, c] = d
+    # stable insertion sort of the rows by their nearest distance (== np.lexsort((want, min_dist)))
+    for row in range(k):
+        order[row] = row
+    for a in range(1, k):
+        cur = order[a]
+        key = dist[cur, 0]
+        for c in range(1, m):
+            key = min(key, dist[cur, c])
+        j = a - 1
+        while j >= 0:
+            prev = order[j]
+            pk = dist[prev, 0]
+            for c in range(1, m):
+                pk = min(pk, dist[prev, c])
+            if pk <= key:
+                break
+            order[j + 1] = prev
+            j -= 1
+        order[j + 1] = cur
+    return k
+
+
+def grasp_candidates_ref(act, carried, blocked, poses, cubes, reach, want, dist, order, held):
+    """Numpy twin of :func:`grasp_candidates` (the original :meth:`GraspActuator.resolve` code)."""
+    w = np.flatnonzero((act == 1) & (carried < 0) & ~blocked)
+    if not w.size or not len(cubes):
+        return 0
+    held[...] = False
+    held[carried[carried >= 0]] = True
+    d = np.hypot(cubes[None, :, 0] - poses[w, None, 0], cubes[None, :, 1] - poses[w, None, 1])
+    d[:, held] = np.inf
+    d[d > reach] = np.inf
+    k = w.size
+    want[:k] = w
+    dist[:k] = d
+    order[:k] = np.lexsort((w, d.min(axis=1)))
+    return k
+
+
+@nb.njit(cache=True)
+def grasp_pick(dist, row, held):
+    """The nearest cube of row ``row`` of :func:`grasp_candidates` not yet ``held`` (-1: none in reach;
+    ties: the lowest index)."""
+    best = -1
+    bd = math.inf
+    for c in range(held.shape[0]):
+        d = dist[row, c]
+        if not held[c] and d < bd:
+            bd = d
+            best = c
+    return best
+
+
+def grasp_pick_ref(dist, row, held):
+    """Numpy twin of :func:`grasp_pick`."""
+    d = np.where(held, np.inf, dist[row, :held.size])
+    c = int(np.argmin(d)) if d.size else 0
+    return c if d.size and np.isfinite(d[c]) else -1
+
+
+
 #: kernel name -> (numba kernel, numpy twin); the tests bind every pair.
 PAIRS = {
     "sector_candidates": (sector_candidates, sector_candidates_ref),
@@ -1309,4 +1542,11 @@ PAIRS = {
     "grasp_prepare_batch": (grasp_prepare_batch, grasp_prepare_batch_ref),
     "store_xy_batch": (store_xy_batch, store_xy_batch_ref),
     "cube_free_batch": (cube_free_batch, cube_free_batch_ref),
+    "slot_of": (slot_of, slot_of_ref),
+    "scripted_batch": (scripted_batch, scripted_batch_ref),
+    "wheel_commands": (wheel_commands, wheel_commands_ref),
+    "tx_commands": (tx_commands, tx_commands_ref),
+    "grasp_drops": (grasp_drops, grasp_drops_ref),
+    "grasp_candidates": (grasp_candidates, grasp_candidates_ref),
+    "grasp_pick": (grasp_pick, grasp_pick_ref),
 }

@@ -14,7 +14,6 @@ Only the world calls these, and only through the backend contract (``set_wheel_s
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -176,36 +175,28 @@ class GraspActuator:
         """
         p = self.params
         n = act.size
+        m = len(cubes)
         carried = np.array(carried, dtype=np.int64)
         grasped = np.full(n, -1, dtype=np.int64)
         dropped = np.full(n, -1, dtype=np.int64)
-        for i in np.flatnonzero((act == GRASP_DROP) & (carried >= 0)):
-            x, y, th = poses[i]
-            d = p.drop_distance
-            backend.release(int(i), np.array([x + d * math.cos(th), y + d * math.sin(th), th]))
-            dropped[i] = carried[i]
-            carried[i] = -1
-            cooldown[i] = p.cooldown
-        want = np.flatnonzero((act == GRASP_GRASP) & (carried < 0) & ~blocked)
-        if want.size and len(cubes):
-            held = np.zeros(len(cubes), dtype=bool)
-            held[carried[carried >= 0]] = True
-            dist = np.hypot(
-                cubes[None, :, 0] - poses[want, None, 0], cubes[None, :, 1] - poses[want, None, 1]
-            )
-            dist[:, held] = np.inf
-            dist[dist > p.reach] = np.inf
-            order = np.lexsort((want, dist.min(axis=1)))
-            for row in order:
-                row_d = dist[row].copy()
-                row_d[held] = np.inf
-                c = int(np.argmin(row_d))
-                if not np.isfinite(row_d[c]):
-                    continue
-                i = int(want[row])
-                if backend.grasp(i, c):
-                    held[c] = True
-                    grasped[i] = c
+        # the same kernels as the compiled episode (swarm2d.compiled), the backend calls in between
+        drop_poses = np.zeros((n, 3))
+        if K.grasp_drops(act, poses, carried, p.drop_distance, p.cooldown, cooldown, dropped, drop_poses):
+            for i in np.flatnonzero(dropped >= 0):
+                backend.release(int(i), drop_poses[i].copy())
+        want = np.zeros(n, dtype=np.int64)
+        order = np.zeros(n, dtype=np.int64)
+        dist = np.zeros((n, m))
+        held = np.zeros(m, dtype=np.bool_)
+        k = K.grasp_candidates(act, carried, blocked, poses, cubes, p.reach, want, dist, order, held)
+        for row in order[:k]:
+            c = K.grasp_pick(dist, row, held)
+            if c < 0:
+                continue
+            i = int(want[row])
+            if backend.grasp(i, c):
+                held[c] = True
+                grasped[i] = c
         return grasped, dropped
 
 

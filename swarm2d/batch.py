@@ -4,18 +4,19 @@
 observation layout (each with its own backend) and runs the tick of DESIGN.md section 4 for all of them
 at once. Every stage that the single world pays per call runs once for the whole batch:
 
-1. light orbits (Eq. 4.1-4.2): one :func:`~swarm2d._kernels.orbit_advance` over all worlds' lights of a
-   group; the task of tick ``t`` of every world from its scheduler's slot order;
+1. light orbits (Eq. 4.1-4.2) and the task of tick ``t`` of every world from its scheduler's slot order:
+   one :func:`~swarm2d._kernels.scripted_batch`;
 2. sensors and IR links: **one** :func:`~swarm2d._kernels.sense_worlds` call for all worlds (candidates,
    rays, readings), the rays a reading needs cast against the backends' footprints
    (:meth:`backends.base.Backend.ray_footprints`); a backend without footprints (pybullet with
    ``rays="bullet"``) gets its own ``cast_rays`` call per world;
 3. the controller steps the ``B * N`` rows at once (rows world-major: row ``b * N + i`` is robot ``i`` of
    world ``b``);
-4. decoders over all rows (wheels, LED, transmitter; the quantization's uniforms drawn per world);
+4. decoders over all rows (:func:`~swarm2d._kernels.wheel_commands`, the LED,
+   :func:`~swarm2d._kernels.tx_commands`; the quantization's uniforms drawn per world);
 5. the IR medium of all worlds in one :func:`~swarm2d._kernels.deliver_batch`;
-6. grasps: one :func:`~swarm2d._kernels.grasp_prepare_batch`, the full grasp pass only in the worlds
-   where something can happen; then each backend steps its physics (the only per-world calls left, with
+6. grasps: one :func:`~swarm2d._kernels.grasp_prepare_batch`, the full grasp pass
+   (:meth:`~swarm2d.actuators.GraspActuator.resolve`) only in the worlds where something can happen; then each backend steps its physics (the only per-world calls left, with
    the state read back into the batch's ``(B, ...)`` arrays).
 
 Equality: world ``b`` of a batch computes exactly the numbers the same world computes alone with
@@ -140,15 +141,27 @@ class WorldBatch:
         self._flags = np.zeros(B, dtype=np.int64)
         self._no_grasp = np.zeros((B, N), dtype=np.int64)
         self._zero_speeds = np.zeros((B * N, 2))
-        # light orbit groups: (slice, kernel params, angle (B * n,), r (B * n,), positions (B * n, 2))
-        self._orbits = [(sl, orbit.kparams, np.zeros(B * orbit.angle.size), np.zeros(B * orbit.angle.size),
-                         np.zeros((B * orbit.angle.size, 2))) for sl, orbit in w0.orbits]
+        # step 1's kernel: orbit group of each light (-1 fixed), the groups' parameters, angle/radius state
+        self.orbit_of = np.full(L, -1, dtype=np.int64)
+        self.orbit_params = np.zeros((len(w0.orbits), 7))
+        for g, (sl, orbit) in enumerate(w0.orbits):
+            self.orbit_of[sl] = g
+            self.orbit_params[g] = orbit.kparams
+        self.orbit_angle = np.zeros((B, L))
+        self.orbit_r = np.zeros((B, L))
         self.scheduler = w0.scheduler
-        self._orders = np.zeros((B, self.scheduler.params.num_slots if self.scheduler else 0), dtype=np.int64)
+        sp = self.scheduler.params if self.scheduler else None
+        self.sched = (np.array([sp.num_slots, sp.total_timesteps, 0 if sp.slot_mode == "equal" else 1, 1],
+                               dtype=np.int64) if sp else np.array([1, 1, 0, 0], dtype=np.int64))
+        self._orders = np.zeros((B, sp.num_slots if sp else 1), dtype=np.int64)
         self._num_tasks = w0.num_tasks
         self.speeds = np.zeros((B, N, 2))
         self.messages: np.ndarray | None = None
         self.grasped = np.full((B, N), -1, dtype=np.int64)
+        self._wheel_cols = (np.asarray(w0.wheels.params.joint_ids, dtype=np.int64) if w0.wheels is not None
+                            else np.zeros(0, dtype=np.int64))
+        self._tx_scratch = np.zeros((B * N, w0.transmitter.width if w0.transmitter is not None else 0))
+        self._no_u = np.zeros(B * N)
         self.dropped = np.full((B, N), -1, dtype=np.int64)
         self._bind_backends()
         self.t = 0
@@ -181,10 +194,9 @@ class WorldBatch:
             self.cube_free[b] = v.cube_free
             self.lights[b] = v.lights
             self.ground[b] = v.ground
-            for (_sl, _p, angle, r, _out), (_sl2, orbit) in zip(self._orbits, w.orbits, strict=True):
-                k = orbit.angle.size
-                angle[b * k:(b + 1) * k] = orbit.angle
-                r[b * k:(b + 1) * k] = orbit.r
+            for sl, orbit in w.orbits:
+                self.orbit_angle[b, sl] = orbit.angle
+                self.orbit_r[b, sl] = orbit.r
             if self.scheduler is not None:
                 self._orders[b] = w.scheduler.order
         self.rngs = [w.rngs for w in self.worlds]
@@ -209,12 +221,8 @@ class WorldBatch:
     # ---------------------------------------------------------------------------------------------------
     def advance_scripted(self) -> None:
         """Step 1 in every world: light orbits at ``x_l(t)``, the task of tick ``t``."""
-        B = self.size
-        for sl, params, angle, r, out in self._orbits:
-            K.orbit_advance(angle, r, params, self.t, out)
-            self.lights[:, sl] = out.reshape(B, -1, 2)
-        if self.scheduler is not None:
-            self.task[:] = self._orders[:, self.scheduler.slot(self.t)]
+        K.scripted_batch(self.t, self.orbit_of, self.orbit_params, self.orbit_angle, self.orbit_r, self.lights,
+                         self.sched, self._orders, self.task)
 
     def sense(self) -> np.ndarray:
         """Step 2 in every world: ``obs`` ``(B, N, I)`` (and the IR links) for the current state."""
@@ -272,13 +280,12 @@ class WorldBatch:
         actions = dict(controller.step(obs.reshape(R, -1)))  # 3
         check_action_keys(actions, w0.actuator_of)  # 4
         a = actions.get("joint_velocity_actuator")
+        self.speeds = speeds = np.zeros((B, N, 2))
         if a is not None:
-            a = np.asarray(a, dtype=np.float64)
+            a = np.ascontiguousarray(a, dtype=np.float64)
             if a.shape != (R, w0.wheels.width):
                 raise ValueError(f"joint_velocity_actuator actions must be ({R}, 2), got {a.shape}")
-            self.speeds = speeds = w0.wheels.decode(a).reshape(B, N, 2)
-        else:
-            self.speeds = speeds = np.zeros((B, N, 2))
+            K.wheel_commands(a, w0.wheels.params.max_velocity, self._wheel_cols, speeds.reshape(R, 2))
         if "led_actuator" in actions:
             self.leds[...] = w0.led.decode(actions["led_actuator"]).reshape(B, N)
         else:
@@ -286,13 +293,14 @@ class WorldBatch:
         messages = None
         if "wireless_transmitter" in actions:
             tx = w0.transmitter
-            m = np.asarray(actions["wireless_transmitter"], dtype=np.float64)
+            m = np.ascontiguousarray(actions["wireless_transmitter"], dtype=np.float64)
             if m.shape != (R, tx.width):
                 raise ValueError(f"wireless_transmitter actions must be ({R}, {tx.width}), got {m.shape}")
-            u = None
-            if tx.params.quantize:
-                u = self._draw_tx.random(R)
-            messages = tx.decode(m, None, uniforms=u).reshape(B, N, -1)
+            tp = tx.params
+            u = self._draw_tx.random(R) if tp.quantize else self._no_u
+            messages = np.empty((B, N, tx.width))
+            K.tx_commands(m, tp.quantize, tp.levels, tp.temperature, u, self._tx_scratch,
+                          messages.reshape(R, -1))
         self.messages = messages
         if w0.medium is not None:  # 5
             self.deliver(messages)

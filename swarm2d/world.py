@@ -543,9 +543,9 @@ class World:
         self._lights[:] = lights
         self._lights_frozen = lights
         self._task = task
-        for (_sl, _p, angle, r, _out), (_sl2, orbit) in zip(bt._orbits, self._orbits, strict=True):
-            orbit.angle[:] = angle
-            orbit.r[:] = r
+        for sl, orbit in self._orbits:
+            orbit.angle[:] = bt.orbit_angle[0, sl]
+            orbit.r[:] = bt.orbit_r[0, sl]
         self._plan.rays = int(bt.rays[0])
         if self.medium is not None:
             self.medium.held[...] = bt.held[0]
