@@ -14,6 +14,7 @@ from backends.base import Backend, BodyKind, RayHits, RobotSpec
 REGISTRY: dict[str, str] = {
     "kinematic": "backends.kinematic:KinematicBackend",
     "pymunk2d": "backends.pymunk2d:Pymunk2DBackend",
+    "numba2d": "backends.numba2d:Numba2DBackend",
     "pybullet3d": "backends.pybullet3d:PyBullet3DBackend",
 }
 ALIASES: dict[str, str] = {"2D": "pymunk2d", "3D": "pybullet3d"}
