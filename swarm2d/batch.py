@@ -16,8 +16,13 @@ at once. Every stage that the single world pays per call runs once for the whole
    :func:`~swarm2d._kernels.tx_commands`; the quantization's uniforms drawn per world);
 5. the IR medium of all worlds in one :func:`~swarm2d._kernels.deliver_batch`;
 6. grasps: one :func:`~swarm2d._kernels.grasp_prepare_batch`, the full grasp pass
-   (:meth:`~swarm2d.actuators.GraspActuator.resolve`) only in the worlds where something can happen; then each backend steps its physics (the only per-world calls left, with
-   the state read back into the batch's ``(B, ...)`` arrays).
+   (:meth:`~swarm2d.actuators.GraspActuator.resolve`) only in the worlds where something can happen;
+   then each backend steps its physics (the only per-world calls left, with the state read back into
+   the batch's ``(B, ...)`` arrays), or one call for all worlds when their backends share one
+   ``(B, ...)`` state (numba2d's ``join_batch``: :attr:`WorldBatch.joined`).
+
+On numba2d, :class:`swarm2d.compiled.CompiledEpisode` runs the same kernels for whole episodes inside
+numba (:meth:`swarm2d.episode.EpisodeRunner.run_batch`).
 
 Equality: world ``b`` of a batch computes exactly the numbers the same world computes alone with
 :meth:`World.tick` from the same seed (same kernels, same draws from the same generators in the same
@@ -86,6 +91,8 @@ class WorldBatch:
             (what a :class:`~swarm2d.world.World` ticking through its own one-world batch needs).
         fresh_obs: a new ``obs`` array every tick (the controller and the tick records may keep it);
             otherwise one buffer, overwritten by the next tick.
+        join: bind backends that can share one ``(B, ...)`` state (a ``join_batch`` class method, e.g.
+            numba2d) into it at every :meth:`load`, stepped by one call per tick (:attr:`joined`).
 
     Attributes:
         size: ``B``.
@@ -100,7 +107,8 @@ class WorldBatch:
             robot grasped / dropped (-1 none).
     """
 
-    def __init__(self, worlds: Sequence[World], prefetch: int = 64, fresh_obs: bool = False):
+    def __init__(self, worlds: Sequence[World], prefetch: int = 64, fresh_obs: bool = False,
+                 join: bool = True):
         worlds = list(worlds)
         if not worlds:
             raise ValueError("a WorldBatch needs at least one world")
@@ -115,6 +123,7 @@ class WorldBatch:
         self.noise_on = w0.noise
         self.prefetch = int(prefetch)
         self.fresh_obs = bool(fresh_obs)
+        self._join = bool(join)
         cfg = w0.config
         M, L, G = cfg.n_cubes, len(w0.light_colors), len(w0.ground_colors)
         self.poses = np.zeros((B, N, 3))
@@ -171,6 +180,11 @@ class WorldBatch:
         construction and again at every :meth:`load`)."""
         fp = [getattr(w.backend, "ray_footprints", lambda: None)() for w in self.worlds]
         self._footprints = fp[0] if all(f is not None for f in fp) else None
+        self.joined = None
+        be0 = self.worlds[0].backend
+        join = getattr(type(be0), "join_batch", None) if self._join else None
+        if join is not None and all(type(w.backend) is type(be0) for w in self.worlds):
+            self.joined = join([w.backend for w in self.worlds])
         self._steppers = [getattr(w.backend, "step_with", None) or _stepper(w.backend) for w in self.worlds]
 
     # ---------------------------------------------------------------------------------------------------
@@ -221,8 +235,8 @@ class WorldBatch:
     # ---------------------------------------------------------------------------------------------------
     def advance_scripted(self) -> None:
         """Step 1 in every world: light orbits at ``x_l(t)``, the task of tick ``t``."""
-        K.scripted_batch(self.t, self.orbit_of, self.orbit_params, self.orbit_angle, self.orbit_r, self.lights,
-                         self.sched, self._orders, self.task)
+        K.scripted_batch(self.t, self.orbit_of, self.orbit_params, self.orbit_angle, self.orbit_r,
+                         self.lights, self.sched, self._orders, self.task)
 
     def sense(self) -> np.ndarray:
         """Step 2 in every world: ``obs`` ``(B, N, I)`` (and the IR links) for the current state."""
@@ -320,8 +334,11 @@ class WorldBatch:
                     self.grasped[b], self.dropped[b] = w0.grasp.resolve(
                         act[b], self.worlds[b].backend, self.poses[b], self.cubes[b], self.carried[b],
                         self._blocked[b], self.cooldown[b])
-        for b, step in enumerate(self._steppers):
-            step(speeds[b], self.poses[b], self.cubes[b], self.carried[b])
+        if self.joined is not None:
+            self.joined.step_with(speeds, self.poses, self.cubes, self.carried)
+        else:
+            for b, step in enumerate(self._steppers):
+                step(speeds[b], self.poses[b], self.cubes[b], self.carried[b])
         K.cube_free_batch(self.carried, self.cube_free)
         self.t += 1
         return actions

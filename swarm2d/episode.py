@@ -373,7 +373,8 @@ class EpisodeRunner:
                              informed=self.informed, cube_xy_start=cube_start)
 
     def run_batch(self, genomes: Sequence[Any] | None = None, seeds: Sequence[Any] = (), *,
-                  params: Sequence[NetworkParams] | None = None) -> list[TaskScores]:
+                  params: Sequence[NetworkParams] | None = None,
+                  compiled: bool | None = None) -> list[TaskScores]:
         """Episodes ``(genomes[b], seeds[b])`` in lockstep on a :class:`swarm2d.batch.WorldBatch`.
 
         Episode ``b`` scores exactly what :meth:`run` gives for ``(genomes[b], seeds[b])`` (same numbers,
@@ -381,31 +382,56 @@ class EpisodeRunner:
         cost per robot-step: the sensor pass, the IR medium, the network and the decoders run once per
         tick for the whole batch.
 
+        On ``numba2d`` the whole episode runs in numba (:class:`swarm2d.compiled.CompiledEpisode`: the
+        same kernels and draws as the per-tick path, so the same scores bit for bit).
+
         Args:
             genomes: ``B`` strategy genomes, or
             params: ``B`` compiled networks.
             seeds: ``B`` trial seeds.
+            compiled: run all ticks in one compiled call per chunk (default: whenever the batch supports
+                it, :func:`swarm2d.compiled.supports`); False: the per-tick path; True: the compiled
+                path or ``ValueError``.
 
         Returns:
             ``B`` :class:`TaskScores`.
         """
         if params is None:
             params = [self.compile(g) for g in (genomes or ())]
+        arrays = self.batch_arrays(list(params), seeds, compiled=compiled)
+        return [self.fitness(self._episode_arrays(*(x[b] for x in arrays))) for b in range(len(arrays[0]))]
+
+    def batch_arrays(self, params: Sequence[NetworkParams], seeds: Sequence[Any], *,
+                     compiled: bool | None = None):
+        """The episodes of :meth:`run_batch` up to what the fitness reads: ``(robot_xy (B, T, N, 2),
+        cube_xy (B, T, M, 2), light_xy (B, T, L, 2), task (B, T), ground (B, G, 3), cube_start (B, M, 2))``
+        (``compiled`` as :meth:`run_batch`)."""
         params = list(params)
         B, n, T = len(params), self.n, self.steps
         if B != len(seeds):
             raise ValueError(f"{B} genomes for {len(seeds)} seeds")
+        M, L = self.experiment.world.n_cubes, len(self.world.light_colors)
         if B == 0:
-            return []
+            return (np.zeros((0, T, n, 2)), np.zeros((0, T, M, 2)), np.zeros((0, T, L, 2)),
+                    np.zeros((0, T), dtype=np.int64), np.zeros((0, len(self.world.ground_colors), 3)),
+                    np.zeros((0, M, 2)))
         while len(self._batch_worlds) < B:
             self._batch_worlds.append(self.make_world())
         batch = WorldBatch(self._batch_worlds[:B])
         ctrl = CTRNNController(params, self.experiment.topology, rows_per_genome=n)
-        swarm = _SwarmController(ctrl, BlockDraws([rng_from_seed(s, "decoder") for s in seeds], "random"))
+        decoder_gens = [rng_from_seed(s, "decoder") for s in seeds]
+        swarm = _SwarmController(ctrl, BlockDraws(decoder_gens, "random"))
         batch.reset([_world_rngs(s) for s in seeds])
         ctrl.reset()
         cube_start = batch.cubes[:, :, :2].copy()
-        M, L = batch.cubes.shape[1], batch.lights.shape[1]
+        if compiled is not False and T > 0:
+            from swarm2d.compiled import CompiledEpisode, supports
+            if supports(batch, ctrl):
+                ep = CompiledEpisode(batch, ctrl, decoder_gens, T)
+                ep.run()
+                return ep.robot_xy, ep.cube_xy, ep.light_xy, ep.task.T, batch.ground.copy(), cube_start
+        if compiled:
+            raise ValueError("compiled=True needs every world on numba2d and a supported topology")
         robot_xy = np.empty((B, T, n, 2))
         cube_xy = np.empty((B, T, M, 2))
         light_xy = np.empty((B, T, L, 2))
@@ -415,8 +441,7 @@ class EpisodeRunner:
             batch.tick(swarm)
             store(t, batch.poses, batch.cubes, batch.lights, robot_xy, cube_xy, light_xy)
             task[t] = batch.task
-        return [self.fitness(self._episode_arrays(robot_xy[b], cube_xy[b], light_xy[b], task[:, b],
-                                                  batch.ground[b], cube_start[b])) for b in range(B)]
+        return robot_xy, cube_xy, light_xy, task.T, batch.ground.copy(), cube_start
 
 
 def _world_rngs(seed: Any) -> WorldRngs:

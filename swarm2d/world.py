@@ -364,7 +364,7 @@ class World:
         # the tick exists once, in batch form: this world ticks as a one-world batch that draws exactly
         # one tick's noise and uniforms per tick (so its generators stay where the tick leaves them)
         from swarm2d.batch import WorldBatch
-        self._batch = WorldBatch([self], prefetch=1, fresh_obs=True)
+        self._batch = WorldBatch([self], prefetch=1, fresh_obs=True, join=False)
         self._batch.load()
 
 

@@ -198,3 +198,100 @@ def test_kernels_and_world_without_jit():
     ]
     res = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+
+
+# -- the rest of the tick: scripted objects, commands, the grasp pass ----------------------------------------
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("mode", [0, 1])
+def test_scripted_batch_twin(seed, mode):
+    rng = np.random.default_rng(seed)
+    B, L = 3, 4
+    orbit_of = np.array([-1, 0, 1, 0], dtype=np.int64)
+    oparams = np.array([[0.01, 1.5, 0.02, 0.004, 0.0, 0.1, -0.2], [-0.03, 2.0, 0.0, 0.01, 1.0, 0.0, 0.0]])
+    sched = np.array([4, 100, mode, 1], dtype=np.int64)
+    orders = rng.integers(0, 2, (B, 4))
+    angle, r = rng.uniform(-3, 3, (B, L)), rng.uniform(0, 3, (B, L))
+    lights = rng.uniform(-1, 1, (B, L, 2))
+    fixed = lights[:, 0].copy()
+    for t in (0, 1, 37, 99, 150):
+        (ra, a), (rb, b) = _both("scripted_batch", t, orbit_of, oparams, angle, r, lights, sched, orders,
+                                 np.zeros(B, dtype=np.int64))
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+        angle, r, lights = a[3], a[4], a[5]
+        np.testing.assert_array_equal(a[8], orders[:, K.slot_of(t, sched)])
+    np.testing.assert_array_equal(lights[:, 0], fixed)  # the fixed light is untouched
+    # Eq. 4.2 at the written state: c + r (cos, sin)
+    np.testing.assert_allclose(lights[:, 1, 0], 0.1 + r[:, 1] * np.cos(angle[:, 1]), rtol=0, atol=1e-15)
+
+
+def test_slot_of_matches_the_scheduler():
+    from swarm2d.scheduler import SchedulerParams, TaskScheduler
+    for mode, code in (("equal", 0), ("original", 1)):
+        try:
+            p = SchedulerParams(num_tasks=2, num_slots=3, total_timesteps=10, slot_mode=mode)
+        except TypeError:  # pragma: no cover - other field names
+            pytest.skip("SchedulerParams fields changed")
+        s = TaskScheduler(p)
+        sched = np.array([3, 10, code, 1], dtype=np.int64)
+        assert [K.slot_of(t, sched) for t in range(14)] == [s.slot(t) for t in range(14)]
+        assert [K.slot_of_ref(t, sched) for t in range(14)] == [s.slot(t) for t in range(14)]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_command_twins(seed):
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(-2, 2, (7, 2))
+    for cols in ([0, 1], [1, 0]):
+        (_, x), (_, y) = _both("wheel_commands", a, 15.0, np.array(cols, dtype=np.int64), np.zeros((7, 2)))
+        np.testing.assert_array_equal(x[3], y[3])
+        np.testing.assert_array_equal(x[3][:, cols[0]], 15.0 * np.clip(a[:, 0], -1, 1))
+    m = rng.uniform(-0.5, 1.5, (7, 2))
+    u = rng.random(7)
+    for quantize in (False, True):
+        (_, x), (_, y) = _both("tx_commands", m, quantize, 3, 0.1, u, np.zeros((7, 2)), np.zeros((7, 2)))
+        np.testing.assert_array_equal(x[6], y[6])
+        if quantize:
+            assert set(np.unique(x[6])) <= {0.0, 0.5, 1.0}
+        else:
+            np.testing.assert_array_equal(x[6], np.clip(m, 0, 1))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_grasp_pass_twins(seed):
+    rng = np.random.default_rng(seed)
+    n, m = 5, 4
+    poses = _poses(rng, n) * 0.2
+    cubes = _poses(rng, m) * 0.2
+    cubes[1] = cubes[0]  # equal distances: ties by cube index
+    carried = np.array([-1, 2, -1, -1, -1], dtype=np.int64)
+    act = rng.integers(0, 3, n)
+    act[1] = 2
+    (ka, a), (kb, b) = _both("grasp_drops", act, poses, carried, 0.3, 50, np.zeros(n, dtype=np.int64),
+                             np.full(n, -1, dtype=np.int64), np.zeros((n, 3)))
+    assert ka == kb == 1
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_allclose(a[7][1], [poses[1, 0] + 0.3 * math.cos(poses[1, 2]),
+                                         poses[1, 1] + 0.3 * math.sin(poses[1, 2]), poses[1, 2]])
+    assert a[2][1] == -1 and a[6][1] == 2 and a[5][1] == 50
+    act[[0, 2, 3]] = 1
+    blocked = np.array([False, False, False, True, False])
+    carried2 = np.array([-1, -1, -1, -1, 3], dtype=np.int64)
+    (ka, a), (kb, b) = _both("grasp_candidates", act, carried2, blocked, poses, cubes, 0.9,
+                             np.zeros(n, dtype=np.int64), np.zeros((n, m)), np.zeros(n, dtype=np.int64),
+                             np.zeros(m, dtype=np.bool_))
+    assert ka == kb
+    k = ka
+    assert a[6][:k].tolist() == b[6][:k].tolist() and 3 not in a[6][:k].tolist()
+    np.testing.assert_array_equal(a[7][:k], b[7][:k])
+    np.testing.assert_array_equal(a[8][:k], b[8][:k])
+    assert a[9][3] and not a[9][:3].any()
+    mins = a[7][:k].min(axis=1)
+    assert np.all(np.diff(mins[a[8][:k]]) >= 0)  # rows by nearest cube
+    held = a[9].copy()
+    for row in range(k):
+        assert K.grasp_pick(a[7], row, held) == K.grasp_pick_ref(a[7], row, held)
+        c = K.grasp_pick(a[7], row, held)
+        if c >= 0:
+            held[c] = True

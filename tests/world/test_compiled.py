@@ -1,0 +1,120 @@
+"""Whole episodes in one compiled call (swarm2d.compiled) give the per-tick path's numbers bit for bit.
+
+Both paths run on numba2d from the same seeds: the per-tick path (``WorldBatch.tick`` driven from Python,
+the one the other backends use) and :class:`swarm2d.compiled.CompiledEpisode` (all ticks in numba). With
+sensor noise, softmax grasp sampling, grasps and drops (experiment 1), and IR messages through the cyclic
+and the random selection scheme with quantized messages (experiment 2), every position array the fitness
+reads and every score must be identical.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from neuro import init_params
+from swarm2d import compiled as C
+from swarm2d.batch import WorldBatch
+from swarm2d.episode import EpisodeRunner, load_experiment
+
+COMM_RANDOM = {"world.objects.robotA.sensors.IR_receiver.selection_scheme": "random",
+               "world.objects.robotA.actuators.wireless_transmitter.quantize": True}
+CASES = {"exp1": ("quick_task_switching", None), "exp2": ("quick_communication", None),
+         "exp2-random-quantized": ("quick_communication", COMM_RANDOM)}
+B, T = 6, 400
+
+
+def _runner(case, backend="numba2d", steps=T):
+    name, overrides = CASES[case]
+    ex = load_experiment(name).with_schedule(steps=steps)
+    if overrides:
+        ex = ex.with_overrides(**overrides)
+    return ex, EpisodeRunner(ex, backend)
+
+
+def _genomes(ex, k=B):
+    params = [init_params(ex.topology, np.random.default_rng(100 + g)) for g in range(k)]
+    return params, [(7, g) for g in range(k)]
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_compiled_episode_equals_per_tick_path(case):
+    ex, runner = _runner(case)
+    params, seeds = _genomes(ex)
+    slow = runner.batch_arrays(params, seeds, compiled=False)
+    fast = runner.batch_arrays(params, seeds, compiled=True)
+    for a, b in zip(slow, fast, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(slow[0][0], slow[0][1])  # the episodes differ from each other
+    s_slow = runner.run_batch(params=params, seeds=seeds, compiled=False)
+    s_fast = runner.run_batch(params=params, seeds=seeds)  # compiled by default on numba2d
+    assert [s.total for s in s_slow] == [s.total for s in s_fast]
+    for a, b in zip(s_slow, s_fast, strict=True):
+        np.testing.assert_array_equal(a.per_task, b.per_task)
+    if case == "exp1":  # a cube was grasped, carried and put down elsewhere (episode 5 of these seeds)
+        moved = np.abs(fast[1][:, -1] - fast[5]).max(axis=(1, 2))
+        assert moved.max() > 0.3
+    if case == "exp2":
+        assert any(s.total > 0 for s in s_fast)
+
+
+def test_random_quantized_medium_changes_the_episode():
+    """The random scheme and the quantization draw: their episodes differ from the cyclic unquantized ones
+    (so the equality above covers those draws)."""
+    ex1, r1 = _runner("exp2")
+    ex2, r2 = _runner("exp2-random-quantized")
+    p, s = _genomes(ex1, 2)
+    assert not np.array_equal(r1.batch_arrays(p, s)[0], r2.batch_arrays(p, s)[0])
+
+
+def test_compiled_batch_equals_world_alone():
+    """Episode b of a compiled batch equals the same episode ticked alone by World.tick (the one-world
+    batch, per tick), recorded through EpisodeRunner.run."""
+    ex, runner = _runner("exp1")
+    params, seeds = _genomes(ex)
+    fast = runner.batch_arrays(params, seeds, compiled=True)
+    for b in (0, 5):
+        res = runner.run(params=params[b], seed=seeds[b], record=True)
+        np.testing.assert_array_equal(res.trace.robot_pose[:, :, :2], fast[0][b])
+        np.testing.assert_array_equal(res.trace.cube_pose[:, :, :2], fast[1][b])
+
+
+def test_compiled_needs_numba2d():
+    ex, runner = _runner("exp2", backend="kinematic", steps=20)
+    params, seeds = _genomes(ex, 2)
+    with pytest.raises(ValueError, match="numba2d"):
+        runner.batch_arrays(params, seeds, compiled=True)
+    batch = WorldBatch([runner.make_world() for _ in range(2)])
+    assert batch.joined is None
+    from neuro.controller import CTRNNController
+    assert not C.supports(batch, CTRNNController(params, ex.topology, rows_per_genome=runner.n))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_decode_outputs_twin(seed):
+    rng = np.random.default_rng(seed)
+    Bw, n, Hm = 3, 4, 9
+    R = Bw * n
+    u = rng.uniform(-1, 1, (R, Hm))
+    # wheels identity on 0:2, grasp softmax on 2:5, transmitter Heaviside on 5:7, a second softmax (LED)
+    out_i = np.array([[C.DEC_IDENTITY, 0, 2, C.ACT_WHEELS, 0], [C.DEC_SOFTMAX, 2, 5, C.ACT_GRASP, 0],
+                      [C.DEC_HEAVISIDE, 5, 7, C.ACT_TX, 0], [C.DEC_SOFTMAX, 7, 9, C.ACT_LED, 1]],
+                     dtype=np.int64)
+    out_f = np.array([[0.0, 0.0], [0.0, 5.0], [0.2, 0.0], [0.0, 1.0]])
+    dec_u = rng.random((Bw, 2 * n))
+    outs = []
+    for fn in (C.decode_outputs, C.decode_outputs_ref):
+        args = (np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros((R, 2)), np.zeros(R, dtype=np.int64),
+                np.zeros((R, 2)))
+        fn(u, out_i, out_f, dec_u, *args)
+        outs.append(args[2:])
+    for a, b in zip(*outs, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(outs[0][0], u[:, :2])
+    np.testing.assert_array_equal(outs[0][2], (u[:, 5:7] >= 0.2).astype(float))
+    assert set(outs[0][1].tolist()) <= {0, 1, 2}
+    # the softmax's inverse CDF at uniform 0 picks category 0, at 1 - 1e-12 the last one
+    cat = np.zeros(R, dtype=np.int64)
+    C.decode_outputs(u, out_i[1:2], out_f[1:2], np.zeros((Bw, 2 * n)), np.zeros(R), cat, np.zeros((R, 2)),
+                     cat, np.zeros((R, 2)))
+    assert cat.tolist() == [0] * R
