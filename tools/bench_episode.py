@@ -27,10 +27,12 @@ CONFIGS = ("quick_task_switching", "quick_communication", "task_switching", "com
 BACKENDS = ("kinematic", "pymunk2d")
 
 
-def measure(config: str, backend: str, repeats: int = 5, seed: int = 1, batch: int = 1) -> dict:
+def measure(config: str, backend: str, repeats: int = 5, seed: int = 1, batch: int = 1,
+            compiled: bool | None = None) -> dict:
     """Best-of-``repeats`` whole-episode timing of ``config`` on ``backend``, ``batch`` episodes at once
     (1: :meth:`EpisodeRunner.run`, one episode; more: :meth:`EpisodeRunner.run_batch`, what the evaluator
-    runs)."""
+    runs; ``compiled`` as its argument: on numba2d, None/True run whole episodes in numba, False per
+    tick)."""
     from neuro.topology import init_params
     from swarm2d.episode import EpisodeRunner, load_experiment
 
@@ -43,7 +45,7 @@ def measure(config: str, backend: str, repeats: int = 5, seed: int = 1, batch: i
         if batch == 1:
             runner.run(params=params[0], seed=seeds[0])
         else:
-            runner.run_batch(params=params, seeds=seeds)
+            runner.run_batch(params=params, seeds=seeds, compiled=compiled)
 
     episodes(0)  # warm-up: numba compilation, first-call caches, the batch's worlds
     best = wall = float("inf")
@@ -53,7 +55,7 @@ def measure(config: str, backend: str, repeats: int = 5, seed: int = 1, batch: i
         best = min(best, time.thread_time() - t0)
         wall = min(wall, time.perf_counter() - w0)
     steps = runner.steps * runner.n * batch
-    return {"config": config, "backend": backend, "batch": batch, "robots": runner.n, "ticks": runner.steps,
+    return {"config": config, "backend": backend, "batch": batch, "compiled": compiled, "robots": runner.n, "ticks": runner.steps,
             "us_per_robot_step": best * 1e6 / steps, "us_per_tick": best * 1e6 / (runner.steps * batch),
             "episodes_per_s": batch / best, "wall_us_per_robot_step": wall * 1e6 / steps}
 
