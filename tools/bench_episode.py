@@ -55,7 +55,8 @@ def measure(config: str, backend: str, repeats: int = 5, seed: int = 1, batch: i
         best = min(best, time.thread_time() - t0)
         wall = min(wall, time.perf_counter() - w0)
     steps = runner.steps * runner.n * batch
-    return {"config": config, "backend": backend, "batch": batch, "compiled": compiled, "robots": runner.n, "ticks": runner.steps,
+    return {"config": config, "backend": backend, "batch": batch, "compiled": compiled, "robots": runner.n,
+            "ticks": runner.steps,
             "us_per_robot_step": best * 1e6 / steps, "us_per_tick": best * 1e6 / (runner.steps * batch),
             "episodes_per_s": batch / best, "wall_us_per_robot_step": wall * 1e6 / steps}
 
