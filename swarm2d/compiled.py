@@ -207,9 +207,10 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
             sp[:, :] = 0.0
         msg = messages.reshape(R, messages.shape[2])
         if flags[F_TX]:
-            for b in range(B):
-                for i in range(N):
-                    tx_u[b * N + i] = tx_blk[b, tt, i]
+            if flags[F_QUANTIZE]:
+                for b in range(B):
+                    for i in range(N):
+                        tx_u[b * N + i] = tx_blk[b, tt, i]
             K.tx_commands(tx_a, flags[F_QUANTIZE] != 0, levels, temperature, tx_u, tx_scratch, msg)
         if flags[F_MEDIUM]:  # 5
             if not flags[F_TX]:

@@ -9,6 +9,10 @@ reads and every score must be identical.
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -118,3 +122,26 @@ def test_decode_outputs_twin(seed):
     C.decode_outputs(u, out_i[1:2], out_f[1:2], np.zeros((Bw, 2 * n)), np.zeros(R), cat, np.zeros((R, 2)),
                      cat, np.zeros((R, 2)))
     assert cat.tolist() == [0] * R
+
+
+_NO_JIT = """
+import numpy as np
+from neuro import init_params
+from swarm2d.episode import EpisodeRunner, load_experiment
+for name in ("quick_task_switching", "quick_communication"):
+    ex = load_experiment(name).with_schedule(steps=12)
+    r = EpisodeRunner(ex, "numba2d")
+    p = [init_params(ex.topology, np.random.default_rng(g)) for g in range(2)]
+    s = [(3, g) for g in range(2)]
+    a, b = r.batch_arrays(p, s, compiled=False), r.batch_arrays(p, s, compiled=True)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b)), name
+print("ok")
+"""
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="already without JIT")
+def test_compiled_episode_without_jit():
+    """With NUMBA_DISABLE_JIT=1 the compiled path runs as plain Python and still equals the per-tick path."""
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    res = subprocess.run([sys.executable, "-c", _NO_JIT], env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0 and res.stdout.strip() == "ok", res.stdout[-2000:] + res.stderr[-3000:]
