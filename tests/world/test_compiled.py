@@ -143,5 +143,6 @@ print("ok")
 def test_compiled_episode_without_jit():
     """With NUMBA_DISABLE_JIT=1 the compiled path runs as plain Python and still equals the per-tick path."""
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    res = subprocess.run([sys.executable, "-c", _NO_JIT], env=env, capture_output=True, text=True, timeout=600)
+    res = subprocess.run([sys.executable, "-c", _NO_JIT], env=env, capture_output=True, text=True,
+                         timeout=600)
     assert res.returncode == 0 and res.stdout.strip() == "ok", res.stdout[-2000:] + res.stderr[-3000:]
