@@ -139,6 +139,9 @@ class WorldBatch:
         fp = [getattr(w.backend, "ray_footprints", lambda: None)() for w in worlds]
         self._footprints = fp[0] if all(f is not None for f in fp) else None
         self._steppers = [getattr(w.backend, "step_with", None) or _stepper(w.backend) for w in worlds]
+        # a backend class with join_batch (numba2d) steps all B worlds in one call on shared arrays
+        join = getattr(type(w0.backend), "join_batch", None)
+        self._batch_step = join([w.backend for w in worlds]).step_with if join is not None else None
         self.t = 0
 
     # ---------------------------------------------------------------------------------------------------
@@ -257,8 +260,11 @@ class WorldBatch:
                 for b in np.flatnonzero(self._flags):
                     w0.grasp.resolve(act[b], self.worlds[b].backend, self.poses[b], self.cubes[b],
                                      self.carried[b], self._blocked[b], self.cooldown[b])
-        for b, step in enumerate(self._steppers):
-            step(speeds[b], self.poses[b], self.cubes[b], self.carried[b])
+        if self._batch_step is not None:
+            self._batch_step(speeds, self.poses, self.cubes, self.carried)
+        else:
+            for b, step in enumerate(self._steppers):
+                step(speeds[b], self.poses[b], self.cubes[b], self.carried[b])
         K.cube_free_batch(self.carried, self.cube_free)
         self.t += 1
         return actions

@@ -13,7 +13,7 @@ from swarm2d import testing
 from swarm2d.testing import BackendCheckError, check_backend
 
 
-@pytest.mark.parametrize("name", ["kinematic", "pymunk2d"])
+@pytest.mark.parametrize("name", ["kinematic", "pymunk2d", "numba2d"])
 def test_real_backends_pass_the_full_suite(name):
     report = check_backend(lambda: make_backend(name))
     assert set(report) == set(testing.CHECKS)

@@ -62,7 +62,7 @@ def test_arcs_compose(p, v, omega):
                                          wrap_angle(p[2])], atol=1e-12)
 
 
-@given(st.sampled_from(["kinematic", "pymunk2d"]), st.integers(0, 2**32 - 1))
+@given(st.sampled_from(["kinematic", "pymunk2d", "numba2d"]), st.integers(0, 2**32 - 1))
 @settings(max_examples=20, deadline=None)
 def test_theta_always_wrapped_and_carried_cube_on_its_robot(name, seed):
     rng = np.random.default_rng(seed)

@@ -111,7 +111,7 @@ def test_kernel_agrees_with_pymunk_segment_query_first():
     assert hits >= 0.5 * compared  # most rays hit something: the comparison is not vacuous
 
 
-@pytest.mark.parametrize("backend_name", ["kinematic", "pymunk2d"])
+@pytest.mark.parametrize("backend_name", ["kinematic", "pymunk2d", "numba2d"])
 def test_carried_cube_is_invisible_and_ignore_robot_passes_own_body(backend_name):
     from backends import make_backend
 

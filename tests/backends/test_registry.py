@@ -7,6 +7,7 @@ import pytest
 from backends import REGISTRY, UnknownBackendError, make_backend
 from backends.base import Backend
 from backends.kinematic import KinematicBackend
+from backends.numba2d import Numba2DBackend
 from backends.pymunk2d import Pymunk2DBackend
 
 
@@ -24,9 +25,11 @@ def test_names_and_aliases_build_the_registered_classes():
     assert isinstance(make_backend("pymunk2d", dt=0.01), Pymunk2DBackend)
     assert isinstance(make_backend("2D"), Pymunk2DBackend)
     assert make_backend("pymunk2d", dt=0.01).dt == 0.01
+    assert isinstance(make_backend("numba2d", dt=0.01), Numba2DBackend)
+    assert make_backend("numba2d", dt=0.01).dt == 0.01
 
 
-@pytest.mark.parametrize("name", ["kinematic", "pymunk2d"])
+@pytest.mark.parametrize("name", ["kinematic", "pymunk2d", "numba2d"])
 def test_backends_satisfy_the_protocol(name):
     assert isinstance(make_backend(name), Backend)
 
@@ -36,3 +39,5 @@ def test_bad_arguments_are_errors():
         make_backend("pymunk2d", dt=0.0)
     with pytest.raises(ValueError, match="drive"):
         make_backend("pymunk2d", drive="wheels")
+    with pytest.raises(ValueError, match="iterations"):
+        make_backend("numba2d", iterations=0)

@@ -70,7 +70,7 @@ CASES = [("quick_task_switching", None), ("quick_communication", None),
          ("quick_communication", COMM_RANDOM)]
 
 
-@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
+@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d", "numba2d"])
 @pytest.mark.parametrize("name,overrides", CASES, ids=["exp1", "exp2", "exp2-random-quantized"])
 def test_batch_ticks_equal_single_worlds(name, overrides, backend):
     ex = _experiment(name, overrides)

@@ -112,7 +112,7 @@ def _compare_paths(d, layout, n, backend, steps=60, seed=5, noise=True, msg_len=
     return fused
 
 
-@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
+@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d", "numba2d"])
 @pytest.mark.parametrize("case", ["appendix_a", "exp1", "original"])
 @pytest.mark.parametrize("eager", [False, True])
 def test_fused_pass_equals_the_per_sensor_path(appendix_a, backend, case, eager):
@@ -121,7 +121,7 @@ def test_fused_pass_equals_the_per_sensor_path(appendix_a, backend, case, eager)
     assert w._plan.rays > 0
 
 
-@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
+@pytest.mark.parametrize("backend", ["kinematic", "pymunk2d", "numba2d"])
 @pytest.mark.parametrize("noise", [True, False])
 @pytest.mark.parametrize("eager", [False, True])
 def test_fused_pass_exp2_with_perturbation(backend, noise, eager):

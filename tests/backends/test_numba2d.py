@@ -1,0 +1,322 @@
+"""numba2d with known answers: contact geometry, pushing, Coulomb friction, head-on, sliding along walls;
+the kernel against its numpy twin; batches against single worlds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from backends import numba2d as nb2
+from backends.base import RobotSpec, arena_walls
+from backends.numba2d import (
+    Numba2DBackend,
+    box_box,
+    box_capsule,
+    disc_box,
+    disc_capsule,
+    disc_disc,
+    grasp_world,
+    make_params,
+    release_world,
+    step_worlds,
+    step_worlds_ref,
+)
+
+R = 0.16   # robot radius
+H = 0.1    # cube half side
+MU_G = 0.5 * 9.81
+
+
+def _world(robots, cubes=None, **kw):
+    b = Numba2DBackend(**kw)
+    b.add_robots(RobotSpec(), np.asarray(robots, dtype=np.float64).reshape(-1, 3))
+    if cubes is not None:
+        b.add_cubes(0.2, 0.1, np.asarray(cubes, dtype=np.float64).reshape(-1, 3))
+    b.add_walls(arena_walls(10, 10))
+    return b
+
+
+# -- narrow phase: closed-form depths, normals, contact points ----------------------------------------
+def test_disc_disc_and_disc_capsule():
+    np.testing.assert_allclose(disc_disc(0.0, 0.0, 0.3, 0.0, R, R), (0.02, 1.0, 0.0), atol=1e-12)
+    np.testing.assert_allclose(disc_disc(0.0, 0.0, 0.0, -0.4, R, R), (-0.08, 0.0, -1.0), atol=1e-12)
+    # the bottom wall y = -5 (radius 0.05), a disc centred 0.2 above it: 0.01 deep, pushed up
+    np.testing.assert_allclose(disc_capsule(1.0, -4.8, R, -5, -5, 5, -5, 0.05), (0.01, 0.0, 1.0), atol=1e-12)
+    # beyond the segment's end: the end cap, along the diagonal
+    d, nx, ny = disc_capsule(5.1, -5.1, R, -5, -5, 5, -5, 0.05)
+    assert d == pytest.approx(0.21 - 0.1 * math.sqrt(2), abs=1e-12)
+    np.testing.assert_allclose((nx, ny), (1 / math.sqrt(2), -1 / math.sqrt(2)), atol=1e-12)
+
+
+def test_disc_box():
+    c, s = 1.0, 0.0
+    # face contact: disc 0.2 right of the centre, 0.06 deep, contact at the face's middle
+    np.testing.assert_allclose(disc_box(0.2, 0.0, R, 0.0, 0.0, c, s, H), (0.06, 1.0, 0.0, 0.1, 0.0),
+                               atol=1e-12)
+    # a box turned 45 degrees shows its corner (h sqrt 2 from the centre) to a disc on the x axis
+    c = s = math.sqrt(0.5)
+    d, nx, ny, px, py = disc_box(0.28, 0.0, R, 0.0, 0.0, c, s, H)
+    assert d == pytest.approx(R - (0.28 - H * math.sqrt(2)), abs=1e-12)
+    np.testing.assert_allclose((nx, ny, px, py), (1.0, 0.0, H * math.sqrt(2), 0.0), atol=1e-12)
+    # centre inside: leaves through the nearest face (here the top one, 0.03 away)
+    d, nx, ny, px, py = disc_box(0.01, 0.07, R, 0.0, 0.0, 1.0, 0.0, H)
+    np.testing.assert_allclose((d, nx, ny, px, py), (R + 0.03, 0.0, 1.0, 0.01, 0.1), atol=1e-12)
+
+
+def test_box_box():
+    # aligned, 0.15 apart: 0.05 deep along x; face against face: the middle of the shared face
+    np.testing.assert_allclose(box_box(0, 0, 1, 0, 0.15, 0.0, 1, 0, H), (0.05, 1, 0, 0.05, 0.0), atol=1e-12)
+    # offset by 0.05 in y: the incident face [-0.05, 0.15] clipped to the reference face [-0.1, 0.1]
+    np.testing.assert_allclose(box_box(0, 0, 1, 0, 0.15, 0.05, 1, 0, H), (0.05, 1, 0, 0.05, 0.025),
+                               atol=1e-12)
+    # B turned 45 degrees, its corner 0.02 into A's right face: contact at that corner
+    q = math.sqrt(0.5)
+    bx = H + H * math.sqrt(2) - 0.02
+    d, nx, ny, px, py = box_box(0, 0, 1, 0, bx, 0.0, q, q, H)
+    np.testing.assert_allclose((d, nx, ny, px, py), (0.02, 1.0, 0.0, H - 0.02, 0.0), atol=1e-12)
+    # the same from B's side: the normal still points from the first box to the second
+    d, nx, ny, px, py = box_box(bx, 0.0, q, q, 0, 0, 1, 0, H)
+    np.testing.assert_allclose((d, nx, ny, px, py), (0.02, -1.0, 0.0, H - 0.02, 0.0), atol=1e-12)
+    assert box_box(0, 0, 1, 0, 0.25, 0.0, 1, 0, H)[0] == pytest.approx(-0.05)
+
+
+def test_box_capsule():
+    wall = (-1.0, 0.0, 1.0, 0.0, 0.05)
+    # aligned box 0.12 above the wall line: 0.03 deep, pushed up, contact at the bottom face's middle
+    np.testing.assert_allclose(box_capsule(0.0, 0.12, 1.0, 0.0, H, *wall), (0.03, 0, 1, 0.0, 0.02), atol=1e-12)
+    # turned 45 degrees: its lowest corner
+    q = math.sqrt(0.5)
+    low = 0.15 - H * math.sqrt(2)
+    np.testing.assert_allclose(box_capsule(0.0, 0.15, q, q, H, *wall), (0.05 - low, 0, 1, 0.0, low), atol=1e-12)
+    # deep (the segment crosses the box): out along the wall normal by h + radius - 0.05
+    d, nx, ny, _px, _py = box_capsule(0.0, 0.05, 1.0, 0.0, H, *wall)
+    np.testing.assert_allclose((d, nx, ny), (0.1, 0.0, 1.0), atol=1e-12)
+    # a segment's end pointing at the box's right face
+    np.testing.assert_allclose(box_capsule(0.0, 0.0, 1.0, 0.0, H, 0.12, 0.0, 1.0, 0.0, 0.05),
+                               (0.03, -1.0, 0.0, 0.1, 0.0), atol=1e-12)
+    assert box_capsule(0.0, 0.2, 1.0, 0.0, H, *wall)[0] == pytest.approx(-0.05)
+
+
+# -- motion with known answers ---------------------------------------------------------------------------
+@pytest.mark.parametrize("substeps", [1, 2, 4])
+def test_robot_pushes_cube_straight_at_its_speed(substeps):
+    """Once in contact the cube moves with the robot; the robot loses exactly the friction's share.
+
+    Steady state of one sub-step ``h``: friction takes ``dv = mu g h`` from the cube, the projection
+    shares the overlap by inverse mass, so both move at ``v - dv m_cube / m_robot`` and never overlap.
+    """
+    b = _world([[0.0, 0.0, 0.0]], [[0.4, 0.0, 0.0]], substeps=substeps)
+    b.set_wheel_speeds(np.array([[10.0, 10.0]]))
+    v = 0.077 * 10.0
+    lag = MU_G * (b.dt / substeps) * 0.1 / 0.3
+    prev_r, prev_c, gaps = b.robot_poses()[0], b.cube_poses()[0], []
+    for _ in range(100):
+        b.step()
+        r, c = b.robot_poses()[0], b.cube_poses()[0]
+        gaps.append(c[0] - r[0] - (R + H))
+        speed_r, speed_c = (r[0] - prev_r[0]) / b.dt, (c[0] - prev_c[0]) / b.dt
+        prev_r, prev_c = r, c
+    assert min(gaps) >= -1e-12                     # no penetration at the end of any step
+    assert speed_c == pytest.approx(speed_r, abs=1e-9)
+    assert speed_r == pytest.approx(v - lag, abs=1e-9)
+    assert abs(c[1]) < 1e-12 and abs(c[2]) < 1e-12  # pushed face-on through its centre: no turn
+    assert b.cube_velocities()[0, 0] == pytest.approx(speed_c, abs=1e-9)
+
+
+def test_off_centre_push_turns_the_cube_counter_clockwise():
+    b = _world([[0.0, -0.08, 0.0]], [[0.4, 0.0, 0.0]])
+    b.set_wheel_speeds(np.array([[10.0, 10.0]]))
+    for _ in range(25):
+        b.step()
+    assert b.cube_poses()[0, 2] > 0.05   # pushed below its centre towards +x: turns counter-clockwise
+
+
+@pytest.mark.parametrize(("v0", "angle", "substeps"), [(1.0, 0.0, 2), (0.6, 2.0, 1), (1.3, -0.7, 4)])
+def test_cube_given_a_speed_stops_after_the_coulomb_distance(v0, angle, substeps):
+    """Speed drops by ``mu g h`` per sub-step: the distance is ``h sum_k (v0 - k mu g h)``, within ``v0 h``
+    of the continuous ``v0^2 / (2 mu g)``; the cube keeps its direction and stops for good."""
+    p = make_params(substeps=substeps)
+    h = p[nb2.P_DT] / substeps
+    robots = np.zeros((1, 0, 3))
+    cubes = np.zeros((1, 1, 3))
+    vel = np.array([[[v0 * math.cos(angle), v0 * math.sin(angle), 0.0]]])
+    carried, holder = np.zeros((1, 0), dtype=np.int64), np.full((1, 1), -1)
+    for _ in range(100):
+        step_worlds(robots, cubes, vel, carried, holder, np.zeros((1, 0, 2)), np.zeros((0, 5)), p)
+    dv = MU_G * h
+    exact, speed = 0.0, v0
+    while speed > dv:
+        speed -= dv
+        exact += speed * h
+    dist = math.hypot(cubes[0, 0, 0], cubes[0, 0, 1])
+    assert dist == pytest.approx(exact, abs=1e-12)
+    assert abs(dist - v0 * v0 / (2 * MU_G)) <= v0 * h
+    assert math.atan2(cubes[0, 0, 1], cubes[0, 0, 0]) == pytest.approx(angle, abs=1e-12)
+    assert np.all(vel == 0.0)
+
+
+def test_spinning_cube_stops_at_the_torque_limit():
+    """Torque limit mu m g side / 3 over the moment m side^2 / 6: omega drops by mu g / h_side per second."""
+    p = make_params(substeps=1)
+    cubes = np.zeros((1, 1, 3))
+    vel = np.array([[[0.0, 0.0, 20.0]]])
+    step_worlds(np.zeros((1, 0, 3)), cubes, vel, np.zeros((1, 0), dtype=np.int64), np.full((1, 1), -1),
+                np.zeros((1, 0, 2)), np.zeros((0, 5)), p)
+    assert vel[0, 0, 2] == pytest.approx(20.0 - MU_G / H * 0.02, abs=1e-12)
+
+
+def test_head_on_robots_stop_without_passing():
+    b = _world([[-1.0, 0.0, 0.0], [1.0, 0.0, math.pi]])
+    b.set_wheel_speeds(np.full((2, 2), 15.0))
+    gaps = []
+    for _ in range(150):
+        b.step()
+        p = b.robot_poses()
+        gaps.append(p[1, 0] - p[0, 0])
+    assert min(gaps) >= 2 * R - 1e-12
+    np.testing.assert_allclose(b.robot_poses()[:, 0], [-R, R], atol=1e-9)  # met in the middle, stopped
+    # the head-on balance is unstable (frictionless discs): rounding's 1e-17 sideways offset grows by
+    # (1 + depth / 2R) per sub-step, to ~1e-9 here; they would slide round each other, never through
+    np.testing.assert_allclose(b.robot_poses()[:, 1], 0.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("angle", [math.pi / 4, math.pi / 6])
+def test_robot_against_a_wall_at_an_angle_slides_along_it(angle):
+    """Driving into the bottom wall at ``angle``: pinned at the wall's face, sliding at ``v cos(angle)``."""
+    b = _world([[0.0, -4.6, -angle]])
+    b.set_wheel_speeds(np.full((1, 2), 15.0))
+    v = 0.077 * 15.0
+    xs = []
+    for _ in range(100):
+        b.step()
+        xs.append(b.robot_poses()[0, 0])
+    face = -5.0 + 0.05 + R
+    assert b.robot_poses()[0, 1] == pytest.approx(face, abs=1e-12)
+    assert (xs[-1] - xs[-2]) / b.dt == pytest.approx(v * math.cos(angle), rel=1e-9)
+    assert b.robot_poses()[0, 2] == pytest.approx(-angle, abs=1e-12)
+
+
+def test_cube_collision_conserves_momentum_without_floor_friction():
+    """Projection shares each correction by inverse mass, so cube-cube contacts conserve momentum."""
+    p = make_params(cube_friction=0.0)
+    cubes = np.array([[[0.0, 0.0, 0.0], [0.35, 0.05, 0.3]]])
+    vel = np.array([[[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
+    total = vel[0, :, :2].sum(axis=0)
+    for _ in range(30):
+        step_worlds(np.zeros((1, 0, 3)), cubes, vel, np.zeros((1, 0), dtype=np.int64), np.full((1, 2), -1),
+                    np.zeros((1, 0, 2)), np.zeros((0, 5)), p)
+    assert vel[0, 1, 0] > 0.3                          # the second cube was hit and moves on
+    np.testing.assert_allclose(vel[0, :, :2].sum(axis=0), total, atol=1e-12)
+    assert box_box(*cubes[0, 0, :2], math.cos(cubes[0, 0, 2]), math.sin(cubes[0, 0, 2]), *cubes[0, 1, :2],
+                   math.cos(cubes[0, 1, 2]), math.sin(cubes[0, 1, 2]), H)[0] <= 1e-12
+
+
+def test_cubes_pushed_into_a_corner_stay_inside():
+    """A robot shoving three cubes into the arena's corner for 10 s: nothing passes a wall's face."""
+    b = _world([[3.5, 3.5, math.pi / 4]], [[3.9, 3.9, 0.0], [4.2, 4.0, 0.4], [4.0, 4.3, -0.3]])
+    b.set_wheel_speeds(np.full((1, 2), 15.0))
+    worst = 0.0
+    for _ in range(500):
+        b.step()
+        worst = max(worst, float(np.max(np.abs(b.cube_poses()[:, :2]))))
+    assert worst <= 5.0 - 0.05 - H + 1e-6
+
+
+# -- the kernel, its twin, batches -------------------------------------------------------------------------
+def _random_state(rng, nw, n, m, side=3.0):
+    rob = np.concatenate([rng.uniform(-0.45 * side, 0.45 * side, (nw, n, 2)), rng.uniform(-3, 3, (nw, n, 1))],
+                         axis=2)
+    cub = np.concatenate([rng.uniform(-0.45 * side, 0.45 * side, (nw, m, 2)), rng.uniform(-3, 3, (nw, m, 1))],
+                         axis=2)
+    vel = rng.normal(0.0, 0.3, (nw, m, 3))
+    return rob, cub, vel, np.full((nw, n), -1, dtype=np.int64), np.full((nw, m), -1, dtype=np.int64)
+
+
+@pytest.mark.parametrize(("seed", "substeps"), [(0, 2), (1, 1), (2, 3)])
+def test_step_worlds_equals_its_numpy_twin(seed, substeps):
+    """Crowded worlds (12 robots, 8 cubes in 3 x 3, one cube carried, one released mid-run): every step
+    of the kernel equals the twin's from the same state, to the last bit."""
+    rng = np.random.default_rng(seed)
+    state = list(_random_state(rng, 3, 12, 8))
+    walls = np.vstack([np.column_stack([arena_walls(3, 3), np.full(4, 0.05)]), [0.0, -0.5, 0.3, 0.4, 0.02]])
+    p = make_params(substeps=substeps, iterations=4)
+    p[nb2.P_REACH] = 10.0
+    assert grasp_world(*state, p, 0, 0, 0)
+    assert grasp_world(*state, p, 2, 3, 5)
+    contacts = 0
+    for t in range(120):
+        if t == 60:
+            release_world(*state, 2, 3, 0.2, 0.3, 4.0)
+        wheels = rng.uniform(-16, 16, (3, 12, 2))
+        a = [x.copy() for x in state]
+        b = [x.copy() for x in state]
+        step_worlds(*a, wheels, walls, p)
+        step_worlds_ref(*b, wheels, walls, p)
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+        contacts += int(np.any(np.abs(a[2] - state[2]) > 0.5))
+        state = a
+    assert contacts > 10  # the run did exercise collisions
+    assert state[3][0, 0] >= 0 and state[3][2, 3] == -1
+
+
+def test_batch_equals_single_worlds_and_rows_stay_bound():
+    rng = np.random.default_rng(4)
+    starts = [(_random_state(rng, 1, 6, 3, side=2.0)) for _ in range(3)]
+
+    def make(k):
+        b = _world(starts[k][0][0], starts[k][1][0])
+        return b
+
+    alone = [make(k) for k in range(3)]
+    joined = [make(k) for k in range(3)]
+    batch = Numba2DBackend.join_batch(joined)
+    assert joined[1].grasp(0, 0) == alone[1].grasp(0, 0)
+    poses, cubes, carried = np.zeros((3, 6, 3)), np.zeros((3, 3, 3)), np.zeros((3, 6), dtype=np.int64)
+    for t in range(80):
+        speeds = rng.uniform(-15, 15, (3, 6, 2))
+        for k in range(3):
+            alone[k].set_wheel_speeds(speeds[k])
+            alone[k].step()
+        batch.step_with(speeds, poses, cubes, carried)
+        for k in range(3):
+            np.testing.assert_array_equal(poses[k], alone[k].robot_poses())
+            np.testing.assert_array_equal(cubes[k], alone[k].cube_poses())
+            np.testing.assert_array_equal(joined[k].robot_poses(), alone[k].robot_poses())
+        if t == 40:  # a reset through the contract writes the shared row
+            joined[2].set_poses(starts[0][0][0], starts[0][1][0])
+            alone[2].set_poses(starts[0][0][0], starts[0][1][0])
+    with pytest.raises(RuntimeError, match="batch"):
+        joined[0].add_walls(arena_walls(2, 2))
+
+
+def test_backend_on_the_twin_equals_the_kernel():
+    a, b = _world([[0, 0, 0], [0.3, 0.1, 1.0]], [[0.5, 0.0, 0.2]]), _world(
+        [[0, 0, 0], [0.3, 0.1, 1.0]], [[0.5, 0.0, 0.2]], use_numba=False)
+    for wld in (a, b):
+        wld.set_wheel_speeds(np.array([[15.0, 12.0], [-5.0, 15.0]]))
+        for _ in range(30):
+            wld.step()
+    np.testing.assert_array_equal(a.robot_poses(), b.robot_poses())
+    np.testing.assert_array_equal(a.cube_poses(), b.cube_poses())
+
+
+def test_set_poses_and_bad_arguments():
+    b = _world([[0.0, 0.0, 0.0]], [[0.3, 0.0, 0.0], [2.0, 2.0, 0.0]])
+    assert b.grasp(0, 0)
+    b.set_wheel_speeds(np.array([[15.0, 10.0]]))
+    b.set_robot_poses(np.array([[1.0, -1.0, 7.0]]))
+    np.testing.assert_allclose(b.robot_poses(), [[1.0, -1.0, 7.0 - 2 * math.pi]])
+    np.testing.assert_allclose(b.cube_poses()[0], b.robot_poses()[0])  # still carried, moved along
+    b.step()  # commands were reset to zero
+    np.testing.assert_allclose(b.robot_poses(), [[1.0, -1.0, 7.0 - 2 * math.pi]], atol=1e-12)
+    b.set_cube_poses(np.array([[3.0, 3.0, 0.5], [2.0, 2.0, 0.0]]))
+    assert b.carried().tolist() == [-1]
+    with pytest.raises(IndexError, match="cube index 3"):
+        b.grasp(0, 3)
+    with pytest.raises(ValueError, match="substeps"):
+        Numba2DBackend(substeps=0)
+    with pytest.raises(ValueError, match="one side and mass"):
+        b.add_cubes(0.3, 0.1, np.zeros((1, 3)))
