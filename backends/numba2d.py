@@ -68,7 +68,7 @@ import numpy as np
 
 from backends import _rays
 from backends.base import FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index, wrap_angle
-from backends.kinematic import _arc, _ray_shapes, _wrap
+from backends.kinematic import _ray_shapes, _wrap
 
 # -- parameters -----------------------------------------------------------------------------------------
 P_DT = 0             #: physics step, s
@@ -90,11 +90,15 @@ NUM_PARAMS = 14
 #: two incident corners whose depths differ by less than this (units) touch together (a face contact)
 _TIE = 1e-9
 _TINY = 1e-12
+#: the broad phase sorts up to this many bodies (or pairs) by insertion, more with numpy's sort
+_INSERTION = 48
+#: below this half turn per sub-step (rad), sinc(x) = 1 - x^2 / 6 (error < 1e-17)
+_SINC = 1e-4
 
 
 def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: float = 0.2,
                 cube_mass: float = 0.1, cube_friction: float = 0.5, gravity: float = 9.81,
-                substeps: int = 2, iterations: int = 8, margin: float = 0.02) -> FloatArray:
+                substeps: int = 2, iterations: int = 4, margin: float = 0.02) -> FloatArray:
     """The ``(NUM_PARAMS,)`` parameter array of :func:`step_worlds` (indices ``P_*``)."""
     spec = spec or RobotSpec()
     p = np.zeros(NUM_PARAMS)
@@ -464,36 +468,70 @@ def _solve_pair(a, b, n, rob, cub, r, h, inv_mr, inv_mc, inv_ic):
 
 
 @nb.njit(cache=True)
-def _solve_walls(rob, cub, holder, walls, r, h, inv_mc, inv_ic, margin):
-    """Project every robot, then every free cube, out of every wall it overlaps; True if any did."""
-    moved = False
-    for i in range(rob.shape[0]):
-        for w in range(walls.shape[0]):
-            reach = r + walls[w, 4] + margin
-            x = rob[i, 0]
-            y = rob[i, 1]
-            if (x + reach < min(walls[w, 0], walls[w, 2]) or x - reach > max(walls[w, 0], walls[w, 2])
-                    or y + reach < min(walls[w, 1], walls[w, 3]) or y - reach > max(walls[w, 1], walls[w, 3])):
+def _wall_boxes(walls):
+    """``(W, 4)`` bounding boxes ``[lo_x, hi_x, lo_y, hi_y]`` of the wall capsules."""
+    out = np.empty((walls.shape[0], 4))
+    for w in range(walls.shape[0]):
+        rw = walls[w, 4]
+        out[w, 0] = min(walls[w, 0], walls[w, 2]) - rw
+        out[w, 1] = max(walls[w, 0], walls[w, 2]) + rw
+        out[w, 2] = min(walls[w, 1], walls[w, 3]) - rw
+        out[w, 3] = max(walls[w, 1], walls[w, 3]) + rw
+    return out
+
+
+@nb.njit(cache=True)
+def _wall_candidates(rob, cub, holder, wbox, r, h, margin, out):
+    """Keys ``body * W + wall`` (robots ``i``, free cubes ``n + k``, ascending) whose bounding boxes,
+    grown by ``margin``, overlap; returns how many."""
+    nwall = wbox.shape[0]
+    n = rob.shape[0]
+    count = 0
+    ext = r + margin
+    for i in range(n):
+        x = rob[i, 0]
+        y = rob[i, 1]
+        for w in range(nwall):
+            if (x - ext > wbox[w, 1] or x + ext < wbox[w, 0] or y - ext > wbox[w, 3]
+                    or y + ext < wbox[w, 2]):
                 continue
-            depth, nx, ny = disc_capsule(x, y, r, walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3],
-                                         walls[w, 4])
-            if depth > 0.0:
-                rob[i, 0] += depth * nx
-                rob[i, 1] += depth * ny
-                moved = True
-    hr = h * 1.4142135623730951
+            out[count] = i * nwall + w
+            count += 1
+    ext = h * 1.4142135623730951 + margin
     for k in range(cub.shape[0]):
         if holder[k] >= 0:
             continue
-        for w in range(walls.shape[0]):
-            reach = hr + walls[w, 4] + margin
-            x = cub[k, 0]
-            y = cub[k, 1]
-            if (x + reach < min(walls[w, 0], walls[w, 2]) or x - reach > max(walls[w, 0], walls[w, 2])
-                    or y + reach < min(walls[w, 1], walls[w, 3]) or y - reach > max(walls[w, 1], walls[w, 3])):
+        x = cub[k, 0]
+        y = cub[k, 1]
+        for w in range(nwall):
+            if (x - ext > wbox[w, 1] or x + ext < wbox[w, 0] or y - ext > wbox[w, 3]
+                    or y + ext < wbox[w, 2]):
                 continue
-            depth, nx, ny, px, py = box_capsule(x, y, math.cos(cub[k, 2]), math.sin(cub[k, 2]), h,
-                                                walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3],
+            out[count] = (n + k) * nwall + w
+            count += 1
+    return count
+
+
+@nb.njit(cache=True)
+def _solve_walls(keys, count, n, rob, cub, walls, r, h, inv_mc, inv_ic):
+    """Project each body of the wall candidates ``keys[:count]`` (:func:`_wall_candidates`) out of its
+    wall; True if any overlapped."""
+    nwall = walls.shape[0]
+    moved = False
+    for q in range(count):
+        body = keys[q] // nwall
+        w = keys[q] - body * nwall
+        if body < n:
+            depth, nx, ny = disc_capsule(rob[body, 0], rob[body, 1], r, walls[w, 0], walls[w, 1], walls[w, 2],
+                                         walls[w, 3], walls[w, 4])
+            if depth > 0.0:
+                rob[body, 0] += depth * nx
+                rob[body, 1] += depth * ny
+                moved = True
+        else:
+            k = body - n
+            depth, nx, ny, px, py = box_capsule(cub[k, 0], cub[k, 1], math.cos(cub[k, 2]), math.sin(cub[k, 2]),
+                                                h, walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3],
                                                 walls[w, 4])
             if depth > 0.0:
                 _push_box(cub, k, nx, ny, px, py, depth, 0.0, inv_mc, inv_ic)
@@ -529,10 +567,23 @@ def _bounds(rob, cub, holder, r, h, margin, ids, lo_x, hi_x, lo_y, hi_y):
 
 
 @nb.njit(cache=True)
-def _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys):
+def _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, scratch_order):
     """Sort-and-sweep on x: the keys ``a * total + b`` (``a < b``) of body pairs whose boxes overlap,
-    sorted ascending (the projection's order); returns how many."""
-    order = np.argsort(lo_x[:count])
+    sorted ascending (the projection's order); returns ``(keys, how many)`` (``keys`` grown if full)."""
+    if count > _INSERTION:
+        order = np.argsort(lo_x[:count])
+    else:  # insertion sort (small worlds: no allocation); the same order as argsort up to ties
+        order = scratch_order
+        for s in range(count):
+            order[s] = s
+        for s in range(1, count):
+            j = order[s]
+            key = lo_x[j]
+            t = s - 1
+            while t >= 0 and lo_x[order[t]] > key:
+                order[t + 1] = order[t]
+                t -= 1
+            order[t + 1] = j
     p = 0
     for s in range(count):
         i = order[s]
@@ -552,13 +603,22 @@ def _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys):
                 keys = grown
             keys[p] = a * total + b
             p += 1
-    out = np.sort(keys[:p])
-    return out
+    if p > _INSERTION:
+        keys[:p] = np.sort(keys[:p])
+    else:
+        for s in range(1, p):
+            key = keys[s]
+            t = s - 1
+            while t >= 0 and keys[t] > key:
+                keys[t + 1] = keys[t]
+                t -= 1
+            keys[t + 1] = key
+    return keys, p
 
 
 @nb.njit(cache=True)
-def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, v, om, old, ids, lo_x, hi_x, lo_y,
-                hi_y, keys):
+def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, old, ids, lo_x, hi_x, lo_y,
+                hi_y, keys, order, wbox, wkeys):
     """One world's step (see :func:`step_worlds`); the trailing arrays are scratch space."""
     n = rob.shape[0]
     m = cub.shape[0]
@@ -578,17 +638,30 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, v, om, ol
     dw = dv / h                                       # turn rate removed per sub-step
     margin = params[P_MARGIN]
     total = n + m
-    for i in range(n):
+    for i in range(n):  # the arc of each sub-step: chord length and the rotations (4 trig per robot)
         s0 = min(max(wheels[i, 0], -lim), lim)
         s1 = min(max(wheels[i, 1], -lim), lim)
-        v[i] = 0.5 * wr * (s0 + s1)
+        vi = 0.5 * wr * (s0 + s1)
         om[i] = wr * (s0 - s1) / wb
+        half = 0.5 * om[i] * h_t
+        sh = math.sin(half)
+        ch = math.cos(half)
+        sinc = sh / half if abs(half) > _SINC else 1.0 - half * half / 6.0
+        arc[i, 0] = vi * h_t * sinc
+        arc[i, 1] = ch
+        arc[i, 2] = sh
+        arc[i, 3] = ch * ch - sh * sh
+        arc[i, 4] = 2.0 * sh * ch
+        arc[i, 5] = math.cos(rob[i, 2])
+        arc[i, 6] = math.sin(rob[i, 2])
     for _ in range(sub):
-        for i in range(n):  # robots: the exact arc of the command
-            x1, y1, th1 = _arc(rob[i, 0], rob[i, 1], rob[i, 2], v[i], om[i], h_t)
-            rob[i, 0] = x1
-            rob[i, 1] = y1
-            rob[i, 2] = _wrap(th1)
+        for i in range(n):  # robots: the chord of the exact arc, ``v h sinc(omega h / 2)`` at mid-heading
+            c = arc[i, 5]
+            s = arc[i, 6]
+            rob[i, 0] += arc[i, 0] * (c * arc[i, 1] - s * arc[i, 2])
+            rob[i, 1] += arc[i, 0] * (s * arc[i, 1] + c * arc[i, 2])
+            arc[i, 5] = c * arc[i, 3] - s * arc[i, 4]
+            arc[i, 6] = s * arc[i, 3] + c * arc[i, 4]
         for k in range(m):  # free cubes: Coulomb floor friction, then move
             if holder[k] >= 0:
                 continue
@@ -614,15 +687,16 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, v, om, ol
             cub[k, 1] += vel[k, 1] * h_t
             cub[k, 2] += vel[k, 2] * h_t
         count = _bounds(rob, cub, holder, r, h, margin, ids, lo_x, hi_x, lo_y, hi_y)
-        pairs = _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys)
+        keys, npairs = _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, order)
+        nwc = _wall_candidates(rob, cub, holder, wbox, r, h, margin, wkeys)
         for _it in range(iters):
             moved = False
-            for q in range(pairs.shape[0]):
-                a = pairs[q] // total
-                b = pairs[q] - a * total
+            for q in range(npairs):
+                a = keys[q] // total
+                b = keys[q] - a * total
                 if _solve_pair(a, b, n, rob, cub, r, h, inv_mr, inv_mc, inv_ic):
                     moved = True
-            if _solve_walls(rob, cub, holder, walls, r, h, inv_mc, inv_ic, 0.0):
+            if _solve_walls(wkeys, nwc, n, rob, cub, walls, r, h, inv_mc, inv_ic):
                 moved = True
             if not moved:
                 break
@@ -633,6 +707,8 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, v, om, ol
             vel[k, 1] = (cub[k, 1] - old[k, 1]) / h_t
             vel[k, 2] = (cub[k, 2] - old[k, 2]) / h_t
             cub[k, 2] = _wrap(cub[k, 2])
+    for i in range(n):  # headings: contacts never turn a robot
+        rob[i, 2] = _wrap(rob[i, 2] + om[i] * dt)
     for i in range(n):
         c = carried[i]
         if c >= 0:
@@ -652,7 +728,7 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     nw = robots.shape[0]
     n = robots.shape[1]
     m = cubes.shape[1]
-    v = np.empty(n)
+    arc = np.empty((n, 7))
     om = np.empty(n)
     old = np.empty((m, 3))
     ids = np.empty(n + m, dtype=np.int64)
@@ -661,9 +737,12 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     lo_y = np.empty(n + m)
     hi_y = np.empty(n + m)
     keys = np.empty(4 * (n + m) + 8, dtype=np.int64)
+    order = np.empty(n + m, dtype=np.int64)
+    wbox = _wall_boxes(walls)
+    wkeys = np.empty((n + m) * walls.shape[0], dtype=np.int64)
     for b in range(nw):
-        _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, v, om,
-                    old, ids, lo_x, hi_x, lo_y, hi_y, keys)
+        _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, arc, om,
+                    old, ids, lo_x, hi_x, lo_y, hi_y, keys, order, wbox, wkeys)
 
 
 @nb.njit(cache=True)
@@ -731,8 +810,6 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
     the same (ascending) order, through the narrow-phase functions run as plain Python (``py_func``; they
     are bound to analytic answers in tests/backends/test_numba2d.py).
     """
-    from backends.kinematic import unicycle_step
-
     disc_disc_py = getattr(disc_disc, "py_func", disc_disc)
     disc_box_py = getattr(disc_box, "py_func", disc_box)
     box_box_py = getattr(box_box, "py_func", box_box)
@@ -768,10 +845,19 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
         sp = np.clip(wheels[b], -lim, lim)
         v = 0.5 * params[P_WHEEL_RADIUS] * (sp[:, 0] + sp[:, 1])
         om = params[P_WHEEL_RADIUS] * (sp[:, 0] - sp[:, 1]) / params[P_WHEEL_SEP]
+        half = 0.5 * om * h_t
+        sh, ch = np.sin(half), np.cos(half)
+        big = np.abs(half) > _SINC
+        sinc = np.where(big, sh / np.where(big, half, 1.0), 1.0 - half * half / 6.0)
+        chord = v * h_t * sinc
+        cd, sd = ch * ch - sh * sh, 2.0 * sh * ch
+        cth, sth = np.cos(rob[:, 2]), np.sin(rob[:, 2])
         free = hold < 0
         for _ in range(sub):
-            if n:
-                rob[...] = unicycle_step(rob, v, om, h_t)
+            if n:  # the chord of the exact arc at the sub-step's mid-heading; then turn by omega h
+                rob[:, 0] += chord * (cth * ch - sth * sh)
+                rob[:, 1] += chord * (sth * ch + cth * sh)
+                cth, sth = cth * cd - sth * sd, sth * cd + cth * sd
             speed = np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1])
             stop = speed <= dv
             f = np.where(stop, 0.0, (speed - dv) / np.where(stop, 1.0, speed))
@@ -797,6 +883,14 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             and ctr[s, 1] - ext[s] <= ctr[t, 1] + ext[t]):
                         pairs.append((min(ids[s], ids[t]), max(ids[s], ids[t])))
             pairs.sort()
+            # wall candidates: bodies (in the same order) whose grown boxes overlap a wall capsule's box
+            wlo_x = np.minimum(walls[:, 0], walls[:, 2]) - walls[:, 4]
+            whi_x = np.maximum(walls[:, 0], walls[:, 2]) + walls[:, 4]
+            wlo_y = np.minimum(walls[:, 1], walls[:, 3]) - walls[:, 4]
+            whi_y = np.maximum(walls[:, 1], walls[:, 3]) + walls[:, 4]
+            wall_pairs = [(i, w) for s, i in enumerate(ids) for w in range(len(walls))
+                          if not (ctr[s, 0] - ext[s] > whi_x[w] or ctr[s, 0] + ext[s] < wlo_x[w]
+                                  or ctr[s, 1] - ext[s] > whi_y[w] or ctr[s, 1] + ext[s] < wlo_y[w])]
             for _it in range(iters):
                 moved = False
                 for a, c in pairs:
@@ -836,26 +930,26 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                         cub[cb, 1] += lam * inv_mc * ny
                         cub[cb, 2] += lam * inv_ic * rbn
                         moved = True
-                for i in range(n):  # walls: robots, then free cubes (no bounding-box reject: test all)
-                    for x0, y0, x1, y1, rw in walls:
+                for i, w in wall_pairs:  # walls: robots, then free cubes
+                    x0, y0, x1, y1, rw = walls[w]
+                    if i < n:
                         depth, nx, ny = disc_capsule_py(rob[i, 0], rob[i, 1], r, x0, y0, x1, y1, rw)
                         if depth > 0.0:
                             rob[i, 0] += depth * nx
                             rob[i, 1] += depth * ny
                             moved = True
-                for k in range(m):
-                    if not free[k]:
                         continue
-                    for x0, y0, x1, y1, rw in walls:
-                        depth, nx, ny, px, py = box_capsule_py(cub[k, 0], cub[k, 1], math.cos(cub[k, 2]),
-                                                               math.sin(cub[k, 2]), h, x0, y0, x1, y1, rw)
-                        if depth > 0.0:
-                            push_box(cub, k, nx, ny, px, py, depth, 0.0)
-                            moved = True
+                    k = i - n
+                    depth, nx, ny, px, py = box_capsule_py(cub[k, 0], cub[k, 1], math.cos(cub[k, 2]),
+                                                           math.sin(cub[k, 2]), h, x0, y0, x1, y1, rw)
+                    if depth > 0.0:
+                        push_box(cub, k, nx, ny, px, py, depth, 0.0)
+                        moved = True
                 if not moved:
                     break
             vel[free] = (cub[free] - old[free]) / h_t
             cub[free, 2] = wrap_angle(cub[free, 2])
+        rob[:, 2] = wrap_angle(rob[:, 2] + om * dt)
         held = carried[b] >= 0
         cub[carried[b][held]] = rob[held]
 
@@ -878,7 +972,7 @@ class Numba2DBackend:
     name = "numba2d"
 
     def __init__(self, dt: float = 0.02, *, wall_radius: float = 0.05, cube_friction: float = 0.5,
-                 gravity: float = 9.81, substeps: int = 2, iterations: int = 8, margin: float = 0.02,
+                 gravity: float = 9.81, substeps: int = 2, iterations: int = 4, margin: float = 0.02,
                  use_numba: bool = True):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")

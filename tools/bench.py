@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-SECTIONS = ("physics", "pybullet", "neuro", "world", "episode", "evolution")
+SECTIONS = ("physics", "numba2d", "pybullet", "neuro", "world", "episode", "evolution")
 
 
 def main(argv: list[str] | None = None) -> int:
