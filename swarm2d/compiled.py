@@ -174,7 +174,9 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
     (walls, radius, ci, cf, ti, tf, ray_r, half, segments, start, end, ignore, no_kind, no_index, noise_blk,
      noise, ground, ground_match, held, si, sf, num_tasks, pert_i, pert_f, obs, sender, rays,
      cube_free) = se
-    genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts, u_lo, u_hi = net
+    kargs, u_lo, u_hi = net  # ctrnn_step's arguments after obs, as the controller passes them
+    state = kargs[5]
+    opts = kargs[8]
     out_i, out_f, dec_blk, dec_u, uni, cat = dec
     (max_v, wheel_cols, wheel_a, speeds, grasp_a, tx_a, tx_scratch, messages, tx_blk, tx_u, levels,
      temperature) = act
@@ -197,7 +199,7 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
                        half, segments, start, end, ignore, no_kind, no_index, noise, carried, ground,
                        ground_match, held, si, sf, task, num_tasks, pert_i, pert_f, obs, sender, rays)
         opts[3] += 1  # 3
-        NK.ctrnn_step(obs2, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts)
+        NK.ctrnn_step(obs2, *kargs)
         dec_u[:, :] = dec_blk[:, tt, :]
         decode_outputs(u, out_i, out_f, dec_u, uni, cat, wheel_a, grasp_a, tx_a)
         sp = speeds.reshape(R, 2)  # 4
@@ -358,8 +360,11 @@ class CompiledEpisode:
             batch.noise[...] = 0.0
         opts = ctrl._opts
         opts[3] = ctrl.steps
-        net = (ctrl.genome_index, ctrl._net_i, ctrl._pre, ctrl._neu_f, ctrl._syn_f, ctrl._state, ctrl._xbuf,
-               float(ctrl._eta), opts, Lm + Hm, Lm + 2 * Hm)
+        kargs = (ctrl.genome_index, ctrl._net_i, ctrl._pre, ctrl._neu_f, ctrl._syn_f, ctrl._state, ctrl._xbuf,
+                 float(ctrl._eta), opts)
+        if hasattr(ctrl, "_decay"):  # a Hebbian weight decay, when the kernel has one (after ``opts``)
+            kargs = (*kargs, float(ctrl._decay))
+        net = (kargs, Lm + Hm, Lm + 2 * Hm)
         dec = (out_i, out_f, self._blocks["decoder"], np.zeros((B, self.n_soft * N)), np.zeros(R),
                np.zeros(R, dtype=np.int64))
         wheels = w0.wheels
