@@ -146,3 +146,46 @@ def test_compiled_episode_without_jit():
     res = subprocess.run([sys.executable, "-c", _NO_JIT], env=env, capture_output=True, text=True,
                          timeout=600)
     assert res.returncode == 0 and res.stdout.strip() == "ok", res.stdout[-2000:] + res.stderr[-3000:]
+
+
+def test_grasp_world_pass_equals_grasp_actuator_resolve():
+    """The compiled grasp pass on numba2d's arrays == GraspActuator.resolve through the backend contract:
+    robot 0 drops its cube, robots 1 and 2 want the same free cube (the nearer one gets it, the other the
+    next one in reach), robot 3 is blocked."""
+    from backends import make_backend
+    from backends.base import RobotSpec
+    from swarm2d.actuators import GraspActuator, GraspParams
+
+    spec = RobotSpec()
+    robots = np.array([[0.0, 0.0, 0.3], [1.0, 0.0, 0.0], [1.5, 0.05, np.pi], [3.0, 0.0, 0.0]])
+    cubes = np.array([[0.3, 0.0, 0.0], [1.25, 0.0, 0.0], [1.6, 0.4, 0.0], [3.2, 0.0, 0.0]])
+
+    def backend():
+        be = make_backend("numba2d")
+        be.add_robots(spec, robots)
+        be.add_cubes(0.2, 0.1, cubes)
+        be.add_walls(np.array([[-5, -5, 5, -5], [5, -5, 5, 5], [5, 5, -5, 5], [-5, 5, -5, -5]], float))
+        assert be.grasp(0, 0)
+        return be
+
+    act = np.array([2, 1, 1, 1], dtype=np.int64)
+    blocked = np.array([False, False, False, True])
+    p = GraspParams()
+    ref = backend()
+    ga = GraspActuator(p, 4)
+    cd_ref = np.zeros(4, dtype=np.int64)
+    grasped, dropped = ga.resolve(act, ref, ref.robot_poses(), ref.cube_poses(), ref.carried(), blocked,
+                                  cd_ref)
+    assert dropped.tolist() == [0, -1, -1, -1] and grasped.tolist() == [-1, 1, 2, -1]
+    fast = backend()
+    jb = type(fast).join_batch([fast])
+    cd = np.zeros((1, 4), dtype=np.int64)
+    C.grasp_world_pass(0, act, jb.robots[0].copy(), jb.cubes[0].copy(), jb.carried[0].copy(), blocked, cd[0],
+                       p.reach, p.drop_distance, p.cooldown, jb.robots, jb.cubes, jb.cube_vel, jb.carried,
+                       jb.holder, jb.params, np.zeros((4, 4), dtype=np.int64), np.zeros((4, 3)),
+                       np.zeros((4, 4)), np.zeros(4, dtype=np.bool_))
+    np.testing.assert_array_equal(fast.carried(), ref.carried())
+    np.testing.assert_array_equal(fast.cube_poses(), ref.cube_poses())
+    np.testing.assert_array_equal(cd[0], cd_ref)
+    assert cd_ref.tolist() == [p.cooldown, 0, 0, 0]
+    np.testing.assert_allclose(ref.cube_poses()[0], [0.3 * np.cos(0.3), 0.3 * np.sin(0.3), 0.3])
