@@ -44,7 +44,8 @@ from swarm2d.world import World, check_action_keys
 class BlockDraws:
     """Each world's draws from its own Generator, prefetched many ticks at a time.
 
-    ``take(k)`` returns the next ``k`` values of every world's stream as a ``(B, k)`` view: exactly the
+    ``take(k)`` returns the next ``k`` values of every world's stream as a ``(B, k)`` view (valid until the
+    next ``take``): exactly the
     values ``B`` separate ``gen.<kind>(k)`` calls would give (numpy Generators fill arrays sequentially,
     so one draw of ``64 k`` values equals 64 draws of ``k``), for ``B`` calls per 64 ticks instead of per
     tick. Values drawn ahead and not taken are discarded with the object (an episode's streams end with
@@ -66,8 +67,12 @@ class BlockDraws:
     def take(self, k: int) -> np.ndarray:
         if self.pos + k > self.buf.shape[1]:
             rest = self.buf.shape[1] - self.pos
-            new = np.empty((len(self.gens), max(k * self.ticks, k + rest)))
-            new[:, :rest] = self.buf[:, self.pos:]
+            size = max(k * self.ticks, k + rest)
+            if rest == 0 and self.buf.shape[1] == size:
+                new = self.buf  # refilled in place (a take is read before the next one)
+            else:
+                new = np.empty((len(self.gens), size))
+                new[:, :rest] = self.buf[:, self.pos:]
             for b, g in enumerate(self.gens):
                 getattr(g, self.kind)(out=new[b, rest:])
             self.buf, self.pos = new, 0
@@ -172,6 +177,9 @@ class WorldBatch:
         self._tx_scratch = np.zeros((B * N, w0.transmitter.width if w0.transmitter is not None else 0))
         self._no_u = np.zeros(B * N)
         self.dropped = np.full((B, N), -1, dtype=np.int64)
+        self.resolved = False
+        """Whether the last tick ran the full grasp pass in some world (else :attr:`grasped` and
+        :attr:`dropped` are all -1)."""
         self._bind_backends()
         self.t = 0
 
@@ -227,6 +235,7 @@ class WorldBatch:
         self.leds[...] = 0
         self.grasped[...] = -1
         self.dropped[...] = -1
+        self.resolved = False
         self.messages = None
         self.t = 0
         if self.scheduler is not None:
@@ -318,8 +327,10 @@ class WorldBatch:
         self.messages = messages
         if w0.medium is not None:  # 5
             self.deliver(messages)
-        self.grasped[...] = -1
-        self.dropped[...] = -1
+        if self.resolved:
+            self.grasped[...] = -1
+            self.dropped[...] = -1
+            self.resolved = False
         if w0.grasp is not None:  # 6
             g = actions.get("grasp_actuator")
             if g is not None:
@@ -330,6 +341,7 @@ class WorldBatch:
             p = w0.grasp.params
             if K.grasp_prepare_batch(act, self.carried, self.cooldown, p.cooldown_mode == "cycles", p.reach,
                                      self.poses, self.cubes, self._blocked, self._flags):
+                self.resolved = True
                 for b in np.flatnonzero(self._flags):
                     self.grasped[b], self.dropped[b] = w0.grasp.resolve(
                         act[b], self.worlds[b].backend, self.poses[b], self.cubes[b], self.carried[b],

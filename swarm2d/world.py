@@ -553,9 +553,8 @@ class World:
             self.medium.selected[...] = bt.selected[0]
         if self.grasp is not None:
             self.grasp.cooldown[:] = bt.cooldown[0]
-        leds = bt.leds[0]
-        if leds.any() or self._leds_frozen is not self._zero_leds:
-            self._leds[:] = leds
+        if "led_actuator" in actions or self._leds_frozen is not self._zero_leds:
+            self._leds[:] = bt.leds[0]
             self._leds_frozen = freeze(self._leds)
         self.t += 1
         free = bt.cube_free[0]
@@ -564,8 +563,10 @@ class World:
                               freeze(bt.held[0]) if self.medium is not None else self._no_heard,
                               self._leds_frozen)  # 7
         self._view = state
-        grasped = freeze(bt.grasped[0]) if (bt.grasped[0] >= 0).any() else self._none
-        dropped = freeze(bt.dropped[0]) if (bt.dropped[0] >= 0).any() else self._none
+        grasped = dropped = self._none
+        if bt.resolved:
+            grasped = freeze(bt.grasped[0]) if (bt.grasped[0] >= 0).any() else self._none
+            dropped = freeze(bt.dropped[0]) if (bt.dropped[0] >= 0).any() else self._none
         messages = bt.messages[0] if bt.messages is not None else None
         record = object.__new__(TickRecord)  # the frozen dataclass without its per-field __setattr__
         object.__setattr__(record, "__dict__", {
