@@ -85,21 +85,32 @@ P_SUBSTEPS = 10      #: sub-steps per step (a whole number)
 P_ITERATIONS = 11    #: most projection sweeps per sub-step (a whole number)
 P_MARGIN = 12        #: broad-phase growth of the bounding boxes, units
 P_REACH = 13         #: grasp reach (centre to centre), units
-NUM_PARAMS = 14
+P_SPIN_CAP = 14      #: largest cube turn rate a sub-step's contacts leave, rad/s
+NUM_PARAMS = 15
 
 #: two incident corners whose depths differ by less than this (units) touch together (a face contact)
 _TIE = 1e-9
 _TINY = 1e-12
 #: the broad phase sorts up to this many bodies (or pairs) by insertion, more with numpy's sort
 _INSERTION = 48
+#: wall candidates take bodies within this many broad-phase margins: a body pushed through a crowd
+#: during the sweeps must not reach a wall it was not paired with (1 margin let a robot 0.016 in)
+_WALL_MARGIN = 4.0
+#: most corrections of one cube against one wall per sweep (each re-measures the contact)
+_WALL_REPEATS = 4
 #: below this half turn per sub-step (rad), sinc(x) = 1 - x^2 / 6 (error < 1e-17)
 _SINC = 1e-4
 
 
 def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: float = 0.2,
                 cube_mass: float = 0.1, cube_friction: float = 0.5, gravity: float = 9.81,
-                substeps: int = 2, iterations: int = 4, margin: float = 0.02) -> FloatArray:
-    """The ``(NUM_PARAMS,)`` parameter array of :func:`step_worlds` (indices ``P_*``)."""
+                substeps: int = 1, iterations: int = 4, margin: float = 0.02,
+                spin_cap: float = 1.0) -> FloatArray:
+    """The ``(NUM_PARAMS,)`` parameter array of :func:`step_worlds` (indices ``P_*``).
+
+    ``spin_cap``: the cube turn-rate cap in units of ``v_max / half_side`` (a cube's edge moving at the
+    robots' top speed ``r w_max``); see docs/numba2d.md.
+    """
     spec = spec or RobotSpec()
     p = np.zeros(NUM_PARAMS)
     p[P_DT] = dt
@@ -116,6 +127,7 @@ def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: floa
     p[P_ITERATIONS] = int(iterations)
     p[P_MARGIN] = margin
     p[P_REACH] = spec.grasp_reach
+    p[P_SPIN_CAP] = spin_cap * spec.wheel_radius * spec.max_wheel_speed_rad_s / (0.5 * cube_side)
     return p
 
 
@@ -528,12 +540,14 @@ def _solve_walls(keys, count, n, rob, cub, walls, r, h, inv_mc, inv_ic):
                 rob[body, 0] += depth * nx
                 rob[body, 1] += depth * ny
                 moved = True
-        else:
+        else:  # a cube: repeated (the rotation's share is linearised: a deep corner needs a few)
             k = body - n
-            depth, nx, ny, px, py = box_capsule(cub[k, 0], cub[k, 1], math.cos(cub[k, 2]), math.sin(cub[k, 2]),
-                                                h, walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3],
-                                                walls[w, 4])
-            if depth > 0.0:
+            for _rep in range(_WALL_REPEATS):
+                depth, nx, ny, px, py = box_capsule(cub[k, 0], cub[k, 1], math.cos(cub[k, 2]),
+                                                    math.sin(cub[k, 2]), h, walls[w, 0], walls[w, 1],
+                                                    walls[w, 2], walls[w, 3], walls[w, 4])
+                if depth <= 0.0:
+                    break
                 _push_box(cub, k, nx, ny, px, py, depth, 0.0, inv_mc, inv_ic)
                 moved = True
     return moved
@@ -637,6 +651,7 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
     dv = params[P_MU] * params[P_GRAVITY] * h_t       # speed removed by floor friction per sub-step
     dw = dv / h                                       # turn rate removed per sub-step
     margin = params[P_MARGIN]
+    w_cap = params[P_SPIN_CAP]
     total = n + m
     for i in range(n):  # the arc of each sub-step: chord length and the rotations (4 trig per robot)
         s0 = min(max(wheels[i, 0], -lim), lim)
@@ -688,7 +703,7 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
             cub[k, 2] += vel[k, 2] * h_t
         count = _bounds(rob, cub, holder, r, h, margin, ids, lo_x, hi_x, lo_y, hi_y)
         keys, npairs = _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, order)
-        nwc = _wall_candidates(rob, cub, holder, wbox, r, h, margin, wkeys)
+        nwc = _wall_candidates(rob, cub, holder, wbox, r, h, _WALL_MARGIN * margin, wkeys)
         for _it in range(iters):
             moved = False
             for q in range(npairs):
@@ -705,7 +720,8 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
                 continue
             vel[k, 0] = (cub[k, 0] - old[k, 0]) / h_t
             vel[k, 1] = (cub[k, 1] - old[k, 1]) / h_t
-            vel[k, 2] = (cub[k, 2] - old[k, 2]) / h_t
+            w = (cub[k, 2] - old[k, 2]) / h_t
+            vel[k, 2] = min(max(w, -w_cap), w_cap)
             cub[k, 2] = _wrap(cub[k, 2])
     for i in range(n):  # headings: contacts never turn a robot
         rob[i, 2] = _wrap(rob[i, 2] + om[i] * dt)
@@ -888,9 +904,10 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
             whi_x = np.maximum(walls[:, 0], walls[:, 2]) + walls[:, 4]
             wlo_y = np.minimum(walls[:, 1], walls[:, 3]) - walls[:, 4]
             whi_y = np.maximum(walls[:, 1], walls[:, 3]) + walls[:, 4]
+            wext = np.array([r + _WALL_MARGIN * margin if i < n else hr + _WALL_MARGIN * margin for i in ids])
             wall_pairs = [(i, w) for s, i in enumerate(ids) for w in range(len(walls))
-                          if not (ctr[s, 0] - ext[s] > whi_x[w] or ctr[s, 0] + ext[s] < wlo_x[w]
-                                  or ctr[s, 1] - ext[s] > whi_y[w] or ctr[s, 1] + ext[s] < wlo_y[w])]
+                          if not (ctr[s, 0] - wext[s] > whi_x[w] or ctr[s, 0] + wext[s] < wlo_x[w]
+                                  or ctr[s, 1] - wext[s] > whi_y[w] or ctr[s, 1] + wext[s] < wlo_y[w])]
             for _it in range(iters):
                 moved = False
                 for a, c in pairs:
@@ -940,14 +957,17 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             moved = True
                         continue
                     k = i - n
-                    depth, nx, ny, px, py = box_capsule_py(cub[k, 0], cub[k, 1], math.cos(cub[k, 2]),
-                                                           math.sin(cub[k, 2]), h, x0, y0, x1, y1, rw)
-                    if depth > 0.0:
+                    for _rep in range(_WALL_REPEATS):
+                        depth, nx, ny, px, py = box_capsule_py(cub[k, 0], cub[k, 1], math.cos(cub[k, 2]),
+                                                               math.sin(cub[k, 2]), h, x0, y0, x1, y1, rw)
+                        if depth <= 0.0:
+                            break
                         push_box(cub, k, nx, ny, px, py, depth, 0.0)
                         moved = True
                 if not moved:
                     break
             vel[free] = (cub[free] - old[free]) / h_t
+            vel[free, 2] = np.clip(vel[free, 2], -params[P_SPIN_CAP], params[P_SPIN_CAP])
             cub[free, 2] = wrap_angle(cub[free, 2])
         rob[:, 2] = wrap_angle(rob[:, 2] + om * dt)
         held = carried[b] >= 0
@@ -972,7 +992,7 @@ class Numba2DBackend:
     name = "numba2d"
 
     def __init__(self, dt: float = 0.02, *, wall_radius: float = 0.05, cube_friction: float = 0.5,
-                 gravity: float = 9.81, substeps: int = 2, iterations: int = 4, margin: float = 0.02,
+                 gravity: float = 9.81, substeps: int = 1, iterations: int = 4, margin: float = 0.02,
                  use_numba: bool = True):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")

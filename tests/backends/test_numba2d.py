@@ -161,10 +161,20 @@ def test_spinning_cube_stops_at_the_torque_limit():
     """Torque limit mu m g side / 3 over the moment m side^2 / 6: omega drops by mu g / h_side per second."""
     p = make_params(substeps=1)
     cubes = np.zeros((1, 1, 3))
-    vel = np.array([[[0.0, 0.0, 20.0]]])
+    vel = np.array([[[0.0, 0.0, 8.0]]])
     step_worlds(np.zeros((1, 0, 3)), cubes, vel, np.zeros((1, 0), dtype=np.int64), np.full((1, 1), -1),
                 np.zeros((1, 0, 2)), np.zeros((0, 5)), p)
-    assert vel[0, 0, 2] == pytest.approx(20.0 - MU_G / H * 0.02, abs=1e-12)
+    assert vel[0, 0, 2] == pytest.approx(8.0 - MU_G / H * 0.02, abs=1e-12)
+    assert cubes[0, 0, 2] == pytest.approx(vel[0, 0, 2] * 0.02, abs=1e-15)
+
+
+def test_cube_turn_rate_is_capped_at_the_robots_top_edge_speed():
+    """No cube edge turns faster than a robot drives (0.077 * 15 / 0.1 = 11.55 rad/s; docs/numba2d.md)."""
+    p = make_params(substeps=1)
+    vel = np.array([[[0.0, 0.0, 40.0]]])
+    step_worlds(np.zeros((1, 0, 3)), np.zeros((1, 1, 3)), vel, np.zeros((1, 0), dtype=np.int64),
+                np.full((1, 1), -1), np.zeros((1, 0, 2)), np.zeros((0, 5)), p)
+    assert vel[0, 0, 2] == pytest.approx(0.077 * 15.0 / H, abs=1e-12)
 
 
 def test_head_on_robots_stop_without_passing():
