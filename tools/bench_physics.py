@@ -17,7 +17,7 @@ from backends import make_backend
 from backends.base import RobotSpec, arena_walls
 
 SIZES = (4, 30, 100)
-BACKENDS = (("kinematic", {}), ("kinematic", {"use_numba": False}), ("pymunk2d", {}),
+BACKENDS = (("kinematic", {}), ("kinematic", {"use_numba": False}), ("numba2d", {}), ("pymunk2d", {}),
             ("pymunk2d", {"batch": False}), ("pymunk2d", {"drive": "joints"}), ("pymunk2d", {"substeps": 1}))
 
 
