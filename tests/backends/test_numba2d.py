@@ -4,6 +4,10 @@ the kernel against its numpy twin; batches against single worlds."""
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -330,3 +334,14 @@ def test_set_poses_and_bad_arguments():
         Numba2DBackend(substeps=0)
     with pytest.raises(ValueError, match="one side and mass"):
         b.add_cubes(0.3, 0.1, np.zeros((1, 3)))
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="already without JIT")
+def test_without_jit():
+    """The known answers and one twin case hold with NUMBA_DISABLE_JIT=1 (the kernels as plain Python)."""
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", str(Path(__file__)), "-k",
+           "not without_jit and (not twin or 1-1)"]
+    res = subprocess.run(cmd, env=env, cwd=root, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
