@@ -23,8 +23,10 @@ whole-episode numba kernel can call the step itself. The model (docs/numba2d.md)
   apart along its contact normal by the overlap, shared by inverse mass (with the cube's rotation through
   ``(r x n)^2 / I`` at the contact point, ``I = m side^2 / 6``); walls are infinitely heavy and come last
   in each sweep, so no body ends a sweep inside a wall it touches. Up to ``iterations`` sweeps, stopping
-  early when a sweep moves nothing. A cube's velocity is then its displacement over the sub-step
-  (contacts are inelastic, frictionless). Pairs come from a sort-and-sweep broad phase on x (bounding
+  early when a sweep moves nothing (a cube is corrected against a wall up to 4 times per sweep: its
+  rotation's share is linearised). A cube's velocity is then its displacement over the sub-step
+  (contacts are inelastic, frictionless), its turn rate capped at ``spin_cap * v_max / cube_half``.
+  Pairs come from a sort-and-sweep broad phase on x (bounding
   boxes grown by ``margin``), so the pair loops grow with the number of neighbours, not ``N^2``.
 * **Grasp / release** (the Backend contract): a carried cube sits at its carrier's pose, takes no part in
   contacts or friction, and is invisible to rays (``holder >= 0``); release puts it at a pose, at rest.
@@ -757,8 +759,8 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     wbox = _wall_boxes(walls)
     wkeys = np.empty((n + m) * walls.shape[0], dtype=np.int64)
     for b in range(nw):
-        _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, arc, om,
-                    old, ids, lo_x, hi_x, lo_y, hi_y, keys, order, wbox, wkeys)
+        _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, arc,
+                    om, old, ids, lo_x, hi_x, lo_y, hi_y, keys, order, wbox, wkeys)
 
 
 @nb.njit(cache=True)

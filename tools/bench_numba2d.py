@@ -125,7 +125,8 @@ def main(argv: list[str] | None = None) -> None:
     rows = bench_scale(repeats=args.repeats, **kw)
     for r in rows:
         print(f"{r['robots']:>6} {r['cubes']:>5} {r['compiled_us']:>23.3f} {r['python_us']:>27.3f}")
-    print(f"   100 vs 4 robots, compiled: {rows[-1]['compiled_us'] / rows[0]['compiled_us']:.2f} x per robot-step")
+    ratio = rows[-1]["compiled_us"] / rows[0]["compiled_us"]
+    print(f"   100 vs 4 robots, compiled: {ratio:.2f} x per robot-step")
     print(f"\n{'layout':>16} {'B':>3} {'N':>2} {'M':>2} {'us/robot-step':>14}")
     for r in bench_batches(repeats=args.repeats, **kw):
         print(f"{r['config']:>16} {r['worlds']:>3} {r['robots']:>2} {r['cubes']:>2} "

@@ -34,7 +34,8 @@ def scores(config: str, backend: str, genomes: int, trials: int, seed: int, back
     for k in range(0, len(jobs), 32):
         chunk = jobs[k:k + 32]
         t0 = time.thread_time()
-        out.extend(s.total for s in runner.run_batch(params=[p for p, _ in chunk], seeds=[s for _, s in chunk]))
+        res = runner.run_batch(params=[p for p, _ in chunk], seeds=[s for _, s in chunk])
+        out.extend(s.total for s in res)
         cpu += time.thread_time() - t0
     steps = len(jobs) * runner.steps * runner.n
     return np.array(out).reshape(genomes, trials), cpu * 1e6 / steps

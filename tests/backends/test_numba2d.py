@@ -89,11 +89,13 @@ def test_box_box():
 def test_box_capsule():
     wall = (-1.0, 0.0, 1.0, 0.0, 0.05)
     # aligned box 0.12 above the wall line: 0.03 deep, pushed up, contact at the bottom face's middle
-    np.testing.assert_allclose(box_capsule(0.0, 0.12, 1.0, 0.0, H, *wall), (0.03, 0, 1, 0.0, 0.02), atol=1e-12)
+    np.testing.assert_allclose(box_capsule(0.0, 0.12, 1.0, 0.0, H, *wall), (0.03, 0, 1, 0.0, 0.02),
+                               atol=1e-12)
     # turned 45 degrees: its lowest corner
     q = math.sqrt(0.5)
     low = 0.15 - H * math.sqrt(2)
-    np.testing.assert_allclose(box_capsule(0.0, 0.15, q, q, H, *wall), (0.05 - low, 0, 1, 0.0, low), atol=1e-12)
+    np.testing.assert_allclose(box_capsule(0.0, 0.15, q, q, H, *wall), (0.05 - low, 0, 1, 0.0, low),
+                               atol=1e-12)
     # deep (the segment crosses the box): out along the wall normal by h + radius - 0.05
     d, nx, ny, _px, _py = box_capsule(0.0, 0.05, 1.0, 0.0, H, *wall)
     np.testing.assert_allclose((d, nx, ny), (0.1, 0.0, 1.0), atol=1e-12)
