@@ -88,7 +88,8 @@ P_ITERATIONS = 11    #: most projection sweeps per sub-step (a whole number)
 P_MARGIN = 12        #: broad-phase growth of the bounding boxes, units
 P_REACH = 13         #: grasp reach (centre to centre), units
 P_SPIN_CAP = 14      #: largest cube turn rate a sub-step's contacts leave, rad/s
-NUM_PARAMS = 15
+P_CONTACT_MU = 15    #: Coulomb friction between touching shapes (all contacts)
+NUM_PARAMS = 16
 
 #: two incident corners whose depths differ by less than this (units) touch together (a face contact)
 _TIE = 1e-9
@@ -107,7 +108,7 @@ _SINC = 1e-4
 def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: float = 0.2,
                 cube_mass: float = 0.1, cube_friction: float = 0.5, gravity: float = 9.81,
                 substeps: int = 1, iterations: int = 4, margin: float = 0.02,
-                spin_cap: float = 1.0) -> FloatArray:
+                spin_cap: float = 1.0, contact_friction: float = 0.2) -> FloatArray:
     """The ``(NUM_PARAMS,)`` parameter array of :func:`step_worlds` (indices ``P_*``).
 
     ``spin_cap``: the cube turn-rate cap in units of ``v_max / half_side`` (a cube's edge moving at the
@@ -130,6 +131,7 @@ def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: floa
     p[P_MARGIN] = margin
     p[P_REACH] = spec.grasp_reach
     p[P_SPIN_CAP] = spin_cap * spec.wheel_radius * spec.max_wheel_speed_rad_s / (0.5 * cube_side)
+    p[P_CONTACT_MU] = contact_friction
     return p
 
 
@@ -436,8 +438,82 @@ def _push_box(cub, k, nx, ny, px, py, depth, w_other, inv_m, inv_i):
 
 
 @nb.njit(cache=True)
-def _solve_pair(a, b, n, rob, cub, r, h, inv_mr, inv_mc, inv_ic):
-    """Project bodies ``a < b`` (robots ``0..n-1``, cubes ``n + k``) apart; True if they overlapped."""
+def _friction(a, b, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic):
+    """Coulomb friction at the contact point ``p`` of bodies ``a`` and ``b`` (robots ``0..n-1``, cubes
+    ``n + k``, ``-1`` a wall), normal ``n`` from ``a`` to ``b``, after their overlap ``depth`` was removed.
+
+    The tangential slip of the material points at ``p`` over the sub-step (centre displacement since the
+    sub-step's start ``r0`` / ``old`` plus the turn times ``z x r``) is undone, at most ``mu * depth``,
+    shared by the generalised inverse masses ``1/m + (r x t)^2 / I`` (robots: disc moment ``m R^2 / 2``),
+    so a touching body is slowed and turned as by a friction impulse (pymunk2d's contact friction).
+    """
+    tx = -ny
+    ty = nx
+    ua = 0.0
+    ub = 0.0
+    wa = 0.0
+    wb = 0.0
+    rta = 0.0
+    rtb = 0.0
+    ima = iia = imb = iib = 0.0
+    for side in range(2):
+        body = a if side == 0 else b
+        if body < 0:
+            continue
+        if body < n:
+            cx = rob[body, 0]
+            cy = rob[body, 1]
+            dth = rob[body, 2] - r0[body, 2]
+            dx = cx - r0[body, 0]
+            dy = cy - r0[body, 1]
+            im = inv_mr
+            ii = inv_ir
+        else:
+            k = body - n
+            cx = cub[k, 0]
+            cy = cub[k, 1]
+            dth = cub[k, 2] - old[k, 2]
+            dx = cx - old[k, 0]
+            dy = cy - old[k, 1]
+            im = inv_mc
+            ii = inv_ic
+        rx = px - cx
+        ry = py - cy
+        u = (dx - dth * ry) * tx + (dy + dth * rx) * ty
+        rt = rx * ty - ry * tx
+        w = im + rt * rt * ii
+        if side == 0:
+            ua, rta, wa, ima, iia = u, rt, w, im, ii
+        else:
+            ub, rtb, wb, imb, iib = u, rt, w, im, ii
+    lim = mu * depth
+    du = min(max(ua - ub, -lim), lim)  # the relative slip b - a to undo, bounded by the cone
+    if du == 0.0 or wa + wb <= 0.0:
+        return
+    lam = du / (wa + wb)
+    for side in range(2):
+        body = a if side == 0 else b
+        if body < 0:
+            continue
+        sg = -1.0 if side == 0 else 1.0
+        im = ima if side == 0 else imb
+        ii = iia if side == 0 else iib
+        rt = rta if side == 0 else rtb
+        if body < n:
+            rob[body, 0] += sg * lam * im * tx
+            rob[body, 1] += sg * lam * im * ty
+            rob[body, 2] += sg * lam * ii * rt
+        else:
+            k = body - n
+            cub[k, 0] += sg * lam * im * tx
+            cub[k, 1] += sg * lam * im * ty
+            cub[k, 2] += sg * lam * ii * rt
+
+
+@nb.njit(cache=True)
+def _solve_pair(a, b, n, rob, r0, cub, old, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
+    """Project bodies ``a < b`` (robots ``0..n-1``, cubes ``n + k``) apart, then apply contact friction
+    (:func:`_friction`); True if they overlapped."""
     if b < n:  # robot - robot
         depth, nx, ny = disc_disc(rob[a, 0], rob[a, 1], rob[b, 0], rob[b, 1], r, r)
         if depth <= 0.0:
@@ -447,6 +523,9 @@ def _solve_pair(a, b, n, rob, cub, r, h, inv_mr, inv_mc, inv_ic):
         rob[a, 1] -= half * ny
         rob[b, 0] += half * nx
         rob[b, 1] += half * ny
+        if mu > 0.0:
+            _friction(a, b, n, rob, r0, cub, old, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny, depth, mu,
+                      inv_mr, inv_ir, inv_mc, inv_ic)
         return True
     cb = b - n
     cbc = math.cos(cub[cb, 2])
@@ -458,6 +537,9 @@ def _solve_pair(a, b, n, rob, cub, r, h, inv_mr, inv_mc, inv_ic):
         lam = _push_box(cub, cb, -nx, -ny, px, py, depth, inv_mr, inv_mc, inv_ic)
         rob[a, 0] += lam * inv_mr * nx
         rob[a, 1] += lam * inv_mr * ny
+        if mu > 0.0:  # cube first: the normal from the cube to the robot
+            _friction(b, a, n, rob, r0, cub, old, rob[a, 0] - r * nx, rob[a, 1] - r * ny, nx, ny, depth, mu,
+                      inv_mr, inv_ir, inv_mc, inv_ic)
         return True
     ca = a - n
     cac = math.cos(cub[ca, 2])
@@ -478,6 +560,8 @@ def _solve_pair(a, b, n, rob, cub, r, h, inv_mr, inv_mc, inv_ic):
     cub[cb, 0] += lam * inv_mc * nx
     cub[cb, 1] += lam * inv_mc * ny
     cub[cb, 2] += lam * inv_ic * rbn
+    if mu > 0.0:
+        _friction(a, b, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic)
     return True
 
 
@@ -527,7 +611,7 @@ def _wall_candidates(rob, cub, holder, wbox, r, h, margin, out):
 
 
 @nb.njit(cache=True)
-def _solve_walls(keys, count, n, rob, cub, walls, r, h, inv_mc, inv_ic):
+def _solve_walls(keys, count, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
     """Project each body of the wall candidates ``keys[:count]`` (:func:`_wall_candidates`) out of its
     wall; True if any overlapped."""
     nwall = walls.shape[0]
@@ -542,6 +626,9 @@ def _solve_walls(keys, count, n, rob, cub, walls, r, h, inv_mc, inv_ic):
                 rob[body, 0] += depth * nx
                 rob[body, 1] += depth * ny
                 moved = True
+                if mu > 0.0:
+                    _friction(-1, body, n, rob, r0, cub, old, rob[body, 0] - r * nx, rob[body, 1] - r * ny, nx,
+                              ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic)
         else:  # a cube: repeated (the rotation's share is linearised: a deep corner needs a few)
             k = body - n
             for _rep in range(_WALL_REPEATS):
@@ -552,6 +639,9 @@ def _solve_walls(keys, count, n, rob, cub, walls, r, h, inv_mc, inv_ic):
                     break
                 _push_box(cub, k, nx, ny, px, py, depth, 0.0, inv_mc, inv_ic)
                 moved = True
+                if mu > 0.0:
+                    _friction(-1, body, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc,
+                              inv_ic)
     return moved
 
 
@@ -633,7 +723,7 @@ def _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, scratch_order)
 
 
 @nb.njit(cache=True)
-def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, old, ids, lo_x, hi_x, lo_y,
+def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, r0, old, ids, lo_x, hi_x, lo_y,
                 hi_y, keys, order, wbox, wkeys):
     """One world's step (see :func:`step_worlds`); the trailing arrays are scratch space."""
     n = rob.shape[0]
@@ -650,6 +740,8 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
     inv_mr = 1.0 / params[P_ROBOT_MASS]
     inv_mc = 1.0 / params[P_CUBE_MASS]
     inv_ic = 1.0 / (params[P_CUBE_MASS] * (2.0 * h) * (2.0 * h) / 6.0)
+    inv_ir = 2.0 / (params[P_ROBOT_MASS] * r * r)
+    mu = params[P_CONTACT_MU]
     dv = params[P_MU] * params[P_GRAVITY] * h_t       # speed removed by floor friction per sub-step
     dw = dv / h                                       # turn rate removed per sub-step
     margin = params[P_MARGIN]
@@ -673,10 +765,14 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
         arc[i, 6] = math.sin(rob[i, 2])
     for _ in range(sub):
         for i in range(n):  # robots: the chord of the exact arc, ``v h sinc(omega h / 2)`` at mid-heading
+            r0[i, 0] = rob[i, 0]
+            r0[i, 1] = rob[i, 1]
+            r0[i, 2] = rob[i, 2]
             c = arc[i, 5]
             s = arc[i, 6]
             rob[i, 0] += arc[i, 0] * (c * arc[i, 1] - s * arc[i, 2])
             rob[i, 1] += arc[i, 0] * (s * arc[i, 1] + c * arc[i, 2])
+            rob[i, 2] += om[i] * h_t
             arc[i, 5] = c * arc[i, 3] - s * arc[i, 4]
             arc[i, 6] = s * arc[i, 3] + c * arc[i, 4]
         for k in range(m):  # free cubes: Coulomb floor friction, then move
@@ -711,12 +807,16 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
             for q in range(npairs):
                 a = keys[q] // total
                 b = keys[q] - a * total
-                if _solve_pair(a, b, n, rob, cub, r, h, inv_mr, inv_mc, inv_ic):
+                if _solve_pair(a, b, n, rob, r0, cub, old, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
                     moved = True
-            if _solve_walls(wkeys, nwc, n, rob, cub, walls, r, h, inv_mc, inv_ic):
+            if _solve_walls(wkeys, nwc, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
                 moved = True
             if not moved:
                 break
+        for i in range(n):  # a robot that contacts turned: its arc's heading from its new angle
+            if rob[i, 2] != r0[i, 2] + om[i] * h_t:
+                arc[i, 5] = math.cos(rob[i, 2])
+                arc[i, 6] = math.sin(rob[i, 2])
         for k in range(m):  # velocity = displacement over the sub-step
             if holder[k] >= 0:
                 continue
@@ -725,8 +825,8 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
             w = (cub[k, 2] - old[k, 2]) / h_t
             vel[k, 2] = min(max(w, -w_cap), w_cap)
             cub[k, 2] = _wrap(cub[k, 2])
-    for i in range(n):  # headings: contacts never turn a robot
-        rob[i, 2] = _wrap(rob[i, 2] + om[i] * dt)
+    for i in range(n):
+        rob[i, 2] = _wrap(rob[i, 2])
     for i in range(n):
         c = carried[i]
         if c >= 0:
@@ -748,6 +848,7 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     m = cubes.shape[1]
     arc = np.empty((n, 7))
     om = np.empty(n)
+    r0 = np.empty((n, 3))
     old = np.empty((m, 3))
     ids = np.empty(n + m, dtype=np.int64)
     lo_x = np.empty(n + m)
@@ -760,7 +861,7 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     wkeys = np.empty((n + m) * walls.shape[0], dtype=np.int64)
     for b in range(nw):
         _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, arc,
-                    om, old, ids, lo_x, hi_x, lo_y, hi_y, keys, order, wbox, wkeys)
+                    om, r0, old, ids, lo_x, hi_x, lo_y, hi_y, keys, order, wbox, wkeys)
 
 
 @nb.njit(cache=True)
@@ -833,6 +934,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
     box_box_py = getattr(box_box, "py_func", box_box)
     disc_capsule_py = getattr(disc_capsule, "py_func", disc_capsule)
     box_capsule_py = getattr(box_capsule, "py_func", box_capsule)
+    friction_py = getattr(_friction, "py_func", _friction)
     dt = params[P_DT]
     sub = max(int(params[P_SUBSTEPS]), 1)
     iters = max(int(params[P_ITERATIONS]), 1)
@@ -842,6 +944,8 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
     inv_mr = 1.0 / params[P_ROBOT_MASS]
     inv_mc = 1.0 / params[P_CUBE_MASS]
     inv_ic = 1.0 / (params[P_CUBE_MASS] * (2.0 * h) * (2.0 * h) / 6.0)
+    inv_ir = 2.0 / (params[P_ROBOT_MASS] * r * r)
+    mu = params[P_CONTACT_MU]
     dv = params[P_MU] * params[P_GRAVITY] * h_t
     dw = dv / h
     lim = params[P_MAX_WHEEL]
@@ -872,10 +976,17 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
         cth, sth = np.cos(rob[:, 2]), np.sin(rob[:, 2])
         free = hold < 0
         for _ in range(sub):
+            r0 = rob.copy()
             if n:  # the chord of the exact arc at the sub-step's mid-heading; then turn by omega h
                 rob[:, 0] += chord * (cth * ch - sth * sh)
                 rob[:, 1] += chord * (sth * ch + cth * sh)
+                rob[:, 2] += om * h_t
                 cth, sth = cth * cd - sth * sd, sth * cd + cth * sd
+
+            def fric(a, c, px, py, nx, ny, depth):
+                if mu > 0.0:
+                    friction_py(a, c, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc,
+                                inv_ic)
             speed = np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1])
             stop = speed <= dv
             f = np.where(stop, 0.0, (speed - dv) / np.where(stop, 1.0, speed))
@@ -922,6 +1033,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             rob[c, 0] += half * nx
                             rob[c, 1] += half * ny
                             moved = True
+                            fric(a, c, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny, depth)
                         continue
                     cb = c - n
                     cbc, cbs = math.cos(cub[cb, 2]), math.sin(cub[cb, 2])
@@ -933,6 +1045,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             rob[a, 0] += lam * inv_mr * nx
                             rob[a, 1] += lam * inv_mr * ny
                             moved = True
+                            fric(c, a, rob[a, 0] - r * nx, rob[a, 1] - r * ny, nx, ny, depth)
                         continue
                     ca = a - n
                     depth, nx, ny, px, py = box_box_py(cub[ca, 0], cub[ca, 1], math.cos(cub[ca, 2]),
@@ -949,6 +1062,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                         cub[cb, 1] += lam * inv_mc * ny
                         cub[cb, 2] += lam * inv_ic * rbn
                         moved = True
+                        fric(a, c, px, py, nx, ny, depth)
                 for i, w in wall_pairs:  # walls: robots, then free cubes
                     x0, y0, x1, y1, rw = walls[w]
                     if i < n:
@@ -957,6 +1071,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             rob[i, 0] += depth * nx
                             rob[i, 1] += depth * ny
                             moved = True
+                            fric(-1, i, rob[i, 0] - r * nx, rob[i, 1] - r * ny, nx, ny, depth)
                         continue
                     k = i - n
                     for _rep in range(_WALL_REPEATS):
@@ -966,12 +1081,16 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             break
                         push_box(cub, k, nx, ny, px, py, depth, 0.0)
                         moved = True
+                        fric(-1, i, px, py, nx, ny, depth)
                 if not moved:
                     break
+            turned = rob[:, 2] != r0[:, 2] + om * h_t
+            cth = np.where(turned, np.cos(rob[:, 2]), cth)
+            sth = np.where(turned, np.sin(rob[:, 2]), sth)
             vel[free] = (cub[free] - old[free]) / h_t
             vel[free, 2] = np.clip(vel[free, 2], -params[P_SPIN_CAP], params[P_SPIN_CAP])
             cub[free, 2] = wrap_angle(cub[free, 2])
-        rob[:, 2] = wrap_angle(rob[:, 2] + om * dt)
+        rob[:, 2] = wrap_angle(rob[:, 2])
         held = carried[b] >= 0
         cub[carried[b][held]] = rob[held]
 
@@ -988,6 +1107,7 @@ class Numba2DBackend:
         substeps: sub-steps per :meth:`step`.
         iterations: most projection sweeps per sub-step (the sweeps stop when one moves nothing).
         margin: broad-phase growth of the bounding boxes, units.
+        contact_friction: Coulomb friction between touching shapes (pymunk2d's ``contact_friction``).
         use_numba: False steps with the numpy twin :func:`step_worlds_ref` (tests).
     """
 
@@ -995,7 +1115,7 @@ class Numba2DBackend:
 
     def __init__(self, dt: float = 0.02, *, wall_radius: float = 0.05, cube_friction: float = 0.5,
                  gravity: float = 9.81, substeps: int = 1, iterations: int = 4, margin: float = 0.02,
-                 use_numba: bool = True):
+                 contact_friction: float = 0.2, use_numba: bool = True):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if int(substeps) < 1 or int(substeps) != substeps:
@@ -1004,13 +1124,14 @@ class Numba2DBackend:
             raise ValueError(f"iterations must be a whole number >= 1, got {iterations!r}")
         if not wall_radius >= 0:
             raise ValueError(f"wall_radius must be >= 0, got {wall_radius!r}")
-        if not (cube_friction >= 0 and gravity >= 0 and margin >= 0):
-            raise ValueError("cube_friction, gravity and margin must be >= 0")
+        if not (cube_friction >= 0 and gravity >= 0 and margin >= 0 and contact_friction >= 0):
+            raise ValueError("cube_friction, gravity, margin and contact_friction must be >= 0")
         self.dt = float(dt)
         self.wall_radius = float(wall_radius)
         self.spec = RobotSpec()
         self._settings = dict(cube_friction=float(cube_friction), gravity=float(gravity),
-                              substeps=int(substeps), iterations=int(iterations), margin=float(margin))
+                              substeps=int(substeps), iterations=int(iterations), margin=float(margin),
+                              contact_friction=float(contact_friction))
         self._cube_side = 0.2
         self._cube_mass = 0.1
         self._has_cubes = False

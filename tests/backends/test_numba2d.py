@@ -200,8 +200,9 @@ def test_head_on_robots_stop_without_passing():
 
 @pytest.mark.parametrize("angle", [math.pi / 4, math.pi / 6])
 def test_robot_against_a_wall_at_an_angle_slides_along_it(angle):
-    """Driving into the bottom wall at ``angle``: pinned at the wall's face, sliding at ``v cos(angle)``."""
-    b = _world([[0.0, -4.6, -angle]])
+    """Driving into the bottom wall at ``angle`` without contact friction: pinned at the wall's face,
+    sliding at ``v cos(angle)``, heading kept."""
+    b = _world([[0.0, -4.6, -angle]], contact_friction=0.0)
     b.set_wheel_speeds(np.full((1, 2), 15.0))
     v = 0.077 * 15.0
     xs = []
@@ -212,6 +213,32 @@ def test_robot_against_a_wall_at_an_angle_slides_along_it(angle):
     assert b.robot_poses()[0, 1] == pytest.approx(face, abs=1e-12)
     assert (xs[-1] - xs[-2]) / b.dt == pytest.approx(v * math.cos(angle), rel=1e-9)
     assert b.robot_poses()[0, 2] == pytest.approx(-angle, abs=1e-12)
+
+
+@pytest.mark.parametrize("angle", [math.pi / 4, math.pi / 6, 0.2])
+def test_wall_friction_turns_a_robot_to_face_the_wall_as_pymunk2d(angle):
+    """With contact friction (default 0.2) the wall's friction turns a robot driving into it at an angle
+    until it faces the wall and stops sliding, along pymunk2d's path (its friction 0.3; docs/numba2d.md):
+    headings after 0.2, 0.5 and 2 s within 0.03 rad, distance slid within 0.05 units."""
+    from backends.pymunk2d import Pymunk2DBackend
+
+    paths = []
+    for make in (Numba2DBackend, Pymunk2DBackend):
+        b = make()
+        b.add_robots(RobotSpec(), np.array([[0.0, -4.7, -angle]]))
+        b.add_walls(arena_walls(10, 10))
+        b.set_wheel_speeds(np.full((1, 2), 15.0))
+        poses = []
+        for _ in range(100):
+            b.step()
+            poses.append(b.robot_poses()[0])
+        paths.append(np.array(poses))
+    ours, theirs = paths
+    np.testing.assert_allclose(ours[[9, 24, 99], 2], theirs[[9, 24, 99], 2], atol=0.03)
+    assert abs(ours[-1, 0] - theirs[-1, 0]) < 0.05
+    if angle > 0.5:
+        assert ours[-1, 2] == pytest.approx(-math.pi / 2, abs=0.01)   # facing the wall
+    assert ours[:, 1].min() >= -5.0 + 0.05 + R - 1e-12               # never inside it
 
 
 def test_cube_collision_conserves_momentum_without_floor_friction():
