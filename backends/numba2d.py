@@ -25,7 +25,10 @@ whole-episode numba kernel can call the step itself. The model (docs/numba2d.md)
   in each sweep, so no body ends a sweep inside a wall it touches. Up to ``iterations`` sweeps, stopping
   early when a sweep moves nothing (a cube is corrected against a wall up to 4 times per sweep: its
   rotation's share is linearised). A cube's velocity is then its displacement over the sub-step
-  (contacts are inelastic, frictionless), its turn rate capped at ``spin_cap * v_max / cube_half``.
+  (contacts are inelastic), its turn rate capped at ``spin_cap * v_max / cube_half``. After each
+  contact's normal correction, Coulomb contact friction (``contact_friction``, 0.2: calibrated to
+  pymunk2d's 0.3) undoes the contact points' tangential slip up to ``mu`` times the correction, turning
+  robots through their disc moment ``m R^2 / 2`` as pymunk2d's friction does.
   Pairs come from a sort-and-sweep broad phase on x (bounding
   boxes grown by ``margin``), so the pair loops grow with the number of neighbours, not ``N^2``.
 * **Grasp / release** (the Backend contract): a carried cube sits at its carrier's pose, takes no part in
