@@ -4,6 +4,10 @@ the kernel against its numpy twin; batches against single worlds."""
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -85,11 +89,13 @@ def test_box_box():
 def test_box_capsule():
     wall = (-1.0, 0.0, 1.0, 0.0, 0.05)
     # aligned box 0.12 above the wall line: 0.03 deep, pushed up, contact at the bottom face's middle
-    np.testing.assert_allclose(box_capsule(0.0, 0.12, 1.0, 0.0, H, *wall), (0.03, 0, 1, 0.0, 0.02), atol=1e-12)
+    np.testing.assert_allclose(box_capsule(0.0, 0.12, 1.0, 0.0, H, *wall), (0.03, 0, 1, 0.0, 0.02),
+                               atol=1e-12)
     # turned 45 degrees: its lowest corner
     q = math.sqrt(0.5)
     low = 0.15 - H * math.sqrt(2)
-    np.testing.assert_allclose(box_capsule(0.0, 0.15, q, q, H, *wall), (0.05 - low, 0, 1, 0.0, low), atol=1e-12)
+    np.testing.assert_allclose(box_capsule(0.0, 0.15, q, q, H, *wall), (0.05 - low, 0, 1, 0.0, low),
+                               atol=1e-12)
     # deep (the segment crosses the box): out along the wall normal by h + radius - 0.05
     d, nx, ny, _px, _py = box_capsule(0.0, 0.05, 1.0, 0.0, H, *wall)
     np.testing.assert_allclose((d, nx, ny), (0.1, 0.0, 1.0), atol=1e-12)
@@ -161,10 +167,20 @@ def test_spinning_cube_stops_at_the_torque_limit():
     """Torque limit mu m g side / 3 over the moment m side^2 / 6: omega drops by mu g / h_side per second."""
     p = make_params(substeps=1)
     cubes = np.zeros((1, 1, 3))
-    vel = np.array([[[0.0, 0.0, 20.0]]])
+    vel = np.array([[[0.0, 0.0, 8.0]]])
     step_worlds(np.zeros((1, 0, 3)), cubes, vel, np.zeros((1, 0), dtype=np.int64), np.full((1, 1), -1),
                 np.zeros((1, 0, 2)), np.zeros((0, 5)), p)
-    assert vel[0, 0, 2] == pytest.approx(20.0 - MU_G / H * 0.02, abs=1e-12)
+    assert vel[0, 0, 2] == pytest.approx(8.0 - MU_G / H * 0.02, abs=1e-12)
+    assert cubes[0, 0, 2] == pytest.approx(vel[0, 0, 2] * 0.02, abs=1e-15)
+
+
+def test_cube_turn_rate_is_capped_at_the_robots_top_edge_speed():
+    """No cube edge turns faster than a robot drives (0.077 * 15 / 0.1 = 11.55 rad/s; docs/numba2d.md)."""
+    p = make_params(substeps=1)
+    vel = np.array([[[0.0, 0.0, 40.0]]])
+    step_worlds(np.zeros((1, 0, 3)), np.zeros((1, 1, 3)), vel, np.zeros((1, 0), dtype=np.int64),
+                np.full((1, 1), -1), np.zeros((1, 0, 2)), np.zeros((0, 5)), p)
+    assert vel[0, 0, 2] == pytest.approx(0.077 * 15.0 / H, abs=1e-12)
 
 
 def test_head_on_robots_stop_without_passing():
@@ -184,8 +200,9 @@ def test_head_on_robots_stop_without_passing():
 
 @pytest.mark.parametrize("angle", [math.pi / 4, math.pi / 6])
 def test_robot_against_a_wall_at_an_angle_slides_along_it(angle):
-    """Driving into the bottom wall at ``angle``: pinned at the wall's face, sliding at ``v cos(angle)``."""
-    b = _world([[0.0, -4.6, -angle]])
+    """Driving into the bottom wall at ``angle`` without contact friction: pinned at the wall's face,
+    sliding at ``v cos(angle)``, heading kept."""
+    b = _world([[0.0, -4.6, -angle]], contact_friction=0.0)
     b.set_wheel_speeds(np.full((1, 2), 15.0))
     v = 0.077 * 15.0
     xs = []
@@ -196,6 +213,32 @@ def test_robot_against_a_wall_at_an_angle_slides_along_it(angle):
     assert b.robot_poses()[0, 1] == pytest.approx(face, abs=1e-12)
     assert (xs[-1] - xs[-2]) / b.dt == pytest.approx(v * math.cos(angle), rel=1e-9)
     assert b.robot_poses()[0, 2] == pytest.approx(-angle, abs=1e-12)
+
+
+@pytest.mark.parametrize("angle", [math.pi / 4, math.pi / 6, 0.2])
+def test_wall_friction_turns_a_robot_to_face_the_wall_as_pymunk2d(angle):
+    """With contact friction (default 0.2) the wall's friction turns a robot driving into it at an angle
+    until it faces the wall and stops sliding, along pymunk2d's path (its friction 0.3; docs/numba2d.md):
+    headings after 0.2, 0.5 and 2 s within 0.03 rad, distance slid within 0.05 units."""
+    from backends.pymunk2d import Pymunk2DBackend
+
+    paths = []
+    for make in (Numba2DBackend, Pymunk2DBackend):
+        b = make()
+        b.add_robots(RobotSpec(), np.array([[0.0, -4.7, -angle]]))
+        b.add_walls(arena_walls(10, 10))
+        b.set_wheel_speeds(np.full((1, 2), 15.0))
+        poses = []
+        for _ in range(100):
+            b.step()
+            poses.append(b.robot_poses()[0])
+        paths.append(np.array(poses))
+    ours, theirs = paths
+    np.testing.assert_allclose(ours[[9, 24, 99], 2], theirs[[9, 24, 99], 2], atol=0.03)
+    assert abs(ours[-1, 0] - theirs[-1, 0]) < 0.05
+    if angle > 0.5:
+        assert ours[-1, 2] == pytest.approx(-math.pi / 2, abs=0.01)   # facing the wall
+    assert ours[:, 1].min() >= -5.0 + 0.05 + R - 1e-12               # never inside it
 
 
 def test_cube_collision_conserves_momentum_without_floor_friction():
@@ -320,3 +363,14 @@ def test_set_poses_and_bad_arguments():
         Numba2DBackend(substeps=0)
     with pytest.raises(ValueError, match="one side and mass"):
         b.add_cubes(0.3, 0.1, np.zeros((1, 3)))
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="already without JIT")
+def test_without_jit():
+    """The known answers and one twin case hold with NUMBA_DISABLE_JIT=1 (the kernels as plain Python)."""
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", str(Path(__file__)), "-k",
+           "not without_jit and (not twin or 1-1)"]
+    res = subprocess.run(cmd, env=env, cwd=root, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
