@@ -247,6 +247,59 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
             task_out[t, b] = task[b]
 
 
+# -- numba's on-disk cache of the functions above ---------------------------------------------------------
+#: source files whose compiled code the functions above contain (numba links the kernels they call into
+#: their own cached code, and keys that cache by this module's source alone)
+_DEPENDENCIES = ("backends/numba2d.py", "backends/kinematic.py", "backends/_rays.py", "swarm2d/_kernels.py",
+                 "neuro/_kernels.py")
+
+
+def _refresh_cache() -> None:
+    """Drop the cached machine code of this module's kernels when a kernel they call has changed.
+
+    Numba keys a function's cache by its own source file only, so after an edit of, say,
+    ``backends/numba2d.py`` the cached :func:`run_ticks` would keep running the old ``step_worlds``. A
+    SHA-1 of the dependencies' sources is kept next to the cache; when it differs, the caches of
+    :func:`run_ticks`, :func:`grasp_world_pass` and :func:`decode_outputs` are emptied (recompiled on
+    first use). Under ``NUMBA_DISABLE_JIT=1`` there is nothing to refresh.
+    """
+    import hashlib
+    import os
+    cache = getattr(run_ticks, "_cache", None)
+    path = getattr(cache, "_cache_path", None)
+    if path is None:
+        return
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    h = hashlib.sha1()
+    for rel in _DEPENDENCIES:
+        try:
+            with open(os.path.join(root, rel), "rb") as f:
+                h.update(f.read())
+        except OSError:
+            h.update(rel.encode())
+    stamp = os.path.join(path, "compiled.dependencies.sha1")
+    digest = h.hexdigest()
+    try:
+        with open(stamp, encoding="ascii") as f:
+            if f.read().strip() == digest:
+                return
+    except OSError:
+        pass
+    for fn in (run_ticks, grasp_world_pass, decode_outputs):
+        fn._cache.flush()
+    try:
+        os.makedirs(path, exist_ok=True)
+        tmp = f"{stamp}.{os.getpid()}.tmp"
+        with open(tmp, "w", encoding="ascii") as f:
+            f.write(digest + "\n")
+        os.replace(tmp, stamp)
+    except OSError:  # a read-only install: the cache then only lives as long as its sources
+        pass
+
+
+_refresh_cache()
+
+
 def supports(batch, ctrl) -> bool:
     """Whether :class:`CompiledEpisode` can run ``batch`` with the controller ``ctrl`` (a
     :class:`neuro.controller.CTRNNController`): every world on numba2d (joined to one ``(B, ...)`` state),

@@ -189,3 +189,21 @@ def test_grasp_world_pass_equals_grasp_actuator_resolve():
     np.testing.assert_array_equal(cd[0], cd_ref)
     assert cd_ref.tolist() == [p.cooldown, 0, 0, 0]
     np.testing.assert_allclose(ref.cube_poses()[0], [0.3 * np.cos(0.3), 0.3 * np.sin(0.3), 0.3])
+
+
+def test_cache_refresh_follows_the_kernels_sources(tmp_path, monkeypatch):
+    """The compiled episode's numba cache is emptied when a source it links in changes (numba keys it by
+    swarm2d/compiled.py alone), and kept when nothing changed."""
+    if os.environ.get("NUMBA_DISABLE_JIT") == "1":
+        pytest.skip("no cache without JIT")
+    flushed = []
+    for fn in (C.run_ticks, C.grasp_world_pass, C.decode_outputs):
+        monkeypatch.setattr(fn._cache, "_cache_path", str(tmp_path))
+        monkeypatch.setattr(fn._cache, "flush", lambda f=fn: flushed.append(f))
+    C._refresh_cache()  # no stamp yet: flush, write the stamp
+    assert len(flushed) == 3 and (tmp_path / "compiled.dependencies.sha1").is_file()
+    C._refresh_cache()  # same sources: keep
+    assert len(flushed) == 3
+    (tmp_path / "compiled.dependencies.sha1").write_text("0" * 40 + "\n")  # as after an edit
+    C._refresh_cache()
+    assert len(flushed) == 6
