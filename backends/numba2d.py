@@ -630,8 +630,8 @@ def _solve_walls(keys, count, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir,
                 rob[body, 1] += depth * ny
                 moved = True
                 if mu > 0.0:
-                    _friction(-1, body, n, rob, r0, cub, old, rob[body, 0] - r * nx, rob[body, 1] - r * ny, nx,
-                              ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic)
+                    _friction(-1, body, n, rob, r0, cub, old, rob[body, 0] - r * nx, rob[body, 1] - r * ny,
+                              nx, ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic)
         else:  # a cube: repeated (the rotation's share is linearised: a deep corner needs a few)
             k = body - n
             for _rep in range(_WALL_REPEATS):
@@ -643,8 +643,8 @@ def _solve_walls(keys, count, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir,
                 _push_box(cub, k, nx, ny, px, py, depth, 0.0, inv_mc, inv_ic)
                 moved = True
                 if mu > 0.0:
-                    _friction(-1, body, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc,
-                              inv_ic)
+                    _friction(-1, body, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir,
+                              inv_mc, inv_ic)
     return moved
 
 
@@ -726,8 +726,8 @@ def _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, scratch_order)
 
 
 @nb.njit(cache=True)
-def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, r0, old, ids, lo_x, hi_x, lo_y,
-                hi_y, keys, order, wbox, wkeys):
+def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, r0, old, ids, lo_x, hi_x,
+                lo_y, hi_y, keys, order, wbox, wkeys):
     """One world's step (see :func:`step_worlds`); the trailing arrays are scratch space."""
     n = rob.shape[0]
     m = cub.shape[0]
@@ -812,7 +812,8 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
                 b = keys[q] - a * total
                 if _solve_pair(a, b, n, rob, r0, cub, old, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
                     moved = True
-            if _solve_walls(wkeys, nwc, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
+            if _solve_walls(wkeys, nwc, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir, inv_mc, inv_ic,
+                            mu):
                 moved = True
             if not moved:
                 break
@@ -957,6 +958,10 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
     n = robots.shape[1]
     m = cubes.shape[1]
 
+    def fric(rob, r0, cub, old, a, c, px, py, nx, ny, depth):
+        if mu > 0.0:
+            friction_py(a, c, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic)
+
     def push_box(cub, k, nx, ny, px, py, depth, w_other):
         rn = (px - cub[k, 0]) * ny - (py - cub[k, 1]) * nx
         lam = depth / (w_other + inv_mc + rn * rn * inv_ic)
@@ -986,10 +991,6 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                 rob[:, 2] += om * h_t
                 cth, sth = cth * cd - sth * sd, sth * cd + cth * sd
 
-            def fric(a, c, px, py, nx, ny, depth):
-                if mu > 0.0:
-                    friction_py(a, c, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc,
-                                inv_ic)
             speed = np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1])
             stop = speed <= dv
             f = np.where(stop, 0.0, (speed - dv) / np.where(stop, 1.0, speed))
@@ -1036,7 +1037,8 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             rob[c, 0] += half * nx
                             rob[c, 1] += half * ny
                             moved = True
-                            fric(a, c, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny, depth)
+                            fric(rob, r0, cub, old, a, c, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny,
+                                 depth)
                         continue
                     cb = c - n
                     cbc, cbs = math.cos(cub[cb, 2]), math.sin(cub[cb, 2])
@@ -1048,7 +1050,8 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             rob[a, 0] += lam * inv_mr * nx
                             rob[a, 1] += lam * inv_mr * ny
                             moved = True
-                            fric(c, a, rob[a, 0] - r * nx, rob[a, 1] - r * ny, nx, ny, depth)
+                            fric(rob, r0, cub, old, c, a, rob[a, 0] - r * nx, rob[a, 1] - r * ny, nx, ny,
+                                 depth)
                         continue
                     ca = a - n
                     depth, nx, ny, px, py = box_box_py(cub[ca, 0], cub[ca, 1], math.cos(cub[ca, 2]),
@@ -1065,7 +1068,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                         cub[cb, 1] += lam * inv_mc * ny
                         cub[cb, 2] += lam * inv_ic * rbn
                         moved = True
-                        fric(a, c, px, py, nx, ny, depth)
+                        fric(rob, r0, cub, old, a, c, px, py, nx, ny, depth)
                 for i, w in wall_pairs:  # walls: robots, then free cubes
                     x0, y0, x1, y1, rw = walls[w]
                     if i < n:
@@ -1074,7 +1077,8 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             rob[i, 0] += depth * nx
                             rob[i, 1] += depth * ny
                             moved = True
-                            fric(-1, i, rob[i, 0] - r * nx, rob[i, 1] - r * ny, nx, ny, depth)
+                            fric(rob, r0, cub, old, -1, i, rob[i, 0] - r * nx, rob[i, 1] - r * ny, nx, ny,
+                                 depth)
                         continue
                     k = i - n
                     for _rep in range(_WALL_REPEATS):
@@ -1084,7 +1088,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             break
                         push_box(cub, k, nx, ny, px, py, depth, 0.0)
                         moved = True
-                        fric(-1, i, px, py, nx, ny, depth)
+                        fric(rob, r0, cub, old, -1, i, px, py, nx, ny, depth)
                 if not moved:
                     break
             turned = rob[:, 2] != r0[:, 2] + om * h_t
