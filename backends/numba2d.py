@@ -28,9 +28,9 @@ whole-episode numba kernel can call the step itself. The model (docs/numba2d.md)
   (contacts are inelastic), its turn rate capped at ``spin_cap * v_max / cube_half``. After each
   contact's normal correction, Coulomb contact friction (``contact_friction``, 0.2: calibrated to
   pymunk2d's 0.3) undoes the contact points' tangential slip up to ``mu`` times the correction, turning
-  robots through their disc moment ``m R^2 / 2`` as pymunk2d's friction does.
-  Pairs come from a sort-and-sweep broad phase on x (bounding
-  boxes grown by ``margin``), so the pair loops grow with the number of neighbours, not ``N^2``.
+  robots through their disc moment ``m R^2 / 2`` as pymunk2d's friction does. Pairs come from a
+  sort-and-sweep broad phase on x (bounding boxes grown by ``margin``), so the pair loops grow with the
+  number of neighbours, not ``N^2``.
 * **Grasp / release** (the Backend contract): a carried cube sits at its carrier's pose, takes no part in
   contacts or friction, and is invisible to rays (``holder >= 0``); release puts it at a pose, at rest.
 
@@ -59,7 +59,7 @@ Functions (all ``@njit(cache=True)``, callable from other numba code)::
     sync_carried(robots, cubes, carried) -> None
         carried cubes to their carriers' poses (step_worlds and grasp_world do it themselves).
 
-``step_worlds_ref`` is the plain-numpy twin of ``step_worlds`` (tests bind them to 1e-12 per step).
+``step_worlds_ref`` is the plain-numpy twin of ``step_worlds`` (tests bind them bit for bit, per step).
 One world of it is :class:`Numba2DBackend` (registry name ``numba2d``); :meth:`Numba2DBackend.join_batch`
 binds ``B`` of them to shared arrays so that :class:`swarm2d.batch.WorldBatch` steps all with one call.
 """
