@@ -414,9 +414,7 @@ class CompiledEpisode:
         opts = ctrl._opts
         opts[3] = ctrl.steps
         kargs = (ctrl.genome_index, ctrl._net_i, ctrl._pre, ctrl._neu_f, ctrl._syn_f, ctrl._state, ctrl._xbuf,
-                 float(ctrl._eta), opts)
-        if hasattr(ctrl, "_decay"):  # a Hebbian weight decay, when the kernel has one (after ``opts``)
-            kargs = (*kargs, float(ctrl._decay))
+                 float(ctrl._eta), opts, float(ctrl._decay))
         net = (kargs, Lm + Hm, Lm + 2 * Hm)
         dec = (out_i, out_f, self._blocks["decoder"], np.zeros((B, self.n_soft * N)), np.zeros(R),
                np.zeros(R, dtype=np.int64))
