@@ -1210,6 +1210,13 @@ class Numba2DBackend:
         return (self._robots[b:b + 1], self._cubes[b:b + 1], self._vel[b:b + 1], self._carried[b:b + 1],
                 self._holder[b:b + 1], self._wheels[b:b + 1])
 
+    def arrays(self) -> dict:
+        """This world's state for the compiled interface: ``robots``, ``cubes``, ``cube_vel``, ``carried``,
+        ``holder``, ``wheels`` as ``(1, ...)`` views (writes go to the backend), ``walls`` and ``params``
+        (module docstring). After :meth:`join_batch` use the :class:`Numba2DWorlds` arrays instead."""
+        names = ("robots", "cubes", "cube_vel", "carried", "holder", "wheels")
+        return {**dict(zip(names, self._rows(), strict=True)), "walls": self._walls, "params": self._params}
+
     def set_robot_poses(self, poses: FloatArray) -> None:
         """Teleport all robots; wheel commands to zero, cubes at rest (carried ones stay carried), as
         pymunk2d's rebuild."""

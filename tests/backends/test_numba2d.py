@@ -335,6 +335,23 @@ def test_batch_equals_single_worlds_and_rows_stay_bound():
         joined[0].add_walls(arena_walls(2, 2))
 
 
+def test_arrays_are_the_backends_state_for_the_compiled_step():
+    """Stepping ``arrays()`` with step_worlds is the backend's own step (writes land in the backend)."""
+    a, b = _world([[0, 0, 0], [0.3, 0.1, 1.0]], [[0.5, 0.0, 0.2]]), _world(
+        [[0, 0, 0], [0.3, 0.1, 1.0]], [[0.5, 0.0, 0.2]])
+    speeds = np.array([[15.0, 12.0], [-5.0, 15.0]])
+    st = a.arrays()
+    assert st["robots"].shape == (1, 2, 3) and st["holder"].shape == (1, 1)
+    st["wheels"][0] = speeds
+    b.set_wheel_speeds(speeds)
+    for _ in range(20):
+        step_worlds(st["robots"], st["cubes"], st["cube_vel"], st["carried"], st["holder"], st["wheels"],
+                    st["walls"], st["params"])
+        b.step()
+    np.testing.assert_array_equal(a.robot_poses(), b.robot_poses())
+    np.testing.assert_array_equal(a.cube_poses(), b.cube_poses())
+
+
 def test_backend_on_the_twin_equals_the_kernel():
     a, b = _world([[0, 0, 0], [0.3, 0.1, 1.0]], [[0.5, 0.0, 0.2]]), _world(
         [[0, 0, 0], [0.3, 0.1, 1.0]], [[0.5, 0.0, 0.2]], use_numba=False)
