@@ -56,6 +56,11 @@ class CheckpointError(Exception):
     """A checkpoint cannot be used (corrupted, foreign, from another configuration, or would be clobbered)."""
 
 
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def canonical_json(data: Any) -> str:
     """Canonical strict JSON of already-encoded data: sorted keys, no spaces, no NaN literals."""
     return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
@@ -126,6 +131,8 @@ def load_checkpoint(path: str | os.PathLike, *, config_hash: str | None = None) 
         raise CheckpointError(f"checkpoint {path}: corrupted (not UTF-8 text)") from None
     try:
         doc = json.loads(text)
+    except RecursionError:
+        raise CheckpointError(f"checkpoint {path}: corrupted (JSON nested too deeply)") from None
     except json.JSONDecodeError as exc:
         raise CheckpointError(
             f"checkpoint {path}: corrupted (invalid JSON: {exc.msg} at line {exc.lineno} column {exc.colno})"
@@ -139,6 +146,14 @@ def load_checkpoint(path: str | os.PathLike, *, config_hash: str | None = None) 
     missing = [k for k in ("generation", "config_hash", "payload_sha256", "payload") if k not in doc]
     if missing:
         raise CheckpointError(f"checkpoint {path}: corrupted (missing {', '.join(missing)})")
+    gen = doc["generation"]
+    if isinstance(gen, bool) or not isinstance(gen, int) or gen < 0:
+        raise CheckpointError(f"checkpoint {path}: generation: expected an integer >= 0, got {_short(gen)}")
+    for key in ("config_hash", "payload_sha256"):
+        if not isinstance(doc[key], str):
+            raise CheckpointError(f"checkpoint {path}: {key}: expected a hex string, got {_short(doc[key])}")
+    if not isinstance(doc["payload"], dict):
+        raise CheckpointError(f"checkpoint {path}: payload: expected an object, got {_short(doc['payload'])}")
     try:
         body = canonical_json(doc["payload"])
     except ValueError as exc:
@@ -152,7 +167,7 @@ def load_checkpoint(path: str | os.PathLike, *, config_hash: str | None = None) 
         )
     try:
         payload = decode_state(doc["payload"])
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise CheckpointError(f"checkpoint {path}: corrupted payload ({exc!r})") from None
     return {"generation": int(doc["generation"]), "config_hash": doc["config_hash"], "payload": payload}
 
@@ -210,9 +225,25 @@ class CheckpointManager:
         path = self.path_for(generation)
         if path.exists():
             raise CheckpointError(f"checkpoint {path}: already exists and is never overwritten")
-        save_checkpoint(path, payload, generation=generation, config_hash=self.config_hash)
+        try:
+            save_checkpoint(path, payload, generation=generation, config_hash=self.config_hash)
+        except OSError as exc:  # disk full, quota, permissions: the older checkpoints are untouched
+            last = self.latest()
+            raise CheckpointError(
+                f"checkpoint {path}: cannot write ({exc.strerror or exc}); the last good checkpoint "
+                f"{'is ' + str(last) if last is not None else 'does not exist (none was written yet)'}"
+            ) from None
         self.prune()
         return path
+
+    def remove_stale_temporaries(self) -> list[Path]:
+        """Delete the ``.*.tmp`` files a killed checkpoint write left behind (never a checkpoint)."""
+        removed = []
+        for p in self.directory.glob(".*.tmp"):
+            if p.name.startswith(f".{self.prefix}_g"):
+                p.unlink(missing_ok=True)
+                removed.append(p)
+        return removed
 
     def prune(self) -> None:
         """Delete all but the newest ``keep`` checkpoint files."""

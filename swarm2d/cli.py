@@ -31,7 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from swarm2d.errors import ConfigError, Swarm2DError
+from swarm2d.errors import ConfigError, Swarm2DError, run_command
+from swarm2d.validation import BOUNDS, MAX_SEED, backend_arg, int_arg
 
 log = logging.getLogger("swarm2d")
 
@@ -49,7 +50,10 @@ class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (exit 2) instead of usage + error."""
 
     def error(self, message: str):  # noqa: D102
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        from swarm2d.errors import one_line
+        sub = self.prog.partition(" ")[2]
+        where = f"{sub}: " if sub else ""
+        self.exit(2, one_line(f"swarm2d: error: {where}{message} (see {self.prog} --help)") + "\n")
 
 
 # -- run directories and genome files ----------------------------------------------------------------------
@@ -62,11 +66,11 @@ def save_genome(path: Path, experiment, strategy_name: str, genome: Any, fitness
                 generation: int) -> None:
     """Write a self-contained genome file (the genome, its fitness and the experiment config), atomically."""
     from neuro.strategy import encode_state
-    from swarm2d.episode import write_json_atomic
-    write_json_atomic(path, {"format": GENOME_FORMAT, "version": 1, "strategy": strategy_name,
-                             "fitness": fitness if math.isfinite(fitness) else None,
-                             "generation": generation, "genome": encode_state(genome),
-                             "config": experiment.raw})
+    from swarm2d.checkpoint import write_json_atomic
+    doc = {"format": GENOME_FORMAT, "version": 1, "strategy": strategy_name,
+           "fitness": fitness if math.isfinite(fitness) else None,
+           "generation": generation, "genome": encode_state(genome), "config": experiment.raw}
+    write_json_atomic(path, json.dumps(doc, indent=1) + "\n")
 
 
 def load_genome(run_or_genome: str):
@@ -82,15 +86,22 @@ def load_genome(run_or_genome: str):
                            f"generation?)")
     elif not p.is_file():
         raise CLIError(f"{run_or_genome}: no such run directory or genome file")
+    from swarm2d.validation import check_genome, check_genome_file
     d = read_json(p)
-    if not isinstance(d, dict) or d.get("format") != GENOME_FORMAT:
-        raise CLIError(f"{p}: not a swarm2d genome file (expected \"format\": \"{GENOME_FORMAT}\")")
-    for key in ("genome", "config", "strategy"):
-        if key not in d:
-            raise CLIError(f"{p}: genome file is missing {key!r}")
-    name = d["config"].get("checkpoint_file", p.parent.name) if isinstance(d["config"], dict) else "?"
-    experiment = Experiment.from_dict(d["config"], name=str(name), source=str(p))
-    return experiment, decode_state(d["genome"]), d
+    check_genome_file(d, str(p), GENOME_FORMAT)
+    name = d["config"].get("checkpoint_file", p.parent.name)
+    if not isinstance(name, str):
+        name = p.parent.name
+    try:
+        experiment = Experiment.from_dict(d["config"], name=str(name), source=str(p))
+    except ConfigError as exc:  # the config inside a genome file: its JSON paths start at "config"
+        raise ConfigError(f"config.{exc.path}", exc.message, source=str(p)) from None
+    try:
+        genome = decode_state(d["genome"])
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise ConfigError("genome", f"cannot decode the genome ({type(exc).__name__})", source=str(p)) from None
+    check_genome(experiment, genome, d["strategy"], str(p))
+    return experiment, genome, d
 
 
 def _write_history_csv(path: Path, history: list[dict]) -> None:
@@ -103,11 +114,15 @@ def _write_history_csv(path: Path, history: list[dict]) -> None:
     for rec in history:
         keys += [k for k in rec if k not in keys]
     tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(history)
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+            w = csv.DictWriter(fh, fieldnames=keys)
+            w.writeheader()
+            w.writerows(history)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 def read_history_csv(path: Path) -> list[dict]:
@@ -194,10 +209,10 @@ def _fmt_time(s: float) -> str:
 
 
 def cmd_evolve(args) -> int:
-    from swarm2d.checkpoint import CheckpointError
     from swarm2d.config import read_json
     from swarm2d.episode import EpisodeFitness, Experiment
     from swarm2d.evolution import run
+    from swarm2d.validation import check_run_config, check_runnable, check_writable_dir
 
     experiment = _load(args)
     out = Path(args.out) if args.out else default_run_dir(experiment.name)
@@ -208,82 +223,137 @@ def cmd_evolve(args) -> int:
                            "change it (start a new run with --out instead)")
         if not cfg_path.is_file():
             raise CLIError(f"{out}: nothing to resume (no config.json); run without -r to start")
-        saved = read_json(cfg_path)
-        experiment = Experiment.from_dict(saved["experiment"], name=experiment.name, source=str(cfg_path))
-        seed = int(saved["seed"])
+        seed, saved = check_run_config(read_json(cfg_path), str(cfg_path))
+        try:
+            experiment = Experiment.from_dict(saved, name=experiment.name, source=str(cfg_path))
+        except ConfigError as exc:
+            raise ConfigError(f"experiment.{exc.path}", exc.message, source=str(cfg_path)) from None
         if args.seed is not None and args.seed != seed:
             raise CLIError(f"--seed {args.seed} differs from the run's seed {seed} ({cfg_path})")
     else:
         if (out / "checkpoints").is_dir() and any((out / "checkpoints").iterdir()):
             raise CLIError(f"{out}: already holds a run; resume it with -r or choose another --out")
         seed = args.seed if args.seed is not None else int(experiment.algorithm.extra.get("seed", 0))
-        out.mkdir(parents=True, exist_ok=True)
-        from swarm2d.episode import write_json_atomic
-        write_json_atomic(cfg_path, {"seed": seed, "experiment": experiment.raw})
     alg = experiment.algorithm
     generations = args.generations or alg.generations
+    check_runnable(experiment)  # one world, one genome, one tick: config errors now, not in generation 1
+    check_writable_dir(out, "--out")
+    from swarm2d.checkpoint import write_json_atomic as _write_atomic
+    for stale in [*out.glob(".*.tmp"), *(out / "checkpoints").glob(".*.tmp")]:
+        stale.unlink(missing_ok=True)  # left by a write that was killed
+    if not args.resume:
+        _write_atomic(cfg_path, json.dumps({"seed": seed, "experiment": experiment.raw}, indent=1) + "\n")
     _file_log(out / "log.txt", args.verbose)
     strategy = make_experiment_strategy(experiment)
     fitness = EpisodeFitness(experiment)
     t_start = time.perf_counter()
     history_path = out / "history.csv"
-    earlier = read_history_csv(history_path) if args.resume else []
+    current = {"strategy": strategy}  # replaced by the strategy restored from the checkpoint on resume
     rows: list[dict] = []
+    n_resumed = [0]
+
+    def write_best(strat, g: int) -> None:
+        try:
+            genome, fit = strat.best()
+        except RuntimeError:
+            return
+        save_genome(out / "best_genome.json", experiment, strat.name, genome, float(fit), g)
+
+    def resumed(history: list[dict], strat) -> None:
+        """history.csv and best_genome.json as of the checkpoint (a kill may have left them behind it or
+        ahead of it)."""
+        current["strategy"] = strat
+        rows[:] = history
+        n_resumed[0] = len(history)
+        _write_history_csv(history_path, rows)
+        write_best(strat, len(history))
+        print(f"resumed from the checkpoint of generation {len(history)}", flush=True)
 
     def progress(rec: dict) -> None:
-        if not rows:  # a resumed run restarts at its checkpoint: drop rows written after it
-            rows.extend(r for r in earlier if r["generation"] < rec["generation"])
         rows.append(rec)
         _write_history_csv(history_path, rows)
         if rec["n_failed"] == alg.population_size:
             raise CLIError(f"every genome failed in generation {int(rec['generation']) + 1}; the errors are "
                            f"in {out / 'log.txt'}")
         g = int(rec["generation"]) + 1
-        per_gen = (time.perf_counter() - t_start) / max(1, len(rows) - len(earlier))
+        per_gen = (time.perf_counter() - t_start) / max(1, len(rows) - n_resumed[0])
         eta = max(per_gen, 0.0) * (generations - g)
         species = f"  species {rec['species']:3d}" if "species" in rec else ""
         print(f"gen {g:4d}/{generations}  best {rec['best']:.4f}  mean {rec['mean']:.4f}  "
               f"best-ever {rec['best_ever']:.4f}{species}  {rec['evals_per_s'] * alg.num_evaluations:7.1f} "
               f"episodes/s  ETA {_fmt_time(eta)}", flush=True)
         log.info("generation %d: %s", g, json.dumps(rec))
-        try:  # the best genome so far, after every generation: an interrupted run can be evaluated too
-            genome, fit = strategy.best()
-        except RuntimeError:
-            return
-        save_genome(out / "best_genome.json", experiment, strategy.name, genome, float(fit), g)
+        # the best genome so far, after every generation: an interrupted run can be evaluated too
+        write_best(current["strategy"], g)
 
     try:
         with _terminate_as_interrupt(), _executor(args) as ex:
             result = run(strategy, fitness, generations, trials=alg.num_evaluations, seed_tree=seed,
                          executor=ex, checkpoint_dir=out / "checkpoints", every=alg.checkpoint_every,
                          keep=alg.checkpoint_keep, resume=args.resume, progress=progress,
-                         config=experiment.raw, batch_size=alg.extra.get("batch_size"))
+                         config=experiment.raw, batch_size=alg.extra.get("batch_size"),
+                         batch_timeout=alg.extra.get("batch_timeout_s"), on_resume=resumed)
     except KeyboardInterrupt:
-        print(f"interrupted: checkpoint written in {out / 'checkpoints'}; resume with "
-              f"swarm2d evolve {args.config} -r --out {out}", file=sys.stderr)
+        with contextlib.suppress(KeyboardInterrupt):
+            print(_interrupted_message(args, out), file=sys.stderr, flush=True)
         return 130
-    except CheckpointError as exc:
-        raise CLIError(str(exc)) from None
     _write_history_csv(history_path, result.history)
     if result.best_genome is not None:
-        save_genome(out / "best_genome.json", experiment, strategy.name, result.best_genome,
+        save_genome(out / "best_genome.json", experiment, result.strategy.name, result.best_genome,
                     float(result.best_fitness), result.generations)
     print(f"done: {result.generations} generations, best fitness {result.best_fitness:.4f}; "
           f"run directory {out}")
     return 0
 
 
+def _interrupted_message(args, out: Path) -> str:
+    """What an interrupted evolve leaves behind, read from the disk (not from what was intended)."""
+    import re
+    ckpts = sorted((int(m.group(1)), p) for p in (out / "checkpoints").glob("ckpt_g*.json")
+                   if (m := re.match(r"ckpt_g(\d+)\.json$", p.name)))
+    if not ckpts:
+        return (f"interrupted before the first generation completed: no checkpoint was written; start it "
+                f"again with swarm2d evolve {args.config} -r --out {out}")
+    g, path = ckpts[-1]
+    return (f"interrupted: the newest checkpoint is {path} ({g} generation(s) completed; the generation in "
+            f"flight is lost); resume with swarm2d evolve {args.config} -r --out {out}")
+
+
+class _StderrHandler(logging.StreamHandler):
+    """A StreamHandler on whatever ``sys.stderr`` is when a record is emitted."""
+
+    @property
+    def stream(self):  # noqa: D102
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:
+        pass
+
+
 def _file_log(path: Path, verbose: bool) -> None:
+    """The run's log.txt (everything), plus on stderr: INFO lines with -v, else only the one-line notices
+    (records with ``extra={"notice": True}``, e.g. a stalled worker). Handlers of an earlier call in the
+    same process are replaced."""
     root = logging.getLogger()
+    for h in [h for h in root.handlers if getattr(h, "_swarm2d", False)]:
+        root.removeHandler(h)
+        h.close()
     root.setLevel(logging.DEBUG if verbose else logging.INFO)
     fh = logging.FileHandler(path, encoding="utf-8")
     fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    fh._swarm2d = True
     root.addHandler(fh)
+    sh = _StderrHandler()
+    sh._swarm2d = True
     if verbose:
-        sh = logging.StreamHandler(sys.stderr)
         sh.setLevel(logging.INFO)
         sh.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
-        root.addHandler(sh)
+    else:
+        sh.setLevel(logging.WARNING)
+        sh.addFilter(lambda rec: getattr(rec, "notice", False))
+        sh.setFormatter(logging.Formatter("swarm2d: warning: %(message)s"))
+    root.addHandler(sh)
 
 
 def _eval_scores(fitness, genome, seeds, executor) -> np.ndarray:
@@ -326,11 +396,13 @@ def task_names(experiment) -> list[str]:
 def cmd_eval(args) -> int:
     from swarm2d.episode import EpisodeFitness
     from swarm2d.seeding import SeedTree
-    if args.trials < 1:
-        raise CLIError(f"--trials must be >= 1, got {args.trials}")
+    from swarm2d.validation import check_runnable, check_writable_file
+    if args.csv:
+        check_writable_file(args.csv, "--csv")  # before the evaluation, not after it
     experiment, genome, info = load_genome(args.run)
     if args.backend:
         experiment = experiment.with_overrides(**{"world.engine": args.backend})
+    check_runnable(experiment, genome=genome, backend_from="--backend" if args.backend else "world.engine")
     fitness = EpisodeFitness(experiment)
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
     with _executor(args) as ex:
@@ -341,11 +413,18 @@ def cmd_eval(args) -> int:
           f"{args.trials} trials on {experiment.world.engine}")
     print_table(rows)
     if args.csv:
-        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["trial", *names])
-            for t, row in enumerate(scores):
-                w.writerow([t, *[f"{v:.6g}" for v in row]])
+        csv_path = Path(args.csv)
+        tmp = csv_path.with_name(f".{csv_path.name}.tmp")
+        try:
+            with open(tmp, "w", newline="", encoding="utf-8") as fh:
+                w = csv.writer(fh)
+                w.writerow(["trial", *names])
+                for t, row in enumerate(scores):
+                    w.writerow([t, *[f"{v:.6g}" for v in row]])
+            os.replace(tmp, csv_path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
         print(f"wrote {args.csv}")
     return 0
 
@@ -361,12 +440,15 @@ def _out_dir(args, name: str) -> Path:
 def cmd_render(args) -> int:
     from swarm2d.episode import EpisodeRunner
     from swarm2d.seeding import SeedTree
+    from swarm2d.validation import check_runnable, check_writable_dir
     experiment, genome, _info = load_genome(args.run)
     if args.steps or args.slots:
         experiment = experiment.with_schedule(args.steps, args.slots)
     backend = args.backend or experiment.world.engine
+    check_runnable(experiment, backend, genome=genome,
+                   backend_from="--backend" if args.backend else "world.engine")
     out = _out_dir(args, "render")
-    out.mkdir(parents=True, exist_ok=True)
+    check_writable_dir(out, "--out")
     seed = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.episode + 1)[args.episode]
     runner = EpisodeRunner(experiment, backend)
     frames3d = []
@@ -415,11 +497,14 @@ def cmd_analyze(args) -> int:
     from swarm2d.episode import EpisodeFitness
     from swarm2d.seeding import SeedTree
     run_dir = Path(args.run)
+    from swarm2d.validation import check_runnable, check_writable_dir
     experiment, genome, _info = load_genome(args.run)
     if args.steps or args.slots:
         experiment = experiment.with_schedule(args.steps, args.slots)
-    if args.trials < 1:
-        raise CLIError(f"--trials must be >= 1, got {args.trials}")
+    if args.backend:
+        experiment = experiment.with_overrides(**{"world.engine": args.backend})
+    check_runnable(experiment, genome=genome, backend_from="--backend" if args.backend else "world.engine")
+    check_writable_dir(_out_dir(args, "analysis"), "--out")
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
     t0 = time.perf_counter()
     with _executor(args) as ex:
@@ -455,7 +540,8 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("evolve", help="evolve controllers for an experiment config")
     e.add_argument("config", help="config file or bundled name (e.g. quick_communication)")
     _common(e)
-    e.add_argument("--generations", type=int, help="override algorithm.generations")
+    e.add_argument("--generations", type=int_arg(1, BOUNDS["generations"]),
+                   help="override algorithm.generations")
     e.set_defaults(func=cmd_evolve)
 
     v = _post(sub, "eval", "post-evaluate a run's best genome (or a genome file)", cmd_eval)
@@ -463,10 +549,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = _post(sub, "render", "record one episode and draw it as 2D (or 3D) frames", cmd_render,
               trials=False, schedule=True)
-    r.add_argument("--stride", type=int, default=20, help="draw every k-th tick")
+    r.add_argument("--stride", type=int_arg(1, BOUNDS["evaluation_steps"]), default=20,
+                   help="draw every k-th tick")
     r.add_argument("--gif", action="store_true", help="also write an animated GIF")
-    r.add_argument("--fps", type=int, default=20)
-    r.add_argument("--episode", type=int, default=0, help="which post-evaluation trial to record")
+    r.add_argument("--fps", type=int_arg(1, 1000), default=20)
+    r.add_argument("--episode", type=int_arg(0, BOUNDS["trials"] - 1), default=0,
+                   help="which post-evaluation trial to record")
     r.add_argument("--camera", default="oblique", choices=("oblique", "top"), help="3D backends: camera")
 
     _post(sub, "analyze", "post-evaluate a run and write the thesis's analysis figures", cmd_analyze,
@@ -482,10 +570,11 @@ def _post(sub, name: str, help_text: str, func, *, trials: bool = True, schedule
     p = sub.add_parser(name, help=help_text)
     p.add_argument("run", help="run directory or genome JSON file")
     if trials:
-        p.add_argument("--trials", type=int, default=50)
+        p.add_argument("--trials", type=int_arg(1, BOUNDS["trials"]), default=50)
     if schedule:
-        p.add_argument("--steps", type=int, help="episode length (ticks), e.g. 8000")
-        p.add_argument("--slots", type=int, help="task slots (e.g. 4 for A-B-A-B)")
+        p.add_argument("--steps", type=int_arg(1, BOUNDS["evaluation_steps"]),
+                       help="episode length (ticks), e.g. 8000")
+        p.add_argument("--slots", type=int_arg(1, 10_000), help="task slots (e.g. 4 for A-B-A-B)")
     _common(p)
     p.set_defaults(func=func)
     return p
@@ -493,13 +582,14 @@ def _post(sub, name: str, help_text: str, func, *, trials: bool = True, schedule
 
 def _common(p: argparse.ArgumentParser, top: bool = False) -> None:
     d = argparse.SUPPRESS if not top else None
-    p.add_argument("-n", "--ncpu", type=int, default=d if not top else 1, help="worker processes")
+    p.add_argument("-n", "--ncpu", type=int_arg(1, 1024), default=d if not top else 1,
+                   help="worker processes")
     p.add_argument("-r", "--resume", action="store_true", default=d if not top else False,
                    help="resume the run's newest checkpoint")
     p.add_argument("-v", "--verbose", action="store_true", default=d if not top else False)
-    p.add_argument("--seed", type=int, default=d)
+    p.add_argument("--seed", type=int_arg(0, MAX_SEED), default=d)
     p.add_argument("--out", default=d, help="run / output directory")
-    p.add_argument("--backend", default=d, help="kinematic, pymunk2d (2D) or pybullet3d (3D)")
+    p.add_argument("--backend", type=backend_arg, default=d, help="kinematic, pymunk2d (2D) or pybullet3d (3D)")
     p.add_argument("--executor", choices=("serial", "process", "mpi", "dask"), default=d)
     p.add_argument("--set", action="append", metavar="PATH=VALUE", default=d,
                    help="override a config value (JSON), e.g. algorithm.population_size=50")
@@ -507,7 +597,10 @@ def _common(p: argparse.ArgumentParser, top: bool = False) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or a bad argument (2, one line already printed)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     if args.command is None:
         if not args.cfg:
             parser.print_help()
@@ -527,21 +620,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             setattr(args, key, default)
     if args.func is not cmd_evolve and args.seed is None:
         args.seed = 0  # post-evaluation seeds; evolve takes the config's seed (or 0)
-    try:
-        return args.func(args)
-    except (Swarm2DError, ConfigError) as exc:
-        print(f"swarm2d: error: {exc}", file=sys.stderr)
-        return 2
-    except ValueError as exc:  # TopologyError / NeatConfigError and other validated inputs
-        if type(exc).__name__ in ("TopologyError", "NeatConfigError", "CheckpointError"):
-            print(f"swarm2d: error: {exc}", file=sys.stderr)
-            return 2
-        raise
-    except Exception as exc:
-        if type(exc).__name__ == "CheckpointError":
-            print(f"swarm2d: error: {exc}", file=sys.stderr)
-            return 2
-        raise
+    # the error boundary of every command, those added later included (swarm2d/errors.py)
+    return run_command(args.func, args)
 
 
 if __name__ == "__main__":

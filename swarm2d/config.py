@@ -154,14 +154,14 @@ class AlgorithmConfig:
     num_evaluations: int
     fitness_function: str
     populations: Mapping[str, PopulationConfig]
-    checkpoint_every: int = 5
+    checkpoint_every: int = 1
     checkpoint_keep: int = 3
     extra: Mapping[str, Any] = field(default_factory=dict)
 
 
 ALGORITHM_KEYS = {"name", "evolvable_object", "population_size", "generations", "evaluation_steps",
                   "num_evaluations", "fitness_function", "populations", "checkpoint_every", "checkpoint_keep",
-                  "seed", "batch_size"}
+                  "seed", "batch_size", "batch_timeout_s"}
 
 
 def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
@@ -227,9 +227,12 @@ def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
         num_evaluations=get_int(d, "num_evaluations", path, minimum=1),
         fitness_function=fitness,
         populations=pops,
-        checkpoint_every=get_int(d, "checkpoint_every", path, default=5, minimum=1),
+        checkpoint_every=get_int(d, "checkpoint_every", path, default=1, minimum=1),
         checkpoint_keep=get_int(d, "checkpoint_keep", path, default=3, minimum=1),
-        extra={k: d[k] for k in ("seed", "batch_size") if k in d},
+        extra={**({"seed": get_int(d, "seed", path, minimum=0)} if "seed" in d else {}),
+               **({"batch_size": get_int(d, "batch_size", path, minimum=1)} if "batch_size" in d else {}),
+               **({"batch_timeout_s": get_float(d, "batch_timeout_s", path, minimum=0.0, strict_min=True)}
+                  if "batch_timeout_s" in d else {})},
     )
 
 
@@ -255,10 +258,16 @@ def read_json(path: str | os.PathLike) -> Any:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError("config", f"cannot read {path}: {exc.strerror}", source=str(path)) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"byte {exc.start}", f"not UTF-8 text ({exc.reason}); save the file as UTF-8",
+                          source=str(path)) from None
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise ConfigError(f"line {exc.lineno} column {exc.colno}", f"invalid JSON: {exc.msg}",
+                          source=str(path)) from None
+    except RecursionError:
+        raise ConfigError("(top level)", "JSON nested too deeply (more than ~1000 levels)",
                           source=str(path)) from None
 
 

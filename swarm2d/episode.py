@@ -40,6 +40,7 @@ from swarm2d.fitness import EpisodeArrays, TaskScores, make_fitness
 from swarm2d.objects import WorldConfig
 from swarm2d.seeding import rng_from_seed
 from swarm2d.trace import Trace
+from swarm2d.validation import check_bounds
 from swarm2d.world import World, WorldRngs, build_sensors
 
 
@@ -89,6 +90,7 @@ class Experiment:
                                   f"{algorithm.evaluation_steps} differs from the task scheduler's "
                                   f"total_timesteps {world.scheduler.params.total_timesteps}")
             _check_fitness_objects(algorithm.fitness_function, world)
+            check_bounds(topology, algorithm, world)  # size bounds, engine name, wheel width (validation.py)
         except TopologyError as exc:
             raise ConfigError(*_split(str(exc)), source=source) from None
         except ConfigError as exc:

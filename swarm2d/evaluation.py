@@ -33,6 +33,7 @@ import logging
 import math
 import multiprocessing
 import os
+import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
@@ -100,7 +101,22 @@ class RestartingProcessPool(cf.Executor):
         self._ctx = multiprocessing.get_context(start_method) if start_method else _default_mp_context()
         self.n_workers = int(n_workers or os.cpu_count() or 1)
         self.restarts = 0
-        self._pool = cf.ProcessPoolExecutor(max_workers=self.n_workers, mp_context=self._ctx)
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> cf.ProcessPoolExecutor:
+        return cf.ProcessPoolExecutor(max_workers=self.n_workers, mp_context=self._ctx,
+                                      initializer=_quiet_worker)
+
+    def kill_workers(self) -> list[int]:
+        """SIGKILL every worker process of the current pool (stopped or hung ones included); returns
+        their pids. The pool is then broken; :meth:`restart` replaces it."""
+        import signal
+        pids = []
+        for proc in list((getattr(self._pool, "_processes", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                os.kill(proc.pid, signal.SIGKILL)
+                pids.append(proc.pid)
+        return pids
 
     @property
     def start_method(self) -> str:
@@ -111,15 +127,26 @@ class RestartingProcessPool(cf.Executor):
         """Submit to the current pool."""
         return self._pool.submit(fn, *args, **kwargs)
 
-    def restart(self) -> None:
-        """Replace a (broken) pool by a fresh one with the same settings."""
-        self._pool.shutdown(wait=True, cancel_futures=True)
-        self._pool = cf.ProcessPoolExecutor(max_workers=self.n_workers, mp_context=self._ctx)
+    def restart(self, kill: bool = False) -> None:
+        """Replace a (broken) pool by a fresh one with the same settings; ``kill`` first SIGKILLs its
+        workers (a stalled pool)."""
+        if kill:
+            self.kill_workers()
+        self._pool.shutdown(wait=not kill, cancel_futures=True)
+        self._pool = self._new_pool()
         self.restarts += 1
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         """Shut the pool down."""
         self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
+
+
+def _quiet_worker() -> None:
+    """Worker initializer: ignore SIGINT (Ctrl-C at a terminal reaches the whole process group; the main
+    process handles it and ends the workers, which would otherwise print a KeyboardInterrupt traceback
+    each)."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _worker_count(executor: cf.Executor) -> int:
@@ -182,13 +209,30 @@ class Evaluator:
         errors: ``{genome index: message}`` of the failures of the last call.
     """
 
-    def __init__(self, fn: EpisodeFn, executor: cf.Executor | None = None, batch_size: int | None = None):
+    def __init__(self, fn: EpisodeFn, executor: cf.Executor | None = None, batch_size: int | None = None,
+                 timeout: float | None = None, heartbeat: float | None = None):
         if batch_size is not None and batch_size < 1:
             raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+        if timeout is not None and not timeout > 0:
+            raise ValueError(f"timeout must be > 0 s, got {timeout}")
         self.fn = fn
         self.executor = executor if executor is not None else SerialExecutor()
         self.batch_size = batch_size
+        self.timeout = timeout
+        self.heartbeat = heartbeat
         self.errors: dict[int, str] = {}
+        self.stalls = 0
+        self._longest_gap = 0.0
+
+    def _stall_limit(self) -> float:
+        """Seconds without a finished batch before the pending ones count as stalled: ``timeout`` if given,
+        else ``max(STALL_MIN_S, STALL_FACTOR x the longest gap between finished batches seen so far)``
+        (before any batch finished: :data:`STALL_FIRST_S`)."""
+        if self.timeout is not None:
+            return self.timeout
+        if self._longest_gap == 0.0:
+            return STALL_FIRST_S
+        return max(STALL_MIN_S, STALL_FACTOR * self._longest_gap)
 
     def __call__(
         self,
@@ -246,6 +290,7 @@ class Evaluator:
         futures: dict[cf.Future, list] = {}
         lost: list[int] = []
         broken = False
+        self._restarted = False
         try:
             for batch in batches:
                 try:
@@ -255,7 +300,7 @@ class Evaluator:
                     lost.extend(index for index, _, _ in batch)
                     for index, _, _ in batch:
                         self.errors[index] = f"could not submit: {exc!r}"
-            for fut in cf.as_completed(futures):
+            for fut in self._finished(futures, lost):
                 batch = futures[fut]
                 exc = fut.exception()
                 if exc is not None:
@@ -275,7 +320,7 @@ class Evaluator:
             for fut in futures:
                 fut.cancel()
             raise
-        if broken:
+        if broken and not self._restarted:
             restart = getattr(self.executor, "restart", None)
             if restart is not None:
                 log.warning("executor broke (a worker died); restarting it")
@@ -285,6 +330,57 @@ class Evaluator:
                           "(use make_executor('process') for automatic restarts)",
                           type(self.executor).__name__)
         return sorted(lost)
+
+    def _finished(self, futures: dict[cf.Future, list], lost: list[int]) -> Iterator[cf.Future]:
+        """The futures as they finish (``as_completed``), with a heartbeat: every ``heartbeat`` s without a
+        finished batch a DEBUG line; after :meth:`_stall_limit` s the pending batches count as stalled
+        (a stopped or hung worker): one WARNING line, the workers are killed and restarted, and the batches'
+        genomes go to ``lost`` (retried by the caller with the same seeds, so the results do not change).
+        Only executors with ``restart()`` (the process pool of :func:`make_executor`) can be recovered;
+        for the others the wait is unbounded (a serial executor has finished every future already)."""
+        pending = set(futures)
+        recoverable = callable(getattr(self.executor, "restart", None))
+        last = time.monotonic()
+        while pending:
+            limit = self._stall_limit()
+            beat = self.heartbeat or min(HEARTBEAT_S, limit / 4)
+            done, pending = cf.wait(pending, timeout=beat if recoverable else None,
+                                    return_when=cf.FIRST_COMPLETED)
+            now = time.monotonic()
+            if done:
+                self._longest_gap = max(self._longest_gap, now - last)
+                last = now
+                yield from done
+                continue
+            idle = now - last
+            log.debug("heartbeat: %d batch(es) pending, none finished for %.1f s (stall limit %.0f s)",
+                      len(pending), idle, limit)
+            if idle < limit:
+                continue
+            n_genomes = sum(len(futures[f]) for f in pending)
+            for fut in pending:
+                fut.cancel()
+                for index, _, _ in futures[fut]:
+                    lost.append(index)
+                    self.errors[index] = f"stalled: no batch finished for {idle:.0f} s"
+            self.stalls += 1
+            kill = getattr(self.executor, "kill_workers", None)
+            pids = kill() if kill is not None else []
+            log.warning("%d batch(es) (%d genome(s)) made no progress for %.0f s (a stopped or hung worker?); "
+                        "killed worker(s) %s, restarted the pool and resubmitted them", len(pending), n_genomes,
+                        idle, ", ".join(map(str, pids)) or "?", extra={"notice": True})
+            self.executor.restart()
+            self._restarted = True
+            return
+
+
+#: heartbeat period, s (at most; a quarter of the stall limit when that is shorter)
+HEARTBEAT_S = 10.0
+#: the adaptive stall limit: ``max(STALL_MIN_S, STALL_FACTOR x longest gap between finished batches)``
+STALL_MIN_S = 120.0
+STALL_FACTOR = 20.0
+#: the stall limit before any batch finished (the first batch also pays the workers' start-up and JIT)
+STALL_FIRST_S = 1800.0
 
 
 def evaluate(

@@ -134,6 +134,8 @@ def run(
     config: Any = None,
     aggregate: str = "mean",
     batch_size: int | None = None,
+    batch_timeout: float | None = None,
+    on_resume: Callable[[list[dict], Strategy], None] | None = None,
 ) -> RunResult:
     """Evolve for ``n_generations`` generations (in total, counting those before a resume).
 
@@ -152,6 +154,11 @@ def run(
         config: the experiment configuration (JSON-able); its hash guards resumes.
         aggregate: ``"mean"``, ``"median"`` or ``"min"`` over the trials.
         batch_size: genomes per executor task (default: see :class:`~swarm2d.evaluation.Evaluator`).
+        batch_timeout: seconds without any finished batch after which the pending batches are declared
+            stalled, the workers restarted and the batches resubmitted (default: adaptive, see
+            :class:`~swarm2d.evaluation.Evaluator`).
+        on_resume: called with ``(history, strategy)`` restored from the checkpoint, before the first new
+            generation (the CLI rewrites history.csv and best_genome.json from them).
 
     History record per generation: ``generation``, ``best`` / ``mean`` / ``median`` fitness of the
     generation (mean and median over non-failed genomes, ``best`` is ``-inf`` if all failed), ``best_ever``,
@@ -168,12 +175,14 @@ def run(
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
     agg = AGGREGATES[aggregate]
-    evaluator = Evaluator(fitness_fn, executor, batch_size)
+    evaluator = Evaluator(fitness_fn, executor, batch_size, timeout=batch_timeout)
     chash = config_hash(run_config(strategy, fitness_fn, trials, seed_tree, aggregate, config))
 
     manager = None
     if checkpoint_dir is not None:
         manager = CheckpointManager(checkpoint_dir, config_hash=chash, every=every, keep=keep)
+        for p in manager.remove_stale_temporaries():
+            log.info("removed %s (left by a checkpoint write that was killed)", p)
 
     rng = seed_tree.run_rng("strategy")
     history: list[dict] = []
@@ -187,11 +196,10 @@ def run(
                 path = ckpt["path"]
                 if payload.get("kind") != PAYLOAD_KIND or payload.get("strategy_name") != strategy.name:
                     raise CheckpointError(f"checkpoint {path}: not a {strategy.name} evolution checkpoint")
-                strategy = type(strategy).from_state(payload["strategy"])
-                rng = generator_from_state(payload["rng_states"]["strategy"])
-                history = list(payload["history"])
-                start = int(payload["generation"])
+                strategy, rng, history, start = _restore(payload, type(strategy), path, ckpt["generation"])
                 result.checkpoint, result.resumed_from = path, start
+                if on_resume is not None:
+                    on_resume(list(history), strategy)
                 log.info("resumed from %s at generation %d", path, start)
             else:
                 log.info("no checkpoint in %s; starting a fresh run", manager.directory)
@@ -228,13 +236,15 @@ def run(
             done = g + 1
             last_state = snapshot(done)
             if manager is not None and (manager.due(done) or done == n_generations):
-                result.checkpoint = manager.save(done, last_state)
+                with _signals_deferred():
+                    result.checkpoint = manager.save(done, last_state)
                 last_saved = done
             if progress is not None:
                 progress(history[-1])
     except KeyboardInterrupt:
         if manager is not None and last_state is not None and last_saved != last_state["generation"]:
-            path = manager.save(last_state["generation"], last_state)
+            with _signals_deferred():  # a second Ctrl-C / SIGTERM waits until the file is complete
+                path = manager.save(last_state["generation"], last_state)
             log.warning("interrupted: wrote checkpoint %s (generation %d)", path, last_state["generation"])
         raise
 
@@ -246,3 +256,44 @@ def run(
     except RuntimeError:
         pass
     return result
+
+
+def _restore(payload: dict, cls: type, path: Path, generation: int) -> tuple[Strategy, Any, list[dict], int]:
+    """``(strategy, rng, history, generation)`` of a checkpoint payload; a malformed field is one
+    :class:`CheckpointError` naming it (the checksum only proves the file is as written, not well formed)."""
+    def bad(field: str, why: str) -> CheckpointError:
+        return CheckpointError(f"checkpoint {path}: payload.{field}: {why}")
+    start = payload.get("generation")
+    if isinstance(start, bool) or not isinstance(start, int) or start != generation:
+        raise bad("generation", f"expected the file's generation {generation}, got {str(start)[:40]!r}")
+    history = payload.get("history")
+    if not isinstance(history, list) or len(history) != start or not all(isinstance(r, dict) for r in history):
+        raise bad("history", f"expected a list of {start} generation records")
+    try:
+        strategy = cls.from_state(payload["strategy"])
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        raise bad("strategy", f"not a valid {cls.__name__} state ({type(exc).__name__}: {str(exc)[:80]})") from None
+    try:
+        rng = generator_from_state(payload["rng_states"]["strategy"])
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        raise bad("rng_states", f"not a generator state ({type(exc).__name__}: {str(exc)[:80]})") from None
+    return strategy, rng, list(history), start
+
+
+class _signals_deferred:
+    """Block SIGINT and SIGTERM while active (main thread, POSIX); they are delivered on exit."""
+
+    def __enter__(self):
+        import signal
+        self._old = None
+        if hasattr(signal, "pthread_sigmask"):
+            import threading
+            if threading.current_thread() is threading.main_thread():
+                self._old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+        if self._old is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, self._old)
+        return False

@@ -73,7 +73,7 @@ def test_sigterm_stops_like_ctrl_c_and_the_run_resumes(tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err.decode()[-2000:]
-    assert "interrupted: checkpoint written" in err.decode()
+    assert "interrupted: the newest checkpoint is" in err.decode()
     done = max(int(p.stem.split("_g")[1]) for p in (run / "checkpoints").glob("ckpt_g*.json"))
     assert 2 <= done < 500
     best = json.loads((run / "best_genome.json").read_text())  # written after every generation
