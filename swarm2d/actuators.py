@@ -97,8 +97,13 @@ class WheelActuator:
         self._identity = tuple(params.joint_ids) == (0, 1)
 
     def decode(self, actions: np.ndarray) -> np.ndarray:
-        """Wheel speeds ``(N, 2)`` rad/s: ``omega_max * clip(a, -1, 1)`` placed at ``joint_ids``."""
+        """Wheel speeds ``(N, 2)`` rad/s: ``omega_max * clip(a, -1, 1)`` placed at ``joint_ids``.
+
+        A NaN command is a wheel at rest (0 rad/s), so a network that produces NaN cannot make a pose NaN
+        (docs/world.md, "NaN commands"); +-inf clip to +-1 like any other out-of-range value.
+        """
         a = _clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        np.copyto(a, 0.0, where=np.isnan(a))
         if self._identity and a.ndim == 2 and a.shape[1] == 2:
             return np.multiply(self.params.max_velocity, a, out=a)  # a is already a fresh array
         speeds = np.zeros((a.shape[0], 2))

@@ -294,6 +294,7 @@ def cmd_evolve(args) -> int:
                          config=experiment.raw, batch_size=alg.extra.get("batch_size"),
                          batch_timeout=alg.extra.get("batch_timeout_s"), on_resume=resumed)
     except KeyboardInterrupt:
+        args._interrupt_reported = True  # a further Ctrl-C ends quietly (errors.run_command)
         with contextlib.suppress(KeyboardInterrupt):
             print(_interrupted_message(args, out), file=sys.stderr, flush=True)
         return 130
@@ -319,6 +320,14 @@ def _interrupted_message(args, out: Path) -> str:
             f"flight is lost); resume with swarm2d evolve {args.config} -r --out {out}")
 
 
+def _close_log() -> None:
+    """Remove the handlers :func:`_file_log` added (a command's log ends with the command)."""
+    root = logging.getLogger()
+    for h in [h for h in root.handlers if getattr(h, "_swarm2d", False)]:
+        root.removeHandler(h)
+        h.close()
+
+
 class _StderrHandler(logging.StreamHandler):
     """A StreamHandler on whatever ``sys.stderr`` is when a record is emitted."""
 
@@ -335,10 +344,8 @@ def _file_log(path: Path, verbose: bool) -> None:
     """The run's log.txt (everything), plus on stderr: INFO lines with -v, else only the one-line notices
     (records with ``extra={"notice": True}``, e.g. a stalled worker). Handlers of an earlier call in the
     same process are replaced."""
+    _close_log()
     root = logging.getLogger()
-    for h in [h for h in root.handlers if getattr(h, "_swarm2d", False)]:
-        root.removeHandler(h)
-        h.close()
     root.setLevel(logging.DEBUG if verbose else logging.INFO)
     fh = logging.FileHandler(path, encoding="utf-8")
     fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
@@ -621,7 +628,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.func is not cmd_evolve and args.seed is None:
         args.seed = 0  # post-evaluation seeds; evolve takes the config's seed (or 0)
     # the error boundary of every command, those added later included (swarm2d/errors.py)
-    return run_command(args.func, args)
+    try:
+        return run_command(args.func, args)
+    finally:
+        _close_log()
 
 
 if __name__ == "__main__":

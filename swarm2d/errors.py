@@ -135,7 +135,7 @@ def _traceback_file() -> str | None:
     import logging
     for h in logging.getLogger().handlers:
         name = getattr(h, "baseFilename", None)
-        if name:
+        if name and getattr(h, "_swarm2d", False):
             return name
     return None
 
@@ -157,7 +157,8 @@ def run_command(func, args) -> int:
     try:
         return int(func(args) or 0)
     except KeyboardInterrupt:
-        print("swarm2d: interrupted", file=_sys.stderr)
+        if not getattr(args, "_interrupt_reported", False):  # a second Ctrl-C after the command's message
+            print("swarm2d: interrupted", file=_sys.stderr)
         return 130
     except SystemExit:
         raise

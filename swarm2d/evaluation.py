@@ -223,16 +223,19 @@ class Evaluator:
         self.errors: dict[int, str] = {}
         self.stalls = 0
         self._longest_gap = 0.0
+        self._backoff = 1.0  # doubles after each stall until a batch finishes (restarted workers start slowly)
 
     def _stall_limit(self) -> float:
         """Seconds without a finished batch before the pending ones count as stalled: ``timeout`` if given,
         else ``max(STALL_MIN_S, STALL_FACTOR x the longest gap between finished batches seen so far)``
         (before any batch finished: :data:`STALL_FIRST_S`)."""
         if self.timeout is not None:
-            return self.timeout
-        if self._longest_gap == 0.0:
-            return STALL_FIRST_S
-        return max(STALL_MIN_S, STALL_FACTOR * self._longest_gap)
+            limit = self.timeout
+        elif self._longest_gap == 0.0:
+            limit = STALL_FIRST_S
+        else:
+            limit = max(STALL_MIN_S, STALL_FACTOR * self._longest_gap)
+        return limit * self._backoff
 
     def __call__(
         self,
@@ -336,6 +339,8 @@ class Evaluator:
         finished batch a DEBUG line; after :meth:`_stall_limit` s the pending batches count as stalled
         (a stopped or hung worker): one WARNING line, the workers are killed and restarted, and the batches'
         genomes go to ``lost`` (retried by the caller with the same seeds, so the results do not change).
+        After a stall the limit doubles until a whole call finishes without one (restarted workers need their
+        start-up time; a genome that hangs on its own is retried with ever longer limits, then set to NaN).
         Only executors with ``restart()`` (the process pool of :func:`make_executor`) can be recovered;
         for the others the wait is unbounded (a serial executor has finished every future already)."""
         pending = set(futures)
@@ -348,7 +353,8 @@ class Evaluator:
                                     return_when=cf.FIRST_COMPLETED)
             now = time.monotonic()
             if done:
-                self._longest_gap = max(self._longest_gap, now - last)
+                if self._backoff == 1.0:  # a gap after a restart includes the workers' start-up
+                    self._longest_gap = max(self._longest_gap, now - last)
                 last = now
                 yield from done
                 continue
@@ -364,6 +370,7 @@ class Evaluator:
                     lost.append(index)
                     self.errors[index] = f"stalled: no batch finished for {idle:.0f} s"
             self.stalls += 1
+            self._backoff *= 2.0
             kill = getattr(self.executor, "kill_workers", None)
             pids = kill() if kill is not None else []
             log.warning("%d batch(es) (%d genome(s)) made no progress for %.0f s (a stopped or hung worker?); "
@@ -372,6 +379,7 @@ class Evaluator:
             self.executor.restart()
             self._restarted = True
             return
+        self._backoff = 1.0  # every batch of this call finished: the (restarted) workers are up
 
 
 #: heartbeat period, s (at most; a quarter of the stall limit when that is shorter)
@@ -442,6 +450,9 @@ def make_executor(kind: str = "serial", n_workers: int | None = None, **kwargs: 
         ex = RestartingProcessPool(n_workers, start_method=kwargs.pop("start_method", None))
         try:
             yield ex
+        except BaseException:  # Ctrl-C, SIGTERM, an error: do not wait for the running batches
+            ex.kill_workers()
+            raise
         finally:
             ex.shutdown(wait=True, cancel_futures=True)
     elif kind == "mpi":

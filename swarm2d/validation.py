@@ -368,8 +368,9 @@ def check_writable_dir(path, what: str) -> None:
     except OSError as exc:
         raise ArgumentError(f"{what} {shorten(str(p), 200)}: cannot create the directory "
                             f"({exc.strerror or exc})") from None
-    if not os.access(p, os.W_OK | os.X_OK):
-        raise ArgumentError(f"{what} {shorten(str(p), 200)}: the directory is not writable")
+    why = _probe(p)
+    if why:
+        raise ArgumentError(f"{what} {shorten(str(p), 200)}: the directory is not writable ({why})")
 
 
 def check_writable_file(path, what: str) -> None:
@@ -382,5 +383,20 @@ def check_writable_file(path, what: str) -> None:
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise ArgumentError(f"{what} {shorten(str(p), 200)}: no such directory {shorten(str(parent), 200)}")
-    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
-        raise ArgumentError(f"{what} {shorten(str(p), 200)}: not writable")
+    why = _probe(parent)
+    if why or (p.exists() and not os.access(p, os.W_OK)):
+        raise ArgumentError(f"{what} {shorten(str(p), 200)}: not writable ({why or 'permission denied'})")
+
+
+def _probe(directory) -> str:
+    """``""`` if a file can be created in ``directory`` (tried: permissions alone do not tell, e.g. for
+    root or on a read-only mount), else the reason."""
+    import os
+    import tempfile
+    try:
+        fd, name = tempfile.mkstemp(dir=directory, prefix=".swarm2d-probe-", suffix=".tmp")
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+    os.close(fd)
+    os.unlink(name)
+    return ""
