@@ -809,7 +809,7 @@ def place(
                 if not fits(xy, r):
                     raise ConfigError(
                         f"{base}.{name}.initializers.positions",
-                        f"instance {k} at {tuple(xy)} overlaps another object or a wall",
+                        f"instance {k} at {tuple(float(v) for v in xy)} overlaps another object or a wall",
                     )
                 placed_xy.append(xy)
                 placed_r.append(r)

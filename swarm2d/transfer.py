@@ -93,6 +93,35 @@ def boxplot(scores: dict[str, np.ndarray], names: list[str], path: Path) -> Path
     return path
 
 
+class _quiet_native_output:
+    """Silence file descriptors 1 and 2 while active (a C extension's import banner, e.g. pybullet's
+    "pybullet build time: ..."); Python-level output is flushed first."""
+
+    def __enter__(self):
+        import os
+        import sys
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self._saved = []
+        try:
+            null = os.open(os.devnull, os.O_WRONLY)
+            for fd in (1, 2):
+                self._saved.append((fd, os.dup(fd)))
+                os.dup2(null, fd)
+            os.close(null)
+        except OSError:  # no real descriptors (e.g. captured output): leave them alone
+            self.__exit__()
+        return self
+
+    def __exit__(self, *exc):
+        import os
+        for fd, saved in self._saved:
+            os.dup2(saved, fd)
+            os.close(saved)
+        self._saved = []
+        return False
+
+
 def main(args) -> int:
     """The ``swarm2d transfer`` command (see :mod:`swarm2d.cli`)."""
     from swarm2d.cli import (
@@ -112,14 +141,19 @@ def main(args) -> int:
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
     if len(backends) < 2:
         raise CLIError(f"--backends needs at least two names, got {args.backends!r}")
-    from backends import REGISTRY, UnknownBackendError, backend_class
+    from backends import ALIASES, REGISTRY, UnknownBackendError, backend_class
+    from swarm2d.errors import did_you_mean, shorten
+    for b in backends:  # names first, without importing an engine (pybullet prints a banner on import)
+        if b not in REGISTRY and b not in ALIASES:
+            raise CLIError(f"--backends: unknown backend {shorten(repr(b))}"
+                           f"{did_you_mean(b, [*REGISTRY, *ALIASES])}")
+    experiment, genome, info = load_genome(args.run)
     for b in backends:
         try:
-            backend_class(b)
+            with _quiet_native_output():
+                backend_class(b)
         except UnknownBackendError as exc:
             raise CLIError(f"--backends: {exc}") from None
-    del REGISTRY
-    experiment, genome, info = load_genome(args.run)
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
     names = task_names(experiment) + ["combined"]
     scores: dict[str, np.ndarray] = {}

@@ -136,7 +136,7 @@ def check_bounds(topology, algorithm, world) -> None:
 
 # -- one world, one genome, one tick ----------------------------------------------------------------------
 
-def test_genome(experiment) -> Any:
+def sample_genome(experiment) -> Any:
     """A genome of the experiment's strategy drawn with a fixed seed (NEAT: an initial genome; ES: the
     centre of the [0, 1] space)."""
     from swarm2d.episode import param_space, population_config
@@ -151,7 +151,7 @@ def test_genome(experiment) -> Any:
 def check_runnable(experiment, backend: str | None = None, genome: Any = None,
                    backend_from: str = "world.engine") -> None:
     """Build one world of ``experiment`` (on ``backend``, default its engine), place one episode, compile
-    ``genome`` (default :func:`test_genome`) and run one tick; any failure is one :class:`ConfigError`.
+    ``genome`` (default :func:`sample_genome`) and run one tick; any failure is one :class:`ConfigError`.
 
     Args:
         backend_from: how the backend was chosen, named in the message (``world.engine`` or ``--backend``).
@@ -169,7 +169,7 @@ def check_runnable(experiment, backend: str | None = None, genome: Any = None,
     runner = None
     try:
         runner = EpisodeRunner(experiment, backend)
-        params = runner.compile(test_genome(experiment) if genome is None else genome)
+        params = runner.compile(sample_genome(experiment) if genome is None else genome)
         seed = SeedTree(0).trial_seeds(0, 1)[0]
         ctrl = CTRNNController([params], experiment.topology, rows_per_genome=runner.n)
         swarm = _SwarmController(ctrl, rng_from_seed(seed, "decoder"))

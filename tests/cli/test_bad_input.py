@@ -138,6 +138,10 @@ ARGS = [
     (["analyze", "{run}", "--out", "{run}/config.json"], ["--out", "config.json"]),
     (["transfer", "{run}", "--trials", "0"], ["--trials"]),
     (["transfer", "{run}", "--seed", "-7"], ["--seed"]),
+    (["transfer", "{run}", "--backends", "kinematic,nope"], ["--backends", "nope"]),
+    (["transfer", "{run}", "--backends", "kinematic"], ["--backends"]),
+    (["transfer", "{run}", "--trials", "1"], ["--trials"]),
+    (["transfer", "{tmp}/none", "--backends", "kinematic,pybullet3d"], ["none"]),
 ]
 
 
@@ -547,7 +551,15 @@ GENOMES = {
     "ensemble-5-to-3": (_config("topology.ensembles.HA.n", 3), "genome.nodes"),
     "ensemble-5-to-7": (_config("topology.ensembles.HB.n", 7), "genome.nodes"),
     "motor-activation": (_config("topology.ensembles.OUT_MOT.params", {}), "genome.nodes"),
+    "other-experiment": (lambda d: {**d, "genome": _other_genome()}, "genome"),
 }
+
+
+def _other_genome() -> dict:
+    """An initial NEAT genome of the other experiment (task switching: other sensors, other outputs)."""
+    from swarm2d.episode import load_experiment
+    from swarm2d.validation import sample_genome
+    return sample_genome(load_experiment("quick_task_switching"))
 
 
 @pytest.mark.parametrize("kind", sorted(GENOMES))

@@ -134,9 +134,7 @@ def test_json_syntax_error_names_line_and_column(tmp_path, capsys):
 def test_bad_override_and_bad_argument(capsys):
     assert main(["evolve", "quick_communication", "--set", "algorithm.population_sizee"]) == 2
     assert "expected path=value" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as info:
-        main(["evolve"])
-    assert info.value.code == 2
+    assert main(["evolve"]) == 2  # argparse's exit becomes main()'s return value
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "required" in err
 
