@@ -25,6 +25,7 @@ than the newest ``keep``).
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -229,9 +230,10 @@ class CheckpointManager:
             save_checkpoint(path, payload, generation=generation, config_hash=self.config_hash)
         except OSError as exc:  # disk full, quota, permissions: the older checkpoints are untouched
             last = self.latest()
+            hint = "; free space, then resume with -r" if exc.errno == errno.ENOSPC else ""
             raise CheckpointError(
                 f"checkpoint {path}: cannot write ({exc.strerror or exc}); the last good checkpoint "
-                f"{'is ' + str(last) if last is not None else 'does not exist (none was written yet)'}"
+                f"{'is ' + str(last) if last is not None else 'does not exist (none was written yet)'}{hint}"
             ) from None
         self.prune()
         return path

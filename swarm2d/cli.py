@@ -70,7 +70,10 @@ def save_genome(path: Path, experiment, strategy_name: str, genome: Any, fitness
     doc = {"format": GENOME_FORMAT, "version": 1, "strategy": strategy_name,
            "fitness": fitness if math.isfinite(fitness) else None,
            "generation": generation, "genome": encode_state(genome), "config": experiment.raw}
-    write_json_atomic(path, json.dumps(doc, indent=1) + "\n")
+    try:
+        write_json_atomic(path, json.dumps(doc, indent=1) + "\n")
+    except OSError as exc:  # name the file (a failed flush has no filename)
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
 
 
 def load_genome(run_or_genome: str):
@@ -120,6 +123,8 @@ def _write_history_csv(path: Path, history: list[dict]) -> None:
             w.writeheader()
             w.writerows(history)
         os.replace(tmp, path)
+    except OSError as exc:  # name the file (a failed flush has no filename)
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -140,6 +140,15 @@ def _traceback_file() -> str | None:
     return None
 
 
+def _to_log_file(level: int, message: str) -> None:
+    """Write one record to the command's log file handlers only (see :func:`_traceback_file`)."""
+    import logging
+    rec = logging.LogRecord("swarm2d", level, __file__, 0, message, None, None)
+    for h in logging.getLogger().handlers:
+        if getattr(h, "baseFilename", None) and getattr(h, "_swarm2d", False):
+            h.handle(rec)
+
+
 def run_command(func, args) -> int:
     """Run one command ``func(args)`` behind the error boundary (what :func:`swarm2d.cli.main` does for
     every subcommand, those added later included).
@@ -165,14 +174,14 @@ def run_command(func, args) -> int:
     except BaseException as exc:  # noqa: BLE001 - the boundary
         code, line = error_line(exc)
         if code == 2:
-            logging.getLogger("swarm2d").info("%s", line)
+            _to_log_file(logging.ERROR, line)  # the run's log.txt keeps it too (not stderr a second time)
             print(line, file=_sys.stderr)
             return 2
         tb = traceback.format_exc()
         where = _traceback_file()
         try:
             if where is not None:
-                logging.getLogger("swarm2d").error("internal error:\n%s", tb)
+                _to_log_file(logging.ERROR, f"internal error:\n{tb}")
             else:
                 fd, where = tempfile.mkstemp(prefix="swarm2d-traceback-", suffix=".txt")
                 with _os.fdopen(fd, "w", encoding="utf-8") as fh:

@@ -776,3 +776,27 @@ def test_there_are_at_least_200_distinct_bad_inputs():
     n = (len(ARGS) + len(SETS) + 2 + len(FILES) + 1 + len(RUN_CONFIGS) + 4 + len(CKPTS) + 6 + len(GENOMES)
          + 6 * 3 + 5 + len(ES_GENOMES) + 1 + 6 + 1)
     assert n >= 200, n
+
+
+def test_disk_full_on_a_real_tiny_tmpfs(tmp_path, capsys):
+    """The same on a real full disk: a 300 kB tmpfs holds config.json and the first checkpoint (~230 kB)
+    but not the second (needs root to mount; skipped otherwise)."""
+    import os
+    import subprocess
+    mnt = tmp_path / "tiny"
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=300k", "tmpfs", str(mnt)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        run = mnt / "run"
+        code, err = call(capsys, ["evolve", "quick_communication", *TINY, "--generations", "4", "--out", run])
+        line = one_line(code, err, "ckpt_g000002.json", "No space left on device", "ckpt_g000001.json",
+                        "resume with -r")
+        assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["ckpt_g000001.json"]
+        assert not list(run.glob("**/.*.tmp"))
+        from swarm2d.checkpoint import load_checkpoint
+        assert load_checkpoint(run / "checkpoints" / "ckpt_g000001.json")["generation"] == 1
+        assert "last good checkpoint" in line
+    finally:
+        subprocess.run(["umount", str(mnt)], capture_output=True)
