@@ -102,7 +102,8 @@ def load_genome(run_or_genome: str):
     try:
         genome = decode_state(d["genome"])
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise ConfigError("genome", f"cannot decode the genome ({type(exc).__name__})", source=str(p)) from None
+        raise ConfigError("genome", f"cannot decode the genome ({type(exc).__name__})",
+                          source=str(p)) from None
     check_genome(experiment, genome, d["strategy"], str(p))
     return experiment, genome, d
 
@@ -601,7 +602,8 @@ def _common(p: argparse.ArgumentParser, top: bool = False) -> None:
     p.add_argument("-v", "--verbose", action="store_true", default=d if not top else False)
     p.add_argument("--seed", type=int_arg(0, MAX_SEED), default=d)
     p.add_argument("--out", default=d, help="run / output directory")
-    p.add_argument("--backend", type=backend_arg, default=d, help="kinematic, pymunk2d (2D) or pybullet3d (3D)")
+    p.add_argument("--backend", type=backend_arg, default=d,
+                   help="kinematic, pymunk2d (2D) or pybullet3d (3D)")
     p.add_argument("--executor", choices=("serial", "process", "mpi", "dask"), default=d)
     p.add_argument("--set", action="append", metavar="PATH=VALUE", default=d,
                    help="override a config value (JSON), e.g. algorithm.population_size=50")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
-
 ECHO_LIMIT = 80
 """User input (keys, values) echoed in a ConfigError is cut to this many characters."""
 

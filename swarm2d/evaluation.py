@@ -223,7 +223,7 @@ class Evaluator:
         self.errors: dict[int, str] = {}
         self.stalls = 0
         self._longest_gap = 0.0
-        self._backoff = 1.0  # doubles after each stall until a batch finishes (restarted workers start slowly)
+        self._backoff = 1.0  # doubles after each stall until a call ends without one
 
     def _stall_limit(self) -> float:
         """Seconds without a finished batch before the pending ones count as stalled: ``timeout`` if given,
@@ -373,9 +373,10 @@ class Evaluator:
             self._backoff *= 2.0
             kill = getattr(self.executor, "kill_workers", None)
             pids = kill() if kill is not None else []
-            log.warning("%d batch(es) (%d genome(s)) made no progress for %.0f s (a stopped or hung worker?); "
-                        "killed worker(s) %s, restarted the pool and resubmitted them", len(pending), n_genomes,
-                        idle, ", ".join(map(str, pids)) or "?", extra={"notice": True})
+            log.warning("%d batch(es) (%d genome(s)) made no progress for %.0f s (a stopped or hung "
+                        "worker?); killed worker(s) %s, restarted the pool and resubmitted them",
+                        len(pending), n_genomes, idle, ", ".join(map(str, pids)) or "?",
+                        extra={"notice": True})
             self.executor.restart()
             self._restarted = True
             return

@@ -267,12 +267,14 @@ def _restore(payload: dict, cls: type, path: Path, generation: int) -> tuple[Str
     if isinstance(start, bool) or not isinstance(start, int) or start != generation:
         raise bad("generation", f"expected the file's generation {generation}, got {str(start)[:40]!r}")
     history = payload.get("history")
-    if not isinstance(history, list) or len(history) != start or not all(isinstance(r, dict) for r in history):
+    if (not isinstance(history, list) or len(history) != start
+            or not all(isinstance(r, dict) for r in history)):
         raise bad("history", f"expected a list of {start} generation records")
     try:
         strategy = cls.from_state(payload["strategy"])
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
-        raise bad("strategy", f"not a valid {cls.__name__} state ({type(exc).__name__}: {str(exc)[:80]})") from None
+        raise bad("strategy", f"not a valid {cls.__name__} state "
+                              f"({type(exc).__name__}: {str(exc)[:80]})") from None
     try:
         rng = generator_from_state(payload["rng_states"]["strategy"])
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:

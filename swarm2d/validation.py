@@ -129,9 +129,10 @@ def check_bounds(topology, algorithm, world) -> None:
         for out in topology.outputs:
             width = out.stop - out.start
             if out.actuator == "joint_velocity_actuator" and width != len(wheels.joint_ids):
+                n = len(wheels.joint_ids)
                 raise ConfigError(f"topology.ensembles.{out.ensemble}.n",
-                                  f"drives joint_velocity_actuator ({len(wheels.joint_ids)} wheels): expected "
-                                  f"{len(wheels.joint_ids)} neurons, got {width}")
+                                  f"drives joint_velocity_actuator ({n} wheels): expected {n} neurons, "
+                                  f"got {width}")
 
 
 # -- one world, one genome, one tick ----------------------------------------------------------------------
@@ -185,7 +186,7 @@ def check_runnable(experiment, backend: str | None = None, genome: Any = None,
             runner.close()
 
 
-# -- genome files ---------------------------------------------------------------------------------------------
+# -- genome files ---------------------------------------------------------------------------------------
 
 GENOME_VERSION = 1
 
@@ -199,8 +200,8 @@ def check_genome_file(d: Any, source: str, format_name: str) -> None:
     if not isinstance(d, Mapping):
         raise _fail(source, "(top level)", f"expected a swarm2d genome object, got {_tname(d)}")
     if d.get("format") != format_name:
-        raise _fail(source, "format", f"not a swarm2d genome file (expected \"format\": \"{format_name}\", got "
-                                      f"{shorten(repr(d.get('format')))})")
+        raise _fail(source, "format", f"not a swarm2d genome file (expected \"format\": "
+                                      f"\"{format_name}\", got {shorten(repr(d.get('format')))})")
     version = d.get("version")
     if isinstance(version, bool) or version != GENOME_VERSION:
         raise _fail(source, "version", f"genome file version {shorten(repr(version))} is not supported "
@@ -213,7 +214,8 @@ def check_genome_file(d: Any, source: str, format_name: str) -> None:
     if not isinstance(d["strategy"], str):
         raise _fail(source, "strategy", f"expected a strategy name, got {_tname(d['strategy'])}")
     fit = d.get("fitness")
-    if fit is not None and (isinstance(fit, bool) or not isinstance(fit, (int, float)) or not math.isfinite(fit)):
+    if fit is not None and (isinstance(fit, bool) or not isinstance(fit, (int, float))
+                            or not math.isfinite(fit)):
         raise _fail(source, "fitness", f"expected a finite number or null, got {shorten(repr(fit))}")
     gen = d.get("generation", 0)
     if isinstance(gen, bool) or not isinstance(gen, int) or gen < 0:
@@ -247,8 +249,9 @@ def check_genome(experiment, genome: Any, strategy: str, source: str) -> Any:
         except (TypeError, ValueError):
             raise _fail(source, "genome", f"expected a list of {space.size} numbers") from None
         if x.shape != (space.size,):
-            raise _fail(source, "genome", f"expected {space.size} numbers for this config's network, got shape "
-                                          f"{x.shape} (was the config edited after the genome was saved?)")
+            raise _fail(source, "genome", f"expected {space.size} numbers for this config's network, got "
+                                          f"shape {x.shape} (was the config edited after the genome was "
+                                          f"saved?)")
         bad = np.flatnonzero(~np.isfinite(x))
         if bad.size:
             raise _fail(source, f"genome[{bad[0]}]", f"expected a finite number, got {x[bad[0]]}")
@@ -267,24 +270,26 @@ def check_genome(experiment, genome: Any, strategy: str, source: str) -> Any:
                 raise _fail(source, f"genome.{part}.{k}", "missing required key")
             want = Mapping if k == "params" else list
             if not isinstance(sec[k], want):
-                raise _fail(source, f"genome.{part}.{k}", f"expected {'an object' if want is Mapping else 'a list'}"
-                                                           f", got {_tname(sec[k])}")
+                kind = "an object" if want is Mapping else "a list"
+                raise _fail(source, f"genome.{part}.{k}", f"expected {kind}, got {_tname(sec[k])}")
     nodes, conns = genome["nodes"], genome["connections"]
     for k, a in enumerate(nodes["activation"]):
         if not isinstance(a, str) or a not in ACTIVATIONS:
-            raise _fail(source, f"genome.nodes.activation[{k}]", f"unknown activation {shorten(repr(a))} "
-                                                                 f"(expected one of: {', '.join(ACTIVATIONS)})")
+            raise _fail(source, f"genome.nodes.activation[{k}]",
+                        f"unknown activation {shorten(repr(a))} (expected one of: {', '.join(ACTIVATIONS)})")
     for k, kind in enumerate(nodes["kind"]):
         if not isinstance(kind, str) or kind not in KIND_CODES or kind == "input":
             raise _fail(source, f"genome.nodes.kind[{k}]", f"unknown node kind {shorten(repr(kind))} "
                                                            f"(expected hidden or motor)")
-    for part, sec, count in (("nodes", nodes, len(nodes["id"])), ("connections", conns, len(conns["innovation"]))):
+    for part, sec, count in (("nodes", nodes, len(nodes["id"])),
+                             ("connections", conns, len(conns["innovation"]))):
         for key, col in sec["params"].items():
             path = f"genome.{part}.params.{key}"
             if not isinstance(col, list) or len(col) != count:
                 raise _fail(source, path, f"expected a list of {count} numbers")
             for j, v in enumerate(col):
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not 0 <= v <= 1:
+                if (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                        or not 0 <= v <= 1):
                     raise _fail(source, f"{path}[{j}]", f"expected a finite number in [0, 1], got "
                                                         f"{shorten(repr(v))}")
     for key in ("id", "kind", "activation"):
@@ -323,10 +328,10 @@ def check_genome(experiment, genome: Any, strategy: str, source: str) -> Any:
     from neuro.neat import ACT_NAMES
     if (got != want_ids or kinds != [n.kind for n in spec.neurons]
             or acts != [ACT_NAMES[n.activation] for n in spec.neurons]):
+        sizes = ", ".join(f"{e.name}={e.n}" for e in experiment.topology.ensembles)
         raise _fail(source, "genome.nodes", f"the genome's initial neurons do not match the config's "
-                                            f"topology ({H0} neurons in ensembles "
-                                            f"{', '.join(f'{e.name}={e.n}' for e in experiment.topology.ensembles)}"
-                                            f"): was the config edited after the genome was saved?")
+                                            f"topology ({H0} neurons in ensembles {sizes}): was the config "
+                                            f"edited after the genome was saved?")
     try:
         g = Genome.from_dict(genome)
         params = compile_genome(g, spec)
@@ -358,7 +363,6 @@ def check_run_config(saved: Any, source: str) -> tuple[int, Mapping]:
 
 def check_writable_dir(path, what: str) -> None:
     """``path`` is (or can be created as) a writable directory; checked before any work starts."""
-    import os
     from pathlib import Path
     p = Path(path)
     if p.exists() and not p.is_dir():

@@ -232,8 +232,10 @@ SETS = [
     ([f"{ROBOT}.sensors.distance_sensor3D.range=-1"], f"{ROBOT}.sensors.distance_sensor3D.range"),
     ([f"{ROBOT}.sensors.distance_sensor3D.n_sectors=0"], f"{ROBOT}.sensors.distance_sensor3D.n_sectors"),
     ([f"{ROBOT}.sensors.red_light_sensor.range=0"], f"{ROBOT}.sensors.red_light_sensor.range"),
-    ([f"{ROBOT}.sensors.red_light_sensor.half_aperture=4"], f"{ROBOT}.sensors.red_light_sensor.half_aperture"),
-    ([f"{ROBOT}.sensors.IR_receiver.selection_scheme=\"x\""], f"{ROBOT}.sensors.IR_receiver.selection_scheme"),
+    ([f"{ROBOT}.sensors.red_light_sensor.half_aperture=4"],
+     f"{ROBOT}.sensors.red_light_sensor.half_aperture"),
+    ([f"{ROBOT}.sensors.IR_receiver.selection_scheme=\"x\""],
+     f"{ROBOT}.sensors.IR_receiver.selection_scheme"),
     ([f"{ROBOT}.sensors.IR_receiver.msg_length=0"], f"{ROBOT}.sensors.IR_receiver.msg_length"),
     ([f"{ROBOT}.sensors.bogus_sensor={{}}"], f"{ROBOT}.sensors.bogus_sensor"),
     ([f"{ROBOT}.sensors.task_sensor.x=1"], f"{ROBOT}.sensors.task_sensor.x"),
@@ -251,7 +253,8 @@ SETS = [
     ([f"{ROBOT}.params.bogus=1"], f"{ROBOT}.params.bogus"),
     (["world.objects.light_red.params.color=5"], "world.objects.light_red.params.color"),
     (["world.objects.light_red.params.range=-1"], "world.objects.light_red.params.range"),
-    (["world.objects.light_red.params.orbit.direction=\"up\""], "world.objects.light_red.params.orbit.direction"),
+    (["world.objects.light_red.params.orbit.direction=\"up\""],
+     "world.objects.light_red.params.orbit.direction"),
     (["world.objects.light_red.params.orbit.angular_step=-1"],
      "world.objects.light_red.params.orbit.angular_step"),
     (["world.objects.light_red.params.orbit.centre=[1]"], "world.objects.light_red.params.orbit.centre"),
@@ -262,7 +265,8 @@ SETS = [
     (["world.objects.task_scheduler.params.num_slots=0"], "world.objects.task_scheduler.params.num_slots"),
     (["world.objects.task_scheduler.params.total_timesteps=-1"],
      "world.objects.task_scheduler.params.total_timesteps"),
-    (["world.objects.task_scheduler.params.slot_mode=\"x\""], "world.objects.task_scheduler.params.slot_mode"),
+    (["world.objects.task_scheduler.params.slot_mode=\"x\""],
+     "world.objects.task_scheduler.params.slot_mode"),
     (["world.objects.task_scheduler.num_instances=2"], "world.objects.task_scheduler.num_instances"),
     (["topology.dt=0"], "topology.dt"),
     (["topology.dt=-1"], "topology.dt"),
@@ -337,7 +341,8 @@ FILES = {
     "deep-list": lambda: b"[" * 100_000 + b"]" * 100_000,
     "deep-object": lambda: b'{"a":' * 100_000 + b"1" + b"}" * 100_000,
     "bom": lambda: b"\xef\xbb\xbf" + _quick_text().encode(),
-    "nan-population": lambda: _quick_text().replace('"population_size": 80', '"population_size": NaN').encode(),
+    "nan-population": lambda: _quick_text().replace('"population_size": 80',
+                                                    '"population_size": NaN').encode(),
     "infinite-width": lambda: _quick_text().replace('"width": 10', '"width": Infinity').encode(),
     "truncated": lambda: _quick_text()[: len(_quick_text()) // 2].encode(),
     "binary": lambda: bytes(range(256)) * 4,
@@ -393,14 +398,15 @@ def test_bad_run_config_on_resume(kind, run_copy, capsys):
     one_line(code, err, "config.json", path)
 
 
-@pytest.mark.parametrize("raw", [b"", b"{", b"\xe9t\xe9", b"[" * 50_000], ids=["empty", "brace", "latin1", "deep"])
+@pytest.mark.parametrize("raw", [b"", b"{", b"\xe9t\xe9", b"[" * 50_000],
+                         ids=["empty", "brace", "latin1", "deep"])
 def test_unreadable_run_config_on_resume(raw, run_copy, capsys):
     (run_copy / "config.json").write_bytes(raw)
     code, err = call(capsys, ["evolve", "quick_communication", "-r", "--out", run_copy])
     one_line(code, err, "config.json")
 
 
-# -- 5. checkpoints ---------------------------------------------------------------------------------------------
+# -- 5. checkpoints ----------------------------------------------------------------------------------------
 
 def _latest_ckpt(run: Path) -> Path:
     return sorted((run / "checkpoints").glob("ckpt_g*.json"))[-1]
@@ -466,7 +472,7 @@ def test_unreadable_checkpoint_on_resume(raw, run_copy, capsys):
     one_line(code, err, path.name)
 
 
-# -- 6. genome files --------------------------------------------------------------------------------------------
+# -- 6. genome files ---------------------------------------------------------------------------------------
 
 def _genome(run: Path) -> dict:
     return json.loads((run / "best_genome.json").read_text())
@@ -539,14 +545,16 @@ GENOMES = {
     "dangling-pre": (_set("connections.pre.0", 99_999), "genome.connections.pre[0]"),
     "dangling-post": (_set("connections.post.0", 99_999), "genome.connections.post[0]"),
     "negative-pre": (_set("connections.pre.1", -4), "genome.connections.pre[1]"),
-    "weight-nan": (_set("connections.params.weight.0", {"__float__": "nan"}), "genome.connections.params.weight[0]"),
+    "weight-nan": (_set("connections.params.weight.0", {"__float__": "nan"}),
+                   "genome.connections.params.weight[0]"),
     "weight-large": (_set("connections.params.weight.2", 2.0), "genome.connections.params.weight[2]"),
     "weight-string": (_set("connections.params.weight.0", "w"), "genome.connections.params.weight[0]"),
     "bias-nan": (_set("nodes.params.bias.0", {"__float__": "nan"}), "genome.nodes.params.bias[0]"),
     "tau-negative": (_set("nodes.params.tau.1", -0.5), "genome.nodes.params.tau[1]"),
     "enabled-int": (_set("connections.enabled.0", 1), "genome.connections.enabled[0]"),
     "short-pre": (_g(lambda g: g["connections"]["pre"].pop()), "genome.connections.pre"),
-    "short-weights": (_g(lambda g: g["connections"]["params"]["weight"].pop()), "genome.connections.params.weight"),
+    "short-weights": (_g(lambda g: g["connections"]["params"]["weight"].pop()),
+                      "genome.connections.params.weight"),
     "short-kinds": (_g(lambda g: g["nodes"]["kind"].pop()), "genome.nodes.kind"),
     "ensemble-5-to-3": (_config("topology.ensembles.HA.n", 3), "genome.nodes"),
     "ensemble-5-to-7": (_config("topology.ensembles.HB.n", 7), "genome.nodes"),
@@ -646,7 +654,7 @@ def test_valid_es_genome_file_evaluates(run_dir, tmp_path, capsys):
     assert code == 0, err
 
 
-# -- 7. the boundary itself ----------------------------------------------------------------------------------------
+# -- 7. the boundary itself --------------------------------------------------------------------------------
 
 def _boom(exc):
     def cmd(args):
@@ -799,4 +807,5 @@ def test_disk_full_on_a_real_tiny_tmpfs(tmp_path, capsys):
         assert load_checkpoint(run / "checkpoints" / "ckpt_g000001.json")["generation"] == 1
         assert "last good checkpoint" in line
     finally:
-        subprocess.run(["umount", str(mnt)], capture_output=True)
+        if subprocess.run(["umount", str(mnt)], capture_output=True).returncode != 0:
+            subprocess.run(["umount", "-l", str(mnt)], capture_output=True)  # busy: detach lazily

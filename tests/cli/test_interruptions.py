@@ -27,7 +27,8 @@ CLI = [sys.executable, "-m", "swarm2d.cli"]
 
 
 def _history(run: Path) -> list[dict]:
-    return [{k: v for k, v in r.items() if k not in WALL_CLOCK_KEYS} for r in read_history_csv(run / "history.csv")]
+    rows = read_history_csv(run / "history.csv")
+    return [{k: v for k, v in r.items() if k not in WALL_CLOCK_KEYS} for r in rows]
 
 
 def _best(run: Path) -> dict:
@@ -199,7 +200,8 @@ def test_stopped_worker_is_reported_and_its_batch_resubmitted(reference, tmp_pat
     history equals the uninterrupted serial run's (seeds come from the SeedSequence tree)."""
     run = tmp_path / "run"
     proc = subprocess.Popen([*CLI, "evolve", "quick_communication", *TINY, "--set",
-                             "algorithm.batch_timeout_s=3", "-n", "2", "--generations", "4", "--out", str(run)],
+                             "algorithm.batch_timeout_s=3", "-n", "2", "--generations", "4", "--out",
+                             str(run)],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert _wait_for(lambda: len(_ckpts(run)) >= 1, proc)
     servers = [p for p in _children(proc.pid) if _is_worker(p)]
