@@ -224,6 +224,7 @@ class Evaluator:
         self.stalls = 0
         self._longest_gap = 0.0
         self._backoff = 1.0  # doubles after each stall until a call ends without one
+        self._warm = False  # whether a batch finished since the workers (re)started
 
     def _stall_limit(self) -> float:
         """Seconds without a finished batch before the pending ones count as stalled: ``timeout`` if given,
@@ -235,6 +236,8 @@ class Evaluator:
             limit = STALL_FIRST_S
         else:
             limit = max(STALL_MIN_S, STALL_FACTOR * self._longest_gap)
+        if not self._warm:  # no batch finished on these workers yet: they may still be starting
+            limit = max(limit, STARTUP_GRACE_S)
         return limit * self._backoff
 
     def __call__(
@@ -328,6 +331,7 @@ class Evaluator:
             if restart is not None:
                 log.warning("executor broke (a worker died); restarting it")
                 restart()
+                self._warm = False
             else:
                 log.error("executor %r is broken and has no restart(); its remaining genomes get NaN "
                           "(use make_executor('process') for automatic restarts)",
@@ -353,8 +357,9 @@ class Evaluator:
                                     return_when=cf.FIRST_COMPLETED)
             now = time.monotonic()
             if done:
-                if self._backoff == 1.0:  # a gap after a restart includes the workers' start-up
+                if self._warm and self._backoff == 1.0:  # gaps of starting workers are not typical
                     self._longest_gap = max(self._longest_gap, now - last)
+                self._warm = True
                 last = now
                 yield from done
                 continue
@@ -364,8 +369,8 @@ class Evaluator:
             if idle < limit:
                 continue
             n_genomes = sum(len(futures[f]) for f in pending)
-            for fut in pending:
-                fut.cancel()
+            for fut in pending:  # not cancelled: the killed pool fails them itself (a cancelled future
+                # there makes its manager thread die on InvalidStateError in Python 3.11)
                 for index, _, _ in futures[fut]:
                     lost.append(index)
                     self.errors[index] = f"stalled: no batch finished for {idle:.0f} s"
@@ -377,8 +382,12 @@ class Evaluator:
                         "worker?); killed worker(s) %s, restarted the pool and resubmitted them",
                         len(pending), n_genomes, idle, ", ".join(map(str, pids)) or "?",
                         extra={"notice": True})
-            self.executor.restart()
+            if kill is not None:
+                self.executor.restart(kill=True)  # do not wait for the killed pool
+            else:
+                self.executor.restart()
             self._restarted = True
+            self._warm = False
             return
         self._backoff = 1.0  # every batch of this call finished: the (restarted) workers are up
 
@@ -390,6 +399,9 @@ STALL_MIN_S = 120.0
 STALL_FACTOR = 20.0
 #: the stall limit before any batch finished (the first batch also pays the workers' start-up and JIT)
 STALL_FIRST_S = 1800.0
+#: the least stall limit while no batch has finished on the current workers (their start-up: imports,
+#: numba's cache, building a world), whatever ``timeout`` says
+STARTUP_GRACE_S = 60.0
 
 
 def evaluate(
@@ -454,7 +466,7 @@ def make_executor(kind: str = "serial", n_workers: int | None = None, **kwargs: 
         except BaseException:  # Ctrl-C, SIGTERM, an error: do not wait for the running batches
             ex.kill_workers()
             raise
-        finally:
+        finally:  # waits for the (killed) workers here, where a second Ctrl-C is still handled
             ex.shutdown(wait=True, cancel_futures=True)
     elif kind == "mpi":
         try:

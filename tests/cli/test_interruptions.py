@@ -24,6 +24,9 @@ TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_s
         "--set", "world.objects.task_scheduler.params.total_timesteps=60",
         "--set", "algorithm.num_evaluations=2"]
 CLI = [sys.executable, "-m", "swarm2d.cli"]
+N_GEN = 30
+"""Generations of the crash test's runs: more than four kills' worth of work even on a fast machine (each
+run is killed at most 0.6 s after its start-up; a tiny generation takes ~0.1 s)."""
 
 
 def _history(run: Path) -> list[dict]:
@@ -58,7 +61,7 @@ def _started(run: Path):
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory) -> Path:
     run = tmp_path_factory.mktemp("ref") / "run"
-    assert main(["evolve", "quick_communication", *TINY, "--generations", "12", "--out", str(run)]) == 0
+    assert main(["evolve", "quick_communication", *TINY, "--generations", str(N_GEN), "--out", str(run)]) == 0
     return run
 
 
@@ -72,7 +75,7 @@ def test_killed_at_random_moments_then_resumed_equals_uninterrupted(reference, t
     for k in range(4):
         sig = (signal.SIGKILL, signal.SIGTERM)[k % 2]
         resume = (run / "config.json").is_file()
-        argv = ["evolve", "quick_communication", *(["-r"] if resume else TINY), "--generations", "12",
+        argv = ["evolve", "quick_communication", *(["-r"] if resume else TINY), "--generations", str(N_GEN),
                 "--out", str(run)]
         (run / "log.txt").unlink(missing_ok=True)
         proc = subprocess.Popen([*CLI, *argv], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -96,7 +99,7 @@ def test_killed_at_random_moments_then_resumed_equals_uninterrupted(reference, t
             assert proc.returncode in (0, -signal.SIGKILL), err
         assert not list(run.glob("**/.*.tmp")) or sig == signal.SIGKILL
     assert kills >= 3
-    assert main(["evolve", "quick_communication", "-r", "--generations", "12", "--out", str(run)]) == 0
+    assert main(["evolve", "quick_communication", "-r", "--generations", str(N_GEN), "--out", str(run)]) == 0
     assert _history(run) == _history(reference)
     assert _best(run) == _best(reference)
     assert not list(run.glob("**/.*.tmp"))  # a killed write's temporary file is removed on resume
