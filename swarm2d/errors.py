@@ -59,8 +59,9 @@ MAX_TOKEN = 200
 values echoed by :class:`ConfigError` are already cut at :data:`ECHO_LIMIT`)."""
 MAX_LINE = 600
 """Longest error line (longer ones are cut with an ellipsis)."""
-REPORT_TO = "https://github.com/swarm2d/swarm2d/issues"
-"""Where internal errors are to be reported (printed with the traceback's file)."""
+REPORT_TO = "the swarm2d maintainers"
+"""Where internal errors are to be reported (printed with the traceback's file); the project has no public
+tracker address yet: set one here when it has."""
 
 _LONG_TOKEN = _re.compile(r"\S{%d,}" % (MAX_TOKEN + 1))
 
@@ -188,6 +189,6 @@ def run_command(func, args) -> int:
         except OSError:
             where = "(could not be written)"
         print(one_line(f"swarm2d: internal error: {type(exc).__name__}: {shorten(exc, 200)}; this is a bug: "
-                       f"the traceback is in {where}; please report it with that file at {REPORT_TO}"),
+                       f"the traceback is in {where}; please report it with that file to {REPORT_TO}"),
               file=_sys.stderr)
         return 1
