@@ -1357,18 +1357,20 @@ def scripted_batch_ref(t, orbit_of, oparams, angle, r, lights, sched, orders, ta
 @nb.njit(cache=True)
 def wheel_commands(a, max_velocity, cols, out):
     """Wheel speeds ``out`` ``(R, 2)`` rad/s from actions ``a`` ``(R, k)``: ``omega_max clip(a, -1, 1)``
-    in column ``cols[j]`` for action column ``j``, 0 in a column no action drives (thesis 3.3.1)."""
+    in column ``cols[j]`` for action column ``j``, 0 in a column no action drives (thesis 3.3.1). A NaN
+    action is a wheel at rest (docs/world.md, "NaN commands"): a NaN network cannot make a pose NaN."""
     for i in range(a.shape[0]):
         out[i, 0] = 0.0
         out[i, 1] = 0.0
         for j in range(cols.shape[0]):
-            out[i, cols[j]] = max_velocity * min(max(a[i, j], -1.0), 1.0)
+            v = a[i, j]
+            out[i, cols[j]] = 0.0 if v != v else max_velocity * min(max(v, -1.0), 1.0)
 
 
 def wheel_commands_ref(a, max_velocity, cols, out):
     """Numpy twin of :func:`wheel_commands`."""
     out[...] = 0.0
-    out[:, cols] = max_velocity * np.clip(a, -1.0, 1.0)
+    out[:, cols] = np.where(np.isnan(a), 0.0, max_velocity * np.clip(a, -1.0, 1.0))
 
 
 @nb.njit(cache=True)

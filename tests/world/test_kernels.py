@@ -242,10 +242,13 @@ def test_slot_of_matches_the_scheduler():
 def test_command_twins(seed):
     rng = np.random.default_rng(seed)
     a = rng.uniform(-2, 2, (7, 2))
+    a[2, 1] = np.nan                       # a NaN action is a wheel at rest; +-inf clip
+    a[4, 0], a[5, 1] = np.inf, -np.inf
     for cols in ([0, 1], [1, 0]):
         (_, x), (_, y) = _both("wheel_commands", a, 15.0, np.array(cols, dtype=np.int64), np.zeros((7, 2)))
         np.testing.assert_array_equal(x[3], y[3])
         np.testing.assert_array_equal(x[3][:, cols[0]], 15.0 * np.clip(a[:, 0], -1, 1))
+        assert x[3][2, cols[1]] == 0.0 and x[3][4, cols[0]] == 15.0 and x[3][5, cols[1]] == -15.0
     m = rng.uniform(-0.5, 1.5, (7, 2))
     u = rng.random(7)
     for quantize in (False, True):
