@@ -63,7 +63,5 @@ def test_experiments_command_lists_each_bundled_config_with_its_description(caps
 
 
 def test_version(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["--version"])
-    assert exc.value.code == 0
+    assert main(["--version"]) == 0          # main() returns argparse's exit code (the error boundary)
     assert capsys.readouterr().out.strip() == f"swarm2d {swarm2d.__version__}"
