@@ -28,7 +28,8 @@ Per row, one step is (thesis section 3.1.3):
 1. ``I(t) = W_N u(t-1) + W_I phi(t)`` over the existing synapses;
 2. ``v(t) = v(t-1) + dt / tau * (-v(t-1) + I(t))`` (Eq. 2.9);
 3. ``u(t) = F(g (v(t) + b))`` (Eq. 2.8, bias_mode 0) or ``F(g v(t) + b)`` (bias_mode 1), F the sigmoid
-   (Eq. 2.3, code 0) or tanh (Eq. 2.4, code 1);
+   (Eq. 2.3, code 0), tanh (Eq. 2.4, code 1) or another activation of ``neuro.network.ACTIVATIONS``
+   (:func:`activate`);
 4. if ``learn``: every synapse ``j -> i`` gets ``w += eta (A x_j y_i + B x_j + C y_i + D)`` then
    ``w = clip(w, -clip, clip)`` (Eq. 2.13 with B on the presynaptic and C on the postsynaptic activity).
    Timing 0 (thesis): at every step, ``x = [phi(t), u(t)]``, ``y = u(t)``. Timing 1 (original): only for
@@ -39,6 +40,45 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+
+
+@nb.njit(cache=True, inline="always")
+def activate(code, z):
+    """Activation ``code`` (float, ``neuro.network.ACTIVATIONS``) of the scalar input ``z``.
+
+    0 sigmoid ``1 / (1 + e^-z)`` (Eq. 2.3), 1 tanh (Eq. 2.4), 2 identity, 3 relu ``max(z, 0)``, 4 ``sin z``,
+    5 gauss ``exp(-z^2)``, 6 ``|z|``, 7 clamped ``min(max(z, -1), 1)``; an unknown code gives the sigmoid.
+    """
+    if code == 0.0:
+        return 1.0 / (1.0 + np.exp(-z))
+    if code == 1.0:
+        return np.tanh(z)
+    if code == 2.0:
+        return z
+    if code == 3.0:
+        return z if z > 0.0 else 0.0
+    if code == 4.0:
+        return np.sin(z)
+    if code == 5.0:
+        return np.exp(-z * z)
+    if code == 6.0:
+        return abs(z)
+    if code == 7.0:
+        return min(max(z, -1.0), 1.0)
+    return 1.0 / (1.0 + np.exp(-z))
+
+
+def activate_ref(code, z):
+    """Numpy twin of :func:`activate`, elementwise over broadcast arrays ``code`` and ``z``."""
+    code = np.asarray(code, dtype=np.float64)
+    z = np.asarray(z, dtype=np.float64)
+    with np.errstate(over="ignore"):
+        sig = 1.0 / (1.0 + np.exp(-z))
+        out = np.select([code == 1.0, code == 2.0, code == 3.0, code == 4.0, code == 5.0, code == 6.0,
+                         code == 7.0],
+                        [np.tanh(z), z, np.maximum(z, 0.0), np.sin(z), np.exp(-z * z), np.abs(z),
+                         np.clip(z, -1.0, 1.0)], sig)
+    return out
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -91,10 +131,7 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts):
                 z = neu_f[g, i, 1] * (vi + neu_f[g, i, 2])
             else:
                 z = neu_f[g, i, 1] * vi + neu_f[g, i, 2]
-            if neu_f[g, i, 3] == 1.0:
-                state[r, ou + i] = np.tanh(z)
-            else:
-                state[r, ou + i] = 1.0 / (1.0 + np.exp(-z))
+            state[r, ou + i] = activate(neu_f[g, i, 3], z)
         # 4. Hebbian update (fixed synapses have A = B = C = D = 0 and an infinite clip)
         if do_learn:
             if timing == 0:
@@ -148,8 +185,7 @@ def ctrnn_step_ref(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts
     nf = neu_f[genome]                                                    # (R, Hm, 4)
     v_new = v + nf[..., 0] * (-v + currents)
     z = nf[..., 1] * (v_new + nf[..., 2]) if bias_mode == 0 else nf[..., 1] * v_new + nf[..., 2]
-    with np.errstate(over="ignore"):
-        u_new = np.where(nf[..., 3] == 1.0, np.tanh(z), 1.0 / (1.0 + np.exp(-z)))
+    u_new = activate_ref(nf[..., 3], z)
     v[...] = np.where(valid_neu, v_new, v)
     u[...] = np.where(valid_neu, u_new, u)
     if learn and (timing == 0 or k >= 3):

@@ -149,7 +149,7 @@ class CTRNNController:
         gain, bias, act = self._neu_f[:, :, 1], self._neu_f[:, :, 2], self._neu_f[:, :, 3]
         z0 = gain * bias if topology.bias_mode_code == BIAS_THESIS else bias
         valid = np.arange(Hm)[None, :] < self._net_i[:, :1]
-        self._u0 = np.where(valid, np.where(act == 1.0, np.tanh(z0), 1.0 / (1.0 + np.exp(-z0))), 0.0)
+        self._u0 = np.where(valid, _kernels.activate_ref(act, z0), 0.0)
         self._kernel = _kernels.ctrnn_step if use_numba else _kernels.ctrnn_step_ref
         self._sample = _kernels.softmax_sample if use_numba else _kernels.softmax_sample_ref
         self._cat = {o.name: np.zeros(R, dtype=np.int64) for o in topology.outputs}

@@ -403,6 +403,38 @@ class NeatParams:
             is Eq. 2.11 as printed. See docs/neat.md: with Table 4.2's values the literal form splits a
             300-genome population into ~150 two-member species whose elites fill every place.
         encoding: ``"real"`` (the only one).
+
+    Opt-in variants (issue 14; the defaults are the thesis's choices):
+
+        selection: ``"tournament"`` (Algorithm 1, the thesis) or ``"truncation"`` (the original code: the
+            parents are exactly the ``n_sel`` best members of the species).
+        sigma_hebbian, p_hebbian_mut: sigma and per-value probability of Eq. 2.10 for the Hebbian A-D
+            genes; ``None`` = ``sigma_w`` / ``p_weight_mut`` (the thesis: one sigma and rate for all genes).
+        sigma_neuron, p_neuron_mut: the same for the neuron genes (bias, tau, gain).
+        hebbian_init: ``"drawn"`` (the thesis: A-D drawn like the weights) or ``"zero"`` (A-D start at 0
+            in parameter space, in initial genomes and in new synapses; a plastic synapse then starts
+            without learning and mutation switches it on).
+        init_sigma: standard deviation of the thesis's parameter-space initial normal of weights, A-D and
+            biases, 0.1 (section 2.2; gains keep N(1, 0.05^2), tau Rayleigh(0.7)).
+
+    Opt-in NEAT-paper mechanisms (Stanley & Miikkulainen 2002; not in the thesis, off by default):
+
+        target_species: if > 0, ``delta_t`` is adjusted after every speciation by ``compatib_step`` towards
+            this number of species (up if there are more, down if fewer, never below ``compatib_step``);
+            the current value is part of the strategy state.
+        compatib_step: the adjustment step of ``delta_t``, 0.1.
+        stagnation: if > 0, a species whose best fitness has not improved for this many generations gets
+            no offspring (unless it holds the best genome of the generation); the paper uses 15.
+        p_mutate_only: share of children made by mutating one selected parent without crossover (paper
+            0.25).
+        p_interspecies: probability that a crossover's second parent is drawn from the whole population
+            instead of the species (paper 0.001; the thesis forbids interspecies mating).
+        p_param_genome: probability that a child's parameters are mutated at all (paper 0.8); then each
+            value with ``p_weight_mut`` etc.; 1 (the thesis: every child).
+        p_weight_replace: probability that a mutated value is replaced by a uniform draw in ``[0, 1]``
+            instead of perturbed (paper 0.1); 0.
+        distance_genes: ``"all"`` (the thesis: node and connection genes count in E, D and theta) or
+            ``"connections"`` (the NEAT paper: connection genes only).
     """
 
     population_size: int = 300
@@ -424,11 +456,34 @@ class NeatParams:
     recurrent: bool = True
     normalize_structure: bool = False
     encoding: str = "real"
+    selection: str = "tournament"
+    sigma_hebbian: float | None = None
+    p_hebbian_mut: float | None = None
+    sigma_neuron: float | None = None
+    p_neuron_mut: float | None = None
+    hebbian_init: str = "drawn"
+    init_sigma: float = 0.1
+    target_species: int = 0
+    compatib_step: float = 0.1
+    stagnation: int = 0
+    p_mutate_only: float = 0.0
+    p_interspecies: float = 0.0
+    p_param_genome: float = 1.0
+    p_weight_replace: float = 0.0
+    distance_genes: str = "all"
 
     _PROBS: ClassVar[tuple[str, ...]] = ("p_weight_mut", "p_conn_mut", "p_node_mut", "sel_fraction",
-                                         "p_keep_disabled")
+                                         "p_keep_disabled", "p_mutate_only", "p_interspecies",
+                                         "p_param_genome", "p_weight_replace")
+    _OPT_PROBS: ClassVar[tuple[str, ...]] = ("p_hebbian_mut", "p_neuron_mut")
+    _OPT_FLOATS: ClassVar[tuple[str, ...]] = ("split_in_weight", "sigma_hebbian", "sigma_neuron",
+                                              "p_hebbian_mut", "p_neuron_mut")
     _INTS: ClassVar[tuple[str, ...]] = ("population_size", "species_elites", "elite_min_size",
-                                        "tournament_size")
+                                        "tournament_size", "target_species", "stagnation")
+    _CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
+        "init": ("thesis", "uniform"), "encoding": ("real",), "selection": ("tournament", "truncation"),
+        "hebbian_init": ("drawn", "zero"), "distance_genes": ("all", "connections")}
+    _BOOLS: ClassVar[tuple[str, ...]] = ("recurrent", "normalize_structure")
 
     def __post_init__(self) -> None:
         self._validate("NeatParams")
@@ -440,9 +495,20 @@ class NeatParams:
                 raise _fail(f"{path}.{name}", f"expected a probability in [0, 1], got {v!r}")
         if self.sel_fraction <= 0:
             raise _fail(f"{path}.sel_fraction", f"expected > 0, got {self.sel_fraction!r}")
-        for name in ("sigma_w", "c1", "c2", "c3", "compatib_thresh"):
+        for name in self._OPT_PROBS:
+            v = getattr(self, name)
+            if v is not None and not 0.0 <= v <= 1.0:
+                raise _fail(f"{path}.{name}", f"expected a probability in [0, 1] or null, got {v!r}")
+        for name in ("sigma_w", "c1", "c2", "c3", "compatib_thresh", "init_sigma", "compatib_step",
+                     "sigma_hebbian", "sigma_neuron"):
+            v = getattr(self, name)
+            if v is not None and v < 0:
+                raise _fail(f"{path}.{name}", f"expected >= 0, got {v!r}")
+        for name in ("target_species", "stagnation"):
             if getattr(self, name) < 0:
                 raise _fail(f"{path}.{name}", f"expected >= 0, got {getattr(self, name)!r}")
+        if self.target_species > 0 and self.compatib_step <= 0:
+            raise _fail(f"{path}.compatib_step", "expected > 0 when target_species is set")
         if self.population_size < 1:
             raise _fail(f"{path}.population_size", f"expected >= 1, got {self.population_size!r}")
         if self.tournament_size < 1:
@@ -450,10 +516,11 @@ class NeatParams:
         for name in ("species_elites", "elite_min_size"):
             if getattr(self, name) < 0:
                 raise _fail(f"{path}.{name}", f"expected >= 0, got {getattr(self, name)!r}")
-        if self.init not in ("thesis", "uniform"):
-            raise _fail(f"{path}.init", f"expected 'thesis' or 'uniform', got {self.init!r}")
-        if self.encoding != "real":
-            raise _fail(f"{path}.encoding", f"only 'real' is implemented, got {self.encoding!r}")
+        for name, choices in self._CHOICES.items():
+            v = getattr(self, name)
+            if v not in choices:
+                raise _fail(f"{path}.{name}", f"expected one of {list(choices)}, got {v!r}"
+                                              f"{_suggest(v, choices)}")
 
     @classmethod
     def from_config(cls, params: Mapping | None, population_size: int | None = None,
@@ -473,12 +540,12 @@ class NeatParams:
             p = f"{path}.{key}"
             if key not in names:
                 raise _fail(p, f"unknown key{_suggest(key, names)}; expected one of {names}")
-            if key in ("init", "encoding"):
+            if key in cls._CHOICES:
                 if not isinstance(val, str):
                     raise _fail(p, f"expected a string, got {val!r}")
-            elif key == "split_in_weight" and val is None:
+            elif key in cls._OPT_FLOATS and val is None:
                 pass
-            elif key in ("recurrent", "normalize_structure"):
+            elif key in cls._BOOLS:
                 if not isinstance(val, bool):
                     raise _fail(p, f"expected true or false, got {val!r}")
             elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
@@ -500,6 +567,19 @@ class NeatParams:
     def to_dict(self) -> dict:
         """JSON-able dict of every field."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def paper(cls, **overrides: Any) -> NeatParams:
+        """NEAT-paper-style settings for general problems (XOR, pole balancing; docs/neat.md).
+
+        Speciation adjusted to ~10 species, stagnation 15, 25 % mutation-only children, champions of
+        species of more than five members, truncation to the best 20 %, weight mutation of 80 % of the
+        children with 10 % replacements, E/D over connection genes, a feed-forward graph. Keyword
+        arguments override any field.
+        """
+        base: dict[str, Any] = dict(PAPER_PARAMS)
+        base.update(overrides)
+        return cls(**base)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -728,35 +808,48 @@ class InnovationHistory:
 # Drawing gene values
 
 
-def _draw(spec: NeatSpec, key: str, n: int, rng: np.random.Generator, init: str) -> np.ndarray:
+def _draw(spec: NeatSpec, key: str, n: int, rng: np.random.Generator, init: str, init_sigma: float = 0.1,
+          zero_hebbian: bool = False) -> np.ndarray:
     """``(n,)`` normalized values of gene parameter ``key`` for new genes.
 
-    ``"thesis"``: section 2.2 distributions in parameter space (weights, A-D, bias ~ N(0, 0.1^2), gain ~
-    N(1, 0.05^2), tau ~ Rayleigh(0.7) s), mapped by Eq. 4.10 and clipped to ``[0, 1]``.
-    ``"uniform"``: uniform in ``[0, 1]``.
+    ``"thesis"``: section 2.2 distributions in parameter space (weights, A-D, bias ~ N(0, init_sigma^2)
+    with the thesis's ``init_sigma = 0.1``, gain ~ N(1, 0.05^2), tau ~ Rayleigh(0.7) s), mapped by
+    Eq. 4.10 and clipped to ``[0, 1]``. ``"uniform"``: uniform in ``[0, 1]``. ``zero_hebbian``: A-D are
+    the normalized 0 (clipped), with no draw.
     """
+    kind = _kind_of(key)
+    if zero_hebbian and kind == "hebbian":
+        return np.full(n, float(np.clip(spec.normalize(kind, 0.0), 0.0, 1.0)))
     if init == "uniform":
         return rng.random(n)
-    kind = _kind_of(key)
     if kind == "tau":
         v = rng.rayleigh(_THESIS_TAU_RAYLEIGH, size=n)
     else:
         mu, sd = _THESIS_NORMAL[kind]
+        if kind != "gain":
+            sd = init_sigma
         v = rng.normal(mu, sd, size=n)
     return np.clip(spec.normalize(kind, v), 0.0, 1.0)
 
 
-def _draw_block(spec: NeatSpec, keys: tuple[str, ...], n: int, rng: np.random.Generator, init: str
-                ) -> np.ndarray:
+def _draw_block(spec: NeatSpec, keys: tuple[str, ...], n: int, rng: np.random.Generator, init: str,
+                init_sigma: float = 0.1, zero_hebbian: bool = False) -> np.ndarray:
     """``(n, len(keys))``: column by column, in ``keys`` order."""
     out = np.empty((n, len(keys)))
     for j, k in enumerate(keys):
-        out[:, j] = _draw(spec, k, n, rng, init)
+        out[:, j] = _draw(spec, k, n, rng, init, init_sigma, zero_hebbian)
     return out
 
 
+def _init_kw(params: NeatParams) -> dict[str, Any]:
+    """The drawing options of ``params`` (``init``, ``init_sigma``, ``zero_hebbian``)."""
+    return {"init": params.init, "init_sigma": params.init_sigma,
+            "zero_hebbian": params.hebbian_init == "zero"}
+
+
 def init_genome(spec: NeatSpec, rng: np.random.Generator, init: str = "thesis",
-                history: InnovationHistory | None = None) -> Genome:
+                history: InnovationHistory | None = None, *, init_sigma: float = 0.1,
+                zero_hebbian: bool = False) -> Genome:
     """An initial genome: the spec's minimal topology with drawn parameters (thesis section 2.2).
 
     Every initial genome has all the spec's neurons; candidate synapse ``s`` exists with probability
@@ -771,6 +864,7 @@ def init_genome(spec: NeatSpec, rng: np.random.Generator, init: str = "thesis",
         init: ``"thesis"`` or ``"uniform"`` (see :class:`NeatParams`).
         history: the run's history (its initial numbers are those of :meth:`InnovationHistory.initial`,
             which is built when ``None``).
+        init_sigma, zero_hebbian: :attr:`NeatParams.init_sigma`, ``hebbian_init == "zero"``.
     """
     I, H0 = spec.n_inputs, spec.n_initial_neurons
     syn = spec.synapses
@@ -781,8 +875,8 @@ def init_genome(spec: NeatSpec, rng: np.random.Generator, init: str = "thesis",
     pre = np.array([s.pre for s in chosen], dtype=np.int64)
     post = np.array([I + s.post for s in chosen], dtype=np.int64)
     train = np.array([hist.trainable[i] for i in innov.tolist()], dtype=bool)
-    conn_x = _draw_block(spec, spec.conn_keys, len(chosen), rng, init)
-    node_x = _draw_block(spec, spec.node_keys, H0, rng, init)
+    conn_x = _draw_block(spec, spec.conn_keys, len(chosen), rng, init, init_sigma, zero_hebbian)
+    node_x = _draw_block(spec, spec.node_keys, H0, rng, init, init_sigma)
     for k, n in enumerate(spec.neurons):
         for j, key in enumerate(spec.node_keys):
             for name, val in n.values:
@@ -869,7 +963,10 @@ def _active_conn_cells(g: Genome) -> np.ndarray:
     return act
 
 
-def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generator) -> int:
+def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generator, *,
+                      p_hebbian: float | None = None, sigma_hebbian: float | None = None,
+                      p_neuron: float | None = None, sigma_neuron: float | None = None,
+                      p_replace: float = 0.0) -> int:
     """Gaussian parameter mutation, Eq. 2.10, in place: ``x <- clip(x + N(0, sigma^2), 0, 1)``.
 
     Each gene parameter (node and connection, Hebbian ones included) is perturbed independently with
@@ -877,21 +974,61 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
     Draw order: uniforms ``node_x.shape`` then ``conn_x.shape`` (row-major), then one normal per
     perturbed value, nodes first.
 
+    Per gene kind (issue 14, opt-in): ``p_hebbian``/``sigma_hebbian`` for A-D, ``p_neuron``/
+    ``sigma_neuron`` for node genes (bias, tau, gain); ``None`` takes ``p``/``sigma``. ``p_replace``
+    (the NEAT paper's 10 %): a mutated value is, with this probability, redrawn uniformly in ``[0, 1]``
+    instead (then one more uniform per mutated value, nodes first, before the normals; replaced values
+    still consume their normal).
+
     Returns:
-        The number of perturbed values.
+        The number of mutated values.
     """
-    un = rng.random(g.node_x.shape) < p
-    uc = (rng.random(g.conn_x.shape) < p) & _active_conn_cells(g)
+    per_kind = not (p_hebbian is None and sigma_hebbian is None and p_neuron is None and sigma_neuron is None)
+    if not per_kind and p_replace == 0.0:
+        un = rng.random(g.node_x.shape) < p
+        uc = (rng.random(g.conn_x.shape) < p) & _active_conn_cells(g)
+        nn, nc = int(un.sum()), int(uc.sum())
+        if nn:
+            g.node_x[un] = np.clip(g.node_x[un] + rng.normal(0.0, sigma, nn), 0.0, 1.0)
+        if nc:
+            g.conn_x[uc] = np.clip(g.conn_x[uc] + rng.normal(0.0, sigma, nc), 0.0, 1.0)
+        _touch(g)
+        return nn + nc
+    pn = p if p_neuron is None else p_neuron
+    sn = sigma if sigma_neuron is None else sigma_neuron
+    ph = p if p_hebbian is None else p_hebbian
+    sh = sigma if sigma_hebbian is None else sigma_hebbian
+    Pc = np.full(g.conn_x.shape[1], ph)
+    Sc = np.full(g.conn_x.shape[1], sh)
+    Pc[0], Sc[0] = p, sigma
+    un = rng.random(g.node_x.shape) < pn
+    uc = (rng.random(g.conn_x.shape) < Pc[None, :]) & _active_conn_cells(g)
     nn, nc = int(un.sum()), int(uc.sum())
+    rn = rng.random(nn) < p_replace if p_replace > 0 else np.zeros(nn, dtype=bool)
+    rc = rng.random(nc) < p_replace if p_replace > 0 else np.zeros(nc, dtype=bool)
     if nn:
-        g.node_x[un] = np.clip(g.node_x[un] + rng.normal(0.0, sigma, nn), 0.0, 1.0)
+        new = g.node_x[un] + sn * rng.standard_normal(nn)
+        if rn.any():
+            new[rn] = rng.random(int(rn.sum()))
+        g.node_x[un] = np.clip(new, 0.0, 1.0)
     if nc:
-        g.conn_x[uc] = np.clip(g.conn_x[uc] + rng.normal(0.0, sigma, nc), 0.0, 1.0)
+        sig = np.broadcast_to(Sc[None, :], g.conn_x.shape)[uc]
+        new = g.conn_x[uc] + sig * rng.standard_normal(nc)
+        if rc.any():
+            new[rc] = rng.random(int(rc.sum()))
+        g.conn_x[uc] = np.clip(new, 0.0, 1.0)
+    _touch(g)
     return nn + nc
+
+
+def _touch(g: Genome) -> None:
+    """Drop the cached packed form of ``g`` (its genes changed)."""
+    g.__dict__.pop("_packed", None)
 
 
 def _insert_conn(g: Genome, innov: int, pre: int, post: int, enabled: bool, trainable: bool,
                  x: np.ndarray) -> None:
+    _touch(g)
     pos = int(np.searchsorted(g.conn_innov, innov))
     g.conn_innov = np.insert(g.conn_innov, pos, innov)
     g.conn_pre = np.insert(g.conn_pre, pos, pre)
@@ -929,7 +1066,8 @@ def _cycle_pairs(g: Genome, n_inputs: int) -> np.ndarray:
 
 
 def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: np.random.Generator,
-                          init: str = "thesis", recurrent: bool = True) -> int | None:
+                          init: str = "thesis", recurrent: bool = True, *, init_sigma: float = 0.1,
+                          zero_hebbian: bool = False) -> int | None:
     """Connection mutation (section 2.2.1), in place: one new synapse between a free pair.
 
     The pair is drawn uniformly among all (presynaptic input or neuron, postsynaptic neuron) pairs with
@@ -955,13 +1093,14 @@ def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory,
     post = int(g.node_id[row])
     pre = col if col < I else int(g.node_id[col - I])
     innov, trainable = history.connection(pre, post, spec.new_synapse_trainable)
-    x = _draw_block(spec, g.conn_keys, 1, rng, init)[0]
+    x = _draw_block(spec, g.conn_keys, 1, rng, init, init_sigma, zero_hebbian)[0]
     _insert_conn(g, innov, pre, post, True, trainable, x)
     return innov
 
 
 def mutate_add_node(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: np.random.Generator,
-                    init: str = "thesis", split_in_weight: float | None = 1.0) -> int | None:
+                    init: str = "thesis", split_in_weight: float | None = 1.0, *, init_sigma: float = 0.1,
+                    zero_hebbian: bool = False) -> int | None:
     """Node mutation (section 2.2.1, Fig. 2.4), in place: split an enabled connection ``A -> B``.
 
     The connection is disabled; a hidden neuron ``N`` (activation ``spec.hidden_activation``) and the
@@ -984,9 +1123,10 @@ def mutate_add_node(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: 
     trainable = bool(g.conn_trainable[c])
     split_x = g.conn_x[c].copy()
     g.conn_enabled[c] = False
+    _touch(g)
     nid = history.split(int(g.conn_innov[c]), g.node_id)
-    node_x = _draw_block(spec, g.node_keys, 1, rng, init)[0]
-    in_x = _draw_block(spec, g.conn_keys, 1, rng, init)[0]
+    node_x = _draw_block(spec, g.node_keys, 1, rng, init, init_sigma)[0]
+    in_x = _draw_block(spec, g.conn_keys, 1, rng, init, init_sigma, zero_hebbian)[0]
     if split_in_weight is not None:
         in_x[0] = float(np.clip(spec.normalize("weight", split_in_weight), 0.0, 1.0))
     pos = int(np.searchsorted(g.node_id, nid))
@@ -1004,12 +1144,21 @@ def mutate_add_node(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: 
 def mutate(g: Genome, spec: NeatSpec, params: NeatParams, history: InnovationHistory,
            rng: np.random.Generator) -> None:
     """All three mutations of one offspring, in place: parameters (p_mw), then a connection with
-    probability p_mc, then a node with probability p_mn (one uniform each, drawn after the parameters)."""
-    mutate_parameters(g, params.p_weight_mut, params.sigma_w, rng)
+    probability p_mc, then a node with probability p_mn (one uniform each, drawn after the parameters).
+
+    With ``p_param_genome < 1`` one uniform first decides whether the parameters are mutated at all.
+    """
+    kw = _init_kw(params)
+    if params.p_param_genome >= 1.0 or rng.random() < params.p_param_genome:
+        mutate_parameters(g, params.p_weight_mut, params.sigma_w, rng, p_hebbian=params.p_hebbian_mut,
+                          sigma_hebbian=params.sigma_hebbian, p_neuron=params.p_neuron_mut,
+                          sigma_neuron=params.sigma_neuron, p_replace=params.p_weight_replace)
     if rng.random() < params.p_conn_mut:
-        mutate_add_connection(g, spec, history, rng, params.init, params.recurrent)
+        mutate_add_connection(g, spec, history, rng, kw["init"], params.recurrent,
+                              init_sigma=kw["init_sigma"], zero_hebbian=kw["zero_hebbian"])
     if rng.random() < params.p_node_mut:
-        mutate_add_node(g, spec, history, rng, params.init, params.split_in_weight)
+        mutate_add_node(g, spec, history, rng, kw["init"], params.split_in_weight,
+                        init_sigma=kw["init_sigma"], zero_hebbian=kw["zero_hebbian"])
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -1128,21 +1277,76 @@ class Species:
     representative: Genome
     members: list[int]
     born: int = 0
+    best_fitness: float = -math.inf
+    last_improved: int = 0
 
     def to_dict(self) -> dict:
         """JSON-able dict."""
         return {"id": self.id, "representative": self.representative.to_dict(),
-                "members": list(self.members), "born": self.born}
+                "members": list(self.members), "born": self.born,
+                "best_fitness": self.best_fitness, "last_improved": self.last_improved}
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Species:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict` (states written before stagnation tracking load too)."""
         return cls(id=int(d["id"]), representative=Genome.from_dict(d["representative"]),
-                   members=[int(i) for i in d["members"]], born=int(d["born"]))
+                   members=[int(i) for i in d["members"]], born=int(d["born"]),
+                   best_fitness=float(d.get("best_fitness", -math.inf)),
+                   last_improved=int(d.get("last_improved", d["born"])))
+
+
+def pack_genomes(genomes: Sequence[Genome], genes: str = "all"
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pack genomes for the speciation kernels (:mod:`neuro._neat_kernels`): ``(keys, vals, cells, offs)``.
+
+    Genome ``b`` is block ``offs[b]:offs[b + 1]``: its gene innovation numbers ascending (node ids and
+    connection innovations; only connections with ``genes="connections"``), their normalized parameters
+    ``(T, P)`` and the number of leading parameters that count in Eq. 2.11's theta (node genes: all;
+    connections: the weight, plus A-D on trainable synapses). Each genome's block is cached on it.
+    """
+    blocks = []
+    for g in genomes:
+        b = g.__dict__.get("_packed")
+        if b is None or b[0] != genes:
+            b = (genes,) + _pack_one(g, genes)
+            g.__dict__["_packed"] = b
+        blocks.append(b)
+    P = max([1] + [b[2].shape[1] for b in blocks])
+    sizes = np.array([b[1].shape[0] for b in blocks], dtype=np.int64)
+    offs = np.zeros(len(blocks) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=offs[1:])
+    T = int(offs[-1])
+    keys = np.empty(T, dtype=np.int64)
+    vals = np.zeros((T, P))
+    cells = np.empty(T, dtype=np.int64)
+    for b, (_, k, v, c) in zip(range(len(blocks)), blocks, strict=True):
+        a0, a1 = offs[b], offs[b + 1]
+        keys[a0:a1] = k
+        vals[a0:a1, :v.shape[1]] = v
+        cells[a0:a1] = c
+    return keys, vals, cells, offs
+
+
+def _pack_one(g: Genome, genes: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    Pn, Pc = g.node_x.shape[1], g.conn_x.shape[1]
+    c_cells = np.ones(g.n_connections, dtype=np.int64)
+    if Pc > 1:
+        c_cells += 4 * g.conn_trainable.astype(np.int64)
+    if genes == "connections":
+        return g.conn_innov.copy(), g.conn_x.copy(), c_cells
+    P = max(Pn, Pc, 1)
+    keys = np.concatenate([g.node_id, g.conn_innov])
+    vals = np.zeros((keys.size, P))
+    vals[:g.n_nodes, :Pn] = g.node_x
+    vals[g.n_nodes:, :Pc] = g.conn_x
+    cells = np.concatenate([np.full(g.n_nodes, Pn, dtype=np.int64), c_cells])
+    order = np.argsort(keys, kind="stable")
+    return keys[order], vals[order], cells[order]
 
 
 def speciate(population: Sequence[Genome], species: Sequence[Species], params: NeatParams,
-             next_id: int, generation: int = 0) -> tuple[list[Species], int]:
+             next_id: int, generation: int = 0, *, threshold: float | None = None,
+             use_numba: bool = True) -> tuple[list[Species], int]:
     """Assign every genome to a niche (section 2.2.3 steps i-iv); deterministic (no randomness).
 
     (i) distances (Eq. 2.11) to the representatives of the existing species, in species order, and of the
@@ -1151,49 +1355,39 @@ def speciate(population: Sequence[Genome], species: Sequence[Species], params: N
     surviving old species takes as new representative the member nearest to its previous one (first of
     equals); (iv) species left without members are extinct and dropped.
 
+    Compiled: the genomes are packed (:func:`pack_genomes`) and the pass runs in
+    :func:`neuro._neat_kernels.assign_species` (``use_numba=False``: its numpy twin).
+
+    Args:
+        threshold: ``delta_t`` to use instead of ``params.compatib_thresh`` (the adjusted one).
+
     Returns:
         ``(species, next_id)``: the non-empty species, old ones first in their order then new ones, and
         the next unused species id.
     """
-    c1, c2, c3, thr = params.c1, params.c2, params.c3, params.compatib_thresh
-    norm = params.normalize_structure
-    cmin = min(c1, c2)
+    from neuro import _neat_kernels as K
+
+    thr = params.compatib_thresh if threshold is None else float(threshold)
     reps = [s.representative for s in species]
-    sizes = [r.n_nodes + r.n_connections for r in reps]
-    members: list[list[int]] = [[] for _ in species]
-    ids = [s.id for s in species]
-    born = [s.born for s in species]
-    for i, g in enumerate(population):
-        n_g = g.n_nodes + g.n_connections
-        best, best_d = -1, thr
-        for k, r in enumerate(reps):
-            bound = cmin * abs(sizes[k] - n_g)  # lower bound of delta (E + D >= size difference)
-            if norm:
-                bound /= max(sizes[k], n_g, 1)
-            if bound >= best_d:  # cannot beat the current best
-                continue
-            d = distance(g, r, c1, c2, c3, norm)
-            if d < best_d:
-                best, best_d = k, d
-        if best < 0:
-            reps.append(g)
-            sizes.append(n_g)
-            members.append([i])
-            ids.append(next_id)
-            born.append(generation)
-            next_id += 1
-        else:
-            members[best].append(i)
+    keys, vals, cells, offs = pack_genomes(list(reps) + list(population), params.distance_genes)
+    N, R = len(population), len(reps)
+    assign = np.zeros(N, dtype=np.int64)
+    new_rep = np.zeros(R, dtype=np.int64)
+    fn = K.assign_species if use_numba else K.assign_species_ref
+    n_new = int(fn(keys, vals, cells, offs, R, float(params.c1), float(params.c2), float(params.c3), thr,
+                   bool(params.normalize_structure), assign, new_rep))
+    members: list[list[int]] = [[] for _ in range(R + n_new)]
+    for i, k in enumerate(assign.tolist()):
+        members[k].append(i)
     out = []
-    n_old = len(species)
-    for k in range(len(reps)):
-        if not members[k]:
-            continue
-        rep = reps[k]
-        if k < n_old:
-            dists = [distance(population[i], rep, c1, c2, c3, norm) for i in members[k]]
-            rep = population[members[k][int(np.argmin(dists))]]
-        out.append(Species(id=ids[k], representative=rep, members=members[k], born=born[k]))
+    for k, s in enumerate(species):
+        if members[k]:
+            out.append(Species(id=s.id, representative=population[int(new_rep[k])], members=members[k],
+                               born=s.born, best_fitness=s.best_fitness, last_improved=s.last_improved))
+    for k in range(R, R + n_new):
+        out.append(Species(id=next_id, representative=population[members[k][0]], members=members[k],
+                           born=generation, last_improved=generation))
+        next_id += 1
     return out, next_id
 
 
@@ -1319,6 +1513,7 @@ class NEAT:
         self.species: list[Species] = []
         self.next_species_id = 0
         self.generation = 0
+        self.compatib_thresh = float(self.params.compatib_thresh)
         self._guard = AskTellGuard()
         self._best = BestTracker()
 
@@ -1352,14 +1547,22 @@ class NEAT:
         """The population to evaluate, as genome dicts (breeds a new generation after a :meth:`tell`)."""
         if self._guard.pending is not None:
             raise RuntimeError("ask() called twice without tell() in between")
+        p = self.params
         if not self.population:
-            p = self.params
-            self.population = [init_genome(self.spec, rng, p.init, self.history)
+            self.population = [init_genome(self.spec, rng, p.init, self.history, init_sigma=p.init_sigma,
+                                           zero_hebbian=p.hebbian_init == "zero")
                                for _ in range(p.population_size)]
         else:
             self.population = self._reproduce(rng)
         self.species, self.next_species_id = speciate(self.population, self.species, self.params,
-                                                      self.next_species_id, self.generation)
+                                                      self.next_species_id, self.generation,
+                                                      threshold=self.compatib_thresh)
+        if p.target_species > 0:  # the NEAT paper's adjustment of delta_t towards a species count
+            n = len(self.species)
+            if n > p.target_species:
+                self.compatib_thresh += p.compatib_step
+            elif n < p.target_species:
+                self.compatib_thresh = max(p.compatib_step, self.compatib_thresh - p.compatib_step)
         self.fitness = None
         dicts = [g.to_dict() for g in self.population]
         self._guard.asked(dicts)
@@ -1372,6 +1575,10 @@ class NEAT:
         f[~np.isfinite(f)] = -np.inf
         self.fitness = f
         self._best.update(dicts, f)
+        for s in self.species:  # stagnation bookkeeping (used only when params.stagnation > 0)
+            fmax = float(f[s.members].max())
+            if fmax > s.best_fitness:
+                s.best_fitness, s.last_improved = fmax, self.generation
         self.generation += 1
 
     def best(self) -> tuple[dict, float]:
@@ -1383,6 +1590,11 @@ class NEAT:
         assert f is not None
         adj = adjusted_fitness(f)
         means = np.array([adj[s.members].mean() for s in self.species])
+        if p.stagnation > 0:
+            top = int(np.argmax(f))
+            for k, s in enumerate(self.species):
+                if self.generation - 1 - s.last_improved >= p.stagnation and top not in s.members:
+                    means[k] = 0.0
         counts = offspring_counts(means, p.population_size)
         new: list[Genome] = []
         for s, n in zip(self.species, counts.tolist(), strict=True):
@@ -1397,14 +1609,22 @@ class NEAT:
             if n_child == 0:
                 continue
             n_sel = max(1, int(p.sel_fraction * members.size))
-            parents = members[tournament_select(fm, p.tournament_size, n_sel, rng)]
+            if p.selection == "truncation":
+                parents = ranked[:n_sel]
+            else:
+                parents = members[tournament_select(fm, p.tournament_size, n_sel, rng)]
             for _ in range(n_child):
-                if parents.size == 1:
-                    a = b = int(parents[0])
+                if p.p_mutate_only > 0 and rng.random() < p.p_mutate_only:
+                    child = pop[int(parents[rng.integers(parents.size)])].copy()
                 else:
-                    ia, ib = rng.choice(parents.size, size=2, replace=False)
-                    a, b = int(parents[ia]), int(parents[ib])
-                child = crossover(pop[a], float(f[a]), pop[b], float(f[b]), rng, p.p_keep_disabled)
+                    if parents.size == 1:
+                        a = b = int(parents[0])
+                    else:
+                        ia, ib = rng.choice(parents.size, size=2, replace=False)
+                        a, b = int(parents[ia]), int(parents[ib])
+                    if p.p_interspecies > 0 and rng.random() < p.p_interspecies:
+                        b = int(rng.integers(len(pop)))
+                    child = crossover(pop[a], float(f[a]), pop[b], float(f[b]), rng, p.p_keep_disabled)
                 mutate(child, self.spec, p, self.history, rng)
                 new.append(child)
         return new
@@ -1429,6 +1649,7 @@ class NEAT:
                 "fitness": self.fitness,
                 "species": [s.to_dict() for s in self.species],
                 "next_species_id": self.next_species_id,
+                "compatib_thresh": self.compatib_thresh,
                 "history": self.history.to_dict(),
             },
         })
@@ -1450,6 +1671,7 @@ class NEAT:
         obj.fitness = None if fit is None else np.asarray(fit, dtype=np.float64)
         obj.species = [Species.from_dict(s) for s in st["species"]]
         obj.next_species_id = int(st["next_species_id"])
+        obj.compatib_thresh = float(st.get("compatib_thresh", obj.params.compatib_thresh))
         obj.history = InnovationHistory.from_dict(st["history"])
         obj.generation = int(raw["generation"])
         obj._best = BestTracker.from_raw(raw["best"])

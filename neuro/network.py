@@ -22,7 +22,18 @@ import numpy as np
 
 ACT_SIGMOID = 0
 ACT_TANH = 1
-ACTIVATIONS = {"sigmoid": ACT_SIGMOID, "tanh": ACT_TANH}
+ACT_IDENTITY = 2
+ACT_RELU = 3
+ACT_SIN = 4
+ACT_GAUSS = 5
+ACT_ABS = 6
+ACT_CLAMPED = 7
+ACTIVATIONS = {"sigmoid": ACT_SIGMOID, "tanh": ACT_TANH, "identity": ACT_IDENTITY, "relu": ACT_RELU,
+               "sin": ACT_SIN, "gauss": ACT_GAUSS, "abs": ACT_ABS, "clamped": ACT_CLAMPED}
+"""Activation name -> code. Sigmoid (Eq. 2.3) and tanh (Eq. 2.4) are the thesis's; the others, for NEAT
+on general problems (neat-python's names): identity ``z``, relu ``max(z, 0)``, sin ``sin z``, gauss
+``exp(-z^2)``, abs ``|z|``, clamped ``min(max(z, -1), 1)``. Computed by :func:`neuro._kernels.activate`
+(numba) and :func:`neuro._kernels.activate_ref` (numpy)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,7 +46,7 @@ class NetworkParams:
         tau: ``(H,)`` float64, membrane time constants, s (> 0).
         gain: ``(H,)`` float64, gains ``g``.
         bias: ``(H,)`` float64, biases ``beta``.
-        activation: ``(H,)`` int8, ``ACT_SIGMOID`` or ``ACT_TANH`` per neuron.
+        activation: ``(H,)`` int8, activation code per neuron (:data:`ACTIVATIONS`).
         A, B, C, D: ``(H, I + H)`` float64 each, Hebbian rule parameters per synapse (zero off the mask).
         plastic: ``(H, I + H)`` bool, synapses the learning rule may change (``trainable`` and in mask).
         n_inputs: ``I``.
