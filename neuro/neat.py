@@ -184,6 +184,9 @@ class NeatSpec:
         hidden_activation: activation code of neurons added by node mutation.
         new_synapse_trainable: ``trainable`` flag of synapses added by connection mutation (the split
             synapses of a node mutation inherit the flag of the split one).
+        input_names: optional names of the inputs (the bias input excluded), for users' reference.
+        bias_input: the last input is a constant 1 that :meth:`NEAT.network` supplies (the NEAT paper's
+            bias node; :meth:`NEAT.for_network` with ``bias="input"``).
     """
 
     n_inputs: int
@@ -193,6 +196,8 @@ class NeatSpec:
     defaults: tuple[tuple[str, float], ...] = (("bias", 0.0), ("tau", 1.0), ("gain", 1.0))
     hidden_activation: int = ACT_SIGMOID
     new_synapse_trainable: bool = True
+    input_names: tuple[str, ...] = ()
+    bias_input: bool = False
 
     def __post_init__(self) -> None:
         if self.n_inputs < 1 or not self.neurons:
@@ -350,6 +355,8 @@ class NeatSpec:
             "defaults": {k: v for k, v in self.defaults},
             "hidden_activation": ACT_NAMES[self.hidden_activation],
             "new_synapse_trainable": self.new_synapse_trainable,
+            "input_names": list(self.input_names),
+            "bias_input": self.bias_input,
         }
 
     @classmethod
@@ -367,11 +374,43 @@ class NeatSpec:
             defaults=tuple((str(k), float(v)) for k, v in d["defaults"].items()),
             hidden_activation=ACTIVATIONS[d["hidden_activation"]],
             new_synapse_trainable=bool(d["new_synapse_trainable"]),
+            input_names=tuple(str(n) for n in d.get("input_names", ())),
+            bias_input=bool(d.get("bias_input", False)),
         )
 
 
 # ----------------------------------------------------------------------------------------------------
 # Hyperparameters
+
+
+PAPER_PARAMS: dict[str, Any] = {
+    "population_size": 150,
+    "p_weight_mut": 0.9,
+    "p_param_genome": 0.8,
+    "p_weight_replace": 0.1,
+    "sigma_w": 0.1,
+    "p_conn_mut": 0.05,
+    "p_node_mut": 0.03,
+    "compatib_thresh": 3.0,
+    "target_species": 10,
+    "compatib_step": 0.1,
+    "c1": 1.0,
+    "c2": 1.0,
+    "c3": 2.0,
+    "normalize_structure": False,
+    "distance_genes": "connections",
+    "species_elites": 1,
+    "elite_min_size": 6,
+    "selection": "truncation",
+    "sel_fraction": 0.2,
+    "p_mutate_only": 0.25,
+    "p_interspecies": 0.001,
+    "stagnation": 15,
+    "init": "uniform",
+    "recurrent": False,
+}
+"""The settings of :meth:`NeatParams.paper` / :meth:`NEAT.for_network` (NEAT paper section 4 where it
+gives a value; docs/neat.md gives the measurements behind the others)."""
 
 
 @dataclass(frozen=True)
@@ -652,12 +691,14 @@ class Genome:
 
     def to_dict(self) -> dict:
         """JSON-able dict; floats are exact (``json`` writes round-trip reprs)."""
+        ncols = self.node_x.T.tolist()
+        ccols = self.conn_x.T.tolist()
         return {
             "nodes": {
                 "id": self.node_id.tolist(),
                 "kind": [KIND_NAMES[k] for k in self.node_kind.tolist()],
                 "activation": [ACT_NAMES[a] for a in self.node_act.tolist()],
-                "params": {k: self.node_x[:, j].tolist() for j, k in enumerate(self.node_keys)},
+                "params": dict(zip(self.node_keys, ncols, strict=True)),
             },
             "connections": {
                 "innovation": self.conn_innov.tolist(),
@@ -665,7 +706,7 @@ class Genome:
                 "post": self.conn_post.tolist(),
                 "enabled": self.conn_enabled.tolist(),
                 "trainable": self.conn_trainable.tolist(),
-                "params": {k: self.conn_x[:, j].tolist() for j, k in enumerate(self.conn_keys)},
+                "params": dict(zip(self.conn_keys, ccols, strict=True)),
             },
         }
 
@@ -998,12 +1039,17 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
     sn = sigma if sigma_neuron is None else sigma_neuron
     ph = p if p_hebbian is None else p_hebbian
     sh = sigma if sigma_hebbian is None else sigma_hebbian
-    Pc = np.full(g.conn_x.shape[1], ph)
-    Sc = np.full(g.conn_x.shape[1], sh)
-    Pc[0], Sc[0] = p, sigma
+    Pc: Any = p
+    Sc: Any = sigma
+    if g.conn_x.shape[1] > 1 and (ph != p or sh != sigma):
+        Pc = np.full(g.conn_x.shape[1], ph)
+        Sc = np.full(g.conn_x.shape[1], sh)
+        Pc[0], Sc[0] = p, sigma
     un = rng.random(g.node_x.shape) < pn
-    uc = (rng.random(g.conn_x.shape) < Pc[None, :]) & _active_conn_cells(g)
-    nn, nc = int(un.sum()), int(uc.sum())
+    uc = rng.random(g.conn_x.shape) < Pc
+    if g.conn_x.shape[1] > 1:
+        uc &= _active_conn_cells(g)
+    nn, nc = int(np.count_nonzero(un)), int(np.count_nonzero(uc))
     rn = rng.random(nn) < p_replace if p_replace > 0 else np.zeros(nn, dtype=bool)
     rc = rng.random(nc) < p_replace if p_replace > 0 else np.zeros(nc, dtype=bool)
     if nn:
@@ -1012,7 +1058,7 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
             new[rn] = rng.random(int(rn.sum()))
         g.node_x[un] = np.clip(new, 0.0, 1.0)
     if nc:
-        sig = np.broadcast_to(Sc[None, :], g.conn_x.shape)[uc]
+        sig = np.broadcast_to(Sc, g.conn_x.shape)[uc] if isinstance(Sc, np.ndarray) else Sc
         new = g.conn_x[uc] + sig * rng.standard_normal(nc)
         if rc.any():
             new[rc] = rng.random(int(rc.sum()))
@@ -1223,7 +1269,8 @@ def _max_innov(g: Genome) -> int:
     return max(m, int(g.conn_innov[-1])) if g.n_connections else m
 
 
-def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize: bool = False) -> float:
+def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize: bool = False,
+             genes: str = "all") -> float:
     """Compatibility distance, Eq. 2.11: ``delta = c1 E + c2 D + c3 (1/d_c) ||theta1 - theta2||_1``.
 
     ``E`` and ``D`` count excess and disjoint genes, node genes and connection genes alike (one
@@ -1234,8 +1281,14 @@ def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize:
     absolute difference in ``[0, 1]``; it is 0 when nothing is shared.
 
     With ``normalize=True`` (not Eq. 2.11; the NEAT paper and the original code) ``E`` and ``D`` are
-    divided by ``N``, the gene count of the larger genome.
+    divided by ``N``, the gene count of the larger genome. ``genes="connections"`` (the NEAT paper) leaves
+    the node genes out of ``E``, ``D``, theta and ``N``.
+
+    This is the plain-numpy reference; :func:`speciate` runs the compiled
+    :func:`neuro._neat_kernels.block_distance` (tested equal).
     """
+    if genes == "connections":
+        g1, g2 = _without_nodes(g1), _without_nodes(g2)
     n1, n2 = _match(g1.node_id, g2.node_id)
     k1, k2 = _match(g1.conn_innov, g2.conn_innov)
     common = n1.size + k1.size
@@ -1260,6 +1313,13 @@ def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize:
         N = max(g1.n_nodes + g1.n_connections, g2.n_nodes + g2.n_connections, 1)
         return (c1 * E + c2 * D) / N + c3 * term
     return c1 * E + c2 * D + c3 * term
+
+
+def _without_nodes(g: Genome) -> Genome:
+    z = np.zeros(0, dtype=np.int64)
+    return Genome(z, z.astype(np.int8), z.astype(np.int8), np.zeros((0, g.node_x.shape[1])), g.conn_innov,
+                  g.conn_pre, g.conn_post, g.conn_enabled, g.conn_trainable, g.conn_x, g.node_keys,
+                  g.conn_keys)
 
 
 @dataclass(eq=False)
@@ -1514,6 +1574,10 @@ class NEAT:
         self.next_species_id = 0
         self.generation = 0
         self.compatib_thresh = float(self.params.compatib_thresh)
+        self._asked: dict[int, tuple[dict, Genome]] = {}  # id(dict of the last ask) -> (dict, genome)
+        self._node_base: tuple[np.ndarray, np.ndarray] | None = None
+        self._output_index = np.array([k for k, n in enumerate(self.spec.neurons) if n.kind == "motor"],
+                                      dtype=np.int64)
         self._guard = AskTellGuard()
         self._best = BestTracker()
 
@@ -1531,6 +1595,159 @@ class NEAT:
         spec = NeatSpec.from_topology(topology, population_cfg, path)
         params = NeatParams.from_config(population_cfg.get("params"), population_size, f"{path}.params")
         return cls(spec, params)
+
+    @classmethod
+    def for_network(cls, n_inputs: int, n_outputs: int, *, population_size: int = 150,
+                    output_activation: str = "sigmoid", hidden_activation: str = "sigmoid",
+                    gain: float = 4.9, weight_range: float = 3.0, bias: str = "gene",
+                    recurrent: bool = False, input_names: Sequence[str] | None = None,
+                    output_names: Sequence[str] | None = None, **params: Any) -> NEAT:
+        """NEAT for a network of ``n_inputs`` inputs and ``n_outputs`` outputs, for any problem.
+
+        The initial genomes connect every input (and the bias input) to every output, with no hidden
+        neuron (the NEAT paper's minimal start); hidden neurons and synapses are added by evolution.
+        Evaluate a genome of :meth:`ask` with ``neat.network(genome).activate(X)``. The hyperparameters
+        are :meth:`NeatParams.paper` (tuned on XOR and pole balancing; docs/neat.md), overridable here.
+
+        Args:
+            n_inputs, n_outputs: sizes of the problem's input and output vectors.
+            population_size: lambda.
+            output_activation, hidden_activation: names from ``neuro.network.ACTIVATIONS`` (``sigmoid``,
+                ``tanh``, ``identity``, ``relu``, ``sin``, ``gauss``, ``abs``, ``clamped``).
+            gain: fixed gain ``g`` of every neuron, ``F(g (z + b))``; 4.9 with the sigmoid is the NEAT
+                paper's steepened sigmoid.
+            weight_range: weights are evolved in ``[-weight_range, weight_range]``.
+            bias: ``"gene"`` (evolved neuron biases in the weight range; the default, measured better on
+                XOR), ``"input"`` (a constant-1 input, the NEAT paper's), ``"both"`` or ``"none"``.
+            recurrent: allow recurrent synapses (then evaluate with ``kind="recurrent"``).
+            input_names, output_names: optional names (outputs become the neuron groups' names).
+            **params: :class:`NeatParams` fields.
+
+        Raises:
+            NeatConfigError: bad sizes, unknown activation name, bias mode or parameter.
+        """
+        if int(n_inputs) < 1 or int(n_outputs) < 1:
+            raise NeatConfigError(f"for_network: needs n_inputs >= 1 and n_outputs >= 1, got "
+                                  f"{n_inputs}, {n_outputs}")
+        for name, act in (("output_activation", output_activation), ("hidden_activation", hidden_activation)):
+            if act not in ACTIVATIONS:
+                raise NeatConfigError(f"for_network.{name}: unknown activation {act!r}"
+                                      f"{_suggest(act, ACTIVATIONS)}; expected one of {list(ACTIVATIONS)}")
+        if bias not in ("input", "gene", "both", "none"):
+            raise NeatConfigError(f"for_network.bias: expected 'input', 'gene', 'both' or 'none', got {bias!r}")
+        if not weight_range > 0:
+            raise NeatConfigError(f"for_network.weight_range: expected > 0, got {weight_range!r}")
+        n_in, n_out = int(n_inputs), int(n_outputs)
+        names_in = tuple(str(x) for x in (input_names or ()))
+        names_out = tuple(str(x) for x in (output_names or [f"out{k}" for k in range(n_out)]))
+        if (names_in and len(names_in) != n_in) or len(names_out) != n_out:
+            raise NeatConfigError("for_network: input_names/output_names must have one name per input/output")
+        bias_in = bias in ("input", "both")
+        I = n_in + int(bias_in)
+        bounds: tuple[tuple[str, float, float], ...] = (("weight", -float(weight_range), float(weight_range)),)
+        if bias in ("gene", "both"):
+            bounds += (("bias", -float(weight_range), float(weight_range)),)
+        spec = NeatSpec(
+            n_inputs=I,
+            neurons=tuple(NeuronSpec(ensemble=names_out[k], kind="motor",
+                                     activation=ACTIVATIONS[output_activation],
+                                     values=(("gain", float(gain)),)) for k in range(n_out)),
+            synapses=tuple(SynapseSpec(pre=j, post=k, p=1.0, trainable=False)
+                           for k in range(n_out) for j in range(I)),
+            bounds=bounds,
+            defaults=(("bias", 0.0), ("tau", 1.0), ("gain", float(gain))),
+            hidden_activation=ACTIVATIONS[hidden_activation],
+            new_synapse_trainable=False,
+            input_names=names_in,
+            bias_input=bias_in,
+        )
+        kw: dict[str, Any] = {"population_size": int(population_size), "recurrent": bool(recurrent)}
+        kw.update(params)
+        try:
+            return cls(spec, NeatParams.paper(**kw))
+        except TypeError as exc:
+            raise NeatConfigError(f"for_network: {exc}") from None
+
+    def network(self, genome: Genome | Mapping, kind: str = "auto", **kwargs: Any) -> Any:
+        """A genome as a network on plain arrays (:mod:`neuro.networks`).
+
+        Args:
+            genome: a genome dict of :meth:`ask` (or :meth:`best`) or a :class:`Genome`.
+            kind: ``"feedforward"``, ``"recurrent"`` or ``"auto"`` (feed-forward if the enabled synapses
+                are acyclic, else recurrent).
+            **kwargs: passed to :class:`~neuro.networks.RecurrentNetwork` (``dt``, ``discrete``).
+
+        Returns:
+            A :class:`~neuro.networks.FeedForwardNetwork` (``activate(X)``) or
+            :class:`~neuro.networks.RecurrentNetwork` (``reset(n)``, ``step(X)``) whose outputs are the
+            spec's output (motor) neurons in order and whose bias input, if any, is supplied.
+        """
+        from neuro.networks import FeedForwardNetwork, RecurrentNetwork, topological_order
+
+        if kind not in ("auto", "feedforward", "recurrent"):
+            raise ValueError(f"kind must be 'auto', 'feedforward' or 'recurrent', got {kind!r}")
+        if isinstance(genome, Mapping):  # a dict of the last ask: its Genome is at hand
+            hit = self._asked.get(id(genome))
+            if hit is not None and hit[0] is genome:
+                genome = hit[1]
+        if kind != "recurrent" and not self.spec.conn_keys[1:] and "tau" not in self.spec.node_keys:
+            ff = self._feedforward(_as_genome(genome))  # the fast path (no plasticity, no tau)
+            if ff is not None:
+                return ff
+            if kind == "feedforward":
+                raise ValueError("the genome has a recurrent connection; use kind='recurrent'")
+        net = self.decode(genome)
+        outs = self._output_index
+        order = topological_order(net) if kind != "recurrent" else None
+        if kind == "auto":
+            kind = "feedforward" if order is not None else "recurrent"
+        if kind == "feedforward":
+            return FeedForwardNetwork(net, outs, self.spec.bias_input, order=order, validate=False)
+        return RecurrentNetwork(net, outs, self.spec.bias_input, **kwargs)
+
+    def _feedforward(self, g: Genome) -> Any:
+        """:class:`~neuro.networks.FeedForwardNetwork` of ``g`` built directly from its genes (the same
+        weights, gains and biases as :func:`compile_genome`), or ``None`` if its graph has a cycle."""
+        from neuro.networks import FeedForwardNetwork, _kahn
+
+        spec = self.spec
+        I, H = spec.n_inputs, g.n_nodes
+        en = g.conn_enabled
+        ids = g.node_id
+        rows = ids.searchsorted(g.conn_post[en])
+        pre = g.conn_pre[en]
+        inner = pre >= I
+        cols = pre.copy()
+        cols[inner] = I + ids.searchsorted(pre[inner])
+        order = _kahn(H, cols[inner] - I, rows[inner])
+        if order is None:
+            return None
+        W = np.zeros((H, I + H))
+        lo, hi = spec.bounds_map["weight"]
+        W[rows, cols] = lo + (hi - lo) * g.conn_x[en, 0]
+        base = self._node_base
+        if base is None or base[0].shape[0] < H:
+            self._node_base = base = self._node_defaults(max(H, 16))
+        gain, bias = base[0][:H].copy(), base[1][:H].copy()
+        for j, key in enumerate(g.node_keys):
+            v = spec.denormalize(key, g.node_x[:, j])
+            if key == "gain":
+                gain = v
+            elif key == "bias":
+                bias = v
+        return FeedForwardNetwork._from_arrays(W, gain, bias, g.node_act.astype(np.float64), order,
+                                               self._output_index, spec.bias_input, I)
+
+    def _node_defaults(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        d = self.spec._default_map
+        gain, bias = np.full(n, d["gain"]), np.full(n, d["bias"])
+        for k, nrn in enumerate(self.spec.neurons):
+            for name, v in nrn.values:
+                if name == "gain":
+                    gain[k] = v
+                elif name == "bias":
+                    bias[k] = v
+        return gain, bias
 
     @property
     def population_size(self) -> int:
@@ -1565,6 +1782,7 @@ class NEAT:
                 self.compatib_thresh = max(p.compatib_step, self.compatib_thresh - p.compatib_step)
         self.fitness = None
         dicts = [g.to_dict() for g in self.population]
+        self._asked = {id(d): (d, g) for d, g in zip(dicts, self.population, strict=True)}
         self._guard.asked(dicts)
         return dicts
 
@@ -1585,8 +1803,11 @@ class NEAT:
         """``(genome dict, fitness)`` of the best genome told so far (never a failed one)."""
         return self._best.get()
 
-    def _reproduce(self, rng: np.random.Generator) -> list[Genome]:
-        p, pop, f = self.params, self.population, self.fitness
+    def offspring_per_species(self) -> np.ndarray:
+        """``(S,)`` offspring of each species in the next generation (after a :meth:`tell`): Eq. 2.12 on
+        the adjusted fitness, with stagnant species (``params.stagnation``) at a mean of 0 unless they
+        hold the generation's best genome."""
+        p, f = self.params, self.fitness
         assert f is not None
         adj = adjusted_fitness(f)
         means = np.array([adj[s.members].mean() for s in self.species])
@@ -1595,7 +1816,12 @@ class NEAT:
             for k, s in enumerate(self.species):
                 if self.generation - 1 - s.last_improved >= p.stagnation and top not in s.members:
                     means[k] = 0.0
-        counts = offspring_counts(means, p.population_size)
+        return offspring_counts(means, p.population_size)
+
+    def _reproduce(self, rng: np.random.Generator) -> list[Genome]:
+        p, pop, f = self.params, self.population, self.fitness
+        assert f is not None
+        counts = self.offspring_per_species()
         new: list[Genome] = []
         for s, n in zip(self.species, counts.tolist(), strict=True):
             if n == 0:
