@@ -474,6 +474,9 @@ class NeatParams:
             instead of perturbed (paper 0.1); 0.
         distance_genes: ``"all"`` (the thesis: node and connection genes count in E, D and theta) or
             ``"connections"`` (the NEAT paper: connection genes only).
+        reenable: connection mutation may draw a pair whose gene is disabled and re-enables it
+            (neat-python's rule; the thesis adds only new pairs, so a disabled gene comes back only
+            through crossover's 25 %).
     """
 
     population_size: int = 300
@@ -510,6 +513,7 @@ class NeatParams:
     p_param_genome: float = 1.0
     p_weight_replace: float = 0.0
     distance_genes: str = "all"
+    reenable: bool = False
 
     _PROBS: ClassVar[tuple[str, ...]] = ("p_weight_mut", "p_conn_mut", "p_node_mut", "sel_fraction",
                                          "p_keep_disabled", "p_mutate_only", "p_interspecies",
@@ -522,7 +526,7 @@ class NeatParams:
     _CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "init": ("thesis", "uniform"), "encoding": ("real",), "selection": ("tournament", "truncation"),
         "hebbian_init": ("drawn", "zero"), "distance_genes": ("all", "connections")}
-    _BOOLS: ClassVar[tuple[str, ...]] = ("recurrent", "normalize_structure")
+    _BOOLS: ClassVar[tuple[str, ...]] = ("recurrent", "normalize_structure", "reenable")
 
     def __post_init__(self) -> None:
         self._validate("NeatParams")
@@ -686,8 +690,10 @@ class Genome:
 
     def copy(self) -> Genome:
         """Deep copy."""
-        return Genome(*(getattr(self, n).copy() for n in self._NODE_ARRAYS + self._CONN_ARRAYS),
-                      node_keys=self.node_keys, conn_keys=self.conn_keys)
+        return Genome(self.node_id.copy(), self.node_kind.copy(), self.node_act.copy(), self.node_x.copy(),
+                      self.conn_innov.copy(), self.conn_pre.copy(), self.conn_post.copy(),
+                      self.conn_enabled.copy(), self.conn_trainable.copy(), self.conn_x.copy(),
+                      self.node_keys, self.conn_keys)
 
     def to_dict(self) -> dict:
         """JSON-able dict; floats are exact (``json`` writes round-trip reprs)."""
@@ -870,7 +876,7 @@ def _draw(spec: NeatSpec, key: str, n: int, rng: np.random.Generator, init: str,
         if kind != "gain":
             sd = init_sigma
         v = rng.normal(mu, sd, size=n)
-    return np.clip(spec.normalize(kind, v), 0.0, 1.0)
+    return _clip01(spec.normalize(kind, v))
 
 
 def _draw_block(spec: NeatSpec, keys: tuple[str, ...], n: int, rng: np.random.Generator, init: str,
@@ -1030,9 +1036,9 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
         uc = (rng.random(g.conn_x.shape) < p) & _active_conn_cells(g)
         nn, nc = int(un.sum()), int(uc.sum())
         if nn:
-            g.node_x[un] = np.clip(g.node_x[un] + rng.normal(0.0, sigma, nn), 0.0, 1.0)
+            g.node_x[un] = _clip01(g.node_x[un] + rng.normal(0.0, sigma, nn))
         if nc:
-            g.conn_x[uc] = np.clip(g.conn_x[uc] + rng.normal(0.0, sigma, nc), 0.0, 1.0)
+            g.conn_x[uc] = _clip01(g.conn_x[uc] + rng.normal(0.0, sigma, nc))
         _touch(g)
         return nn + nc
     pn = p if p_neuron is None else p_neuron
@@ -1056,15 +1062,29 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
         new = g.node_x[un] + sn * rng.standard_normal(nn)
         if rn.any():
             new[rn] = rng.random(int(rn.sum()))
-        g.node_x[un] = np.clip(new, 0.0, 1.0)
+        g.node_x[un] = _clip01(new)
     if nc:
         sig = np.broadcast_to(Sc, g.conn_x.shape)[uc] if isinstance(Sc, np.ndarray) else Sc
         new = g.conn_x[uc] + sig * rng.standard_normal(nc)
         if rc.any():
             new[rc] = rng.random(int(rc.sum()))
-        g.conn_x[uc] = np.clip(new, 0.0, 1.0)
+        g.conn_x[uc] = _clip01(new)
     _touch(g)
     return nn + nc
+
+
+def _clip01(x: np.ndarray) -> np.ndarray:
+    """``clip(x, 0, 1)`` (the same values as ``np.clip``, without its overhead on small arrays)."""
+    return np.minimum(np.maximum(x, 0.0), 1.0)
+
+
+def _ins(a: np.ndarray, pos: int, v: Any) -> np.ndarray:
+    """``np.insert(a, pos, v, axis=0)`` for one row/value, without its overhead."""
+    out = np.empty((a.shape[0] + 1,) + a.shape[1:], dtype=a.dtype)
+    out[:pos] = a[:pos]
+    out[pos] = v
+    out[pos + 1:] = a[pos:]
+    return out
 
 
 def _touch(g: Genome) -> None:
@@ -1076,21 +1096,23 @@ def _insert_conn(g: Genome, innov: int, pre: int, post: int, enabled: bool, trai
                  x: np.ndarray) -> None:
     _touch(g)
     pos = int(np.searchsorted(g.conn_innov, innov))
-    g.conn_innov = np.insert(g.conn_innov, pos, innov)
-    g.conn_pre = np.insert(g.conn_pre, pos, pre)
-    g.conn_post = np.insert(g.conn_post, pos, post)
-    g.conn_enabled = np.insert(g.conn_enabled, pos, enabled)
-    g.conn_trainable = np.insert(g.conn_trainable, pos, trainable)
-    g.conn_x = np.insert(g.conn_x, pos, x, axis=0)
+    g.conn_innov = _ins(g.conn_innov, pos, innov)
+    g.conn_pre = _ins(g.conn_pre, pos, pre)
+    g.conn_post = _ins(g.conn_post, pos, post)
+    g.conn_enabled = _ins(g.conn_enabled, pos, enabled)
+    g.conn_trainable = _ins(g.conn_trainable, pos, trainable)
+    g.conn_x = _ins(g.conn_x, pos, x)
 
 
-def _pair_matrix(g: Genome, n_inputs: int) -> np.ndarray:
-    """``(H, I + H)`` bool: which ``post x pre`` pairs already have a gene (enabled or not)."""
+def _pair_matrix(g: Genome, n_inputs: int, enabled_only: bool = False) -> np.ndarray:
+    """``(H, I + H)`` bool: which ``post x pre`` pairs already have a gene (enabled or not; only enabled
+    ones with ``enabled_only``)."""
     H = g.n_nodes
     occ = np.zeros((H, n_inputs + H), dtype=bool)
-    pre = g.conn_pre
+    sel = g.conn_enabled if enabled_only else slice(None)
+    pre = g.conn_pre[sel]
     cols = np.where(pre < n_inputs, pre, n_inputs + np.searchsorted(g.node_id, pre))
-    occ[np.searchsorted(g.node_id, g.conn_post), cols] = True
+    occ[np.searchsorted(g.node_id, g.conn_post[sel]), cols] = True
     return occ
 
 
@@ -1113,7 +1135,7 @@ def _cycle_pairs(g: Genome, n_inputs: int) -> np.ndarray:
 
 def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: np.random.Generator,
                           init: str = "thesis", recurrent: bool = True, *, init_sigma: float = 0.1,
-                          zero_hebbian: bool = False) -> int | None:
+                          zero_hebbian: bool = False, reenable: bool = False) -> int | None:
     """Connection mutation (section 2.2.1), in place: one new synapse between a free pair.
 
     The pair is drawn uniformly among all (presynaptic input or neuron, postsynaptic neuron) pairs with
@@ -1124,11 +1146,14 @@ def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory,
     (a re-discovered pair keeps its number).
     Draw order: one integer (the pair), then the parameters column by column.
 
+    ``reenable`` (not the thesis; neat-python's rule, :attr:`NeatParams.reenable`): pairs whose gene is
+    disabled are free too, and drawing one re-enables that gene (no new gene, no parameter draw).
+
     Returns:
         The innovation number, or ``None`` if the network is fully connected.
     """
     I = spec.n_inputs
-    occ = _pair_matrix(g, I)
+    occ = _pair_matrix(g, I, enabled_only=reenable)
     if not recurrent:
         occ |= _cycle_pairs(g, I)
     free = np.flatnonzero(~occ.ravel())
@@ -1138,6 +1163,12 @@ def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory,
     row, col = divmod(flat, I + g.n_nodes)
     post = int(g.node_id[row])
     pre = col if col < I else int(g.node_id[col - I])
+    if reenable:
+        hit = np.flatnonzero((g.conn_pre == pre) & (g.conn_post == post))
+        if hit.size:  # the pair's gene exists, disabled: switch it back on (neat-python's rule)
+            g.conn_enabled[hit[0]] = True
+            _touch(g)
+            return int(g.conn_innov[hit[0]])
     innov, trainable = history.connection(pre, post, spec.new_synapse_trainable)
     x = _draw_block(spec, g.conn_keys, 1, rng, init, init_sigma, zero_hebbian)[0]
     _insert_conn(g, innov, pre, post, True, trainable, x)
@@ -1176,10 +1207,10 @@ def mutate_add_node(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: 
     if split_in_weight is not None:
         in_x[0] = float(np.clip(spec.normalize("weight", split_in_weight), 0.0, 1.0))
     pos = int(np.searchsorted(g.node_id, nid))
-    g.node_id = np.insert(g.node_id, pos, nid)
-    g.node_kind = np.insert(g.node_kind, pos, KIND_HIDDEN)
-    g.node_act = np.insert(g.node_act, pos, spec.hidden_activation)
-    g.node_x = np.insert(g.node_x, pos, node_x, axis=0)
+    g.node_id = _ins(g.node_id, pos, nid)
+    g.node_kind = _ins(g.node_kind, pos, KIND_HIDDEN)
+    g.node_act = _ins(g.node_act, pos, spec.hidden_activation)
+    g.node_x = _ins(g.node_x, pos, node_x)
     i_in, t_in = history.connection(pre, nid, trainable)
     i_out, t_out = history.connection(nid, post, trainable)
     _insert_conn(g, i_in, pre, nid, True, t_in, in_x)
@@ -1201,7 +1232,8 @@ def mutate(g: Genome, spec: NeatSpec, params: NeatParams, history: InnovationHis
                           sigma_neuron=params.sigma_neuron, p_replace=params.p_weight_replace)
     if rng.random() < params.p_conn_mut:
         mutate_add_connection(g, spec, history, rng, kw["init"], params.recurrent,
-                              init_sigma=kw["init_sigma"], zero_hebbian=kw["zero_hebbian"])
+                              init_sigma=kw["init_sigma"], zero_hebbian=kw["zero_hebbian"],
+                              reenable=params.reenable)
     if rng.random() < params.p_node_mut:
         mutate_add_node(g, spec, history, rng, kw["init"], params.split_in_weight,
                         init_sigma=kw["init_sigma"], zero_hebbian=kw["zero_hebbian"])
@@ -1258,10 +1290,13 @@ def _match(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if a.size == 0 or b.size == 0:
         e = np.zeros(0, dtype=np.int64)
         return e, e
-    pos = np.searchsorted(a, b)
+    if a.size == b.size and (a is b or np.array_equal(a, b)):  # same structure (common in a species)
+        r = np.arange(a.size)
+        return r, r
+    pos = a.searchsorted(b)
     np.minimum(pos, a.size - 1, out=pos)
     hit = a[pos] == b
-    return pos[hit], np.flatnonzero(hit)
+    return pos[hit], hit.nonzero()[0]
 
 
 def _max_innov(g: Genome) -> int:

@@ -315,15 +315,16 @@ def main(argv: list[str] | None = None) -> int:
     report = {"task": args.task, "population": args.population, "generations": gens,
               "overrides": overrides, "results": {}}
     print(f"{args.task}: {args.seeds} seeds, population {args.population}, <= {gens} generations", flush=True)
-    for name, fn in algos:
-        results = []
-        for s in seeds:
+    results: dict[str, list] = {name: [] for name, _ in algos}
+    for s in seeds:  # interleaved, so that both see the same machine load
+        for name, fn in algos:
             r = fn(s)
-            results.append(r)
+            results[name].append(r)
             if args.verbose:
                 print(f"  {name} seed {s}: {r}", flush=True)
-        report["results"][name] = results
-        print(summarize(name, results), flush=True)
+    for name, _ in algos:
+        report["results"][name] = results[name]
+        print(summarize(name, results[name]), flush=True)
     if args.json:
         tmp = args.json + ".tmp"
         with open(tmp, "w") as fh:

@@ -168,3 +168,19 @@ def test_set_reaches_the_variants_through_the_experiment_config():
     default = make_experiment_strategy(load_experiment("quick_communication", []))
     assert (default.params.selection, default.params.sigma_hebbian, default.params.tournament_size) == \
         ("tournament", None, 3)
+
+
+def test_reenable_switches_a_disabled_gene_back_on():
+    """Feed-forward genome whose only free pair is the disabled 0 -> 3: without ``reenable`` the network
+    counts as full; with it the gene is enabled again (same innovation, same weight, no new gene)."""
+    from neuro.neat import InnovationHistory, mutate_add_connection
+    from tests.neat.helpers import make_genome
+
+    spec = small_spec(bounds=(("weight", -4.0, 4.0),))
+    conns = [(4, 0, 2, True, [0.1]), (5, 1, 2, True, [0.2]), (6, 2, 3, True, [0.3]), (7, 0, 3, False, [0.4]),
+             (8, 1, 3, True, [0.5])]
+    hist = InnovationHistory.initial(spec)
+    g = make_genome({2: [], 3: []}, conns, node_keys=())
+    assert mutate_add_connection(g.copy(), spec, hist, np.random.default_rng(0), recurrent=False) is None
+    assert mutate_add_connection(g, spec, hist, np.random.default_rng(0), recurrent=False, reenable=True) == 7
+    assert g.conn_enabled.all() and g.n_connections == 5 and g.conn_x[3, 0] == 0.4
