@@ -14,7 +14,12 @@ The pieces, each a plain function or a small class so that it can be tested alon
   :func:`mutate_add_node`, :func:`crossover` (section 2.2.2), :func:`distance` (Eq. 2.11),
   :func:`speciate` (section 2.2.3), :func:`offspring_counts` (Eq. 2.12), :func:`tournament_select`
   (Algorithm 1).
-* :class:`NEAT` - the ask/tell :class:`neuro.strategy.Strategy` (registered as ``"NEAT"``).
+* :class:`NEAT` - the ask/tell :class:`neuro.strategy.Strategy` (registered as ``"NEAT"``);
+  :meth:`NEAT.for_network` builds it for any input -> output problem (``NeatParams.paper()`` settings)
+  and :meth:`NEAT.network` evaluates a genome on plain arrays (:mod:`neuro.networks`).
+
+Speciation is compiled (:mod:`neuro._neat_kernels`, numba with numpy twins) on packed genomes
+(:func:`pack_genomes`); :func:`distance` is the numpy reference of Eq. 2.11.
 
 Innovation numbers: one global counter for node genes and connection genes (a node's id *is* its
 innovation number). Inputs take ids ``0..I-1``, the initial neurons ``I..I+H0-1`` (so an initial node's id
@@ -68,6 +73,8 @@ __all__ = [
     "offspring_counts",
     "tournament_select",
     "tournament_win_probability",
+    "pack_genomes",
+    "PAPER_PARAMS",
     "NEAT",
 ]
 
@@ -389,7 +396,7 @@ PAPER_PARAMS: dict[str, Any] = {
     "p_param_genome": 0.8,
     "p_weight_replace": 0.1,
     "sigma_w": 0.1,
-    "p_conn_mut": 0.05,
+    "p_conn_mut": 0.1,
     "p_node_mut": 0.03,
     "compatib_thresh": 3.0,
     "target_species": 10,
@@ -408,6 +415,7 @@ PAPER_PARAMS: dict[str, Any] = {
     "stagnation": 15,
     "init": "uniform",
     "recurrent": False,
+    "reenable": True,
 }
 """The settings of :meth:`NeatParams.paper` / :meth:`NEAT.for_network` (NEAT paper section 4 where it
 gives a value; docs/neat.md gives the measurements behind the others)."""
@@ -617,8 +625,8 @@ class NeatParams:
 
         Speciation adjusted to ~10 species, stagnation 15, 25 % mutation-only children, champions of
         species of more than five members, truncation to the best 20 %, weight mutation of 80 % of the
-        children with 10 % replacements, E/D over connection genes, a feed-forward graph. Keyword
-        arguments override any field.
+        children with 10 % replacements, E/D over connection genes, connection mutation that re-enables
+        disabled genes, a feed-forward graph. Keyword arguments override any field.
         """
         base: dict[str, Any] = dict(PAPER_PARAMS)
         base.update(overrides)
@@ -1031,14 +1039,19 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
         The number of mutated values.
     """
     per_kind = not (p_hebbian is None and sigma_hebbian is None and p_neuron is None and sigma_neuron is None)
+    _contiguous(g)
+    nflat, cflat = g.node_x.reshape(-1), g.conn_x.reshape(-1)  # views: flat indices set fast
     if not per_kind and p_replace == 0.0:
         un = rng.random(g.node_x.shape) < p
-        uc = (rng.random(g.conn_x.shape) < p) & _active_conn_cells(g)
-        nn, nc = int(un.sum()), int(uc.sum())
+        uc = rng.random(g.conn_x.shape) < p
+        if g.conn_x.shape[1] > 1:
+            uc &= _active_conn_cells(g)
+        iu, ic = un.reshape(-1).nonzero()[0], uc.reshape(-1).nonzero()[0]
+        nn, nc = iu.size, ic.size
         if nn:
-            g.node_x[un] = _clip01(g.node_x[un] + rng.normal(0.0, sigma, nn))
+            nflat[iu] = _clip01(nflat[iu] + rng.normal(0.0, sigma, nn))
         if nc:
-            g.conn_x[uc] = _clip01(g.conn_x[uc] + rng.normal(0.0, sigma, nc))
+            cflat[ic] = _clip01(cflat[ic] + rng.normal(0.0, sigma, nc))
         _touch(g)
         return nn + nc
     pn = p if p_neuron is None else p_neuron
@@ -1055,20 +1068,21 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
     uc = rng.random(g.conn_x.shape) < Pc
     if g.conn_x.shape[1] > 1:
         uc &= _active_conn_cells(g)
-    nn, nc = int(np.count_nonzero(un)), int(np.count_nonzero(uc))
-    rn = rng.random(nn) < p_replace if p_replace > 0 else np.zeros(nn, dtype=bool)
-    rc = rng.random(nc) < p_replace if p_replace > 0 else np.zeros(nc, dtype=bool)
+    iu, ic = un.reshape(-1).nonzero()[0], uc.reshape(-1).nonzero()[0]
+    nn, nc = iu.size, ic.size
+    rn = rng.random(nn) < p_replace if p_replace > 0 else None
+    rc = rng.random(nc) < p_replace if p_replace > 0 else None
     if nn:
-        new = g.node_x[un] + sn * rng.standard_normal(nn)
-        if rn.any():
-            new[rn] = rng.random(int(rn.sum()))
-        g.node_x[un] = _clip01(new)
+        new = nflat[iu] + sn * rng.standard_normal(nn)
+        if rn is not None and rn.any():
+            new[rn] = rng.random(int(np.count_nonzero(rn)))
+        nflat[iu] = _clip01(new)
     if nc:
-        sig = np.broadcast_to(Sc, g.conn_x.shape)[uc] if isinstance(Sc, np.ndarray) else Sc
-        new = g.conn_x[uc] + sig * rng.standard_normal(nc)
-        if rc.any():
-            new[rc] = rng.random(int(rc.sum()))
-        g.conn_x[uc] = _clip01(new)
+        sig = np.broadcast_to(Sc, g.conn_x.shape).reshape(-1)[ic] if isinstance(Sc, np.ndarray) else Sc
+        new = cflat[ic] + sig * rng.standard_normal(nc)
+        if rc is not None and rc.any():
+            new[rc] = rng.random(int(np.count_nonzero(rc)))
+        cflat[ic] = _clip01(new)
     _touch(g)
     return nn + nc
 
@@ -1085,6 +1099,14 @@ def _ins(a: np.ndarray, pos: int, v: Any) -> np.ndarray:
     out[pos] = v
     out[pos + 1:] = a[pos:]
     return out
+
+
+def _contiguous(g: Genome) -> None:
+    """Make the parameter arrays C-contiguous (so that ``reshape(-1)`` is a view)."""
+    if not g.node_x.flags.c_contiguous:
+        g.node_x = np.ascontiguousarray(g.node_x)
+    if not g.conn_x.flags.c_contiguous:
+        g.conn_x = np.ascontiguousarray(g.conn_x)
 
 
 def _touch(g: Genome) -> None:
@@ -1634,7 +1656,7 @@ class NEAT:
     @classmethod
     def for_network(cls, n_inputs: int, n_outputs: int, *, population_size: int = 150,
                     output_activation: str = "sigmoid", hidden_activation: str = "sigmoid",
-                    gain: float = 4.9, weight_range: float = 3.0, bias: str = "gene",
+                    gain: float = 4.9, weight_range: float = 8.0, bias: str = "gene",
                     recurrent: bool = False, input_names: Sequence[str] | None = None,
                     output_names: Sequence[str] | None = None, **params: Any) -> NEAT:
         """NEAT for a network of ``n_inputs`` inputs and ``n_outputs`` outputs, for any problem.
@@ -1669,7 +1691,8 @@ class NEAT:
                 raise NeatConfigError(f"for_network.{name}: unknown activation {act!r}"
                                       f"{_suggest(act, ACTIVATIONS)}; expected one of {list(ACTIVATIONS)}")
         if bias not in ("input", "gene", "both", "none"):
-            raise NeatConfigError(f"for_network.bias: expected 'input', 'gene', 'both' or 'none', got {bias!r}")
+            raise NeatConfigError(f"for_network.bias: expected 'input', 'gene', 'both' or 'none', "
+                                  f"got {bias!r}")
         if not weight_range > 0:
             raise NeatConfigError(f"for_network.weight_range: expected > 0, got {weight_range!r}")
         n_in, n_out = int(n_inputs), int(n_outputs)
@@ -1679,7 +1702,8 @@ class NEAT:
             raise NeatConfigError("for_network: input_names/output_names must have one name per input/output")
         bias_in = bias in ("input", "both")
         I = n_in + int(bias_in)
-        bounds: tuple[tuple[str, float, float], ...] = (("weight", -float(weight_range), float(weight_range)),)
+        wr = float(weight_range)
+        bounds: tuple[tuple[str, float, float], ...] = (("weight", -wr, wr),)
         if bias in ("gene", "both"):
             bounds += (("bias", -float(weight_range), float(weight_range)),)
         spec = NeatSpec(

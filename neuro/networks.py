@@ -44,7 +44,7 @@ def _kahn(H: int, pre: np.ndarray, post: np.ndarray) -> np.ndarray | None:
     """Kahn's algorithm on the edges ``pre[k] -> post[k]`` between neurons ``0..H-1`` (lowest first)."""
     indeg = np.bincount(post, minlength=H).tolist()
     succ: list[list[int]] = [[] for _ in range(H)]
-    for a, b in zip(pre.tolist(), post.tolist()):
+    for a, b in zip(pre.tolist(), post.tolist(), strict=True):
         succ[a].append(b)
     ready = [i for i in range(H) if indeg[i] == 0]
     heapq.heapify(ready)

@@ -115,7 +115,8 @@ def run_ours(task: str, seed: int, population: int, generations: int, overrides:
             return {"seed": seed, "solved": True, "generations": gen + 1,
                     "evaluations": (gen + 1) * population, "hidden": g.n_hidden, "connections": g.n_enabled,
                     "cpu_per_generation": cpu / (gen + 1), "species": len(neat.species)}
-    return {"seed": seed, "solved": False, "generations": generations, "evaluations": generations * population,
+    return {"seed": seed, "solved": False, "generations": generations,
+            "evaluations": generations * population,
             "hidden": None, "connections": None, "cpu_per_generation": cpu / generations,
             "species": len(neat.species)}
 
@@ -249,10 +250,12 @@ def run_neat_python(task: str, seed: int, population: int, generations: int) -> 
             g = found["g"]
             gc = config.genome_config
             hidden = sum(1 for k in g.nodes if k not in gc.output_keys)
-            return {"seed": seed, "solved": True, "generations": gen + 1, "evaluations": (gen + 1) * population,
+            return {"seed": seed, "solved": True, "generations": gen + 1,
+                    "evaluations": (gen + 1) * population,
                     "hidden": hidden, "connections": sum(1 for c in g.connections.values() if c.enabled),
                     "cpu_per_generation": cpu / (gen + 1), "species": len(pop.species.species)}
-    return {"seed": seed, "solved": False, "generations": generations, "evaluations": generations * population,
+    return {"seed": seed, "solved": False, "generations": generations,
+            "evaluations": generations * population,
             "hidden": None, "connections": None, "cpu_per_generation": cpu / generations,
             "species": len(pop.species.species)}
 
@@ -270,8 +273,8 @@ def summarize(name: str, results: list[dict]) -> str:
         lines.append(f"  solutions: hidden neurons mean {np.mean([r['hidden'] for r in ok]):.2f}, "
                      f"enabled connections mean {np.mean([r['connections'] for r in ok]):.2f}")
     cpu = np.array([r["cpu_per_generation"] for r in results])
-    lines.append(f"  CPU time per generation (process time, evaluation included): mean {1e3 * cpu.mean():.1f} ms, "
-                 f"median {1e3 * np.median(cpu):.1f} ms")
+    lines.append(f"  CPU time per generation (process time, evaluation included): "
+                 f"mean {1e3 * cpu.mean():.1f} ms, median {1e3 * np.median(cpu):.1f} ms")
     return "\n".join(lines)
 
 

@@ -20,7 +20,8 @@ def test_double_pole_derivatives_by_hand():
     expected = [0.0, xdd, 0.0, -0.75 * (xdd * c - 9.8 * s) / 0.5, 0.0, -0.75 * xdd / 0.05]
     # the same numbers written out: x'' = 2.948718 / 1.027867
     assert xdd == pytest.approx(2.868774, abs=1e-6)
-    assert expected[3] == pytest.approx(-3.264463, abs=1e-6) and expected[5] == pytest.approx(-43.031611, abs=1e-6)
+    assert expected[3] == pytest.approx(-3.264463, abs=1e-6)
+    assert expected[5] == pytest.approx(-43.031611, abs=1e-6)
     out, ref = np.zeros(6), np.zeros(6)
     B.cart_derivs(B.initial_state(2), 3.0, 2, out)
     B.cart_derivs_ref(B.initial_state(2), 3.0, 2, ref)

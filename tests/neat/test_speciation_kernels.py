@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from neuro import _neat_kernels as K
-from neuro.neat import (NEAT, NeatParams, Species, distance, init_genome, mutate, pack_genomes, speciate)
+from neuro.neat import NEAT, NeatParams, Species, distance, init_genome, mutate, pack_genomes, speciate
 from tests.neat.helpers import small_spec
 
 

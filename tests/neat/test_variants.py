@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from neuro.neat import (NEAT, NeatConfigError, NeatParams, init_genome, mutate_parameters)
+from neuro.neat import NEAT, NeatConfigError, NeatParams, init_genome, mutate_parameters
 from tests.neat.helpers import small_spec
 
 HEB = slice(1, 5)
@@ -148,7 +148,7 @@ def test_config_keys_are_parsed_and_validated():
                                 "hebbian_init": "zero", "init_sigma": 0.3, "tournament_size": 5})
     assert (p.selection, p.sigma_hebbian, p.p_hebbian_mut, p.hebbian_init, p.init_sigma,
             p.tournament_size) == ("truncation", 0.02, None, "zero", 0.3, 5)
-    with pytest.raises(NeatConfigError, match=r"params\.selection: expected one of .*did you mean 'truncation'"):
+    with pytest.raises(NeatConfigError, match=r"params\.selection: expected one of .*'truncation'"):
         NeatParams.from_config({"selection": "truncate"})
     with pytest.raises(NeatConfigError, match=r"params\.p_hebbian_mut: expected a probability"):
         NeatParams.from_config({"p_hebbian_mut": 1.5})
