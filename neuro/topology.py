@@ -459,7 +459,7 @@ class Topology:
             n = _pos_int(e["n"], f"{p}.n")
             prm = _mapping(e.get("params", {}), f"{p}.params")
             _check_keys(prm, f"{p}.params", (), ("activation", "tau", "gain", "bias"))
-            act = _choice(prm.get("activation", "sigmoid"), f"{p}.params.activation", tuple(ACTIVATIONS))
+            act = _choice(prm.get("activation", "sigmoid"), f"{p}.params.activation", ("sigmoid", "tanh"))
             tau = _number(prm["tau"], f"{p}.params.tau", lo=0.0, lo_open=True) if "tau" in prm else None
             gain = _number(prm["gain"], f"{p}.params.gain") if "gain" in prm else None
             bias = _number(prm["bias"], f"{p}.params.bias") if "bias" in prm else None
