@@ -51,13 +51,17 @@ def test_hand_weighted_minimal_genome_gives_the_analytic_outputs():
 
 @pytest.mark.parametrize("seed", [1, 5])
 def test_neat_solves_xor_with_a_hidden_neuron(seed):
-    import sys
-    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
-    from bench_neat import run_ours
-
-    r = run_ours("xor", seed, 150, 150, {})
-    assert r["solved"], r
-    assert r["hidden"] >= 1  # XOR needs a hidden neuron
+    neat = NEAT.for_network(2, 1)
+    rng = np.random.default_rng(seed)
+    for _ in range(150):
+        genomes = neat.ask(rng)
+        results = [xor_fitness(neat.network(g).activate(XOR_X)[:, 0]) for g in genomes]
+        neat.tell([f for f, _ in results])
+        solved = [i for i, (_, ok) in enumerate(results) if ok]
+        if solved:
+            break
+    assert solved
+    assert neat.population[solved[0]].n_hidden >= 1  # XOR needs a hidden neuron
 
 
 @pytest.mark.parametrize("bias", ["gene", "input", "both"])
