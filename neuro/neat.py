@@ -1767,23 +1767,17 @@ class NEAT:
     def _feedforward(self, g: Genome) -> Any:
         """:class:`~neuro.networks.FeedForwardNetwork` of ``g`` built directly from its genes (the same
         weights, gains and biases as :func:`compile_genome`), or ``None`` if its graph has a cycle."""
-        from neuro.networks import FeedForwardNetwork, _kahn
+        from neuro._net_kernels import ff_compile
+        from neuro.networks import FeedForwardNetwork
 
         spec = self.spec
         I, H = spec.n_inputs, g.n_nodes
-        en = g.conn_enabled
-        ids = g.node_id
-        rows = ids.searchsorted(g.conn_post[en])
-        pre = g.conn_pre[en]
-        inner = pre >= I
-        cols = pre.copy()
-        cols[inner] = I + ids.searchsorted(pre[inner])
-        order = _kahn(H, cols[inner] - I, rows[inner])
-        if order is None:
-            return None
         W = np.zeros((H, I + H))
+        order = np.empty(H, dtype=np.int64)
         lo, hi = spec.bounds_map["weight"]
-        W[rows, cols] = lo + (hi - lo) * g.conn_x[en, 0]
+        if not ff_compile(g.node_id, g.conn_pre, g.conn_post, g.conn_enabled, g.conn_x[:, 0], lo, hi, I, W,
+                          order):
+            return None
         base = self._node_base
         if base is None or base[0].shape[0] < H:
             self._node_base = base = self._node_defaults(max(H, 16))

@@ -123,3 +123,27 @@ def test_recurrent_ctrnn_mode_integrates_with_tau():
                         C=np.zeros_like(W), D=np.zeros_like(W), plastic=np.zeros(W.shape, bool), n_inputs=1)
     rnn = RecurrentNetwork(net, dt=0.1, discrete=False)
     assert rnn.step(np.array([1.0]))[0] == pytest.approx(0.1 / 0.5 * 2.0)
+
+
+def test_ff_compile_kernel_matches_its_twin_on_neat_genomes():
+    from neuro._net_kernels import ff_compile, ff_compile_ref
+    from neuro.neat import NEAT
+
+    neat = NEAT.for_network(3, 2, p_node_mut=0.5, p_conn_mut=0.5, recurrent=True)
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        gs = neat.ask(rng)
+        neat.tell(rng.random(len(gs)))
+    n_cyclic = 0
+    for g in neat.population:
+        H, I = g.n_nodes, neat.spec.n_inputs
+        W1, W2 = np.zeros((H, I + H)), np.zeros((H, I + H))
+        o1, o2 = np.empty(H, np.int64), np.empty(H, np.int64)
+        args = (g.node_id, g.conn_pre, g.conn_post, g.conn_enabled, g.conn_x[:, 0], -8.0, 8.0, I)
+        ok1, ok2 = ff_compile(*args, W1, o1), ff_compile_ref(*args, W2, o2)
+        assert ok1 == ok2
+        np.testing.assert_array_equal(W1, W2)
+        if ok1:
+            np.testing.assert_array_equal(o1, o2)
+        n_cyclic += not ok1
+    assert 0 < n_cyclic < len(neat.population)  # both outcomes were exercised
