@@ -43,8 +43,9 @@ XOR_Y = np.array([0.0, 1.0, 1.0, 0.0])
 def xor_fitness(outputs: np.ndarray) -> tuple[float, bool]:
     """The NEAT paper's XOR fitness ``(4 - sum_p |o_p - y_p|)^2`` and whether every output is on the
     right side of 0.5. ``outputs``: ``(4,)`` network outputs for :data:`XOR_X`."""
-    o = np.asarray(outputs, dtype=np.float64).reshape(4)
-    return float((4.0 - np.abs(o - XOR_Y).sum()) ** 2), bool(np.all((o > 0.5) == (XOR_Y > 0.5)))
+    o0, o1, o2, o3 = np.asarray(outputs, dtype=np.float64).reshape(4).tolist()  # plain floats: fast
+    err = abs(o0) + abs(o1 - 1.0) + abs(o2 - 1.0) + abs(o3)
+    return (4.0 - err) ** 2, (o0 <= 0.5) and (o1 > 0.5) and (o2 > 0.5) and (o3 <= 0.5)
 
 
 GRAVITY = -9.8
