@@ -147,3 +147,17 @@ def test_ff_compile_kernel_matches_its_twin_on_neat_genomes():
             np.testing.assert_array_equal(o1, o2)
         n_cyclic += not ok1
     assert 0 < n_cyclic < len(neat.population)  # both outcomes were exercised
+
+
+def test_ctrnn_kernel_and_twin_agree_for_every_activation():
+    """RecurrentNetwork runs neuro._kernels.ctrnn_step; its numpy twin gives the same for all 8 codes."""
+    rng = np.random.default_rng(9)
+    H, I = 8, 2
+    W = rng.normal(size=(H, I + H))
+    net = _net(W, I, act=np.arange(8), gain=rng.uniform(0.5, 2, H), bias=rng.normal(size=H))
+    a, b = RecurrentNetwork(net), RecurrentNetwork(net, use_numba=False)
+    a.reset(3)
+    b.reset(3)
+    for _ in range(5):
+        x = rng.normal(size=(3, I))
+        np.testing.assert_allclose(a.step(x), b.step(x), rtol=1e-12, atol=1e-14)
