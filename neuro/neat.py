@@ -1041,17 +1041,19 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
     per_kind = not (p_hebbian is None and sigma_hebbian is None and p_neuron is None and sigma_neuron is None)
     _contiguous(g)
     nflat, cflat = g.node_x.reshape(-1), g.conn_x.reshape(-1)  # views: flat indices set fast
+    Nn = nflat.size
+    u = rng.random(Nn + cflat.size)  # node then connection uniforms, in one call (same values)
     if not per_kind and p_replace == 0.0:
-        un = rng.random(g.node_x.shape) < p
-        uc = rng.random(g.conn_x.shape) < p
+        iu = (u[:Nn] < p).nonzero()[0]
+        uc = u[Nn:] < p
         if g.conn_x.shape[1] > 1:
-            uc &= _active_conn_cells(g)
-        iu, ic = un.reshape(-1).nonzero()[0], uc.reshape(-1).nonzero()[0]
+            uc &= _active_conn_cells(g).reshape(-1)
+        ic = uc.nonzero()[0]
         nn, nc = iu.size, ic.size
-        if nn:
-            nflat[iu] = _clip01(nflat[iu] + rng.normal(0.0, sigma, nn))
-        if nc:
-            cflat[ic] = _clip01(cflat[ic] + rng.normal(0.0, sigma, nc))
+        if nn + nc:
+            z = rng.normal(0.0, sigma, nn + nc)  # node then connection normals (same values)
+            nflat[iu] = _clip01(nflat[iu] + z[:nn])
+            cflat[ic] = _clip01(cflat[ic] + z[nn:])
         _touch(g)
         return nn + nc
     pn = p if p_neuron is None else p_neuron
@@ -1064,14 +1066,16 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
         Pc = np.full(g.conn_x.shape[1], ph)
         Sc = np.full(g.conn_x.shape[1], sh)
         Pc[0], Sc[0] = p, sigma
-    un = rng.random(g.node_x.shape) < pn
-    uc = rng.random(g.conn_x.shape) < Pc
+    iu = (u[:Nn] < pn).nonzero()[0]
+    uc = u[Nn:].reshape(g.conn_x.shape) < Pc
     if g.conn_x.shape[1] > 1:
         uc &= _active_conn_cells(g)
-    iu, ic = un.reshape(-1).nonzero()[0], uc.reshape(-1).nonzero()[0]
+    ic = uc.reshape(-1).nonzero()[0]
     nn, nc = iu.size, ic.size
-    rn = rng.random(nn) < p_replace if p_replace > 0 else None
-    rc = rng.random(nc) < p_replace if p_replace > 0 else None
+    rn = rc = None
+    if p_replace > 0:
+        r = rng.random(nn + nc) < p_replace
+        rn, rc = r[:nn], r[nn:]
     if nn:
         new = nflat[iu] + sn * rng.standard_normal(nn)
         if rn is not None and rn.any():
@@ -1289,17 +1293,19 @@ def crossover(g1: Genome, f1: float, g2: Genome, f2: float, rng: np.random.Gener
         fit, oth = g2, g1
     else:
         fit, oth = g1, g2
-    child = fit.copy()
     i_f, i_o = _match(fit.node_id, oth.node_id)
-    take = rng.random(i_f.size) < 0.5
-    child.node_x[i_f[take]] = oth.node_x[i_o[take]]
     c_f, c_o = _match(fit.conn_innov, oth.conn_innov)
-    take = rng.random(c_f.size) < 0.5
-    child.conn_x[c_f[take]] = oth.conn_x[c_o[take]]
     disabled = ~fit.conn_enabled
     disabled[c_f] |= ~oth.conn_enabled[c_o]
-    idx = np.flatnonzero(disabled)
-    child.conn_enabled[idx] = rng.random(idx.size) >= p_keep_disabled
+    idx = disabled.nonzero()[0]
+    a, b = i_f.size, c_f.size
+    u = rng.random(a + b + idx.size)  # the three draws of the docstring in one call (same values)
+    child = fit.copy()
+    take = u[:a] < 0.5
+    child.node_x[i_f[take]] = oth.node_x[i_o[take]]
+    take = u[a:a + b] < 0.5
+    child.conn_x[c_f[take]] = oth.conn_x[c_o[take]]
+    child.conn_enabled[idx] = u[a + b:] >= p_keep_disabled
     return child
 
 
