@@ -1641,6 +1641,7 @@ class NEAT:
         self._node_base: tuple[np.ndarray, np.ndarray] | None = None
         self._output_index = np.array([k for k, n in enumerate(self.spec.neurons) if n.kind == "motor"],
                                       dtype=np.int64)
+        self._outputs_first = bool(np.array_equal(self._output_index, np.arange(self._output_index.size)))
         self._guard = AskTellGuard()
         self._best = BestTracker()
 
@@ -1794,8 +1795,10 @@ class NEAT:
                 gain = v
             elif key == "bias":
                 bias = v
-        return FeedForwardNetwork._from_arrays(W, gain, bias, g.node_act.astype(np.float64), order,
-                                               self._output_index, spec.bias_input, I)
+        net = FeedForwardNetwork._from_arrays(W, gain, bias, g.node_act.astype(np.float64), order,
+                                              self._output_index, spec.bias_input, I,
+                                              outputs_first=self._outputs_first)
+        return net
 
     def _node_defaults(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         d = self.spec._default_map

@@ -117,10 +117,12 @@ class FeedForwardNetwork(_Net):
         self._bias = p.bias if p.bias.dtype == np.float64 else p.bias.astype(np.float64)
         self._act = p.activation.astype(np.float64)
         self._fn = ff_activate if use_numba else ff_activate_ref
+        oi = self.output_index
+        self._outputs_first = bool(np.array_equal(oi, np.arange(oi.size)))
 
     @classmethod
     def _from_arrays(cls, W, gain, bias, act, order, output_index, bias_input, n_inputs,
-                     use_numba: bool = True) -> FeedForwardNetwork:
+                     use_numba: bool = True, outputs_first: bool | None = None) -> FeedForwardNetwork:
         """Build from dense arrays (no :class:`NetworkParams`; :meth:`neuro.neat.NEAT.network`)."""
         self = cls.__new__(cls)
         self.params = None
@@ -130,6 +132,8 @@ class FeedForwardNetwork(_Net):
         self.n_outputs = int(output_index.size)
         self.order = order
         self._W, self._gain, self._bias, self._act = W, gain, bias, act
+        self._outputs_first = (bool(np.array_equal(output_index, np.arange(output_index.size)))
+                               if outputs_first is None else outputs_first)
         self._fn = ff_activate if use_numba else ff_activate_ref
         return self
 
@@ -145,7 +149,8 @@ class FeedForwardNetwork(_Net):
         Xb, single = self._inputs(X)
         out = np.empty((Xb.shape[0], self._W.shape[0]))
         self._fn(Xb, self._W, self._gain, self._bias, self._act, self.order, out)
-        y = out[:, self.output_index]
+        oi = self.output_index
+        y = out[:, :oi.size] if self._outputs_first else out[:, oi]
         return y[0] if single else y
 
 
