@@ -14,7 +14,12 @@ The pieces, each a plain function or a small class so that it can be tested alon
   :func:`mutate_add_node`, :func:`crossover` (section 2.2.2), :func:`distance` (Eq. 2.11),
   :func:`speciate` (section 2.2.3), :func:`offspring_counts` (Eq. 2.12), :func:`tournament_select`
   (Algorithm 1).
-* :class:`NEAT` - the ask/tell :class:`neuro.strategy.Strategy` (registered as ``"NEAT"``).
+* :class:`NEAT` - the ask/tell :class:`neuro.strategy.Strategy` (registered as ``"NEAT"``);
+  :meth:`NEAT.for_network` builds it for any input -> output problem (``NeatParams.paper()`` settings)
+  and :meth:`NEAT.network` evaluates a genome on plain arrays (:mod:`neuro.networks`).
+
+Speciation is compiled (:mod:`neuro._neat_kernels`, numba with numpy twins) on packed genomes
+(:func:`pack_genomes`); :func:`distance` is the numpy reference of Eq. 2.11.
 
 Innovation numbers: one global counter for node genes and connection genes (a node's id *is* its
 innovation number). Inputs take ids ``0..I-1``, the initial neurons ``I..I+H0-1`` (so an initial node's id
@@ -68,6 +73,8 @@ __all__ = [
     "offspring_counts",
     "tournament_select",
     "tournament_win_probability",
+    "pack_genomes",
+    "PAPER_PARAMS",
     "NEAT",
 ]
 
@@ -184,6 +191,9 @@ class NeatSpec:
         hidden_activation: activation code of neurons added by node mutation.
         new_synapse_trainable: ``trainable`` flag of synapses added by connection mutation (the split
             synapses of a node mutation inherit the flag of the split one).
+        input_names: optional names of the inputs (the bias input excluded), for users' reference.
+        bias_input: the last input is a constant 1 that :meth:`NEAT.network` supplies (the NEAT paper's
+            bias node; :meth:`NEAT.for_network` with ``bias="input"``).
     """
 
     n_inputs: int
@@ -193,6 +203,8 @@ class NeatSpec:
     defaults: tuple[tuple[str, float], ...] = (("bias", 0.0), ("tau", 1.0), ("gain", 1.0))
     hidden_activation: int = ACT_SIGMOID
     new_synapse_trainable: bool = True
+    input_names: tuple[str, ...] = ()
+    bias_input: bool = False
 
     def __post_init__(self) -> None:
         if self.n_inputs < 1 or not self.neurons:
@@ -350,6 +362,8 @@ class NeatSpec:
             "defaults": {k: v for k, v in self.defaults},
             "hidden_activation": ACT_NAMES[self.hidden_activation],
             "new_synapse_trainable": self.new_synapse_trainable,
+            "input_names": list(self.input_names),
+            "bias_input": self.bias_input,
         }
 
     @classmethod
@@ -367,11 +381,44 @@ class NeatSpec:
             defaults=tuple((str(k), float(v)) for k, v in d["defaults"].items()),
             hidden_activation=ACTIVATIONS[d["hidden_activation"]],
             new_synapse_trainable=bool(d["new_synapse_trainable"]),
+            input_names=tuple(str(n) for n in d.get("input_names", ())),
+            bias_input=bool(d.get("bias_input", False)),
         )
 
 
 # ----------------------------------------------------------------------------------------------------
 # Hyperparameters
+
+
+PAPER_PARAMS: dict[str, Any] = {
+    "population_size": 150,
+    "p_weight_mut": 0.9,
+    "p_param_genome": 0.8,
+    "p_weight_replace": 0.1,
+    "sigma_w": 0.1,
+    "p_conn_mut": 0.1,
+    "p_node_mut": 0.03,
+    "compatib_thresh": 3.0,
+    "target_species": 10,
+    "compatib_step": 0.1,
+    "c1": 1.0,
+    "c2": 1.0,
+    "c3": 2.0,
+    "normalize_structure": False,
+    "distance_genes": "connections",
+    "species_elites": 1,
+    "elite_min_size": 6,
+    "selection": "truncation",
+    "sel_fraction": 0.2,
+    "p_mutate_only": 0.25,
+    "p_interspecies": 0.001,
+    "stagnation": 15,
+    "init": "uniform",
+    "recurrent": False,
+    "reenable": True,
+}
+"""The settings of :meth:`NeatParams.paper` / :meth:`NEAT.for_network` (NEAT paper section 4 where it
+gives a value; docs/neat.md gives the measurements behind the others)."""
 
 
 @dataclass(frozen=True)
@@ -403,6 +450,41 @@ class NeatParams:
             is Eq. 2.11 as printed. See docs/neat.md: with Table 4.2's values the literal form splits a
             300-genome population into ~150 two-member species whose elites fill every place.
         encoding: ``"real"`` (the only one).
+
+    Opt-in variants (issue 14; the defaults are the thesis's choices):
+
+        selection: ``"tournament"`` (Algorithm 1, the thesis) or ``"truncation"`` (the original code: the
+            parents are exactly the ``n_sel`` best members of the species).
+        sigma_hebbian, p_hebbian_mut: sigma and per-value probability of Eq. 2.10 for the Hebbian A-D
+            genes; ``None`` = ``sigma_w`` / ``p_weight_mut`` (the thesis: one sigma and rate for all genes).
+        sigma_neuron, p_neuron_mut: the same for the neuron genes (bias, tau, gain).
+        hebbian_init: ``"drawn"`` (the thesis: A-D drawn like the weights) or ``"zero"`` (A-D start at 0
+            in parameter space, in initial genomes and in new synapses; a plastic synapse then starts
+            without learning and mutation switches it on).
+        init_sigma: standard deviation of the thesis's parameter-space initial normal of weights, A-D and
+            biases, 0.1 (section 2.2; gains keep N(1, 0.05^2), tau Rayleigh(0.7)).
+
+    Opt-in NEAT-paper mechanisms (Stanley & Miikkulainen 2002; not in the thesis, off by default):
+
+        target_species: if > 0, ``delta_t`` is adjusted after every speciation by ``compatib_step`` towards
+            this number of species (up if there are more, down if fewer, never below ``compatib_step``);
+            the current value is part of the strategy state.
+        compatib_step: the adjustment step of ``delta_t``, 0.1.
+        stagnation: if > 0, a species whose best fitness has not improved for this many generations gets
+            no offspring (unless it holds the best genome of the generation); the paper uses 15.
+        p_mutate_only: share of children made by mutating one selected parent without crossover (paper
+            0.25).
+        p_interspecies: probability that a crossover's second parent is drawn from the whole population
+            instead of the species (paper 0.001; the thesis forbids interspecies mating).
+        p_param_genome: probability that a child's parameters are mutated at all (paper 0.8); then each
+            value with ``p_weight_mut`` etc.; 1 (the thesis: every child).
+        p_weight_replace: probability that a mutated value is replaced by a uniform draw in ``[0, 1]``
+            instead of perturbed (paper 0.1); 0.
+        distance_genes: ``"all"`` (the thesis: node and connection genes count in E, D and theta) or
+            ``"connections"`` (the NEAT paper: connection genes only).
+        reenable: connection mutation may draw a pair whose gene is disabled and re-enables it
+            (neat-python's rule; the thesis adds only new pairs, so a disabled gene comes back only
+            through crossover's 25 %).
     """
 
     population_size: int = 300
@@ -424,11 +506,35 @@ class NeatParams:
     recurrent: bool = True
     normalize_structure: bool = False
     encoding: str = "real"
+    selection: str = "tournament"
+    sigma_hebbian: float | None = None
+    p_hebbian_mut: float | None = None
+    sigma_neuron: float | None = None
+    p_neuron_mut: float | None = None
+    hebbian_init: str = "drawn"
+    init_sigma: float = 0.1
+    target_species: int = 0
+    compatib_step: float = 0.1
+    stagnation: int = 0
+    p_mutate_only: float = 0.0
+    p_interspecies: float = 0.0
+    p_param_genome: float = 1.0
+    p_weight_replace: float = 0.0
+    distance_genes: str = "all"
+    reenable: bool = False
 
     _PROBS: ClassVar[tuple[str, ...]] = ("p_weight_mut", "p_conn_mut", "p_node_mut", "sel_fraction",
-                                         "p_keep_disabled")
+                                         "p_keep_disabled", "p_mutate_only", "p_interspecies",
+                                         "p_param_genome", "p_weight_replace")
+    _OPT_PROBS: ClassVar[tuple[str, ...]] = ("p_hebbian_mut", "p_neuron_mut")
+    _OPT_FLOATS: ClassVar[tuple[str, ...]] = ("split_in_weight", "sigma_hebbian", "sigma_neuron",
+                                              "p_hebbian_mut", "p_neuron_mut")
     _INTS: ClassVar[tuple[str, ...]] = ("population_size", "species_elites", "elite_min_size",
-                                        "tournament_size")
+                                        "tournament_size", "target_species", "stagnation")
+    _CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
+        "init": ("thesis", "uniform"), "encoding": ("real",), "selection": ("tournament", "truncation"),
+        "hebbian_init": ("drawn", "zero"), "distance_genes": ("all", "connections")}
+    _BOOLS: ClassVar[tuple[str, ...]] = ("recurrent", "normalize_structure", "reenable")
 
     def __post_init__(self) -> None:
         self._validate("NeatParams")
@@ -440,9 +546,20 @@ class NeatParams:
                 raise _fail(f"{path}.{name}", f"expected a probability in [0, 1], got {v!r}")
         if self.sel_fraction <= 0:
             raise _fail(f"{path}.sel_fraction", f"expected > 0, got {self.sel_fraction!r}")
-        for name in ("sigma_w", "c1", "c2", "c3", "compatib_thresh"):
+        for name in self._OPT_PROBS:
+            v = getattr(self, name)
+            if v is not None and not 0.0 <= v <= 1.0:
+                raise _fail(f"{path}.{name}", f"expected a probability in [0, 1] or null, got {v!r}")
+        for name in ("sigma_w", "c1", "c2", "c3", "compatib_thresh", "init_sigma", "compatib_step",
+                     "sigma_hebbian", "sigma_neuron"):
+            v = getattr(self, name)
+            if v is not None and v < 0:
+                raise _fail(f"{path}.{name}", f"expected >= 0, got {v!r}")
+        for name in ("target_species", "stagnation"):
             if getattr(self, name) < 0:
                 raise _fail(f"{path}.{name}", f"expected >= 0, got {getattr(self, name)!r}")
+        if self.target_species > 0 and self.compatib_step <= 0:
+            raise _fail(f"{path}.compatib_step", "expected > 0 when target_species is set")
         if self.population_size < 1:
             raise _fail(f"{path}.population_size", f"expected >= 1, got {self.population_size!r}")
         if self.tournament_size < 1:
@@ -450,10 +567,11 @@ class NeatParams:
         for name in ("species_elites", "elite_min_size"):
             if getattr(self, name) < 0:
                 raise _fail(f"{path}.{name}", f"expected >= 0, got {getattr(self, name)!r}")
-        if self.init not in ("thesis", "uniform"):
-            raise _fail(f"{path}.init", f"expected 'thesis' or 'uniform', got {self.init!r}")
-        if self.encoding != "real":
-            raise _fail(f"{path}.encoding", f"only 'real' is implemented, got {self.encoding!r}")
+        for name, choices in self._CHOICES.items():
+            v = getattr(self, name)
+            if v not in choices:
+                raise _fail(f"{path}.{name}", f"expected one of {list(choices)}, got {v!r}"
+                                              f"{_suggest(v, choices)}")
 
     @classmethod
     def from_config(cls, params: Mapping | None, population_size: int | None = None,
@@ -473,12 +591,12 @@ class NeatParams:
             p = f"{path}.{key}"
             if key not in names:
                 raise _fail(p, f"unknown key{_suggest(key, names)}; expected one of {names}")
-            if key in ("init", "encoding"):
+            if key in cls._CHOICES:
                 if not isinstance(val, str):
                     raise _fail(p, f"expected a string, got {val!r}")
-            elif key == "split_in_weight" and val is None:
+            elif key in cls._OPT_FLOATS and val is None:
                 pass
-            elif key in ("recurrent", "normalize_structure"):
+            elif key in cls._BOOLS:
                 if not isinstance(val, bool):
                     raise _fail(p, f"expected true or false, got {val!r}")
             elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
@@ -500,6 +618,19 @@ class NeatParams:
     def to_dict(self) -> dict:
         """JSON-able dict of every field."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def paper(cls, **overrides: Any) -> NeatParams:
+        """NEAT-paper-style settings for general problems (XOR, pole balancing; docs/neat.md).
+
+        Speciation adjusted to ~10 species, stagnation 15, 25 % mutation-only children, champions of
+        species of more than five members, truncation to the best 20 %, weight mutation of 80 % of the
+        children with 10 % replacements, E/D over connection genes, connection mutation that re-enables
+        disabled genes, a feed-forward graph. Keyword arguments override any field.
+        """
+        base: dict[str, Any] = dict(PAPER_PARAMS)
+        base.update(overrides)
+        return cls(**base)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -567,17 +698,21 @@ class Genome:
 
     def copy(self) -> Genome:
         """Deep copy."""
-        return Genome(*(getattr(self, n).copy() for n in self._NODE_ARRAYS + self._CONN_ARRAYS),
-                      node_keys=self.node_keys, conn_keys=self.conn_keys)
+        return Genome(self.node_id.copy(), self.node_kind.copy(), self.node_act.copy(), self.node_x.copy(),
+                      self.conn_innov.copy(), self.conn_pre.copy(), self.conn_post.copy(),
+                      self.conn_enabled.copy(), self.conn_trainable.copy(), self.conn_x.copy(),
+                      self.node_keys, self.conn_keys)
 
     def to_dict(self) -> dict:
         """JSON-able dict; floats are exact (``json`` writes round-trip reprs)."""
+        ncols = self.node_x.T.tolist()
+        ccols = self.conn_x.T.tolist()
         return {
             "nodes": {
                 "id": self.node_id.tolist(),
                 "kind": [KIND_NAMES[k] for k in self.node_kind.tolist()],
                 "activation": [ACT_NAMES[a] for a in self.node_act.tolist()],
-                "params": {k: self.node_x[:, j].tolist() for j, k in enumerate(self.node_keys)},
+                "params": dict(zip(self.node_keys, ncols, strict=True)),
             },
             "connections": {
                 "innovation": self.conn_innov.tolist(),
@@ -585,7 +720,7 @@ class Genome:
                 "post": self.conn_post.tolist(),
                 "enabled": self.conn_enabled.tolist(),
                 "trainable": self.conn_trainable.tolist(),
-                "params": {k: self.conn_x[:, j].tolist() for j, k in enumerate(self.conn_keys)},
+                "params": dict(zip(self.conn_keys, ccols, strict=True)),
             },
         }
 
@@ -728,35 +863,48 @@ class InnovationHistory:
 # Drawing gene values
 
 
-def _draw(spec: NeatSpec, key: str, n: int, rng: np.random.Generator, init: str) -> np.ndarray:
+def _draw(spec: NeatSpec, key: str, n: int, rng: np.random.Generator, init: str, init_sigma: float = 0.1,
+          zero_hebbian: bool = False) -> np.ndarray:
     """``(n,)`` normalized values of gene parameter ``key`` for new genes.
 
-    ``"thesis"``: section 2.2 distributions in parameter space (weights, A-D, bias ~ N(0, 0.1^2), gain ~
-    N(1, 0.05^2), tau ~ Rayleigh(0.7) s), mapped by Eq. 4.10 and clipped to ``[0, 1]``.
-    ``"uniform"``: uniform in ``[0, 1]``.
+    ``"thesis"``: section 2.2 distributions in parameter space (weights, A-D, bias ~ N(0, init_sigma^2)
+    with the thesis's ``init_sigma = 0.1``, gain ~ N(1, 0.05^2), tau ~ Rayleigh(0.7) s), mapped by
+    Eq. 4.10 and clipped to ``[0, 1]``. ``"uniform"``: uniform in ``[0, 1]``. ``zero_hebbian``: A-D are
+    the normalized 0 (clipped), with no draw.
     """
+    kind = _kind_of(key)
+    if zero_hebbian and kind == "hebbian":
+        return np.full(n, float(np.clip(spec.normalize(kind, 0.0), 0.0, 1.0)))
     if init == "uniform":
         return rng.random(n)
-    kind = _kind_of(key)
     if kind == "tau":
         v = rng.rayleigh(_THESIS_TAU_RAYLEIGH, size=n)
     else:
         mu, sd = _THESIS_NORMAL[kind]
+        if kind != "gain":
+            sd = init_sigma
         v = rng.normal(mu, sd, size=n)
-    return np.clip(spec.normalize(kind, v), 0.0, 1.0)
+    return _clip01(spec.normalize(kind, v))
 
 
-def _draw_block(spec: NeatSpec, keys: tuple[str, ...], n: int, rng: np.random.Generator, init: str
-                ) -> np.ndarray:
+def _draw_block(spec: NeatSpec, keys: tuple[str, ...], n: int, rng: np.random.Generator, init: str,
+                init_sigma: float = 0.1, zero_hebbian: bool = False) -> np.ndarray:
     """``(n, len(keys))``: column by column, in ``keys`` order."""
     out = np.empty((n, len(keys)))
     for j, k in enumerate(keys):
-        out[:, j] = _draw(spec, k, n, rng, init)
+        out[:, j] = _draw(spec, k, n, rng, init, init_sigma, zero_hebbian)
     return out
 
 
+def _init_kw(params: NeatParams) -> dict[str, Any]:
+    """The drawing options of ``params`` (``init``, ``init_sigma``, ``zero_hebbian``)."""
+    return {"init": params.init, "init_sigma": params.init_sigma,
+            "zero_hebbian": params.hebbian_init == "zero"}
+
+
 def init_genome(spec: NeatSpec, rng: np.random.Generator, init: str = "thesis",
-                history: InnovationHistory | None = None) -> Genome:
+                history: InnovationHistory | None = None, *, init_sigma: float = 0.1,
+                zero_hebbian: bool = False) -> Genome:
     """An initial genome: the spec's minimal topology with drawn parameters (thesis section 2.2).
 
     Every initial genome has all the spec's neurons; candidate synapse ``s`` exists with probability
@@ -771,6 +919,7 @@ def init_genome(spec: NeatSpec, rng: np.random.Generator, init: str = "thesis",
         init: ``"thesis"`` or ``"uniform"`` (see :class:`NeatParams`).
         history: the run's history (its initial numbers are those of :meth:`InnovationHistory.initial`,
             which is built when ``None``).
+        init_sigma, zero_hebbian: :attr:`NeatParams.init_sigma`, ``hebbian_init == "zero"``.
     """
     I, H0 = spec.n_inputs, spec.n_initial_neurons
     syn = spec.synapses
@@ -781,8 +930,8 @@ def init_genome(spec: NeatSpec, rng: np.random.Generator, init: str = "thesis",
     pre = np.array([s.pre for s in chosen], dtype=np.int64)
     post = np.array([I + s.post for s in chosen], dtype=np.int64)
     train = np.array([hist.trainable[i] for i in innov.tolist()], dtype=bool)
-    conn_x = _draw_block(spec, spec.conn_keys, len(chosen), rng, init)
-    node_x = _draw_block(spec, spec.node_keys, H0, rng, init)
+    conn_x = _draw_block(spec, spec.conn_keys, len(chosen), rng, init, init_sigma, zero_hebbian)
+    node_x = _draw_block(spec, spec.node_keys, H0, rng, init, init_sigma)
     for k, n in enumerate(spec.neurons):
         for j, key in enumerate(spec.node_keys):
             for name, val in n.values:
@@ -869,7 +1018,10 @@ def _active_conn_cells(g: Genome) -> np.ndarray:
     return act
 
 
-def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generator) -> int:
+def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generator, *,
+                      p_hebbian: float | None = None, sigma_hebbian: float | None = None,
+                      p_neuron: float | None = None, sigma_neuron: float | None = None,
+                      p_replace: float = 0.0) -> int:
     """Gaussian parameter mutation, Eq. 2.10, in place: ``x <- clip(x + N(0, sigma^2), 0, 1)``.
 
     Each gene parameter (node and connection, Hebbian ones included) is perturbed independently with
@@ -877,37 +1029,116 @@ def mutate_parameters(g: Genome, p: float, sigma: float, rng: np.random.Generato
     Draw order: uniforms ``node_x.shape`` then ``conn_x.shape`` (row-major), then one normal per
     perturbed value, nodes first.
 
+    Per gene kind (issue 14, opt-in): ``p_hebbian``/``sigma_hebbian`` for A-D, ``p_neuron``/
+    ``sigma_neuron`` for node genes (bias, tau, gain); ``None`` takes ``p``/``sigma``. ``p_replace``
+    (the NEAT paper's 10 %): a mutated value is, with this probability, redrawn uniformly in ``[0, 1]``
+    instead (then one more uniform per mutated value, nodes first, before the normals; replaced values
+    still consume their normal).
+
     Returns:
-        The number of perturbed values.
+        The number of mutated values.
     """
-    un = rng.random(g.node_x.shape) < p
-    uc = (rng.random(g.conn_x.shape) < p) & _active_conn_cells(g)
-    nn, nc = int(un.sum()), int(uc.sum())
+    per_kind = not (p_hebbian is None and sigma_hebbian is None and p_neuron is None and sigma_neuron is None)
+    _contiguous(g)
+    nflat, cflat = g.node_x.reshape(-1), g.conn_x.reshape(-1)  # views: flat indices set fast
+    Nn = nflat.size
+    u = rng.random(Nn + cflat.size)  # node then connection uniforms, in one call (same values)
+    if not per_kind and p_replace == 0.0:
+        iu = (u[:Nn] < p).nonzero()[0]
+        uc = u[Nn:] < p
+        if g.conn_x.shape[1] > 1:
+            uc &= _active_conn_cells(g).reshape(-1)
+        ic = uc.nonzero()[0]
+        nn, nc = iu.size, ic.size
+        if nn + nc:
+            z = rng.normal(0.0, sigma, nn + nc)  # node then connection normals (same values)
+            nflat[iu] = _clip01(nflat[iu] + z[:nn])
+            cflat[ic] = _clip01(cflat[ic] + z[nn:])
+        _touch(g)
+        return nn + nc
+    pn = p if p_neuron is None else p_neuron
+    sn = sigma if sigma_neuron is None else sigma_neuron
+    ph = p if p_hebbian is None else p_hebbian
+    sh = sigma if sigma_hebbian is None else sigma_hebbian
+    Pc: Any = p
+    Sc: Any = sigma
+    if g.conn_x.shape[1] > 1 and (ph != p or sh != sigma):
+        Pc = np.full(g.conn_x.shape[1], ph)
+        Sc = np.full(g.conn_x.shape[1], sh)
+        Pc[0], Sc[0] = p, sigma
+    iu = (u[:Nn] < pn).nonzero()[0]
+    uc = u[Nn:].reshape(g.conn_x.shape) < Pc
+    if g.conn_x.shape[1] > 1:
+        uc &= _active_conn_cells(g)
+    ic = uc.reshape(-1).nonzero()[0]
+    nn, nc = iu.size, ic.size
+    rn = rc = None
+    if p_replace > 0:
+        r = rng.random(nn + nc) < p_replace
+        rn, rc = r[:nn], r[nn:]
     if nn:
-        g.node_x[un] = np.clip(g.node_x[un] + rng.normal(0.0, sigma, nn), 0.0, 1.0)
+        new = nflat[iu] + sn * rng.standard_normal(nn)
+        if rn is not None and rn.any():
+            new[rn] = rng.random(int(np.count_nonzero(rn)))
+        nflat[iu] = _clip01(new)
     if nc:
-        g.conn_x[uc] = np.clip(g.conn_x[uc] + rng.normal(0.0, sigma, nc), 0.0, 1.0)
+        sig = np.broadcast_to(Sc, g.conn_x.shape).reshape(-1)[ic] if isinstance(Sc, np.ndarray) else Sc
+        new = cflat[ic] + sig * rng.standard_normal(nc)
+        if rc is not None and rc.any():
+            new[rc] = rng.random(int(np.count_nonzero(rc)))
+        cflat[ic] = _clip01(new)
+    _touch(g)
     return nn + nc
+
+
+def _clip01(x: np.ndarray) -> np.ndarray:
+    """``clip(x, 0, 1)`` (the same values as ``np.clip``, without its overhead on small arrays)."""
+    return np.minimum(np.maximum(x, 0.0), 1.0)
+
+
+def _ins(a: np.ndarray, pos: int, v: Any) -> np.ndarray:
+    """``np.insert(a, pos, v, axis=0)`` for one row/value, without its overhead."""
+    out = np.empty((a.shape[0] + 1,) + a.shape[1:], dtype=a.dtype)
+    out[:pos] = a[:pos]
+    out[pos] = v
+    out[pos + 1:] = a[pos:]
+    return out
+
+
+def _contiguous(g: Genome) -> None:
+    """Make the parameter arrays C-contiguous (so that ``reshape(-1)`` is a view)."""
+    if not g.node_x.flags.c_contiguous:
+        g.node_x = np.ascontiguousarray(g.node_x)
+    if not g.conn_x.flags.c_contiguous:
+        g.conn_x = np.ascontiguousarray(g.conn_x)
+
+
+def _touch(g: Genome) -> None:
+    """Drop the cached packed form of ``g`` (its genes changed)."""
+    g.__dict__.pop("_packed", None)
 
 
 def _insert_conn(g: Genome, innov: int, pre: int, post: int, enabled: bool, trainable: bool,
                  x: np.ndarray) -> None:
+    _touch(g)
     pos = int(np.searchsorted(g.conn_innov, innov))
-    g.conn_innov = np.insert(g.conn_innov, pos, innov)
-    g.conn_pre = np.insert(g.conn_pre, pos, pre)
-    g.conn_post = np.insert(g.conn_post, pos, post)
-    g.conn_enabled = np.insert(g.conn_enabled, pos, enabled)
-    g.conn_trainable = np.insert(g.conn_trainable, pos, trainable)
-    g.conn_x = np.insert(g.conn_x, pos, x, axis=0)
+    g.conn_innov = _ins(g.conn_innov, pos, innov)
+    g.conn_pre = _ins(g.conn_pre, pos, pre)
+    g.conn_post = _ins(g.conn_post, pos, post)
+    g.conn_enabled = _ins(g.conn_enabled, pos, enabled)
+    g.conn_trainable = _ins(g.conn_trainable, pos, trainable)
+    g.conn_x = _ins(g.conn_x, pos, x)
 
 
-def _pair_matrix(g: Genome, n_inputs: int) -> np.ndarray:
-    """``(H, I + H)`` bool: which ``post x pre`` pairs already have a gene (enabled or not)."""
+def _pair_matrix(g: Genome, n_inputs: int, enabled_only: bool = False) -> np.ndarray:
+    """``(H, I + H)`` bool: which ``post x pre`` pairs already have a gene (enabled or not; only enabled
+    ones with ``enabled_only``)."""
     H = g.n_nodes
     occ = np.zeros((H, n_inputs + H), dtype=bool)
-    pre = g.conn_pre
+    sel = g.conn_enabled if enabled_only else slice(None)
+    pre = g.conn_pre[sel]
     cols = np.where(pre < n_inputs, pre, n_inputs + np.searchsorted(g.node_id, pre))
-    occ[np.searchsorted(g.node_id, g.conn_post), cols] = True
+    occ[np.searchsorted(g.node_id, g.conn_post[sel]), cols] = True
     return occ
 
 
@@ -929,7 +1160,8 @@ def _cycle_pairs(g: Genome, n_inputs: int) -> np.ndarray:
 
 
 def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: np.random.Generator,
-                          init: str = "thesis", recurrent: bool = True) -> int | None:
+                          init: str = "thesis", recurrent: bool = True, *, init_sigma: float = 0.1,
+                          zero_hebbian: bool = False, reenable: bool = False) -> int | None:
     """Connection mutation (section 2.2.1), in place: one new synapse between a free pair.
 
     The pair is drawn uniformly among all (presynaptic input or neuron, postsynaptic neuron) pairs with
@@ -940,11 +1172,14 @@ def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory,
     (a re-discovered pair keeps its number).
     Draw order: one integer (the pair), then the parameters column by column.
 
+    ``reenable`` (not the thesis; neat-python's rule, :attr:`NeatParams.reenable`): pairs whose gene is
+    disabled are free too, and drawing one re-enables that gene (no new gene, no parameter draw).
+
     Returns:
         The innovation number, or ``None`` if the network is fully connected.
     """
     I = spec.n_inputs
-    occ = _pair_matrix(g, I)
+    occ = _pair_matrix(g, I, enabled_only=reenable)
     if not recurrent:
         occ |= _cycle_pairs(g, I)
     free = np.flatnonzero(~occ.ravel())
@@ -954,14 +1189,21 @@ def mutate_add_connection(g: Genome, spec: NeatSpec, history: InnovationHistory,
     row, col = divmod(flat, I + g.n_nodes)
     post = int(g.node_id[row])
     pre = col if col < I else int(g.node_id[col - I])
+    if reenable:
+        hit = np.flatnonzero((g.conn_pre == pre) & (g.conn_post == post))
+        if hit.size:  # the pair's gene exists, disabled: switch it back on (neat-python's rule)
+            g.conn_enabled[hit[0]] = True
+            _touch(g)
+            return int(g.conn_innov[hit[0]])
     innov, trainable = history.connection(pre, post, spec.new_synapse_trainable)
-    x = _draw_block(spec, g.conn_keys, 1, rng, init)[0]
+    x = _draw_block(spec, g.conn_keys, 1, rng, init, init_sigma, zero_hebbian)[0]
     _insert_conn(g, innov, pre, post, True, trainable, x)
     return innov
 
 
 def mutate_add_node(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: np.random.Generator,
-                    init: str = "thesis", split_in_weight: float | None = 1.0) -> int | None:
+                    init: str = "thesis", split_in_weight: float | None = 1.0, *, init_sigma: float = 0.1,
+                    zero_hebbian: bool = False) -> int | None:
     """Node mutation (section 2.2.1, Fig. 2.4), in place: split an enabled connection ``A -> B``.
 
     The connection is disabled; a hidden neuron ``N`` (activation ``spec.hidden_activation``) and the
@@ -984,16 +1226,17 @@ def mutate_add_node(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: 
     trainable = bool(g.conn_trainable[c])
     split_x = g.conn_x[c].copy()
     g.conn_enabled[c] = False
+    _touch(g)
     nid = history.split(int(g.conn_innov[c]), g.node_id)
-    node_x = _draw_block(spec, g.node_keys, 1, rng, init)[0]
-    in_x = _draw_block(spec, g.conn_keys, 1, rng, init)[0]
+    node_x = _draw_block(spec, g.node_keys, 1, rng, init, init_sigma)[0]
+    in_x = _draw_block(spec, g.conn_keys, 1, rng, init, init_sigma, zero_hebbian)[0]
     if split_in_weight is not None:
         in_x[0] = float(np.clip(spec.normalize("weight", split_in_weight), 0.0, 1.0))
     pos = int(np.searchsorted(g.node_id, nid))
-    g.node_id = np.insert(g.node_id, pos, nid)
-    g.node_kind = np.insert(g.node_kind, pos, KIND_HIDDEN)
-    g.node_act = np.insert(g.node_act, pos, spec.hidden_activation)
-    g.node_x = np.insert(g.node_x, pos, node_x, axis=0)
+    g.node_id = _ins(g.node_id, pos, nid)
+    g.node_kind = _ins(g.node_kind, pos, KIND_HIDDEN)
+    g.node_act = _ins(g.node_act, pos, spec.hidden_activation)
+    g.node_x = _ins(g.node_x, pos, node_x)
     i_in, t_in = history.connection(pre, nid, trainable)
     i_out, t_out = history.connection(nid, post, trainable)
     _insert_conn(g, i_in, pre, nid, True, t_in, in_x)
@@ -1004,12 +1247,22 @@ def mutate_add_node(g: Genome, spec: NeatSpec, history: InnovationHistory, rng: 
 def mutate(g: Genome, spec: NeatSpec, params: NeatParams, history: InnovationHistory,
            rng: np.random.Generator) -> None:
     """All three mutations of one offspring, in place: parameters (p_mw), then a connection with
-    probability p_mc, then a node with probability p_mn (one uniform each, drawn after the parameters)."""
-    mutate_parameters(g, params.p_weight_mut, params.sigma_w, rng)
+    probability p_mc, then a node with probability p_mn (one uniform each, drawn after the parameters).
+
+    With ``p_param_genome < 1`` one uniform first decides whether the parameters are mutated at all.
+    """
+    kw = _init_kw(params)
+    if params.p_param_genome >= 1.0 or rng.random() < params.p_param_genome:
+        mutate_parameters(g, params.p_weight_mut, params.sigma_w, rng, p_hebbian=params.p_hebbian_mut,
+                          sigma_hebbian=params.sigma_hebbian, p_neuron=params.p_neuron_mut,
+                          sigma_neuron=params.sigma_neuron, p_replace=params.p_weight_replace)
     if rng.random() < params.p_conn_mut:
-        mutate_add_connection(g, spec, history, rng, params.init, params.recurrent)
+        mutate_add_connection(g, spec, history, rng, kw["init"], params.recurrent,
+                              init_sigma=kw["init_sigma"], zero_hebbian=kw["zero_hebbian"],
+                              reenable=params.reenable)
     if rng.random() < params.p_node_mut:
-        mutate_add_node(g, spec, history, rng, params.init, params.split_in_weight)
+        mutate_add_node(g, spec, history, rng, kw["init"], params.split_in_weight,
+                        init_sigma=kw["init_sigma"], zero_hebbian=kw["zero_hebbian"])
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -1040,17 +1293,19 @@ def crossover(g1: Genome, f1: float, g2: Genome, f2: float, rng: np.random.Gener
         fit, oth = g2, g1
     else:
         fit, oth = g1, g2
-    child = fit.copy()
     i_f, i_o = _match(fit.node_id, oth.node_id)
-    take = rng.random(i_f.size) < 0.5
-    child.node_x[i_f[take]] = oth.node_x[i_o[take]]
     c_f, c_o = _match(fit.conn_innov, oth.conn_innov)
-    take = rng.random(c_f.size) < 0.5
-    child.conn_x[c_f[take]] = oth.conn_x[c_o[take]]
     disabled = ~fit.conn_enabled
     disabled[c_f] |= ~oth.conn_enabled[c_o]
-    idx = np.flatnonzero(disabled)
-    child.conn_enabled[idx] = rng.random(idx.size) >= p_keep_disabled
+    idx = disabled.nonzero()[0]
+    a, b = i_f.size, c_f.size
+    u = rng.random(a + b + idx.size)  # the three draws of the docstring in one call (same values)
+    child = fit.copy()
+    take = u[:a] < 0.5
+    child.node_x[i_f[take]] = oth.node_x[i_o[take]]
+    take = u[a:a + b] < 0.5
+    child.conn_x[c_f[take]] = oth.conn_x[c_o[take]]
+    child.conn_enabled[idx] = u[a + b:] >= p_keep_disabled
     return child
 
 
@@ -1063,10 +1318,13 @@ def _match(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if a.size == 0 or b.size == 0:
         e = np.zeros(0, dtype=np.int64)
         return e, e
-    pos = np.searchsorted(a, b)
+    if a.size == b.size and (a is b or np.array_equal(a, b)):  # same structure (common in a species)
+        r = np.arange(a.size)
+        return r, r
+    pos = a.searchsorted(b)
     np.minimum(pos, a.size - 1, out=pos)
     hit = a[pos] == b
-    return pos[hit], np.flatnonzero(hit)
+    return pos[hit], hit.nonzero()[0]
 
 
 def _max_innov(g: Genome) -> int:
@@ -1074,7 +1332,8 @@ def _max_innov(g: Genome) -> int:
     return max(m, int(g.conn_innov[-1])) if g.n_connections else m
 
 
-def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize: bool = False) -> float:
+def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize: bool = False,
+             genes: str = "all") -> float:
     """Compatibility distance, Eq. 2.11: ``delta = c1 E + c2 D + c3 (1/d_c) ||theta1 - theta2||_1``.
 
     ``E`` and ``D`` count excess and disjoint genes, node genes and connection genes alike (one
@@ -1085,8 +1344,14 @@ def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize:
     absolute difference in ``[0, 1]``; it is 0 when nothing is shared.
 
     With ``normalize=True`` (not Eq. 2.11; the NEAT paper and the original code) ``E`` and ``D`` are
-    divided by ``N``, the gene count of the larger genome.
+    divided by ``N``, the gene count of the larger genome. ``genes="connections"`` (the NEAT paper) leaves
+    the node genes out of ``E``, ``D``, theta and ``N``.
+
+    This is the plain-numpy reference; :func:`speciate` runs the compiled
+    :func:`neuro._neat_kernels.block_distance` (tested equal).
     """
+    if genes == "connections":
+        g1, g2 = _without_nodes(g1), _without_nodes(g2)
     n1, n2 = _match(g1.node_id, g2.node_id)
     k1, k2 = _match(g1.conn_innov, g2.conn_innov)
     common = n1.size + k1.size
@@ -1113,6 +1378,13 @@ def distance(g1: Genome, g2: Genome, c1: float, c2: float, c3: float, normalize:
     return c1 * E + c2 * D + c3 * term
 
 
+def _without_nodes(g: Genome) -> Genome:
+    z = np.zeros(0, dtype=np.int64)
+    return Genome(z, z.astype(np.int8), z.astype(np.int8), np.zeros((0, g.node_x.shape[1])), g.conn_innov,
+                  g.conn_pre, g.conn_post, g.conn_enabled, g.conn_trainable, g.conn_x, g.node_keys,
+                  g.conn_keys)
+
+
 @dataclass(eq=False)
 class Species:
     """One niche (section 2.2.3).
@@ -1128,21 +1400,76 @@ class Species:
     representative: Genome
     members: list[int]
     born: int = 0
+    best_fitness: float = -math.inf
+    last_improved: int = 0
 
     def to_dict(self) -> dict:
         """JSON-able dict."""
         return {"id": self.id, "representative": self.representative.to_dict(),
-                "members": list(self.members), "born": self.born}
+                "members": list(self.members), "born": self.born,
+                "best_fitness": self.best_fitness, "last_improved": self.last_improved}
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Species:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict` (states written before stagnation tracking load too)."""
         return cls(id=int(d["id"]), representative=Genome.from_dict(d["representative"]),
-                   members=[int(i) for i in d["members"]], born=int(d["born"]))
+                   members=[int(i) for i in d["members"]], born=int(d["born"]),
+                   best_fitness=float(d.get("best_fitness", -math.inf)),
+                   last_improved=int(d.get("last_improved", d["born"])))
+
+
+def pack_genomes(genomes: Sequence[Genome], genes: str = "all"
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pack genomes for the speciation kernels (:mod:`neuro._neat_kernels`): ``(keys, vals, cells, offs)``.
+
+    Genome ``b`` is block ``offs[b]:offs[b + 1]``: its gene innovation numbers ascending (node ids and
+    connection innovations; only connections with ``genes="connections"``), their normalized parameters
+    ``(T, P)`` and the number of leading parameters that count in Eq. 2.11's theta (node genes: all;
+    connections: the weight, plus A-D on trainable synapses). Each genome's block is cached on it.
+    """
+    blocks = []
+    for g in genomes:
+        b = g.__dict__.get("_packed")
+        if b is None or b[0] != genes:
+            b = (genes,) + _pack_one(g, genes)
+            g.__dict__["_packed"] = b
+        blocks.append(b)
+    P = max([1] + [b[2].shape[1] for b in blocks])
+    sizes = np.array([b[1].shape[0] for b in blocks], dtype=np.int64)
+    offs = np.zeros(len(blocks) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=offs[1:])
+    T = int(offs[-1])
+    keys = np.empty(T, dtype=np.int64)
+    vals = np.zeros((T, P))
+    cells = np.empty(T, dtype=np.int64)
+    for b, (_, k, v, c) in zip(range(len(blocks)), blocks, strict=True):
+        a0, a1 = offs[b], offs[b + 1]
+        keys[a0:a1] = k
+        vals[a0:a1, :v.shape[1]] = v
+        cells[a0:a1] = c
+    return keys, vals, cells, offs
+
+
+def _pack_one(g: Genome, genes: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    Pn, Pc = g.node_x.shape[1], g.conn_x.shape[1]
+    c_cells = np.ones(g.n_connections, dtype=np.int64)
+    if Pc > 1:
+        c_cells += 4 * g.conn_trainable.astype(np.int64)
+    if genes == "connections":
+        return g.conn_innov.copy(), g.conn_x.copy(), c_cells
+    P = max(Pn, Pc, 1)
+    keys = np.concatenate([g.node_id, g.conn_innov])
+    vals = np.zeros((keys.size, P))
+    vals[:g.n_nodes, :Pn] = g.node_x
+    vals[g.n_nodes:, :Pc] = g.conn_x
+    cells = np.concatenate([np.full(g.n_nodes, Pn, dtype=np.int64), c_cells])
+    order = np.argsort(keys, kind="stable")
+    return keys[order], vals[order], cells[order]
 
 
 def speciate(population: Sequence[Genome], species: Sequence[Species], params: NeatParams,
-             next_id: int, generation: int = 0) -> tuple[list[Species], int]:
+             next_id: int, generation: int = 0, *, threshold: float | None = None,
+             use_numba: bool = True) -> tuple[list[Species], int]:
     """Assign every genome to a niche (section 2.2.3 steps i-iv); deterministic (no randomness).
 
     (i) distances (Eq. 2.11) to the representatives of the existing species, in species order, and of the
@@ -1151,49 +1478,39 @@ def speciate(population: Sequence[Genome], species: Sequence[Species], params: N
     surviving old species takes as new representative the member nearest to its previous one (first of
     equals); (iv) species left without members are extinct and dropped.
 
+    Compiled: the genomes are packed (:func:`pack_genomes`) and the pass runs in
+    :func:`neuro._neat_kernels.assign_species` (``use_numba=False``: its numpy twin).
+
+    Args:
+        threshold: ``delta_t`` to use instead of ``params.compatib_thresh`` (the adjusted one).
+
     Returns:
         ``(species, next_id)``: the non-empty species, old ones first in their order then new ones, and
         the next unused species id.
     """
-    c1, c2, c3, thr = params.c1, params.c2, params.c3, params.compatib_thresh
-    norm = params.normalize_structure
-    cmin = min(c1, c2)
+    from neuro import _neat_kernels as K
+
+    thr = params.compatib_thresh if threshold is None else float(threshold)
     reps = [s.representative for s in species]
-    sizes = [r.n_nodes + r.n_connections for r in reps]
-    members: list[list[int]] = [[] for _ in species]
-    ids = [s.id for s in species]
-    born = [s.born for s in species]
-    for i, g in enumerate(population):
-        n_g = g.n_nodes + g.n_connections
-        best, best_d = -1, thr
-        for k, r in enumerate(reps):
-            bound = cmin * abs(sizes[k] - n_g)  # lower bound of delta (E + D >= size difference)
-            if norm:
-                bound /= max(sizes[k], n_g, 1)
-            if bound >= best_d:  # cannot beat the current best
-                continue
-            d = distance(g, r, c1, c2, c3, norm)
-            if d < best_d:
-                best, best_d = k, d
-        if best < 0:
-            reps.append(g)
-            sizes.append(n_g)
-            members.append([i])
-            ids.append(next_id)
-            born.append(generation)
-            next_id += 1
-        else:
-            members[best].append(i)
+    keys, vals, cells, offs = pack_genomes(list(reps) + list(population), params.distance_genes)
+    N, R = len(population), len(reps)
+    assign = np.zeros(N, dtype=np.int64)
+    new_rep = np.zeros(R, dtype=np.int64)
+    fn = K.assign_species if use_numba else K.assign_species_ref
+    n_new = int(fn(keys, vals, cells, offs, R, float(params.c1), float(params.c2), float(params.c3), thr,
+                   bool(params.normalize_structure), assign, new_rep))
+    members: list[list[int]] = [[] for _ in range(R + n_new)]
+    for i, k in enumerate(assign.tolist()):
+        members[k].append(i)
     out = []
-    n_old = len(species)
-    for k in range(len(reps)):
-        if not members[k]:
-            continue
-        rep = reps[k]
-        if k < n_old:
-            dists = [distance(population[i], rep, c1, c2, c3, norm) for i in members[k]]
-            rep = population[members[k][int(np.argmin(dists))]]
-        out.append(Species(id=ids[k], representative=rep, members=members[k], born=born[k]))
+    for k, s in enumerate(species):
+        if members[k]:
+            out.append(Species(id=s.id, representative=population[int(new_rep[k])], members=members[k],
+                               born=s.born, best_fitness=s.best_fitness, last_improved=s.last_improved))
+    for k in range(R, R + n_new):
+        out.append(Species(id=next_id, representative=population[members[k][0]], members=members[k],
+                           born=generation, last_improved=generation))
+        next_id += 1
     return out, next_id
 
 
@@ -1319,6 +1636,12 @@ class NEAT:
         self.species: list[Species] = []
         self.next_species_id = 0
         self.generation = 0
+        self.compatib_thresh = float(self.params.compatib_thresh)
+        self._asked: dict[int, tuple[dict, Genome]] = {}  # id(dict of the last ask) -> (dict, genome)
+        self._node_base: tuple[np.ndarray, np.ndarray] | None = None
+        self._output_index = np.array([k for k, n in enumerate(self.spec.neurons) if n.kind == "motor"],
+                                      dtype=np.int64)
+        self._outputs_first = bool(np.array_equal(self._output_index, np.arange(self._output_index.size)))
         self._guard = AskTellGuard()
         self._best = BestTracker()
 
@@ -1337,6 +1660,157 @@ class NEAT:
         params = NeatParams.from_config(population_cfg.get("params"), population_size, f"{path}.params")
         return cls(spec, params)
 
+    @classmethod
+    def for_network(cls, n_inputs: int, n_outputs: int, *, population_size: int = 150,
+                    output_activation: str = "sigmoid", hidden_activation: str = "sigmoid",
+                    gain: float = 4.9, weight_range: float = 8.0, bias: str = "gene",
+                    recurrent: bool = False, input_names: Sequence[str] | None = None,
+                    output_names: Sequence[str] | None = None, **params: Any) -> NEAT:
+        """NEAT for a network of ``n_inputs`` inputs and ``n_outputs`` outputs, for any problem.
+
+        The initial genomes connect every input (and the bias input) to every output, with no hidden
+        neuron (the NEAT paper's minimal start); hidden neurons and synapses are added by evolution.
+        Evaluate a genome of :meth:`ask` with ``neat.network(genome).activate(X)``. The hyperparameters
+        are :meth:`NeatParams.paper` (tuned on XOR and pole balancing; docs/neat.md), overridable here.
+
+        Args:
+            n_inputs, n_outputs: sizes of the problem's input and output vectors.
+            population_size: lambda.
+            output_activation, hidden_activation: names from ``neuro.network.ACTIVATIONS`` (``sigmoid``,
+                ``tanh``, ``identity``, ``relu``, ``sin``, ``gauss``, ``abs``, ``clamped``).
+            gain: fixed gain ``g`` of every neuron, ``F(g (z + b))``; 4.9 with the sigmoid is the NEAT
+                paper's steepened sigmoid.
+            weight_range: weights are evolved in ``[-weight_range, weight_range]``.
+            bias: ``"gene"`` (evolved neuron biases in the weight range; the default, measured better on
+                XOR), ``"input"`` (a constant-1 input, the NEAT paper's), ``"both"`` or ``"none"``.
+            recurrent: allow recurrent synapses (then evaluate with ``kind="recurrent"``).
+            input_names, output_names: optional names (outputs become the neuron groups' names).
+            **params: :class:`NeatParams` fields.
+
+        Raises:
+            NeatConfigError: bad sizes, unknown activation name, bias mode or parameter.
+        """
+        if int(n_inputs) < 1 or int(n_outputs) < 1:
+            raise NeatConfigError(f"for_network: needs n_inputs >= 1 and n_outputs >= 1, got "
+                                  f"{n_inputs}, {n_outputs}")
+        for name, act in (("output_activation", output_activation), ("hidden_activation", hidden_activation)):
+            if act not in ACTIVATIONS:
+                raise NeatConfigError(f"for_network.{name}: unknown activation {act!r}"
+                                      f"{_suggest(act, ACTIVATIONS)}; expected one of {list(ACTIVATIONS)}")
+        if bias not in ("input", "gene", "both", "none"):
+            raise NeatConfigError(f"for_network.bias: expected 'input', 'gene', 'both' or 'none', "
+                                  f"got {bias!r}")
+        if not weight_range > 0:
+            raise NeatConfigError(f"for_network.weight_range: expected > 0, got {weight_range!r}")
+        n_in, n_out = int(n_inputs), int(n_outputs)
+        names_in = tuple(str(x) for x in (input_names or ()))
+        names_out = tuple(str(x) for x in (output_names or [f"out{k}" for k in range(n_out)]))
+        if (names_in and len(names_in) != n_in) or len(names_out) != n_out:
+            raise NeatConfigError("for_network: input_names/output_names must have one name per input/output")
+        bias_in = bias in ("input", "both")
+        I = n_in + int(bias_in)
+        wr = float(weight_range)
+        bounds: tuple[tuple[str, float, float], ...] = (("weight", -wr, wr),)
+        if bias in ("gene", "both"):
+            bounds += (("bias", -float(weight_range), float(weight_range)),)
+        spec = NeatSpec(
+            n_inputs=I,
+            neurons=tuple(NeuronSpec(ensemble=names_out[k], kind="motor",
+                                     activation=ACTIVATIONS[output_activation],
+                                     values=(("gain", float(gain)),)) for k in range(n_out)),
+            synapses=tuple(SynapseSpec(pre=j, post=k, p=1.0, trainable=False)
+                           for k in range(n_out) for j in range(I)),
+            bounds=bounds,
+            defaults=(("bias", 0.0), ("tau", 1.0), ("gain", float(gain))),
+            hidden_activation=ACTIVATIONS[hidden_activation],
+            new_synapse_trainable=False,
+            input_names=names_in,
+            bias_input=bias_in,
+        )
+        kw: dict[str, Any] = {"population_size": int(population_size), "recurrent": bool(recurrent)}
+        kw.update(params)
+        try:
+            return cls(spec, NeatParams.paper(**kw))
+        except TypeError as exc:
+            raise NeatConfigError(f"for_network: {exc}") from None
+
+    def network(self, genome: Genome | Mapping, kind: str = "auto", **kwargs: Any) -> Any:
+        """A genome as a network on plain arrays (:mod:`neuro.networks`).
+
+        Args:
+            genome: a genome dict of :meth:`ask` (or :meth:`best`) or a :class:`Genome`.
+            kind: ``"feedforward"``, ``"recurrent"`` or ``"auto"`` (feed-forward if the enabled synapses
+                are acyclic, else recurrent).
+            **kwargs: passed to :class:`~neuro.networks.RecurrentNetwork` (``dt``, ``discrete``).
+
+        Returns:
+            A :class:`~neuro.networks.FeedForwardNetwork` (``activate(X)``) or
+            :class:`~neuro.networks.RecurrentNetwork` (``reset(n)``, ``step(X)``) whose outputs are the
+            spec's output (motor) neurons in order and whose bias input, if any, is supplied.
+        """
+        from neuro.networks import FeedForwardNetwork, RecurrentNetwork, topological_order
+
+        if kind not in ("auto", "feedforward", "recurrent"):
+            raise ValueError(f"kind must be 'auto', 'feedforward' or 'recurrent', got {kind!r}")
+        if isinstance(genome, Mapping):  # a dict of the last ask: its Genome is at hand
+            hit = self._asked.get(id(genome))
+            if hit is not None and hit[0] is genome:
+                genome = hit[1]
+        if kind != "recurrent" and not self.spec.conn_keys[1:] and "tau" not in self.spec.node_keys:
+            ff = self._feedforward(_as_genome(genome))  # the fast path (no plasticity, no tau)
+            if ff is not None:
+                return ff
+            if kind == "feedforward":
+                raise ValueError("the genome has a recurrent connection; use kind='recurrent'")
+        net = self.decode(genome)
+        outs = self._output_index
+        order = topological_order(net) if kind != "recurrent" else None
+        if kind == "auto":
+            kind = "feedforward" if order is not None else "recurrent"
+        if kind == "feedforward":
+            return FeedForwardNetwork(net, outs, self.spec.bias_input, order=order, validate=False)
+        return RecurrentNetwork(net, outs, self.spec.bias_input, **kwargs)
+
+    def _feedforward(self, g: Genome) -> Any:
+        """:class:`~neuro.networks.FeedForwardNetwork` of ``g`` built directly from its genes (the same
+        weights, gains and biases as :func:`compile_genome`), or ``None`` if its graph has a cycle."""
+        from neuro._net_kernels import ff_compile
+        from neuro.networks import FeedForwardNetwork
+
+        spec = self.spec
+        I, H = spec.n_inputs, g.n_nodes
+        W = np.zeros((H, I + H))
+        order = np.empty(H, dtype=np.int64)
+        lo, hi = spec.bounds_map["weight"]
+        if not ff_compile(g.node_id, g.conn_pre, g.conn_post, g.conn_enabled, g.conn_x[:, 0], lo, hi, I, W,
+                          order):
+            return None
+        base = self._node_base
+        if base is None or base[0].shape[0] < H:
+            self._node_base = base = self._node_defaults(max(H, 16))
+        gain, bias = base[0][:H].copy(), base[1][:H].copy()
+        for j, key in enumerate(g.node_keys):
+            v = spec.denormalize(key, g.node_x[:, j])
+            if key == "gain":
+                gain = v
+            elif key == "bias":
+                bias = v
+        net = FeedForwardNetwork._from_arrays(W, gain, bias, g.node_act.astype(np.float64), order,
+                                              self._output_index, spec.bias_input, I,
+                                              outputs_first=self._outputs_first)
+        return net
+
+    def _node_defaults(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        d = self.spec._default_map
+        gain, bias = np.full(n, d["gain"]), np.full(n, d["bias"])
+        for k, nrn in enumerate(self.spec.neurons):
+            for name, v in nrn.values:
+                if name == "gain":
+                    gain[k] = v
+                elif name == "bias":
+                    bias[k] = v
+        return gain, bias
+
     @property
     def population_size(self) -> int:
         """lambda."""
@@ -1352,16 +1826,25 @@ class NEAT:
         """The population to evaluate, as genome dicts (breeds a new generation after a :meth:`tell`)."""
         if self._guard.pending is not None:
             raise RuntimeError("ask() called twice without tell() in between")
+        p = self.params
         if not self.population:
-            p = self.params
-            self.population = [init_genome(self.spec, rng, p.init, self.history)
+            self.population = [init_genome(self.spec, rng, p.init, self.history, init_sigma=p.init_sigma,
+                                           zero_hebbian=p.hebbian_init == "zero")
                                for _ in range(p.population_size)]
         else:
             self.population = self._reproduce(rng)
         self.species, self.next_species_id = speciate(self.population, self.species, self.params,
-                                                      self.next_species_id, self.generation)
+                                                      self.next_species_id, self.generation,
+                                                      threshold=self.compatib_thresh)
+        if p.target_species > 0:  # the NEAT paper's adjustment of delta_t towards a species count
+            n = len(self.species)
+            if n > p.target_species:
+                self.compatib_thresh += p.compatib_step
+            elif n < p.target_species:
+                self.compatib_thresh = max(p.compatib_step, self.compatib_thresh - p.compatib_step)
         self.fitness = None
         dicts = [g.to_dict() for g in self.population]
+        self._asked = {id(d): (d, g) for d, g in zip(dicts, self.population, strict=True)}
         self._guard.asked(dicts)
         return dicts
 
@@ -1372,18 +1855,35 @@ class NEAT:
         f[~np.isfinite(f)] = -np.inf
         self.fitness = f
         self._best.update(dicts, f)
+        for s in self.species:  # stagnation bookkeeping (used only when params.stagnation > 0)
+            fmax = float(f[s.members].max())
+            if fmax > s.best_fitness:
+                s.best_fitness, s.last_improved = fmax, self.generation
         self.generation += 1
 
     def best(self) -> tuple[dict, float]:
         """``(genome dict, fitness)`` of the best genome told so far (never a failed one)."""
         return self._best.get()
 
-    def _reproduce(self, rng: np.random.Generator) -> list[Genome]:
-        p, pop, f = self.params, self.population, self.fitness
+    def offspring_per_species(self) -> np.ndarray:
+        """``(S,)`` offspring of each species in the next generation (after a :meth:`tell`): Eq. 2.12 on
+        the adjusted fitness, with stagnant species (``params.stagnation``) at a mean of 0 unless they
+        hold the generation's best genome."""
+        p, f = self.params, self.fitness
         assert f is not None
         adj = adjusted_fitness(f)
         means = np.array([adj[s.members].mean() for s in self.species])
-        counts = offspring_counts(means, p.population_size)
+        if p.stagnation > 0:
+            top = int(np.argmax(f))
+            for k, s in enumerate(self.species):
+                if self.generation - 1 - s.last_improved >= p.stagnation and top not in s.members:
+                    means[k] = 0.0
+        return offspring_counts(means, p.population_size)
+
+    def _reproduce(self, rng: np.random.Generator) -> list[Genome]:
+        p, pop, f = self.params, self.population, self.fitness
+        assert f is not None
+        counts = self.offspring_per_species()
         new: list[Genome] = []
         for s, n in zip(self.species, counts.tolist(), strict=True):
             if n == 0:
@@ -1397,14 +1897,22 @@ class NEAT:
             if n_child == 0:
                 continue
             n_sel = max(1, int(p.sel_fraction * members.size))
-            parents = members[tournament_select(fm, p.tournament_size, n_sel, rng)]
+            if p.selection == "truncation":
+                parents = ranked[:n_sel]
+            else:
+                parents = members[tournament_select(fm, p.tournament_size, n_sel, rng)]
             for _ in range(n_child):
-                if parents.size == 1:
-                    a = b = int(parents[0])
+                if p.p_mutate_only > 0 and rng.random() < p.p_mutate_only:
+                    child = pop[int(parents[rng.integers(parents.size)])].copy()
                 else:
-                    ia, ib = rng.choice(parents.size, size=2, replace=False)
-                    a, b = int(parents[ia]), int(parents[ib])
-                child = crossover(pop[a], float(f[a]), pop[b], float(f[b]), rng, p.p_keep_disabled)
+                    if parents.size == 1:
+                        a = b = int(parents[0])
+                    else:
+                        ia, ib = rng.choice(parents.size, size=2, replace=False)
+                        a, b = int(parents[ia]), int(parents[ib])
+                    if p.p_interspecies > 0 and rng.random() < p.p_interspecies:
+                        b = int(rng.integers(len(pop)))
+                    child = crossover(pop[a], float(f[a]), pop[b], float(f[b]), rng, p.p_keep_disabled)
                 mutate(child, self.spec, p, self.history, rng)
                 new.append(child)
         return new
@@ -1429,6 +1937,7 @@ class NEAT:
                 "fitness": self.fitness,
                 "species": [s.to_dict() for s in self.species],
                 "next_species_id": self.next_species_id,
+                "compatib_thresh": self.compatib_thresh,
                 "history": self.history.to_dict(),
             },
         })
@@ -1450,6 +1959,7 @@ class NEAT:
         obj.fitness = None if fit is None else np.asarray(fit, dtype=np.float64)
         obj.species = [Species.from_dict(s) for s in st["species"]]
         obj.next_species_id = int(st["next_species_id"])
+        obj.compatib_thresh = float(st.get("compatib_thresh", obj.params.compatib_thresh))
         obj.history = InnovationHistory.from_dict(st["history"])
         obj.generation = int(raw["generation"])
         obj._best = BestTracker.from_raw(raw["best"])
