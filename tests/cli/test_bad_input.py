@@ -537,7 +537,7 @@ GENOMES = {
     "no-connections": (_g(lambda g: g.pop("connections")), "genome.connections"),
     "nodes-list": (_set("nodes", []), "genome.nodes"),
     "no-node-ids": (_g(lambda g: g["nodes"].pop("id")), "genome.nodes.id"),
-    "activation-unknown": (_set("nodes.activation.0", "relu"), "genome.nodes.activation[0]"),
+    "activation-unknown": (_set("nodes.activation.0", "swish"), "genome.nodes.activation[0]"),
     "activation-number": (_set("nodes.activation.3", 1), "genome.nodes.activation[3]"),
     "kind-input": (_set("nodes.kind.0", "input"), "genome.nodes.kind[0]"),
     "kind-unknown": (_set("nodes.kind.1", "sensor"), "genome.nodes.kind[1]"),
