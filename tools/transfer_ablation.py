@@ -1,0 +1,60 @@
+"""Which pymunk2d setting makes it score like numba2d? The same genome and trial seeds as ``swarm2d
+transfer`` (``SeedTree(0).trial_seeds(EVAL_GENERATION, n)``) on numba2d, pymunk2d and pymunk2d with
+chosen constructor arguments (default ``contact_friction=0``, numba2d's frictionless contacts).
+
+Prints per task and combined the median and mean on each variant and the kept fraction of the numba2d
+median / mean. Usage: ``PYTHONPATH=$PWD python tools/transfer_ablation.py RUN [--trials 50]
+[--set contact_friction=0.0]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from swarm2d.cli import EVAL_GENERATION, load_genome, task_names
+from swarm2d.episode import EpisodeRunner
+from swarm2d.seeding import SeedTree
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("run")
+    ap.add_argument("--trials", type=int, default=50)
+    ap.add_argument("--set", action="append", default=None, metavar="KEY=VALUE",
+                    help="pymunk2d constructor argument (JSON value); default contact_friction=0.0")
+    args = ap.parse_args()
+    pairs = [s.split("=", 1) for s in (args.set or ["contact_friction=0.0"])]
+    kw = {k: json.loads(v) for k, v in pairs}
+    experiment, genome, _ = load_genome(args.run)
+    seeds = SeedTree(0).trial_seeds(EVAL_GENERATION, args.trials)
+    variants = {"numba2d": ("numba2d", {}), "pymunk2d": ("pymunk2d", {}),
+                "pymunk2d " + ",".join(f"{k}={v}" for k, v in kw.items()): ("pymunk2d", kw)}
+    names = task_names(experiment) + ["combined"]
+    scores = {}
+    for label, (b, k) in variants.items():
+        t0 = time.process_time()
+        runner = EpisodeRunner(experiment, b, backend_kwargs=k)
+        rows = []
+        for s in seeds:
+            sc = runner.run(genome, s).scores
+            rows.append([*sc.per_task, sc.total])
+        scores[label] = np.array(rows)
+        print(f"# {label}: {time.process_time() - t0:.1f} s CPU", flush=True)
+    ref = scores["numba2d"]
+    print(f"{args.run}: {args.trials} trials")
+    for j, n in enumerate(names):
+        line = f"{n:<10}"
+        for label, sc in scores.items():
+            med, mean = np.median(sc[:, j]), np.mean(sc[:, j])
+            rm = f"{med / np.median(ref[:, j]) * 100:.0f}%" if np.median(ref[:, j]) > 0 else "n/a"
+            rM = f"{mean / np.mean(ref[:, j]) * 100:.0f}%" if np.mean(ref[:, j]) > 0 else "n/a"
+            line += f" | {label}: med {med:.4f} ({rm}) mean {mean:.4f} ({rM})"
+        print(line)
+
+
+if __name__ == "__main__":
+    main()
