@@ -513,7 +513,7 @@ def _friction(a, b, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv
             cub[k, 2] += sg * lam * ii * rt
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _solve_pair(a, b, n, rob, r0, cub, old, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
     """Project bodies ``a < b`` (robots ``0..n-1``, cubes ``n + k``) apart, then apply contact friction
     (:func:`_friction`); True if they overlapped."""
@@ -581,7 +581,7 @@ def _wall_boxes(walls):
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _wall_candidates(rob, cub, holder, wbox, r, h, margin, out):
     """Keys ``body * W + wall`` (robots ``i``, free cubes ``n + k``, ascending) whose bounding boxes,
     grown by ``margin``, overlap; returns how many."""
@@ -613,7 +613,7 @@ def _wall_candidates(rob, cub, holder, wbox, r, h, margin, out):
     return count
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _solve_walls(keys, count, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
     """Project each body of the wall candidates ``keys[:count]`` (:func:`_wall_candidates`) out of its
     wall; True if any overlapped."""
@@ -648,7 +648,7 @@ def _solve_walls(keys, count, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir,
     return moved
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _bounds(rob, cub, holder, r, h, margin, ids, lo_x, hi_x, lo_y, hi_y):
     """Bounding boxes (grown by ``margin``) of the robots and free cubes; returns how many (``ids`` holds
     their body numbers: robot ``i``, cube ``n + k``)."""
@@ -725,7 +725,7 @@ def _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, scratch_order)
     return keys, p
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, r0, old, ids, lo_x, hi_x,
                 lo_y, hi_y, keys, order, wbox, wkeys):
     """One world's step (see :func:`step_worlds`); the trailing arrays are scratch space."""
