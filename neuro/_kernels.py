@@ -74,6 +74,10 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts, de
         eta: learning rate.
         opts: ``(4,)`` int64 ``[bias_mode, learn, timing, k]`` (``learn``: ``LEARN_*``).
         decay: weight decay ``lambda`` per step (0: none, the thesis rule).
+
+    Two consecutive rows of one genome (robots of one swarm) take their Euler step in one loop: two
+    independent current sums the CPU overlaps, each summed in its own order, so every number is the one
+    the row gets alone (-4 % of the kernel on experiment 2).
     """
     # Unsigned indices: numba then skips its negative-index wraparound code, which otherwise costs
     # about half of the time of the synapse loops.
@@ -91,76 +95,93 @@ def ctrnn_step(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts, de
     do_learn = learn and (timing == 0 or opts[3] >= 3)
     bounded = opts[1] == LEARN_BOUNDED
     plain = opts[1] == LEARN_CLIP and decay == 0.0
-    for r in range(R):
+    xx = np.empty((2, xbuf.shape[0]))  # [phi(t), u(t-1)] of the (up to) two rows stepped together
+    r = np.uint64(0)
+    while r < R:
         g = np.uint64(genome[r])
         nh = np.uint64(net_i[g, 0])
-        for j in range(n_in):
-            xbuf[j] = obs[r, j]
-        for i in range(nh):
-            xbuf[n_in + i] = state[r, ou + i]
-        # 1.-3. currents from [phi(t), u(t-1)], Euler step, firing rates
+        npair = one + one if (r + one < R and genome[r + one] == genome[r]) else one
+        for p in range(npair):
+            for j in range(n_in):
+                xx[p, j] = obs[r + p, j]
+            for i in range(nh):
+                xx[p, n_in + i] = state[r + p, ou + i]
+        # 1.-3. currents from [phi(t), u(t-1)], Euler step, firing rates; two rows of one genome in one
+        # loop (two independent sums, each in its own order: the numbers of one row alone)
         for i in range(nh):
             s0 = np.uint64(net_i[g, one + i])
             s1 = np.uint64(net_i[g, one + one + i])
             acc = 0.0
+            acc2 = 0.0
             if s1 > s0:
                 c0 = np.uint64(pre[g, s0])           # the entries of neuron i are columns c0, c0 + 1, ...
-                for s in range(s0, s1):
-                    acc += state[r, s] * xbuf[c0 + (s - s0)]
-            vi = state[r, ov + i]
-            vi = vi + neu_f[g, i, 0] * (-vi + acc)
-            state[r, ov + i] = vi
-            if bias_mode == 0:
-                z = neu_f[g, i, 1] * (vi + neu_f[g, i, 2])
-            else:
-                z = neu_f[g, i, 1] * vi + neu_f[g, i, 2]
-            if neu_f[g, i, 3] == 1.0:
-                state[r, ou + i] = np.tanh(z)
-            else:
-                state[r, ou + i] = 1.0 / (1.0 + np.exp(-z))
-        # 4. Hebbian update (fixed synapses have A = B = C = D = 0 and an infinite clip)
-        if do_learn:
-            if timing == 0:
-                for i in range(nh):
-                    xbuf[n_in + i] = state[r, ou + i]
-            else:
-                for j in range(n_in + nh):
-                    xbuf[j] = state[r, ox + j]
-            for i in range(nh):
-                yi = xbuf[n_in + i]
-                s0 = np.uint64(net_i[g, one + i])
-                s1 = np.uint64(net_i[g, one + one + i])
-                if s1 == s0:
-                    continue
-                c0 = np.uint64(pre[g, s0])
-                if plain:
+                if npair == one:
                     for s in range(s0, s1):
-                        xj = xbuf[c0 + (s - s0)]
-                        wn = state[r, s] + eta * (syn_f[g, 0, s] * xj * yi + syn_f[g, 1, s] * xj
-                                                  + syn_f[g, 2, s] * yi + syn_f[g, 3, s])
-                        b = syn_f[g, 4, s]
-                        state[r, s] = min(max(wn, -b), b)
+                        acc += state[r, s] * xx[0, c0 + (s - s0)]
                 else:
+                    q = r + one
                     for s in range(s0, s1):
-                        b = syn_f[g, 4, s]
-                        if b == np.inf:                  # fixed synapse or phantom entry: unchanged
-                            continue
-                        xj = xbuf[c0 + (s - s0)]
-                        w = state[r, s]
-                        dw = eta * (syn_f[g, 0, s] * xj * yi + syn_f[g, 1, s] * xj
-                                    + syn_f[g, 2, s] * yi + syn_f[g, 3, s])
-                        if bounded:
-                            if dw > 0.0:
-                                dw *= 1.0 - w / b
-                            else:
-                                dw *= 1.0 + w / b
-                        wn = w + dw - decay * w
-                        state[r, s] = min(max(wn, -b), b)
-        if learn and timing == 1:
-            for j in range(n_in):
-                state[r, ox + j] = obs[r, j]
-            for i in range(nh):
-                state[r, ox + n_in + i] = state[r, ou + i]
+                        acc += state[r, s] * xx[0, c0 + (s - s0)]
+                        acc2 += state[q, s] * xx[1, c0 + (s - s0)]
+            for p in range(npair):
+                rr = r + p
+                vi = state[rr, ov + i]
+                vi = vi + neu_f[g, i, 0] * (-vi + (acc if p == 0 else acc2))
+                state[rr, ov + i] = vi
+                if bias_mode == 0:
+                    z = neu_f[g, i, 1] * (vi + neu_f[g, i, 2])
+                else:
+                    z = neu_f[g, i, 1] * vi + neu_f[g, i, 2]
+                if neu_f[g, i, 3] == 1.0:
+                    state[rr, ou + i] = np.tanh(z)
+                else:
+                    state[rr, ou + i] = 1.0 / (1.0 + np.exp(-z))
+        for p in range(npair):
+            rr = r + p
+            # 4. Hebbian update (fixed synapses have A = B = C = D = 0 and an infinite clip)
+            if do_learn:
+                if timing == 0:
+                    for i in range(nh):
+                        xx[p, n_in + i] = state[rr, ou + i]
+                else:
+                    for j in range(n_in + nh):
+                        xx[p, j] = state[rr, ox + j]
+                for i in range(nh):
+                    yi = xx[p, n_in + i]
+                    s0 = np.uint64(net_i[g, one + i])
+                    s1 = np.uint64(net_i[g, one + one + i])
+                    if s1 == s0:
+                        continue
+                    c0 = np.uint64(pre[g, s0])
+                    if plain:
+                        for s in range(s0, s1):
+                            xj = xx[p, c0 + (s - s0)]
+                            wn = state[rr, s] + eta * (syn_f[g, 0, s] * xj * yi + syn_f[g, 1, s] * xj
+                                                       + syn_f[g, 2, s] * yi + syn_f[g, 3, s])
+                            b = syn_f[g, 4, s]
+                            state[rr, s] = min(max(wn, -b), b)
+                    else:
+                        for s in range(s0, s1):
+                            b = syn_f[g, 4, s]
+                            if b == np.inf:                  # fixed synapse or phantom entry: unchanged
+                                continue
+                            xj = xx[p, c0 + (s - s0)]
+                            w = state[rr, s]
+                            dw = eta * (syn_f[g, 0, s] * xj * yi + syn_f[g, 1, s] * xj
+                                        + syn_f[g, 2, s] * yi + syn_f[g, 3, s])
+                            if bounded:
+                                if dw > 0.0:
+                                    dw *= 1.0 - w / b
+                                else:
+                                    dw *= 1.0 + w / b
+                            wn = w + dw - decay * w
+                            state[rr, s] = min(max(wn, -b), b)
+            if learn and timing == 1:
+                for j in range(n_in):
+                    state[rr, ox + j] = obs[rr, j]
+                for i in range(nh):
+                    state[rr, ox + n_in + i] = state[rr, ou + i]
+        r += npair
 
 
 def ctrnn_step_ref(obs, genome, net_i, pre, neu_f, syn_f, state, xbuf, eta, opts, decay=0.0):
