@@ -187,14 +187,22 @@ def _terminate_as_interrupt():
     """While active, SIGTERM (``kill PID``, a cluster scheduler's notice before the end of a job) stops
     the run as Ctrl-C does: a checkpoint of the last completed generation, then exit code 130. A run
     started in the background by a non-interactive shell ignores SIGINT, so this is its way to stop
-    cleanly. Worker processes forked meanwhile keep SIGTERM's default (they just end)."""
+    cleanly. Worker processes forked meanwhile keep SIGTERM's default (they just end). From the first
+    SIGINT or SIGTERM on, both are ignored: the run is already ending, and a second Ctrl-C (a double
+    press, or a terminal's SIGINT to the whole process group twice) must neither interrupt the
+    interruption's message nor kill the interpreter's exit (death by SIGINT instead of exit code 130)."""
     main_pid = os.getpid()
+    interrupted = False
 
     def handler(signum, frame):
+        nonlocal interrupted
         if os.getpid() != main_pid:  # a forked worker: die as if no handler were installed
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
             return
+        interrupted = True
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         raise KeyboardInterrupt
 
     try:
@@ -202,10 +210,17 @@ def _terminate_as_interrupt():
     except ValueError:  # not the main thread of the interpreter: leave signals alone
         yield
         return
+    previous_int = signal.getsignal(signal.SIGINT)
+    own_int = previous_int is signal.default_int_handler  # not when SIGINT is ignored (a background run)
+    if own_int:
+        signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if not interrupted:
+            signal.signal(signal.SIGTERM, previous)
+            if own_int:
+                signal.signal(signal.SIGINT, previous_int)
 
 
 def _fmt_time(s: float) -> str:

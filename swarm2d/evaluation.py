@@ -17,6 +17,10 @@ Failures never stop a run:
   Automatic restarts need an executor with a ``restart()`` method, e.g. the process pool of
   :func:`make_executor`; a plain broken ``ProcessPoolExecutor`` cannot take new work, so its remaining
   genomes get NaN (logged). Under MPI a dying rank usually aborts the whole MPI job (MPI semantics).
+* a stalled batch (no batch finished within the stall limit: a stopped or hung worker) is reported in
+  one WARNING line and run again: the process pool's workers are killed and restarted; on an executor
+  without ``restart()`` (MPI, dask, threads) the batch is submitted once more and the first copy to
+  finish is used. Either way the same seeds give the same numbers.
 
 Executors (:func:`make_executor`): ``"serial"`` (in the calling thread), ``"process"`` (a process pool
 with the ``forkserver`` start method where available, else ``spawn``: numba's threads and ``fork`` do
@@ -345,28 +349,47 @@ class Evaluator:
         genomes go to ``lost`` (retried by the caller with the same seeds, so the results do not change).
         After a stall the limit doubles until a whole call finishes without one (restarted workers need their
         start-up time; a genome that hangs on its own is retried with ever longer limits, then set to NaN).
-        Only executors with ``restart()`` (the process pool of :func:`make_executor`) can be recovered;
-        for the others the wait is unbounded (a serial executor has finished every future already)."""
+        Executors with ``restart()`` (the process pool of :func:`make_executor`) are recovered that way.
+        The others (MPI, dask, thread pools), whose workers cannot be killed from here, get every stalled
+        batch submitted once more: the first of the two copies to finish is used (the same seeds give the
+        same numbers), the other is cancelled or abandoned, and the run goes on if any worker is alive. A
+        serial executor has finished every future already."""
         pending = set(futures)
         recoverable = callable(getattr(self.executor, "restart", None))
+        serial = isinstance(self.executor, SerialExecutor)
+        twin: dict[cf.Future, cf.Future] = {}  # a resubmitted batch's two futures, each to the other
+        delivered: set[int] = set()  # id() of the batches already yielded (through either copy)
         last = time.monotonic()
         while pending:
             limit = self._stall_limit()
             beat = self.heartbeat or min(HEARTBEAT_S, limit / 4)
-            done, pending = cf.wait(pending, timeout=beat if recoverable else None,
-                                    return_when=cf.FIRST_COMPLETED)
+            done, pending = cf.wait(pending, timeout=None if serial else beat, return_when=cf.FIRST_COMPLETED)
             now = time.monotonic()
             if done:
                 if self._warm and self._backoff == 1.0:  # gaps of starting workers are not typical
                     self._longest_gap = max(self._longest_gap, now - last)
                 self._warm = True
                 last = now
-                yield from done
+                for fut in done:
+                    other = twin.get(fut)
+                    if id(futures[fut]) in delivered:
+                        continue
+                    if other is not None and other in pending:
+                        if fut.exception() is not None:
+                            continue  # its copy may still succeed
+                        other.cancel()
+                        pending.discard(other)
+                    delivered.add(id(futures[fut]))
+                    yield fut
                 continue
             idle = now - last
             log.debug("heartbeat: %d batch(es) pending, none finished for %.1f s (stall limit %.0f s)",
                       len(pending), idle, limit)
             if idle < limit:
+                continue
+            if not recoverable:
+                self._resubmit(futures, pending, twin, idle)
+                last = now
                 continue
             n_genomes = sum(len(futures[f]) for f in pending)
             for fut in pending:  # not cancelled: the killed pool fails them itself (a cancelled future
@@ -390,6 +413,29 @@ class Evaluator:
             self._warm = False
             return
         self._backoff = 1.0  # every batch of this call finished: the (restarted) workers are up
+
+    def _resubmit(self, futures: dict[cf.Future, list], pending: set[cf.Future],
+                  twin: dict[cf.Future, cf.Future], idle: float) -> None:
+        """A stall on an executor without ``restart()``: submit every stalled batch that has no copy yet
+        once more (one WARNING line); a batch whose two copies both stall is waited for (the limit doubles)."""
+        again = [f for f in pending if f not in twin]
+        stalled = len(pending)
+        for fut in again:
+            try:
+                copy = self.executor.submit(_run_batch, self.fn, futures[fut])
+            except Exception:  # a broken or shut-down executor: keep waiting for the original
+                continue
+            futures[copy] = futures[fut]
+            twin[fut], twin[copy] = copy, fut
+            pending.add(copy)
+        self.stalls += 1
+        self._backoff *= 2.0
+        n_genomes = sum(len(futures[f]) for f in again)
+        log.warning("%d batch(es) (%d genome(s)) made no progress for %.1f s (a stopped or hung worker?); "
+                    "%s", stalled, n_genomes, idle,
+                    f"resubmitted {len(again)} of them to the {type(self.executor).__name__} (its workers "
+                    "cannot be restarted from here; the first copy to finish is used)" if again else
+                    "every one was resubmitted once already; waiting for them", extra={"notice": True})
 
 
 #: heartbeat period, s (at most; a quarter of the stall limit when that is shorter)
@@ -497,7 +543,8 @@ def make_executor(kind: str = "serial", n_workers: int | None = None, **kwargs: 
         else:
             client = Client(address)
         try:
-            yield client.get_executor()
+            # pure=False: a resubmitted batch (a stall) is a new task, not dask's cached one of the same key
+            yield client.get_executor(pure=False)
         finally:
             client.close()
             if cluster is not None:

@@ -41,3 +41,31 @@ def slow_sphere_episode(genome, seeds):
     """:func:`sphere_episode` that takes a little wall time (for the kill -9 test)."""
     time.sleep(0.002)
     return sphere_episode(genome, seeds)
+
+
+class _HangOnce:
+    """State of :func:`hang_once_episode` (module level, so that executors that pickle the episode function
+    by reference, dask's, share it with their in-process workers)."""
+
+    def __init__(self):
+        self.arm(None)
+
+    def arm(self, genome) -> None:
+        import threading
+        self.genome = None if genome is None else np.asarray(genome)
+        self.release, self.lock, self.calls = threading.Event(), threading.Lock(), 0
+
+
+HANG = _HangOnce()
+
+
+def hang_once_episode(genome, seeds):
+    """:func:`sphere_episode`, except that the first call for the armed genome blocks until
+    ``HANG.release`` is set (at most 30 s): a hung worker of an executor that cannot be restarted."""
+    if HANG.genome is not None and np.array_equal(genome, HANG.genome):
+        with HANG.lock:
+            HANG.calls += 1
+            first = HANG.calls == 1
+        if first:
+            HANG.release.wait(30.0)
+    return sphere_episode(genome, seeds)

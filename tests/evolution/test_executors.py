@@ -164,3 +164,32 @@ def test_make_executor_errors(monkeypatch):
         RestartingProcessPool(1, start_method="fork")
     with pytest.raises(ValueError, match="exactly one"):
         evaluate(sphere_episode, GENOMES, None)
+
+
+
+@pytest.mark.parametrize("kind", ["threads", "dask"])
+def test_stalled_batch_on_an_executor_without_restart_is_resubmitted(kind, caplog):
+    """A batch that hangs on an executor without ``restart()`` (threads; dask's in-process workers, as MPI)
+    is reported once and submitted again; the first copy to finish is used, so the fitness is exactly the
+    known answer, and the run goes on."""
+    from swarm2d.evaluation import Evaluator
+    from tests.evolution import problems
+    problems.HANG.arm(GENOMES[7])
+    if kind == "dask":
+        pytest.importorskip("distributed")
+        ctx = make_executor("dask", 2, processes=False)
+    else:
+        ctx = cf.ThreadPoolExecutor(2)
+    try:
+        with ctx as ex, caplog.at_level(logging.WARNING, logger="swarm2d.evaluation"):
+            ev = Evaluator(problems.hang_once_episode, ex, batch_size=1, timeout=0.3, heartbeat=0.05)
+            ev._warm = True  # these workers are up (no start-up grace)
+            fit = ev(GENOMES, SEEDS)
+            problems.HANG.release.set()  # let the abandoned copy end, so that the executor can shut down
+    finally:
+        problems.HANG.release.set()
+    np.testing.assert_array_equal(fit, _expected())
+    assert ev.stalls == 1 and problems.HANG.calls == 2 and not ev.errors
+    warnings = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    # the hung batch, and on dask the batches queued behind it on the same worker
+    assert len(warnings) == 1 and "made no progress" in warnings[0] and "resubmitted" in warnings[0], warnings
