@@ -636,7 +636,8 @@ def _parse_decoder(d: Any, path: str) -> Decoder:
                 "HeavisideDecoding": ("is_cat", "threshold")}[scheme]
     _check_keys(prm, f"{path}.params", (), optional)
     is_cat = _boolean(prm.get("is_cat", scheme != "IdentityDecoding"), f"{path}.params.is_cat")
-    temperature = _number(prm.get("temperature", SOFTMAX_TEMPERATURE), f"{path}.params.temperature", lo=0.0, lo_open=True)
+    temperature = _number(prm.get("temperature", SOFTMAX_TEMPERATURE), f"{path}.params.temperature",
+                          lo=0.0, lo_open=True)
     threshold = _number(prm.get("threshold", 0.5), f"{path}.params.threshold")
     return Decoder(scheme=scheme, temperature=temperature, threshold=threshold, is_cat=is_cat)
 

@@ -417,7 +417,8 @@ class Evaluator:
     def _resubmit(self, futures: dict[cf.Future, list], pending: set[cf.Future],
                   twin: dict[cf.Future, cf.Future], idle: float) -> None:
         """A stall on an executor without ``restart()``: submit every stalled batch that has no copy yet
-        once more (one WARNING line); a batch whose two copies both stall is waited for (the limit doubles)."""
+        once more (one WARNING line); a batch whose two copies both stall is waited for (the limit
+        doubles)."""
         again = [f for f in pending if f not in twin]
         stalled = len(pending)
         for fut in again:
