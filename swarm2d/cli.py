@@ -689,7 +689,7 @@ def _common(p: argparse.ArgumentParser, top: bool = False) -> None:
     p.add_argument("--seed", type=int_arg(0, MAX_SEED), default=d)
     p.add_argument("--out", default=d, help="run / output directory")
     p.add_argument("--backend", type=backend_arg, default=d,
-                   help="kinematic, pymunk2d (2D) or pybullet3d (3D)")
+                   help="kinematic, numba2d (fast, compiled episodes), pymunk2d (2D) or pybullet3d (3D)")
     p.add_argument("--executor", choices=("serial", "process", "mpi", "dask"), default=d)
     p.add_argument("--set", action="append", metavar="PATH=VALUE", default=d,
                    help="override a config value (JSON), e.g. algorithm.population_size=50")
