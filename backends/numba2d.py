@@ -92,7 +92,8 @@ P_MARGIN = 12        #: broad-phase growth of the bounding boxes, units
 P_REACH = 13         #: grasp reach (centre to centre), units
 P_SPIN_CAP = 14      #: largest cube turn rate a sub-step's contacts leave, rad/s
 P_CONTACT_MU = 15    #: Coulomb friction between touching shapes (all contacts)
-NUM_PARAMS = 16
+P_SPEED_CAP = 16     #: largest cube speed a sub-step's contacts can raise a cube to, units/s
+NUM_PARAMS = 17
 
 #: two incident corners whose depths differ by less than this (units) touch together (a face contact)
 _TIE = 1e-9
@@ -111,11 +112,13 @@ _SINC = 1e-4
 def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: float = 0.2,
                 cube_mass: float = 0.1, cube_friction: float = 0.5, gravity: float = 9.81,
                 substeps: int = 1, iterations: int = 4, margin: float = 0.02,
-                spin_cap: float = 1.0, contact_friction: float = 0.2) -> FloatArray:
+                spin_cap: float = 1.0, contact_friction: float = 0.2, speed_cap: float = 1.0) -> FloatArray:
     """The ``(NUM_PARAMS,)`` parameter array of :func:`step_worlds` (indices ``P_*``).
 
     ``spin_cap``: the cube turn-rate cap in units of ``v_max / half_side`` (a cube's edge moving at the
-    robots' top speed ``r w_max``); see docs/numba2d.md.
+    robots' top speed ``r w_max``); ``speed_cap``: contacts leave a cube at most ``max(its speed before
+    them, speed_cap v_max)`` (the projection of an overlap a drop created is not momentum: without the
+    cap a cube released onto another body was shot out at 10-14 units/s); see docs/numba2d.md.
     """
     spec = spec or RobotSpec()
     p = np.zeros(NUM_PARAMS)
@@ -135,6 +138,7 @@ def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: floa
     p[P_REACH] = spec.grasp_reach
     p[P_SPIN_CAP] = spin_cap * spec.wheel_radius * spec.max_wheel_speed_rad_s / (0.5 * cube_side)
     p[P_CONTACT_MU] = contact_friction
+    p[P_SPEED_CAP] = speed_cap * spec.wheel_radius * spec.max_wheel_speed_rad_s
     return p
 
 
@@ -749,6 +753,7 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
     dw = dv / h                                       # turn rate removed per sub-step
     margin = params[P_MARGIN]
     w_cap = params[P_SPIN_CAP]
+    v_cap = params[P_SPEED_CAP]
     total = n + m
     for i in range(n):  # the arc of each sub-step: chord length and the rotations (4 trig per robot)
         s0 = min(max(wheels[i, 0], -lim), lim)
@@ -821,11 +826,19 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
             if rob[i, 2] != r0[i, 2] + om[i] * h_t:
                 arc[i, 5] = math.cos(rob[i, 2])
                 arc[i, 6] = math.sin(rob[i, 2])
-        for k in range(m):  # velocity = displacement over the sub-step
+        for k in range(m):  # velocity = displacement over the sub-step, no faster than the speed cap
             if holder[k] >= 0:
                 continue
-            vel[k, 0] = (cub[k, 0] - old[k, 0]) / h_t
-            vel[k, 1] = (cub[k, 1] - old[k, 1]) / h_t
+            vx = (cub[k, 0] - old[k, 0]) / h_t
+            vy = (cub[k, 1] - old[k, 1]) / h_t
+            s2 = vx * vx + vy * vy
+            lim2 = max(vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1], v_cap * v_cap)
+            if s2 > lim2:
+                f = math.sqrt(lim2 / s2)
+                vx *= f
+                vy *= f
+            vel[k, 0] = vx
+            vel[k, 1] = vy
             w = (cub[k, 2] - old[k, 2]) / h_t
             vel[k, 2] = min(max(w, -w_cap), w_cap)
             cub[k, 2] = _wrap(cub[k, 2])
@@ -1094,7 +1107,15 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
             turned = rob[:, 2] != r0[:, 2] + om * h_t
             cth = np.where(turned, np.cos(rob[:, 2]), cth)
             sth = np.where(turned, np.sin(rob[:, 2]), sth)
-            vel[free] = (cub[free] - old[free]) / h_t
+            new = (cub - old) / h_t
+            s2 = new[:, 0] * new[:, 0] + new[:, 1] * new[:, 1]
+            lim2 = np.maximum(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1],
+                              params[P_SPEED_CAP] * params[P_SPEED_CAP])
+            over = free & (s2 > lim2)
+            f = np.sqrt(lim2[over] / s2[over])
+            new[over, 0] *= f
+            new[over, 1] *= f
+            vel[free] = new[free]
             vel[free, 2] = np.clip(vel[free, 2], -params[P_SPIN_CAP], params[P_SPIN_CAP])
             cub[free, 2] = wrap_angle(cub[free, 2])
         rob[:, 2] = wrap_angle(rob[:, 2])

@@ -391,3 +391,23 @@ def test_without_jit():
            "not without_jit and (not twin or 1-1)"]
     res = subprocess.run(cmd, env=env, cwd=root, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+
+
+@pytest.mark.parametrize(("overlap", "use_numba"), [(0.05, True), (0.10, True), (0.10, False)])
+def test_an_overlap_a_release_made_is_not_shot_out(overlap, use_numba):
+    """Two cubes placed overlapping (a drop onto a cube) are separated by the projection, but the contacts
+    leave each at most the robots' top speed ``v_max = r w_max``: each travels at most half the overlap
+    plus one step at ``v_max`` plus the Coulomb slide ``v_max^2 / (2 mu g)`` (without the cap: 0.65 and
+    2.57 units, pymunk2d 0.025 and 0.05)."""
+    spec = RobotSpec()
+    v_max = spec.wheel_radius * spec.max_wheel_speed_rad_s
+    x = 2 * H - overlap
+    b = _world([[3.0, 3.0, 0.0]], [[0.0, 0.0, 0.0], [x, 0.0, 0.0]], use_numba=use_numba)
+    for _ in range(100):
+        b.step()
+    cubes = b.cube_poses()
+    travel = [abs(cubes[0, 0]), abs(cubes[1, 0] - x)]
+    bound = overlap / 2 + v_max * 0.02 + v_max ** 2 / (2 * MU_G)
+    assert all(overlap / 2 - 1e-9 <= t <= bound for t in travel), (travel, bound)
+    assert cubes[1, 0] - cubes[0, 0] >= 2 * H - 1e-6          # separated
+    assert np.all(b.cube_velocities() == 0.0)                  # and at rest
