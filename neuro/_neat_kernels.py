@@ -24,6 +24,15 @@ import numba as nb
 import numpy as np
 
 
+@nb.njit(cache=True, inline="always")
+def _tail_above(keys, lo, hi, m):
+    """How many of the sorted ``keys[lo:hi]`` exceed ``m`` (they form the tail)."""
+    k = hi
+    while k > lo and keys[k - 1] > m:
+        k -= 1
+    return hi - k
+
+
 @nb.njit(cache=True)
 def block_distance(keys, vals, cells, a0, a1, b0, b1, c1, c2, c3, normalize):
     """Eq. 2.11 between packed blocks ``a0:a1`` and ``b0:b1`` (module docstring)."""
@@ -34,10 +43,9 @@ def block_distance(keys, vals, cells, a0, a1, b0, b1, c1, c2, c3, normalize):
     m = min(ma, mb)
     i = a0
     j = b0
-    E = 0
-    D = 0
     total = 0.0
     dc = 0
+    matched = 0
     while i < a1 and j < b1:
         ki = keys[i]
         kj = keys[j]
@@ -46,32 +54,17 @@ def block_distance(keys, vals, cells, a0, a1, b0, b1, c1, c2, c3, normalize):
             for q in range(c):
                 total += abs(vals[i, q] - vals[j, q])
             dc += c
+            matched += 1
             i += 1
             j += 1
         elif ki < kj:
-            if ki > m:
-                E += 1
-            else:
-                D += 1
             i += 1
         else:
-            if kj > m:
-                E += 1
-            else:
-                D += 1
             j += 1
-    while i < a1:
-        if keys[i] > m:
-            E += 1
-        else:
-            D += 1
-        i += 1
-    while j < b1:
-        if keys[j] > m:
-            E += 1
-        else:
-            D += 1
-        j += 1
+    # unmatched genes beyond the other genome's last innovation are excess, the others disjoint; the keys
+    # are sorted, so the excess ones are the tails above m
+    E = _tail_above(keys, a0, a1, m) + _tail_above(keys, b0, b1, m)
+    D = na + nb_ - 2 * matched - E
     term = total / dc if dc > 0 else 0.0
     if normalize:
         N = max(na, nb_, 1)
