@@ -23,7 +23,6 @@ import json
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -539,11 +538,3 @@ def run_batched(runner: EpisodeRunner, genomes: Sequence[Any], seeds: Sequence[S
         chunk = jobs[k:k + runner.max_batch]
         out.extend(runner.run_batch(params=[p for p, _s in chunk], seeds=[s for _p, s in chunk]))
     return out
-
-
-def write_json_atomic(path: Path, obj: Any) -> None:
-    """Write JSON to ``path`` through a temporary file and a rename (nothing half-written survives)."""
-    import os
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(obj, indent=1, sort_keys=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)

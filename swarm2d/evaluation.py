@@ -52,6 +52,7 @@ __all__ = [
     "SerialExecutor",
     "RestartingProcessPool",
     "EXECUTORS",
+    "worker_count",
 ]
 
 log = logging.getLogger("swarm2d.evaluation")
@@ -153,7 +154,7 @@ def _quiet_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _worker_count(executor: cf.Executor) -> int:
+def worker_count(executor: cf.Executor) -> int:
     """Best guess of how many tasks ``executor`` runs at once (only used to size batches)."""
     if isinstance(executor, SerialExecutor):
         return 1
@@ -279,7 +280,7 @@ class Evaluator:
         self.errors = {}
         if n == 0:
             return result
-        bs = self.batch_size or max(1, math.ceil(n / (4 * _worker_count(self.executor))))
+        bs = self.batch_size or max(1, math.ceil(n / (4 * worker_count(self.executor))))
         batches = [items[k:k + bs] for k in range(0, n, bs)]
         lost = self._map(batches, result)
         if lost:

@@ -18,9 +18,10 @@ trials)``); ``reevaluate_elites = K`` re-evaluates the ``K`` genomes of highest 
 of the same branch of the seed tree, and their fitness becomes the aggregate of all ``trials + M``. Every
 seed comes from the tree, so results stay identical on any executor and worker count.
 
-then a history record is appended and, every ``every`` generations (and after the last), a checkpoint is
-written (:mod:`swarm2d.checkpoint`) holding the strategy state, the RNG state, the history and the
-generation. Resuming from the newest checkpoint continues exactly: the final history, without its
+then a history record is appended (its columns: :data:`swarm2d.runfiles.HISTORY_FIELDS`) and, every
+``every`` generations (and after the last), a checkpoint is written
+(:class:`swarm2d.runfiles.CheckpointManager`) holding the strategy state, the RNG state, the history and
+the generation. Resuming from the newest checkpoint continues exactly: the final history, without its
 wall-clock fields (:data:`WALL_CLOCK_KEYS`), equals that of a run that was never stopped. Ctrl-C writes
 a checkpoint of the last completed generation before ``KeyboardInterrupt`` propagates.
 """
@@ -40,12 +41,13 @@ from typing import Any
 import numpy as np
 
 from neuro.strategy import Strategy, as_fitness
-from swarm2d.checkpoint import CheckpointError, CheckpointManager, config_hash
+from swarm2d.checkpoint import CheckpointError, config_hash
 from swarm2d.evaluation import EpisodeFn, Evaluator
+from swarm2d.runfiles import CheckpointManager
 from swarm2d.seeding import SeedTree, generator_from_state, generator_state
 
 __all__ = ["run", "RunResult", "WALL_CLOCK_KEYS", "AGGREGATES", "SEED_MODES", "run_config",
-           "strip_wall_clock", "reevaluate_elites"]
+           "strip_wall_clock", "reevaluate_elites", "make_experiment_strategy"]
 
 log = logging.getLogger("swarm2d.evolution")
 
@@ -148,11 +150,6 @@ def reevaluate_elites(evaluator: Evaluator, genomes: Any, F: np.ndarray, fitness
         for row, i in enumerate(elites):
             fitness[i] = float(agg(np.concatenate([F[i], F2[row]])))
     return int(F2.size)
-
-
-#: the columns of a generation's record (``history.csv``), in order; NEAT adds ``species``
-HISTORY_FIELDS = ("generation", "best", "mean", "median", "best_ever", "n_failed", "evaluations",
-                  "wall_time_s", "evals_per_s", "species")
 
 
 def _record(g: int, fitness: np.ndarray, strategy: Strategy, n_evals: int, wall: float) -> dict:
@@ -319,13 +316,17 @@ def run(
             done = g + 1
             last_state = snapshot(done)
             if manager is not None and (manager.due(done) or done == n_generations):
-                with _signals_deferred():
+                with _signals_deferred():  # a signal blocked meanwhile is raised on exit: after last_saved
                     result.checkpoint = manager.save(done, last_state)
-                last_saved = done
+                    last_saved = done
             if progress is not None:
                 progress(history[-1])
     except KeyboardInterrupt:
-        if manager is not None and last_state is not None and last_saved != last_state["generation"]:
+        # the checkpoint of the last completed generation, unless it is on disk: a signal that reached the
+        # process on another thread (an executor's) interrupts the main thread even while it is blocked
+        # there, possibly after the save's rename (the file is complete then) but before last_saved is set
+        if (manager is not None and last_state is not None and last_saved != last_state["generation"]
+                and not manager.path_for(last_state["generation"]).exists()):
             with _signals_deferred():  # a second Ctrl-C / SIGTERM waits until the file is complete
                 path = manager.save(last_state["generation"], last_state)
             log.warning("interrupted: wrote checkpoint %s (generation %d)", path, last_state["generation"])
@@ -363,6 +364,25 @@ def _restore(payload: dict, cls: type, path: Path, generation: int) -> tuple[Str
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
         raise bad("rng_states", f"not a generator state ({type(exc).__name__}: {str(exc)[:80]})") from None
     return strategy, rng, list(history), start
+
+
+def make_experiment_strategy(experiment):
+    """The strategy the ``algorithm`` section asks for, sized to the network's parameter space."""
+    from neuro.strategy import make_strategy
+    from swarm2d.episode import param_space, population_config
+    alg = experiment.algorithm
+    pop = population_config(experiment)
+    if alg.name == "NEAT":
+        from neuro.neat import NEAT
+        return NEAT.from_topology(experiment.topology, pop, population_size=alg.population_size)
+    space, _ = param_space(experiment)
+    kw: dict[str, Any] = {"dim": space.size, "pop_size": alg.population_size}
+    params = pop["params"]
+    if "sigma" in params:
+        kw["sigma0" if alg.name != "GA" else "sigma_mutation"] = float(params["sigma"])
+    if alg.name == "GA" and "elites" in params:
+        kw["n_elite"] = int(params["elites"])
+    return make_strategy(alg.name, **kw)
 
 
 class _signals_deferred:

@@ -2,7 +2,7 @@
 
 Headless: figures are built with the object-oriented :class:`matplotlib.figure.Figure` API on an Agg canvas,
 never through pyplot, so importing this module changes no global matplotlib state. The numbers plotted come
-from :mod:`swarm2d.analysis` tables; this module only draws them.
+from :mod:`swarm2d.analysis.tables` tables; this module only draws them.
 
 Frames (:func:`draw_frame`, :func:`snapshot_grid`, :func:`animate`, :func:`render_frames`) are drawn from a
 :class:`~swarm2d.trace.Trace` alone. Geometry not in the trace is read from ``trace.meta`` when present:
@@ -26,7 +26,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 from PIL import Image
 
-from swarm2d.analysis import ExperimentSpec, Table
+from swarm2d.analysis.tables import ExperimentSpec, Table
 from swarm2d.trace import Trace
 
 #: colour of each task index (task 0 blue, task 1 red, as the thesis's Fig. 5.7 / 5.14).
@@ -36,7 +36,8 @@ GROUP_COLORS = {"all": "tab:blue", "informed": "tab:red", "uninformed": "tab:blu
 DPI = 110
 
 
-def _new_figure(w: float, h: float) -> Figure:
+def new_figure(w: float, h: float) -> Figure:
+    """A ``w`` x ``h`` inch Figure (constrained layout) on the Agg canvas, without pyplot."""
     fig = Figure(figsize=(w, h), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
@@ -69,7 +70,7 @@ def _unique(a: np.ndarray) -> list:
 
 def plot_fitness_history(table: Table) -> Figure:
     """Best and mean fitness per generation and the best ever (Fig. 5.1a / 5.8a)."""
-    fig = _new_figure(6.0, 3.6)
+    fig = new_figure(6.0, 3.6)
     ax = fig.add_subplot()
     g = table["generation"]
     for key, style in (("best", dict(color="tab:blue", lw=1.4, label="best of generation")),
@@ -100,7 +101,7 @@ def plot_fitness_boxplot(table: Table) -> tuple[Figure, Table]:
         s = cbook.boxplot_stats(d if d.size else np.array([np.nan]), whis=1.5)[0]
         s["label"] = "geometric mean" if k == "geometric_mean" else k
         stats.append(s)
-    fig = _new_figure(1.6 + 1.3 * len(keys), 3.6)
+    fig = new_figure(1.6 + 1.3 * len(keys), 3.6)
     ax = fig.add_subplot()
     ax.bxp(stats, flierprops=dict(marker="o", markerfacecolor="white", markeredgecolor="black"),
            medianprops=dict(color="tab:orange", lw=1.6))
@@ -140,7 +141,7 @@ def plot_bands(table: Table, spec: ExperimentSpec, switches: dict[str, np.ndarra
         hline_label: its legend label.
     """
     orders = _unique(table["order"])
-    fig = _new_figure(max(4.8 * len(orders), 5.0), 3.5)
+    fig = new_figure(max(4.8 * len(orders), 5.0), 3.5)
     axes = fig.subplots(1, max(len(orders), 1), sharey=True, squeeze=False)[0]
     for ax, order in zip(axes, orders, strict=False):
         sel = table["order"] == order
@@ -163,7 +164,7 @@ def plot_bands(table: Table, spec: ExperimentSpec, switches: dict[str, np.ndarra
 
 def plot_collected(hist: Table) -> Figure:
     """Percentage of trials with 0..M cubes collected, bars per cube-transport slot (Fig. 5.5)."""
-    fig = _new_figure(5.5, 3.5)
+    fig = new_figure(5.5, 3.5)
     ax = fig.add_subplot()
     slots = _unique(hist["cube_slot"]) if hist["cube_slot"].size else []
     width = 0.8 / max(len(slots), 1)
@@ -186,7 +187,7 @@ def plot_messages(table: Table, spec: ExperimentSpec, switches: dict[str, np.nda
     """Messages over time by robot group, one column per task order, one row per channel (Fig. 5.13)."""
     orders = _unique(table["order"])
     channels = sorted(set(int(c) for c in table["channel"]))
-    fig = _new_figure(max(4.8 * len(orders), 5.0), 3.2 * len(channels))
+    fig = new_figure(max(4.8 * len(orders), 5.0), 3.2 * len(channels))
     axes = fig.subplots(len(channels), max(len(orders), 1), sharey=True, squeeze=False)
     for i, ch in enumerate(channels):
         for ax, order in zip(axes[i], orders, strict=False):
@@ -214,7 +215,7 @@ def plot_messages(table: Table, spec: ExperimentSpec, switches: dict[str, np.nda
 def plot_pca(table: Table, variance: Table, spec: ExperimentSpec) -> Figure:
     """3D trajectories of the projected firing rates, coloured by task (Fig. 5.7 / 5.14)."""
     groups = _unique(table["group"])
-    fig = _new_figure(4.6 * max(len(groups), 1), 4.4)
+    fig = new_figure(4.6 * max(len(groups), 1), 4.4)
     ratio = variance["explained_ratio"]
     for j, g in enumerate(groups):
         ax = fig.add_subplot(1, max(len(groups), 1), j + 1, projection="3d")
@@ -402,7 +403,7 @@ def snapshot_figure(trace: Trace, times: Sequence[int], *, trail: int = 200,
     times = [int(t) for t in times]
     ncols = max(1, min(ncols, len(times)))
     nrows = max(1, -(-len(times) // ncols))
-    fig = _new_figure(2.6 * ncols, 2.75 * nrows)
+    fig = new_figure(2.6 * ncols, 2.75 * nrows)
     axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
     rows: dict[str, list] = {c: [] for c in ("tick", "kind", "index", "x", "y", "theta")}
 
@@ -432,7 +433,7 @@ def snapshot_grid(trace: Trace, times: Sequence[int], path: str | Path, *, trail
 
 
 def _frame_source(trace: Trace, stride: int, trail: int, task_names, view: str, size_in: float):
-    fig = _new_figure(size_in, size_in)
+    fig = new_figure(size_in, size_in)
     ax = fig.add_subplot()
     art = FrameArtists(ax, trace, trail=trail, task_names=task_names, view=view)
     ticks = list(range(0, trace.n_ticks, max(1, int(stride))))
@@ -512,5 +513,5 @@ def render_frames(trace: Trace, out_dir: str | Path, stride: int = 10, *, trail:
 __all__ = [
     "FrameArtists", "animate", "arena_size", "draw_frame", "frame_extent", "plot_bands", "plot_collected",
     "plot_fitness_boxplot", "plot_fitness_history", "plot_messages", "plot_pca", "render_frames",
-    "save_figure", "snapshot_figure", "snapshot_grid",
+    "new_figure", "save_figure", "snapshot_figure", "snapshot_grid",
 ]

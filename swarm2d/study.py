@@ -1,24 +1,6 @@
-"""``swarm2d study``: compare settings honestly (several seeds per setting, fresh post-evaluation, U tests).
-
-One config, one or more ``--vary KEY=V1,V2,...`` (the variants are the cross product of all of them),
-``--seeds K`` evolution runs per variant. Every variant x seed is an ordinary ``swarm2d evolve`` run (the
-same code path, :func:`swarm2d.cli.cmd_evolve`, the same executors, checkpoints and files) in its own
-directory; rerunning the same command skips the finished runs and resumes the unfinished ones from their
-checkpoints. Then each run's best genome is post-evaluated on the same ``--post-trials`` fresh trials
-(``SeedTree(post_seed).trial_seeds(EVAL_GENERATION, n)``, exactly what ``swarm2d eval RUN --trials n``
-uses), and the study writes, into ``--out``::
-
-    study.json              what was run (config, --set, --vary, seeds, generations, post-evaluation)
-    runs/LABEL/seedS/       the evolve run directories (config.json, history.csv, checkpoints/, ...)
-    generations.csv         long format: variant, seed, generation, best, mean, best_so_far,
-                            wall_time_s (cumulative), evaluations (cumulative)
-    post_eval.csv           variant, seed, trial, one column per task and "combined"
-    summary.csv / .md       per variant and task: median [q1, q3] over all post-evaluation trials of all
-                            runs, and the median of the runs' medians
-    pvalues.csv             per task and pair of variants: two-sided Mann-Whitney U tests
-    curves.png / .svg       median and interquartile band over the seeds of best-so-far and of the
-                            population mean, per variant, against generations and against wall time
-    post_eval.png / .svg    post-evaluation boxplots per variant, one panel per task
+"""The statistics and presentation of ``swarm2d study`` (the command: :mod:`swarm2d.commands.study`):
+variants (the cross product of the ``--vary`` values), best-so-far curves and their bands over runs, the
+post-evaluation summary and the pairwise U tests, the printed and Markdown tables, the figures.
 
 Two p-values per pair (docs/evolution.md, "Studies"): ``p_trials`` pools every post-evaluation trial of
 every run of a variant (do the variants' best genomes score differently on fresh trials?), ``p_runs``
@@ -28,86 +10,22 @@ experimental unit; with few seeds this test has little power: 3 vs 3 runs cannot
 
 from __future__ import annotations
 
-import argparse
-import csv
 import itertools
 import json
-import logging
 import math
-import os
 import re
-import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from swarm2d.errors import ConfigError
-
-__all__ = ["Variant", "parse_vary", "split_values", "make_variants", "main", "best_so_far",
-           "band_over_time", "summarize", "pairwise_tests"]
-
-STUDY_FORMAT = "swarm2d-study"
-DONE_FILE = "study_done.json"
-POST_FILE = "post_eval.json"
+__all__ = ["Variant", "make_variants", "format_value", "best_so_far", "band_over_time", "summarize",
+           "pairwise_tests", "format_table", "format_markdown", "plot_curves", "plot_post_boxplots"]
 
 
 # -- variants ----------------------------------------------------------------------------------------------
-
-def split_values(raw: str) -> list[str]:
-    """Split ``V1,V2,...`` at the commas outside brackets, braces and quotes (values may be JSON lists)."""
-    out, depth, quote, cur = [], 0, False, []
-    for ch in raw:
-        if ch == '"':
-            quote = not quote
-        elif not quote and ch in "[{":
-            depth += 1
-        elif not quote and ch in "]}":
-            depth -= 1
-        if ch == "," and depth == 0 and not quote:
-            out.append("".join(cur))
-            cur = []
-        else:
-            cur.append(ch)
-    out.append("".join(cur))
-    return [v.strip() for v in out]
-
-
-def _parse_value(raw: str) -> Any:
-    try:
-        return json.loads(raw)
-    except json.JSONDecodeError:
-        return raw
-
-
-def parse_vary(items: Sequence[str]) -> list[tuple[str, list[Any]]]:
-    """``["KEY=V1,V2", ...]`` -> ``[(KEY, [V1, V2]), ...]`` (values parsed as JSON, else strings).
-
-    Raises:
-        CLIError: a malformed item, an empty value or a key given twice (one line naming it).
-    """
-    from swarm2d.cli import CLIError
-    out: list[tuple[str, list[Any]]] = []
-    for item in items:
-        key, sep, raw = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise CLIError(f"--vary {item!r}: expected KEY=V1,V2,... "
-                           f"(e.g. topology.learning_rule.decay=0,0.01)")
-        values = split_values(raw)
-        if any(v == "" for v in values):
-            raise CLIError(f"--vary {key}: empty value in {raw!r}")
-        parsed = [_parse_value(v) for v in values]
-        if len({json.dumps(v, sort_keys=True) for v in parsed}) != len(parsed):
-            raise CLIError(f"--vary {key}: a value is given twice in {raw!r}")
-        if key in (k for k, _ in out):
-            raise CLIError(f"--vary {key}: the key is given twice (put all values in one --vary)")
-        out.append((key, parsed))
-    return out
-
 
 @dataclass(frozen=True)
 class Variant:
@@ -127,6 +45,11 @@ class Variant:
         """The ``--set`` strings of this variant."""
         return [f"{k}={json.dumps(v)}" for k, v in self.assignments]
 
+    @property
+    def dir_name(self) -> str:
+        """The label as a directory name (characters other than ``A-Za-z0-9._=,+-`` replaced by ``_``)."""
+        return re.sub(r"[^A-Za-z0-9._=,+-]", "_", self.label)
+
 
 def _short_keys(keys: Sequence[str]) -> list[str]:
     """The shortest dotted suffix of each key that no other key ends with."""
@@ -143,7 +66,8 @@ def _short_keys(keys: Sequence[str]) -> list[str]:
     return out
 
 
-def _fmt_value(v: Any) -> str:
+def format_value(v: Any) -> str:
+    """A ``--vary`` value as it appears in a label: strings as they are, anything else as compact JSON."""
     return v if isinstance(v, str) else json.dumps(v, separators=(",", ":"))
 
 
@@ -153,13 +77,9 @@ def make_variants(vary: Sequence[tuple[str, list[Any]]]) -> list[Variant]:
     short = _short_keys(keys)
     out = []
     for combo in itertools.product(*(vals for _, vals in vary)):
-        label = ",".join(f"{s}={_fmt_value(v)}" for s, v in zip(short, combo, strict=True))
+        label = ",".join(f"{s}={format_value(v)}" for s, v in zip(short, combo, strict=True))
         out.append(Variant(label=label, assignments=tuple(zip(keys, combo, strict=True))))
     return out
-
-
-def _dir_name(label: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._=,+-]", "_", label)
 
 
 # -- statistics ----------------------------------------------------------------------------------------------
@@ -180,7 +100,7 @@ def band_over_time(times: Sequence[np.ndarray], values: Sequence[np.ndarray], gr
     Returns:
         ``(q1, median, q3)``, each ``(len(grid),)``.
     """
-    from swarm2d.analysis import quartiles
+    from swarm2d.analysis.tables import quartiles
     stack = np.full((len(times), grid.size), np.nan)
     for r, (t, v) in enumerate(zip(times, values, strict=True)):
         t = np.asarray(t, dtype=np.float64)
@@ -240,264 +160,6 @@ def pairwise_tests(post: dict[str, list[np.ndarray]], names: Sequence[str]) -> l
     return rows
 
 
-# -- files --------------------------------------------------------------------------------------------------
-
-def _write_csv(path: Path, fieldnames: Sequence[str], rows: Sequence[dict]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(fieldnames))
-        w.writeheader()
-        for r in rows:
-            w.writerow(r)
-    os.replace(tmp, path)
-
-
-def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
-def _canonical(obj: Any) -> str:
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"))
-
-
-# -- the command ---------------------------------------------------------------------------------------------
-
-@dataclass
-class _Run:
-    variant: Variant
-    seed: int
-    dir: Path
-    experiment: Any
-
-
-def _base_sets(args) -> list[str]:
-    """``--set`` overrides, then ``--backend`` as ``world.engine`` (before the variant's own)."""
-    return list(args.set or []) + ([f"world.engine={args.backend}"] if args.backend else [])
-
-
-def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
-    """Validate everything before any work: the config, every variant's config, the run directories."""
-    from swarm2d.cli import CLIError
-    from swarm2d.config import read_json
-    from swarm2d.episode import load_experiment
-    if args.seeds < 1:
-        raise CLIError(f"--seeds must be >= 1, got {args.seeds}")
-    if args.post_trials < 1:
-        raise CLIError(f"--post-trials must be >= 1, got {args.post_trials}")
-    if args.generations is not None and args.generations < 1:
-        raise CLIError(f"--generations must be >= 1, got {args.generations}")
-    base_sets = _base_sets(args)
-    base = load_experiment(args.config, base_sets)
-    vary = parse_vary(args.vary)
-    variants = make_variants(vary)
-    experiments = {}
-    for v in variants:
-        for key, value in v.assignments:  # each key alone first: the error names the --vary key
-            try:
-                load_experiment(args.config, base_sets + [f"{key}={json.dumps(value)}"])
-            except ConfigError as exc:
-                raise CLIError(f"--vary {key}={_fmt_value(value)}: {exc.path}: {exc.message}") from None
-        try:
-            experiments[v.label] = load_experiment(args.config, base_sets + v.overrides)
-        except ConfigError as exc:
-            raise CLIError(f"--vary {v.label}: {exc.path}: {exc.message}") from None
-    out = Path(args.out) if args.out else Path("runs") / f"study_{base.name}"
-    seed0 = int(args.seed or 0)
-    runs = []
-    for s in range(seed0, seed0 + args.seeds):
-        for v in variants:
-            d = out / "runs" / _dir_name(v.label) / f"seed{s}"
-            exp = experiments[v.label]
-            cfg = d / "config.json"
-            if cfg.is_file():
-                saved = read_json(cfg)
-                if (not isinstance(saved, dict) or saved.get("seed") != s
-                        or _canonical(saved.get("experiment")) != _canonical(exp.raw)):
-                    raise CLIError(f"{d}: holds a run of another configuration or seed than this study's "
-                                   f"(changed --set, --vary values or --backend?); choose another --out")
-            runs.append(_Run(v, s, d, exp))
-    return base, variants, runs, out
-
-
-def _generations(args, run: _Run) -> int:
-    return int(args.generations or run.experiment.algorithm.generations)
-
-
-def _finished(run: _Run, generations: int) -> bool:
-    from swarm2d.config import read_json
-    p = run.dir / DONE_FILE
-    if not p.is_file():
-        return False
-    try:
-        return int(read_json(p).get("generations", 0)) >= generations
-    except (ConfigError, AttributeError, TypeError, ValueError):
-        return False
-
-
-def _evolve(args, run: _Run, generations: int) -> int:
-    """One run through ``swarm2d evolve`` itself (fresh, or ``-r`` when its directory holds one)."""
-    from swarm2d.cli import cmd_evolve
-    resume = (run.dir / "config.json").is_file()
-    sets = _base_sets(args) + run.variant.overrides  # the order _plan validated (a --vary beats --backend)
-    ev = argparse.Namespace(
-        config=args.config, set=None if resume else sets, backend=None, out=str(run.dir), resume=resume,
-        seed=run.seed, generations=generations, verbose=args.verbose, executor=args.executor, ncpu=args.ncpu)
-    root = logging.getLogger()
-    handlers = list(root.handlers)
-    try:
-        return cmd_evolve(ev)
-    finally:  # cmd_evolve adds a log.txt handler per run: keep one run's log out of the next one's
-        for h in root.handlers[:]:
-            if h not in handlers:
-                root.removeHandler(h)
-                h.close()
-
-
-def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
-    """``{index: (trials, k) scores}`` of each run's best genome on the study's fresh trials (cached in
-    the run directory as post_eval.json, keyed by the trials, the seed and the genome)."""
-    from swarm2d.cli import EVAL_GENERATION, _executor, load_genome
-    from swarm2d.config import read_json
-    from swarm2d.episode import EpisodeFitness, write_json_atomic
-    from swarm2d.evaluation import _worker_count
-    from swarm2d.seeding import SeedTree
-    seeds = SeedTree(args.post_seed).trial_seeds(EVAL_GENERATION, args.post_trials)
-    out: dict[int, np.ndarray] = {}
-    todo = []
-    for i, run in enumerate(runs):
-        genome_file = run.dir / "best_genome.json"
-        g = read_json(genome_file)
-        key = {"trials": args.post_trials, "post_seed": args.post_seed,
-               "genome_generation": g.get("generation"), "genome_fitness": g.get("fitness")}
-        cache = run.dir / POST_FILE
-        if cache.is_file():
-            c = read_json(cache)
-            if isinstance(c, dict) and c.get("key") == key:
-                out[i] = np.array(c["scores"], dtype=np.float64)
-                continue
-        todo.append((i, run, key))
-    if not todo:
-        return out
-    with _executor(args) as ex:
-        chunks = max(1, 2 * _worker_count(ex)) if args.ncpu > 1 or args.executor else 1
-        size = math.ceil(len(seeds) / chunks)
-        for n, (i, run, key) in enumerate(todo):
-            t0 = time.perf_counter()
-            experiment, genome, _info = load_genome(str(run.dir))
-            fitness = EpisodeFitness(experiment)
-            futures = [ex.submit(fitness.scores, genome, seeds[k:k + size])
-                       for k in range(0, len(seeds), size)]
-            scores = np.vstack([f.result() for f in futures])
-            write_json_atomic(run.dir / POST_FILE, {"key": key, "names": names_of(experiment),
-                                                    "scores": [[None if not math.isfinite(v) else v
-                                                                for v in row] for row in scores.tolist()]})
-            out[i] = scores
-            print(f"post-evaluation {n + 1}/{len(todo)}: {run.variant.label} seed {run.seed}: combined "
-                  f"median {np.nanmedian(scores[:, -1]):.4f} over {len(seeds)} trials "
-                  f"({time.perf_counter() - t0:.1f} s)", flush=True)
-    return out
-
-
-def main(args) -> int:
-    """The ``swarm2d study`` command (see :mod:`swarm2d.cli` and the module docstring).
-
-    Returns:
-        0, or 130 when interrupted (Ctrl-C, SIGTERM during a run): rerun the same command to continue.
-    """
-    try:
-        return _main(args)
-    except KeyboardInterrupt:
-        print("study interrupted; rerun the same command to continue", flush=True)
-        return 130
-
-
-def _main(args) -> int:
-    from swarm2d.cli import CLIError, _fmt_time, read_history_csv, task_names
-    from swarm2d.episode import write_json_atomic
-    base, variants, runs, out = _plan(args)
-    out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out / "study.json", {
-        "format": STUDY_FORMAT, "version": 1, "config": str(args.config), "set": list(args.set or []),
-        "backend": args.backend, "vary": list(args.vary), "seeds": [r.seed for r in runs[:: len(variants)]],
-        "generations": args.generations, "post_trials": args.post_trials, "post_seed": args.post_seed,
-        "variants": [{"label": v.label, "set": v.overrides, "dir": f"runs/{_dir_name(v.label)}"}
-                     for v in variants]})
-    print(f"study {out}: {len(variants)} variant(s) x {args.seeds} seed(s) = {len(runs)} runs of "
-          f"{base.name}: " + "; ".join(v.label for v in variants), flush=True)
-
-    # 1. the runs (seed-major, so that an interrupted study has compared every variant on the first seeds)
-    t_study = time.perf_counter()
-    spent, executed = 0.0, 0
-    for k, run in enumerate(runs):
-        gens = _generations(args, run)
-        tag = f"[run {k + 1}/{len(runs)}] {run.variant.label} seed {run.seed}"
-        if _finished(run, gens):
-            print(f"{tag}: finished ({gens} generations), skipped", flush=True)
-            continue
-        remaining = sum(1 for r in runs[k:] if not _finished(r, _generations(args, r)))
-        eta = f", study ETA {_fmt_time(spent / executed * remaining)}" if executed else ""
-        action = "resuming" if (run.dir / "config.json").is_file() else "starting"
-        print(f"{tag}: {action} ({gens} generations){eta}", flush=True)
-        t0 = time.perf_counter()
-        rc = _evolve(args, run, gens)
-        if rc != 0:
-            print(f"study interrupted at {tag}; rerun the same command to continue", flush=True)
-            return rc
-        spent += time.perf_counter() - t0
-        executed += 1
-        write_json_atomic(run.dir / DONE_FILE, {"generations": gens})
-
-    # 2. post-evaluation on the same fresh trials for every run
-    names_of = lambda e: task_names(e) + ["combined"]  # noqa: E731
-    names = names_of(base)
-    scores = _post_evaluate(runs, args, names_of)
-
-    # 3. tables and figures
-    gen_rows = []
-    curves: dict[str, list[dict]] = {v.label: [] for v in variants}
-    for run in runs:
-        hist = read_history_csv(run.dir / "history.csv")
-        if not hist:
-            raise CLIError(f"{run.dir}: no history.csv (the run did not complete a generation)")
-        best = np.array([h["best"] for h in hist])
-        mean = np.array([h["mean"] for h in hist])
-        bsf = best_so_far(best)
-        wall = np.cumsum([h.get("wall_time_s", math.nan) for h in hist])
-        for h, b, w in zip(hist, bsf, wall, strict=True):
-            gen_rows.append({"variant": run.variant.label, "seed": run.seed,
-                             "generation": int(h["generation"]), "best": h["best"], "mean": h["mean"],
-                             "best_so_far": float(b), "wall_time_s": float(w),
-                             "evaluations": int(h["evaluations"])})
-        curves[run.variant.label].append({"gen": np.array([h["generation"] for h in hist]),
-                                          "best_so_far": bsf, "mean": mean, "wall": wall})
-    _write_csv(out / "generations.csv", ["variant", "seed", "generation", "best", "mean", "best_so_far",
-                                         "wall_time_s", "evaluations"], gen_rows)
-    post_rows = []
-    post: dict[str, list[np.ndarray]] = {v.label: [] for v in variants}
-    for i, run in enumerate(runs):
-        post[run.variant.label].append(scores[i])
-        for t, row in enumerate(scores[i]):
-            post_rows.append({"variant": run.variant.label, "seed": run.seed, "trial": t,
-                              **{n: float(x) for n, x in zip(names, row, strict=True)}})
-    _write_csv(out / "post_eval.csv", ["variant", "seed", "trial", *names], post_rows)
-    summary = summarize(post, names)
-    tests = pairwise_tests(post, names)
-    _write_csv(out / "summary.csv", list(summary[0]), summary)
-    _write_csv(out / "pvalues.csv", ["task", "variant_a", "variant_b", "U_trials", "p_trials", "U_runs",
-                                     "p_runs"], tests)
-    md = format_markdown(summary, tests, names, args.post_trials, args.seeds)
-    _write_text(out / "summary.md", md)
-    from swarm2d import plots
-    plots.save_figure(plot_curves(curves, base.name), out / "curves")
-    plots.save_figure(plot_post_boxplots(post, names, args.post_trials), out / "post_eval")
-    print(format_table(summary, tests, names, args.post_trials))
-    print(f"study done in {_fmt_time(time.perf_counter() - t_study)}; wrote {out / 'generations.csv'}, "
-          f"post_eval.csv, summary.csv, summary.md, pvalues.csv, curves.png, post_eval.png")
-    return 0
-
-
 # -- presentation --------------------------------------------------------------------------------------------
 
 def _cell(r: dict) -> str:
@@ -553,9 +215,9 @@ def format_markdown(summary: list[dict], tests: list[dict], names: Sequence[str]
 def plot_curves(curves: dict[str, list[dict]], title: str):
     """2 x 2 panels: best-so-far and population mean (rows) against generation and wall time (columns);
     per variant the median over its runs (line) and the interquartile band."""
-    from swarm2d.analysis import quartiles
-    from swarm2d.plots import _new_figure
-    fig = _new_figure(10.0, 6.4)
+    from swarm2d.analysis.tables import quartiles
+    from swarm2d.plots import new_figure
+    fig = new_figure(10.0, 6.4)
     axes = fig.subplots(2, 2, sharey="row")
     for j, (label, runs) in enumerate(curves.items()):
         color = f"C{j % 10}"
@@ -589,9 +251,9 @@ def plot_curves(curves: dict[str, list[dict]], title: str):
 
 def plot_post_boxplots(post: dict[str, list[np.ndarray]], names: Sequence[str], trials: int):
     """One panel per task (and the combined fitness): a box per variant over all its runs' trials."""
-    from swarm2d.plots import _new_figure
+    from swarm2d.plots import new_figure
     labels = list(post)
-    fig = _new_figure(1.5 + (1.0 + 0.7 * len(labels)) * len(names), 3.8)
+    fig = new_figure(1.5 + (1.0 + 0.7 * len(labels)) * len(names), 3.8)
     axes = np.atleast_1d(fig.subplots(1, len(names), sharey=True))
     for j, (ax, name) in enumerate(zip(axes, names, strict=True)):
         data = [_clean(np.concatenate([r[:, j] for r in post[v]])) for v in labels]

@@ -15,8 +15,8 @@ import time
 import numpy as np
 
 from neuro.strategy import make_strategy
-from swarm2d.checkpoint import CheckpointManager
 from swarm2d.evaluation import evaluate, make_executor
+from swarm2d.runfiles import CheckpointManager
 from swarm2d.seeding import SeedTree, rng_from_seed
 
 

@@ -4,7 +4,10 @@ Usage: ``python tools/checkpoint_cost.py [task_switching communication]``. For e
 population after 5 generations of random fitness (species and innovations exist), the checkpoint's size,
 the process CPU time of ``CheckpointManager.save`` (median of 5) and of ``load_checkpoint``, and the
 thread CPU time of one episode (a lockstep batch of 4, divided by 4), extrapolated to a generation
-(population x num_evaluations episodes on one core).
+(population x num_evaluations episodes on one core). Then the other files rewritten every generation
+(``history.csv`` of ``algorithm.generations`` rows, ``best_genome.json``) through
+:func:`swarm2d.runfiles.write_text_atomic`: wall and process CPU time (median of 5) with its fsyncs and with
+``os.fsync`` stubbed out, so their difference is what the fsyncs cost (I/O wait: wall time, not CPU).
 """
 
 from __future__ import annotations
@@ -13,13 +16,13 @@ import os
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-from swarm2d.checkpoint import CheckpointManager, load_checkpoint
-from swarm2d.cli import make_experiment_strategy
 from swarm2d.episode import EpisodeRunner, load_experiment
-from swarm2d.evolution import PAYLOAD_KIND
+from swarm2d.evolution import PAYLOAD_KIND, make_experiment_strategy
+from swarm2d.runfiles import CheckpointManager, load_checkpoint, save_genome, write_history_csv
 from swarm2d.seeding import SeedTree, generator_state
 
 
@@ -59,6 +62,39 @@ def measure(name: str) -> str:
             f"({pop} x {trials} episodes); checkpoint = {100 * save / generation:.3f} % of a generation")
 
 
+def files_cost(name: str) -> str:
+    exp = load_experiment(name)
+    strat = make_experiment_strategy(exp)
+    rng = np.random.default_rng(1)
+    genome = strat.ask(rng)[0]
+    G = exp.algorithm.generations
+    rec = {"generation": 0, "best": 0.123456789, "mean": 0.0123456789, "median": 0.01234, "best_ever": 0.1234,
+           "n_failed": 0, "evaluations": 3000, "wall_time_s": 123.456789, "evals_per_s": 24.3012345,
+           "species": 12}
+    history = [{**rec, "generation": g} for g in range(G)]
+    out = {}
+    real_fsync = os.fsync
+    with tempfile.TemporaryDirectory(dir=os.environ.get("COST_DIR")) as d:
+        for label, fsync in (("fsync", real_fsync), ("no fsync", lambda fd: None)):
+            os.fsync = fsync
+            try:
+                wall, cpu = [], []
+                for _ in range(5):
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    write_history_csv(Path(d) / "history.csv", history)
+                    save_genome(Path(d) / "best_genome.json", exp, strat.name, genome, 0.5, G)
+                    wall.append(time.perf_counter() - t0)
+                    cpu.append(time.process_time() - c0)
+            finally:
+                os.fsync = real_fsync
+            out[label] = (float(np.median(wall)), float(np.median(cpu)))
+    (w1, c1), (w0, c0) = out["fsync"], out["no fsync"]
+    return (f"{name}: history.csv ({G} rows) + best_genome.json per generation: {w1 * 1e3:.1f} ms wall / "
+            f"{c1 * 1e3:.1f} ms CPU with fsync, {w0 * 1e3:.1f} ms wall / {c0 * 1e3:.1f} ms CPU without "
+            f"(the fsyncs: {(w1 - w0) * 1e3:.1f} ms wall per generation)")
+
+
 if __name__ == "__main__":
     for config in sys.argv[1:] or ["task_switching", "communication"]:
         print(measure(config), flush=True)
+        print(files_cost(config), flush=True)

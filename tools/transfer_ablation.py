@@ -15,8 +15,9 @@ import time
 
 import numpy as np
 
-from swarm2d.cli import EVAL_GENERATION, load_genome, task_names
+from swarm2d.commands.common import EVAL_GENERATION, task_names
 from swarm2d.episode import EpisodeRunner
+from swarm2d.runfiles import load_genome
 from swarm2d.seeding import SeedTree
 
 

@@ -31,8 +31,9 @@ import argparse
 
 import numpy as np
 
-from swarm2d.cli import EVAL_GENERATION, load_genome
+from swarm2d.commands.common import EVAL_GENERATION
 from swarm2d.episode import EpisodeRunner
+from swarm2d.runfiles import load_genome
 from swarm2d.seeding import SeedTree
 
 R = 0.16          # robot radius

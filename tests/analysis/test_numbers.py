@@ -9,13 +9,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarm2d import analysis as an
+from swarm2d.analysis import pca as pc
+from swarm2d.analysis import summary as sm
+from swarm2d.analysis import tables as tb
 from swarm2d.fitness import geometric_mean
 
 from .conftest import at_distances, make_trace
 
-SPEC1 = an.EXPERIMENTS["task_switching"]
-SPEC2 = an.EXPERIMENTS["communication"]
+SPEC1 = tb.EXPERIMENTS["task_switching"]
+SPEC2 = tb.EXPERIMENTS["communication"]
 
 
 def _sel(table, **kw):
@@ -30,7 +32,7 @@ def test_distance_quartiles_over_trials_exact():
     T = 50
     traces = [make_trace(at_distances(np.full((T, 1), float(d))), slots=[[0, 0, 25], [1, 25, 50]])
               for d in (3, 1, 5, 2, 4)]
-    tab = an.light_distance_table(traces, SPEC1, "red")
+    tab = tb.light_distance_table(traces, SPEC1, "red")
     assert set(tab["group"]) == {"all"} and set(tab["order"]) == {"A1->B1"}
     np.testing.assert_array_equal(tab["tick"], np.arange(T))
     np.testing.assert_allclose(tab["q1"], 2.0)
@@ -46,7 +48,7 @@ def test_distance_quartiles_pool_trials_and_robots_per_tick():
     t = np.arange(T, dtype=float)
     tr_a = make_trace(at_distances(np.stack([t, t + 1], 1)))
     tr_b = make_trace(at_distances(np.stack([t + 2, t + 3], 1)))
-    tab = an.light_distance_table([tr_a, tr_b], SPEC1, "red")
+    tab = tb.light_distance_table([tr_a, tr_b], SPEC1, "red")
     # linear quantiles of {0, 1, 2, 3}: 0.75, 1.5, 2.25
     np.testing.assert_allclose(tab["q1"], t + 0.75)
     np.testing.assert_allclose(tab["median"], t + 1.5)
@@ -60,7 +62,7 @@ def test_informed_and_uninformed_are_banded_apart():
     for i in range(4):
         d = np.stack([np.full(T, 0.1 * (i + 1)), np.full(T, 10.0 + i), np.full(T, 20.0 + i)], 1)
         traces.append(make_trace(at_distances(d), informed=[True, False, False]))
-    tab = an.light_distance_table(traces, SPEC2, "red")
+    tab = tb.light_distance_table(traces, SPEC2, "red")
     inf, uninf = _sel(tab, group="informed"), _sel(tab, group="uninformed")
     assert inf.sum() == T and uninf.sum() == T
     q = np.quantile([0.1, 0.2, 0.3, 0.4], [0.25, 0.5, 0.75])
@@ -71,7 +73,7 @@ def test_informed_and_uninformed_are_banded_apart():
     np.testing.assert_allclose(tab["median"][uninf], u[1])
     np.testing.assert_allclose(tab["q1"][uninf], u[0])
     np.testing.assert_array_equal(tab["n"][uninf], 8)
-    groups = an.robot_groups(traces)
+    groups = tb.robot_groups(traces)
     assert [g for g, _ in groups] == ["informed", "uninformed"]
 
 
@@ -79,13 +81,13 @@ def test_distance_to_the_light_of_the_task_in_force():
     # red at the origin, yellow at (3, 0); a robot parked at (1, 0): 1 from red in A2, 2 from yellow in B2
     T = 10
     tr = make_trace(np.tile([[1.0, 0.0]], (T, 1, 1)), slots=[[0, 0, 4], [1, 4, 10]])
-    d = an.task_light_distances(tr, SPEC2.task_lights)
+    d = tb.task_light_distances(tr, SPEC2.task_lights)
     np.testing.assert_allclose(d[:4, 0], 1.0)
     np.testing.assert_allclose(d[4:, 0], 2.0)
-    tab = an.light_distance_table([tr], SPEC2, "task")
+    tab = tb.light_distance_table([tr], SPEC2, "task")
     np.testing.assert_allclose(tab["median"], d[:, 0])
     # experiment 1's task B1 pursues no light: NaN there
-    d1 = an.task_light_distances(tr, SPEC1.task_lights)
+    d1 = tb.task_light_distances(tr, SPEC1.task_lights)
     assert np.isnan(d1[4:]).all() and np.allclose(d1[:4], 1.0)
 
 
@@ -96,12 +98,12 @@ def test_task_order_grouping_and_switches():
     ba = [[1, 0, 20], [0, 20, 40]]
     abab = [[0, 0, 10], [1, 10, 20], [0, 20, 30], [1, 30, 40]]
     traces = [make_trace(xy, slots=s) for s in (ba, ab, abab, ab, ba, ab)]
-    groups = an.group_by_order(traces)
+    groups = tb.group_by_order(traces)
     assert groups == {(0, 1): [1, 3, 5], (0, 1, 0, 1): [2], (1, 0): [0, 4]}
-    np.testing.assert_array_equal(an.switch_ticks(np.array(abab)), [10, 20, 30])
-    assert {k: list(v) for k, v in an.order_switches(traces, SPEC1).items()} == \
+    np.testing.assert_array_equal(tb.switch_ticks(np.array(abab)), [10, 20, 30])
+    assert {k: list(v) for k, v in tb.order_switches(traces, SPEC1).items()} == \
         {"A1->B1": [20], "A1->B1->A1->B1": [10, 20, 30], "B1->A1": [20]}
-    tab = an.light_distance_table(traces, SPEC1, "red")
+    tab = tb.light_distance_table(traces, SPEC1, "red")
     assert list(dict.fromkeys(tab["order"])) == ["A1->B1", "A1->B1->A1->B1", "B1->A1"]
     assert (tab["n"][_sel(tab, order="A1->B1")] == 3).all()
     np.testing.assert_array_equal(tab["task"][_sel(tab, order="A1->B1->A1->B1")],
@@ -111,7 +113,7 @@ def test_task_order_grouping_and_switches():
 def test_episodes_of_different_lengths_pad_with_nan():
     tr_a = make_trace(at_distances(np.full((6, 1), 1.0)))
     tr_b = make_trace(at_distances(np.full((4, 1), 3.0)))
-    band = an.time_band([an.light_distances(t, "red") for t in (tr_a, tr_b)])
+    band = tb.time_band([tb.light_distances(t, "red") for t in (tr_a, tr_b)])
     np.testing.assert_array_equal(band.n, [2, 2, 2, 2, 1, 1])
     np.testing.assert_allclose(band.median, [2, 2, 2, 2, 1, 1])
 
@@ -121,7 +123,7 @@ def test_episodes_of_different_lengths_pad_with_nan():
 def test_time_band_equals_pooled_quantiles(widths, T, seed):
     rng = np.random.default_rng(seed)
     blocks = [rng.normal(size=(T, w)) for w in widths]
-    band = an.time_band(blocks)
+    band = tb.time_band(blocks)
     pooled = np.concatenate(blocks, axis=1)
     np.testing.assert_allclose(band.q1, np.quantile(pooled, 0.25, axis=1))
     np.testing.assert_allclose(band.median, np.median(pooled, axis=1))
@@ -141,16 +143,16 @@ def _cube_trace(end_inside: int, M: int = 5, slots=((0, 0, 10), (1, 10, 20))) ->
 
 def test_cubes_collected_counts_and_histogram():
     traces = [_cube_trace(k) for k in (3, 5, 3, 0, 2, 3)]
-    tab = an.cubes_collected_table(traces, SPEC1)
+    tab = tb.cubes_collected_table(traces, SPEC1)
     np.testing.assert_array_equal(tab["collected"], [3, 5, 3, 0, 2, 3])
     np.testing.assert_array_equal(tab["t_end"], 19)
     np.testing.assert_array_equal(tab["slot"], 1)
     np.testing.assert_array_equal(tab["n_cubes"], 5)
-    hist = an.collected_histogram(tab)
+    hist = tb.collected_histogram(tab)
     np.testing.assert_array_equal(hist["collected"], np.arange(6))
     np.testing.assert_array_equal(hist["trials"], [1, 0, 1, 3, 0, 1])
     np.testing.assert_allclose(hist["percent"], 100 * np.array([1, 0, 1, 3, 0, 1]) / 6)
-    rows = an.collected_summary(tab)
+    rows = sm.collected_summary(tab)
     assert len(rows) == 1 and rows[0].n == 6 and rows[0].median == 3.0
 
 
@@ -160,7 +162,7 @@ def test_cubes_collected_at_the_end_of_every_cube_slot():
     tr = _cube_trace(4, M=4, slots=slots)
     tr.cube_pose[17:20, :, :2] = [2.6, 0.0]
     tr.cube_pose[17:20, 0, :2] = [2.0, 0.0]
-    tab = an.cubes_collected_table([tr], SPEC1)
+    tab = tb.cubes_collected_table([tr], SPEC1)
     np.testing.assert_array_equal(tab["slot"], [1, 3])
     np.testing.assert_array_equal(tab["cube_slot"], [0, 1])
     np.testing.assert_array_equal(tab["t_end"], [19, 39])
@@ -169,7 +171,7 @@ def test_cubes_collected_at_the_end_of_every_cube_slot():
 
 def test_cube_distance_bands_and_nest_radius():
     traces = [_cube_trace(k, M=2) for k in (0, 1, 2)]
-    tab = an.cube_distance_table(traces, SPEC1)
+    tab = tb.cube_distance_table(traces, SPEC1)
     assert set(tab["group"]) == {"cube 0", "cube 1"}
     np.testing.assert_allclose(tab["nest_radius"], 0.5)
     c0 = _sel(tab, group="cube 0")
@@ -191,20 +193,20 @@ def test_messages_by_group():
         msg[:, 1:, 0] = 0.05
         traces.append(make_trace(np.zeros((T, N, 2)), slots=slots, informed=[True, False, False],
                                  messages=msg))
-    tab = an.message_table(traces, SPEC2)
+    tab = tb.message_table(traces, SPEC2)
     inf = _sel(tab, group="informed")
     np.testing.assert_allclose(tab["median"][inf][:15], 0.0)
     np.testing.assert_allclose(tab["median"][inf][15:], 0.92)
     np.testing.assert_allclose(tab["q3"][inf][15:], 0.93)
     np.testing.assert_allclose(tab["median"][_sel(tab, group="uninformed")], 0.05)
-    rows = {r.quantity: r for r in an.message_summary(traces, SPEC2)}
+    rows = {r.quantity: r for r in sm.message_summary(traces, SPEC2)}
     assert rows["mean message during B2, informed"].median == pytest.approx(0.92)
     assert rows["mean message during A2, uninformed"].median == pytest.approx(0.05)
 
 
 def test_fitness_table_geometric_mean():
     traces = [make_trace(np.zeros((5, 1, 2)), per_task=p, fitness=-1.0) for p in ((0.25, 1.0), (0.0, 0.5))]
-    tab = an.fitness_table(traces, SPEC1)
+    tab = tb.fitness_table(traces, SPEC1)
     assert list(tab) == ["trial", "order", "A1", "B1", "geometric_mean", "fitness"]
     np.testing.assert_allclose(tab["geometric_mean"], [0.5, 0.0])
     assert tab["geometric_mean"][0] == geometric_mean([0.25, 1.0])
@@ -214,8 +216,8 @@ def test_fitness_table_geometric_mean():
 def test_fitness_history_table_accepts_numbers_and_strings():
     hist = [{"generation": 0, "best": 0.1, "mean": 0.05, "median": 0.04, "best_ever": -math.inf},
             {"generation": "1", "best": "0.3", "mean": "0.2", "median": "0.1", "best_ever": "0.3", "x": 2}]
-    tab = an.fitness_history_table(hist)
-    assert list(tab)[:5] == list(an.HISTORY_COLUMNS)
+    tab = tb.fitness_history_table(hist)
+    assert list(tab)[:5] == list(tb.HISTORY_COLUMNS)
     np.testing.assert_array_equal(tab["generation"], [0, 1])
     np.testing.assert_array_equal(tab["best_ever"], [-math.inf, 0.3])
 
@@ -226,7 +228,7 @@ def test_pca_recovers_a_rank_3_subspace():
     basis, _ = np.linalg.qr(rng.normal(size=(H, 3)))  # orthonormal (H, 3)
     latent = rng.normal(size=(n, 3)) * [3.0, 2.0, 1.0]
     x = 0.5 + latent @ basis.T + 1e-6 * rng.normal(size=(n, H))
-    p = an.pca(x)
+    p = pc.pca(x)
     assert p.explained_ratio[:3].sum() > 1 - 1e-9
     np.testing.assert_allclose(p.explained_ratio.sum(), 1.0)
     proj_true = basis @ basis.T
@@ -250,15 +252,15 @@ def test_pca_over_traces_pools_trials_robots_ticks():
     for _ in range(3):
         act = rng.normal(size=(T, N, 3)) @ basis.T + 1e-7 * rng.normal(size=(T, N, H))
         traces.append(make_trace(np.zeros((T, N, 2)), activity=act, informed=[True, False, False, False]))
-    p = an.activity_pca(traces)
+    p = pc.activity_pca(traces)
     assert p.n_samples == 3 * T * N
     for tr in traces:
-        assert an.captured_variance(tr, p) == pytest.approx(1.0, abs=1e-9)
-    tab = an.pca_trajectory_table(traces, p, 1, SPEC2)
+        assert pc.captured_variance(tr, p) == pytest.approx(1.0, abs=1e-9)
+    tab = pc.pca_trajectory_table(traces, p, 1, SPEC2)
     assert list(dict.fromkeys(tab["group"])) == ["informed", "uninformed"]
     z = p.project(traces[1].activity[:, 0])
     np.testing.assert_allclose(np.stack([tab["pc1"], tab["pc2"], tab["pc3"]], 1)[:T], z)
-    var = an.pca_variance_table(p)
+    var = pc.pca_variance_table(p)
     np.testing.assert_allclose(var["cumulative_ratio"][2], 1.0, atol=1e-9)
 
 
@@ -266,12 +268,12 @@ def test_detect_experiment_and_spec():
     xy = np.zeros((5, 1, 2))
     comm = make_trace(xy)
     cubes = _cube_trace(1)
-    assert an.detect_experiment([comm]) == "communication"
-    assert an.detect_experiment([cubes]) == "task_switching"
-    assert an.resolve_spec("auto", [comm], ["red", "yellow"]).task_names == ("red", "yellow")
-    assert an.resolve_spec("light_switching", [comm]).name == "communication"
+    assert tb.detect_experiment([comm]) == "communication"
+    assert tb.detect_experiment([cubes]) == "task_switching"
+    assert tb.resolve_spec("auto", [comm], ["red", "yellow"]).task_names == ("red", "yellow")
+    assert tb.resolve_spec("light_switching", [comm]).name == "communication"
     with pytest.raises(ValueError, match="unknown experiment"):
-        an.resolve_spec("foraging", [comm])
+        tb.resolve_spec("foraging", [comm])
 
 
 def test_light_summary_steady_state():
@@ -279,14 +281,14 @@ def test_light_summary_steady_state():
     T = 300
     d = np.where(np.arange(T) < 100, 2.0, 0.5)[:, None]
     tr = make_trace(at_distances(d), slots=[[0, 0, 300]])
-    (row,) = an.light_summary([tr, tr], SPEC1, "red", "light_distance_red")
+    (row,) = sm.light_summary([tr, tr], SPEC1, "red", "light_distance_red")
     assert (row.n, row.median) == (2, 0.5)
 
 
 def test_csv_round_trip(tmp_path):
     tab = {"a": np.array([0.1, 1 / 3, -math.inf, math.nan]), "b": np.array(["x", "y", "z", "w"]),
            "c": np.arange(4)}
-    rows = an.read_csv(an.write_csv(tmp_path / "t.csv", tab))
+    rows = tb.read_csv(tb.write_csv(tmp_path / "t.csv", tab))
     assert [r["b"] for r in rows] == ["x", "y", "z", "w"]
     got = np.array([float(r["a"]) for r in rows])
     np.testing.assert_array_equal(got[:3], tab["a"][:3])
@@ -298,7 +300,7 @@ def test_snapshot_times_include_every_slot_start():
     T = 8000
     slots = [[0, 0, 2000], [1, 2000, 4000], [0, 4000, 6000], [1, 6000, 8000]]
     tr = make_trace(np.zeros((T, 1, 2)), slots=slots)
-    times = an.snapshot_times(tr, 8)
+    times = tb.snapshot_times(tr, 8)
     assert {0, 2000, 4000, 6000, 7999} <= set(times) and len(times) >= 8
     assert times == sorted(set(times))
-    assert an.snapshot_times(make_trace(np.zeros((3, 1, 2))), 8) == [0, 1, 2]
+    assert tb.snapshot_times(make_trace(np.zeros((3, 1, 2))), 8) == [0, 1, 2]

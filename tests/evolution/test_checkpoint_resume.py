@@ -12,14 +12,9 @@ import numpy as np
 import pytest
 
 from neuro.strategy import make_strategy
-from swarm2d.checkpoint import (
-    CheckpointError,
-    CheckpointManager,
-    config_hash,
-    load_checkpoint,
-    save_checkpoint,
-)
+from swarm2d.checkpoint import CheckpointError, config_hash
 from swarm2d.evolution import WALL_CLOCK_KEYS, run, strip_wall_clock
+from swarm2d.runfiles import CheckpointManager, load_checkpoint, save_checkpoint
 from swarm2d.seeding import SeedTree
 from tests.evolution import run_script
 from tests.evolution.problems import raising_episode, sphere_episode

@@ -14,16 +14,18 @@ from gymnasium import spaces  # noqa: E402
 from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
 
 from neuro import init_params  # noqa: E402
-from swarm2d.cli import EVAL_GENERATION, load_genome, main  # noqa: E402
+from swarm2d.cli import main  # noqa: E402
+from swarm2d.commands.common import EVAL_GENERATION  # noqa: E402
 from swarm2d.env import (  # noqa: E402
     GenomePolicy,
-    RunningScore,
     SwarmParallelEnv,
     SwarmVecEnv,
     braitenberg_policy,
 )
 from swarm2d.episode import EpisodeRunner, load_experiment  # noqa: E402
 from swarm2d.fitness import EpisodeArrays, make_fitness  # noqa: E402
+from swarm2d.reward import RunningScore  # noqa: E402
+from swarm2d.runfiles import load_genome  # noqa: E402
 from swarm2d.seeding import SeedTree  # noqa: E402
 
 T = 120

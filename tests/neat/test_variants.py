@@ -157,8 +157,8 @@ def test_config_keys_are_parsed_and_validated():
 
 
 def test_set_reaches_the_variants_through_the_experiment_config():
-    from swarm2d.cli import make_experiment_strategy
     from swarm2d.episode import load_experiment
+    from swarm2d.evolution import make_experiment_strategy
 
     exp = load_experiment("quick_communication",
                           ["algorithm.populations.p1.params.selection=\"truncation\"",

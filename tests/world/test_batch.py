@@ -13,7 +13,6 @@ import pytest
 from neuro.topology import init_params
 from swarm2d import _kernels as K
 from swarm2d.batch import WorldBatch
-from swarm2d.cli import make_experiment_strategy
 from swarm2d.episode import (
     EpisodeFitness,
     EpisodeRunner,
@@ -22,6 +21,7 @@ from swarm2d.episode import (
     run_batched,
 )
 from swarm2d.evaluation import Evaluator
+from swarm2d.evolution import make_experiment_strategy
 
 
 class RowController:

@@ -1,18 +1,20 @@
 """``swarm2d study``: layout, CSV contents against the runs' own files and the episode definition,
-resume/skip without redoing a run, the U test against a hand computation, one-line errors."""
+resume/skip without redoing a run, --vary parsing, one-line errors (the statistics: tests/test_study.py)."""
 
 from __future__ import annotations
 
 import csv
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from swarm2d import study
-from swarm2d.cli import EVAL_GENERATION, load_genome, main, read_history_csv
+from swarm2d.cli import main
+from swarm2d.commands.common import EVAL_GENERATION
+from swarm2d.commands.study import parse_vary, split_values
 from swarm2d.episode import EpisodeFitness
+from swarm2d.runfiles import load_genome, read_history_csv
 from swarm2d.seeding import SeedTree
 
 TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_steps=150",
@@ -101,48 +103,17 @@ def test_study_layout_contents_resume_and_skip(tmp_path, capsys):
     assert len(_rows(out / "generations.csv")) == 2 * 2 * 3
 
 
-def test_mann_whitney_u_hand_computed():
-    """x = 1..5, y = 3, 6..10: pooled ranks 1, 2, 3.5 (tie), 5, 6 for x: R_x = 17.5, U_x = 17.5 - 15 = 2.5;
-    sigma^2 = 5 * 6 / 12 * (12 - (2^3 - 2) / (11 * 10)) = 29.8636...; z = (2.5 - 15 + 0.5) / sigma;
-    p = erfc(|z| / sqrt 2) = 0.0281."""
-    x = np.array([1, 2, 3, 4, 5.0])
-    y = np.array([3, 6, 7, 8, 9, 10.0])
-    var = 5 * 6 / 12 * (12 - 6 / 110)
-    p_hand = math.erfc(12 / math.sqrt(var) / math.sqrt(2))
-    assert p_hand == pytest.approx(0.02810, abs=5e-5)
-    post = {"a": [np.column_stack([x[:3], x[:3]]), np.column_stack([x[3:], x[3:]])],
-            "b": [np.column_stack([y, y])]}
-    rows = study.pairwise_tests(post, ["task0", "combined"])
-    assert len(rows) == 2
-    r = rows[0]
-    assert (r["task"], r["variant_a"], r["variant_b"]) == ("task0", "a", "b")
-    assert r["U_trials"] == 2.5
-    assert r["p_trials"] == pytest.approx(p_hand, rel=1e-12)
-    # run medians: a -> [2, 4.5], b -> [7.5]: U = 0, no ties, sigma^2 = 2 * 1 / 12 * 4,
-    # z = (0 - 1 + 0.5) / sigma
-    assert r["U_runs"] == 0.0
-    assert r["p_runs"] == pytest.approx(math.erfc(0.5 / math.sqrt(8 / 12) / math.sqrt(2)), rel=1e-12)
-    s = {(q["variant"], q["task"]): q for q in study.summarize(post, ["task0", "combined"])}
-    assert (s[("a", "task0")]["median"], s[("a", "task0")]["q1"], s[("a", "task0")]["q3"]) == (3.0, 2.0, 4.0)
-    assert s[("a", "task0")]["run_median"] == 3.25 and s[("b", "combined")]["runs"] == 1
-
-
-def test_variants_values_and_bands():
-    assert (study.split_values('[1,2], [3,4],"a,b",{"x":1,"y":2}')
+def test_vary_values_and_variants():
+    """--vary: values split at the commas outside brackets and quotes, parsed as JSON (else strings), the
+    variants their cross product with labels from the keys' shortest distinct suffixes."""
+    assert (split_values('[1,2], [3,4],"a,b",{"x":1,"y":2}')
             == ['[1,2]', '[3,4]', '"a,b"', '{"x":1,"y":2}'])
-    vs = study.make_variants(study.parse_vary(["topology.learning_rule.decay=0,0.01",
-                                               "algorithm.evaluation.seeds=common,independent"]))
-    assert [v.label for v in vs] == ["decay=0,seeds=common", "decay=0,seeds=independent",
-                                     "decay=0.01,seeds=common", "decay=0.01,seeds=independent"]
-    assert vs[3].overrides == ["topology.learning_rule.decay=0.01",
-                               'algorithm.evaluation.seeds="independent"']
-    vs = study.make_variants(study.parse_vary(["a.x.mode=1,2", "b.y.mode=3"]))
+    vary = parse_vary(["topology.learning_rule.decay=0,0.01",
+                       "algorithm.evaluation.seeds=common,independent"])
+    assert vary == [("topology.learning_rule.decay", [0, 0.01]),
+                    ("algorithm.evaluation.seeds", ["common", "independent"])]
+    vs = study.make_variants(parse_vary(["a.x.mode=1,2", "b.y.mode=3"]))
     assert [v.label for v in vs] == ["x.mode=1,y.mode=3", "x.mode=2,y.mode=3"]
-    q1, med, q3 = study.band_over_time([np.array([1.0, 2.0, 3.0]), np.array([2.0, 4.0])],
-                                       [np.array([0.1, 0.2, 0.3]), np.array([1.0, 2.0])],
-                                       np.array([0.0, 1.5, 2.0, 3.5, 5.0]))
-    np.testing.assert_allclose(med, [np.nan, 0.1, 0.6, 0.65, 1.15])
-    np.testing.assert_array_equal(study.best_so_far([0.1, np.nan, 0.05, 0.3]), [0.1, 0.1, 0.1, 0.3])
 
 
 @pytest.mark.parametrize("vary,needle", [

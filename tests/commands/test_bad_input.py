@@ -713,8 +713,8 @@ def test_subcommands_added_later_inherit_the_boundary(monkeypatch, capsys):
 def test_disk_full_keeps_the_last_good_checkpoint(tmp_path, monkeypatch, capsys):
     """ENOSPC while writing the checkpoint of generation 2: one line naming the file and the last good
     checkpoint (generation 1), which stays loadable; no temporary file is left."""
-    import swarm2d.checkpoint as ck
-    real = ck.save_checkpoint
+    import swarm2d.runfiles as rf
+    real = rf.save_checkpoint
 
     def full(path, payload, *, generation, config_hash):
         if generation >= 2:
@@ -724,14 +724,14 @@ def test_disk_full_keeps_the_last_good_checkpoint(tmp_path, monkeypatch, capsys)
             raise OSError(errno.ENOSPC, "No space left on device")
         return real(path, payload, generation=generation, config_hash=config_hash)
 
-    monkeypatch.setattr(ck, "save_checkpoint", full)
+    monkeypatch.setattr(rf, "save_checkpoint", full)
     run = tmp_path / "run"
     code, err = call(capsys, ["evolve", "quick_communication", *TINY, "--generations", "3", "--out", run])
     line = one_line(code, err, "ckpt_g000002.json", "No space left on device", "ckpt_g000001.json")
     assert "last good checkpoint" in line
     files = sorted(p.name for p in (run / "checkpoints").iterdir())
     assert files == ["ckpt_g000001.json"]
-    ck.load_checkpoint(run / "checkpoints" / files[0])  # still valid
+    rf.load_checkpoint(run / "checkpoints" / files[0])  # still valid
 
 
 def test_nan_wheel_command_is_a_wheel_at_rest():
@@ -803,7 +803,7 @@ def test_disk_full_on_a_real_tiny_tmpfs(tmp_path, capsys):
                         "resume with -r")
         assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["ckpt_g000001.json"]
         assert not list(run.glob("**/.*.tmp"))
-        from swarm2d.checkpoint import load_checkpoint
+        from swarm2d.runfiles import load_checkpoint
         assert load_checkpoint(run / "checkpoints" / "ckpt_g000001.json")["generation"] == 1
         assert "last good checkpoint" in line
     finally:

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarm2d.cli import main, read_history_csv
+from swarm2d.cli import main
 from swarm2d.evolution import WALL_CLOCK_KEYS
+from swarm2d.runfiles import read_history_csv
 from swarm2d.trace import Trace
-from swarm2d.transfer import mann_whitney_u
 
 REPO = Path(__file__).resolve().parents[2]
 TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_steps=60",
@@ -134,16 +134,6 @@ def test_transfer_compares_backends(tiny_run, tmp_path, capsys):
     assert (out / "transfer.png").is_file()
     assert main(["transfer", str(tiny_run), "--backends", "kinematic,nope"]) == 2
     assert "unknown backend 'nope'" in capsys.readouterr().err
-
-
-def test_mann_whitney_matches_reference_values():
-    # reference values from scipy.stats.mannwhitneyu(x, y, method="asymptotic", use_continuity=True)
-    x = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
-    y = np.array([4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0])
-    u, p = mann_whitney_u(x, y)
-    assert u == 4.5
-    assert p == pytest.approx(0.0217221198, abs=1e-9)
-    assert mann_whitney_u(np.ones(5), np.ones(5))[1] == 1.0
 
 
 def test_missing_run_is_one_line(capsys, tmp_path):

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from swarm2d import analysis as an
 from swarm2d import plots
+from swarm2d.analysis import report as rp
+from swarm2d.analysis import tables as tb
 
 from . import synth
 
@@ -37,7 +38,7 @@ def _check_outputs(summary, out, stems):
         assert f"]({stem}.png)" in index
     assert "| figure | quantity |" in index
     assert all(p.exists() for p in summary.files)
-    rows = an.read_csv(out / "summary.csv")
+    rows = tb.read_csv(out / "summary.csv")
     assert len(rows) == len(summary.rows) > 0
     assert [r["quantity"] for r in rows] == [r.quantity for r in summary.rows]
 
@@ -48,7 +49,7 @@ def exp2(tmp_path_factory):
     traces = [synth.communication_trace(rng, order=(0, 1) if i % 2 == 0 else (1, 0), T=400) for i in range(6)]
     hist = synth.history(12)
     out = tmp_path_factory.mktemp("exp2")
-    return traces, hist, out, an.analyze(traces, hist, out, experiment="auto", gif_stride=40, episode=0)
+    return traces, hist, out, rp.analyze(traces, hist, out, experiment="auto", gif_stride=40, episode=0)
 
 
 def test_experiment_2_outputs(exp2):
@@ -60,23 +61,23 @@ def test_experiment_2_outputs(exp2):
     with Image.open(out / "episode.gif") as gif:
         assert gif.n_frames == math.ceil(400 / 40)
     assert (out / "episode.mp4").exists() == ("episode.mp4" in {p.name for p in summary.files})
-    assert {"informed", "uninformed"} <= {r["group"] for r in an.read_csv(out / "light_distance_red.csv")}
+    assert {"informed", "uninformed"} <= {r["group"] for r in tb.read_csv(out / "light_distance_red.csv")}
 
 
 def test_history_csv_equals_the_history(exp2):
     _, hist, out, _ = exp2
-    rows = an.read_csv(out / "fitness_history.csv")
+    rows = tb.read_csv(out / "fitness_history.csv")
     assert len(rows) == len(hist)
     for rec, row in zip(hist, rows, strict=True):
-        for k in an.HISTORY_COLUMNS:
+        for k in tb.HISTORY_COLUMNS:
             assert float(row[k]) == rec[k]
         assert int(row["generation"]) == rec["generation"]
 
 
 def test_band_csv_holds_the_table(exp2):
     traces, _, out, _ = exp2
-    tab = an.light_distance_table(traces, an.EXPERIMENTS["communication"], "yellow")
-    rows = an.read_csv(out / "light_distance_yellow.csv")
+    tab = tb.light_distance_table(traces, tb.EXPERIMENTS["communication"], "yellow")
+    rows = tb.read_csv(out / "light_distance_yellow.csv")
     assert len(rows) == len(tab["tick"])
     np.testing.assert_array_equal([float(r["median"]) for r in rows], tab["median"])
     np.testing.assert_array_equal([float(r["q3"]) for r in rows], tab["q3"])
@@ -85,7 +86,7 @@ def test_band_csv_holds_the_table(exp2):
 
 def test_pca_variance_csv(exp2):
     _, _, out, summary = exp2
-    rows = an.read_csv(out / "pca_variance.csv")
+    rows = tb.read_csv(out / "pca_variance.csv")
     assert len(rows) == 13
     ratios = [float(r["explained_ratio"]) for r in rows]
     assert ratios == sorted(ratios, reverse=True) and sum(ratios) == pytest.approx(1.0)
@@ -97,12 +98,12 @@ def test_experiment_1_four_slots(tmp_path):
     rng = np.random.default_rng(5)
     traces = [synth.task_switching_trace(rng, order=(0, 1, 0, 1), T=800, M=4, collect=k % 5)
               for k in range(5)]
-    summary = an.analyze(traces, None, tmp_path, gif_stride=100)
+    summary = rp.analyze(traces, None, tmp_path, gif_stride=100)
     assert summary.experiment == "task_switching"
     stems = ["fitness_boxplot", "light_distance_red", "cube_distance", "cubes_collected", "pca", "snapshots"]
     _check_outputs(summary, tmp_path, stems)
     assert not (tmp_path / "fitness_history.png").exists() and not (tmp_path / "messages.png").exists()
-    col = an.read_csv(tmp_path / "cubes_collected.csv")
+    col = tb.read_csv(tmp_path / "cubes_collected.csv")
     assert [int(r["slot"]) for r in col] == [1, 3] * 5
     first = [int(r["collected"]) for r in col if r["cube_slot"] == "0"]
     assert first == [0, 1, 2, 3, 4]  # synth: `collect` cubes reach the nest in the first cube slot
@@ -131,7 +132,7 @@ def test_frames(tmp_path):
 
 def test_draw_frame_places_the_objects():
     tr = synth.communication_trace(np.random.default_rng(4), T=50)
-    fig = plots._new_figure(3, 3)
+    fig = plots.new_figure(3, 3)
     ax = fig.add_subplot()
     art = plots.draw_frame(ax, tr, 30, trail=10)
     np.testing.assert_allclose([b.center for b in art.bodies], tr.robot_pose[30, :, :2])
@@ -146,11 +147,11 @@ def test_traces_read_back_from_npz_analyse_the_same(tmp_path):
     rng = np.random.default_rng(9)
     traces = [synth.task_switching_trace(rng, T=150, M=2) for _ in range(3)]
     loaded = [Trace.load(t.save(tmp_path / f"t{i}.npz")) for i, t in enumerate(traces)]
-    spec = an.EXPERIMENTS["task_switching"]
-    for fn in (an.cube_distance_table, an.cubes_collected_table, an.fitness_table):
+    spec = tb.EXPERIMENTS["task_switching"]
+    for fn in (tb.cube_distance_table, tb.cubes_collected_table, tb.fitness_table):
         a, b = fn(traces, spec), fn(loaded, spec)
         assert list(a) == list(b)
         for k in a:
             np.testing.assert_array_equal(a[k], b[k])
-    summary = an.analyze(loaded, None, tmp_path / "out", gif_stride=50, snapshot_count=4)
+    summary = rp.analyze(loaded, None, tmp_path / "out", gif_stride=50, snapshot_count=4)
     assert (tmp_path / "out" / "cube_distance.png").exists() and summary.n_trials == 3

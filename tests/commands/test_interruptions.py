@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarm2d.checkpoint import load_checkpoint
-from swarm2d.cli import main, read_history_csv
+from swarm2d.cli import main
 from swarm2d.evolution import WALL_CLOCK_KEYS
+from swarm2d.runfiles import load_checkpoint, read_history_csv
 
 REPO = Path(__file__).resolve().parents[2]
 TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_steps=60",

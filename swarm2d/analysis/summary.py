@@ -1,0 +1,217 @@
+"""The headline numbers of a post-evaluation: one :class:`SummaryRow` (a distribution over trials) per
+figure quantity, and the :class:`Summary` :func:`swarm2d.analysis.report.analyze` returns."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from swarm2d.analysis.pca import PCA, captured_variance
+from swarm2d.analysis.tables import (
+    TRANSIT_TICKS,
+    ExperimentSpec,
+    Table,
+    light_distances,
+    nest_distances,
+    robot_groups,
+    task_light_distances,
+)
+from swarm2d.trace import Trace
+
+
+def _stats(values: Sequence[float]) -> tuple[int, float, float, float]:
+    v = np.asarray(values, dtype=np.float64).ravel()
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return 0, math.nan, math.nan, math.nan
+    q1, med, q3 = np.quantile(v, [0.25, 0.5, 0.75])
+    return int(v.size), float(q1), float(med), float(q3)
+
+
+def _steady_mask(trace: Trace, tasks: Sequence[int] | None, skip: int = TRANSIT_TICKS) -> np.ndarray:
+    """``(T,)`` ticks inside slots of ``tasks`` (all slots if None), without each slot's first ``skip`` ticks
+    (kept when the slot is no longer than ``skip``)."""
+    mask = np.zeros(trace.n_ticks, bool)
+    for k, t0, t1 in np.asarray(trace.slots).reshape(-1, 3):
+        if tasks is not None and int(k) not in tasks:
+            continue
+        t0, t1 = int(t0), min(int(t1), trace.n_ticks)
+        start = t0 + skip if t1 - t0 > skip else t0
+        mask[start:t1] = True
+    return mask
+
+
+
+@dataclass(frozen=True)
+class SummaryRow:
+    """One headline number of a figure: its distribution over ``n`` samples (usually trials).
+
+    Attributes:
+        figure: figure file stem (``light_distance_red``, ...).
+        quantity: what the number is.
+        n: the number of samples.
+        q1, median, q3: first quartile, median and third quartile.
+    """
+
+    figure: str
+    quantity: str
+    n: int
+    q1: float
+    median: float
+    q3: float
+
+
+def _row(figure: str, quantity: str, values: Sequence[float]) -> SummaryRow:
+    return SummaryRow(figure, quantity, *_stats(values))
+
+
+def history_summary(table: Table) -> list[SummaryRow]:
+    """Best-ever fitness of the last generation and the mean fitness of the last 10 % of generations."""
+    if table["generation"].size == 0:
+        return []
+    g = table["generation"].size
+    last = max(1, g // 10)
+    rows = [_row("fitness_history", f"best_ever (generation {int(table['generation'][-1])})",
+                 table["best_ever"][-1:])]
+    rows.append(_row("fitness_history", f"population mean, last {last} generation(s)", table["mean"][-last:]))
+    return rows
+
+
+def fitness_summary(table: Table, spec: ExperimentSpec) -> list[SummaryRow]:
+    """Per-task fitness and geometric mean over the trials."""
+    keys = [c for c in table if c not in ("trial", "order", "fitness")]
+    return [_row("fitness_boxplot", k if k == "geometric_mean" else f"fitness {k}", table[k]) for k in keys]
+
+
+def light_summary(traces: Sequence[Trace], spec: ExperimentSpec, light: str, figure: str
+                  ) -> list[SummaryRow]:
+    """Per-trial mean robot-to-light distance (per robot group) in the steady state (slot ticks after the
+    first :data:`TRANSIT_TICKS`) of the slots whose task pursues that light (``light="task"``: all slots
+    with a light; a light no task pursues: the whole episode)."""
+    if light == "task":
+        tasks = [k for k, c in enumerate(spec.task_lights) if c is not None]
+        what = "light of the task in force"
+    else:
+        tasks = [k for k, c in enumerate(spec.task_lights) if c == light] or None
+        what = f"{light} light" + (f" during {'/'.join(spec.task_name(k) for k in tasks)}" if tasks else "")
+    rows = []
+    for gname, masks in robot_groups(traces):
+        vals = []
+        for i, tr in enumerate(traces):
+            d = task_light_distances(tr, spec.task_lights) if light == "task" else light_distances(tr, light)
+            sel = _steady_mask(tr, tasks)
+            block = d[sel][:, masks[i]]
+            vals.append(float(np.nanmean(block)) if np.isfinite(block).any() else math.nan)
+        label = f"mean distance to {what}, steady state" + ("" if gname == "all" else f", {gname}")
+        rows.append(_row(figure, label, vals))
+    return rows
+
+
+def cube_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[SummaryRow]:
+    """Per cube: its distance to the nest at the end of the episode's last cube-transport slot."""
+    rows = []
+    per_cube: dict[int, list[float]] = {}
+    for tr in traces:
+        if tr.cube_pose.shape[1] == 0 or tr.nest < 0 or spec.cube_task is None:
+            continue
+        ends = [min(int(t1), tr.n_ticks) - 1 for k, _, t1 in np.asarray(tr.slots).reshape(-1, 3)
+                if int(k) == spec.cube_task]
+        if not ends:
+            continue
+        d = nest_distances(tr)[ends[-1]]
+        for c, v in enumerate(d):
+            per_cube.setdefault(c, []).append(float(v))
+    for c in sorted(per_cube):
+        rows.append(_row("cube_distance", f"cube {c} distance to nest, end of last cube slot", per_cube[c]))
+    return rows
+
+
+def collected_summary(table: Table) -> list[SummaryRow]:
+    """Cubes collected at the end of each cube-transport slot ordinal."""
+    return [_row("cubes_collected", f"cubes in nest, end of cube slot {int(j) + 1}",
+                 table["collected"][table["cube_slot"] == j]) for j in np.unique(table["cube_slot"])]
+
+
+def message_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[SummaryRow]:
+    """Per-trial mean message (per group, channel and task) over the ticks of that task."""
+    rows = []
+    K = max((tr.messages.shape[2] if tr.messages.ndim == 3 else 0 for tr in traces), default=0)
+    n_tasks = max((int(np.max(tr.task)) + 1 for tr in traces if tr.n_ticks), default=0)
+    for gname, masks in robot_groups(traces):
+        for ch in range(K):
+            for k in range(n_tasks):
+                vals = []
+                for i, tr in enumerate(traces):
+                    if tr.messages.ndim != 3 or tr.messages.shape[2] != K:
+                        continue
+                    block = tr.messages[np.asarray(tr.task) == k][:, masks[i], ch]
+                    vals.append(float(block.mean()) if block.size else math.nan)
+                ch_label = f" channel {ch}" if K > 1 else ""
+                rows.append(_row("messages", f"mean message{ch_label} during {spec.task_name(k)}, {gname}",
+                                 vals))
+    return rows
+
+
+def pca_summary(traces: Sequence[Trace], p: PCA) -> list[SummaryRow]:
+    """Share of variance on the first 3 axes: of the pooled data (n = 1) and per trial."""
+    k = min(3, p.components.shape[0])
+    rows = [_row("pca", f"explained variance ratio of {k} PCs, all trials pooled",
+                 [float(p.explained_ratio[:k].sum())])]
+    vals = [captured_variance(tr, p, k) for tr in traces if tr.activity.ndim == 3 and tr.activity.shape[2]]
+    rows.append(_row("pca", f"share of each trial's variance on the {k} pooled PCs", vals))
+    return rows
+
+
+
+def _fmt(v: float) -> str:
+    return "nan" if not np.isfinite(v) else f"{v:.4g}"
+
+
+@dataclass
+class Summary:
+    """What :func:`analyze` produced.
+
+    Attributes:
+        rows: the headline numbers (also ``summary.csv`` and the table in ``index.md``).
+        files: every file written, in writing order.
+        index: the ``index.md`` path.
+        experiment: the experiment analysed.
+        n_trials: the number of episodes.
+        timings_s: wall time of each step (figure stem -> seconds).
+    """
+
+    rows: list[SummaryRow]
+    files: list[Path] = field(default_factory=list)
+    index: Path | None = None
+    experiment: str = ""
+    n_trials: int = 0
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    def table(self) -> Table:
+        """The rows as a table (``figure, quantity, n, q1, median, q3``)."""
+        cols = ("figure", "quantity", "n", "q1", "median", "q3")
+        return {c: np.array([getattr(r, c) for r in self.rows]) for c in cols} if self.rows else \
+            {c: np.zeros(0) for c in cols}
+
+    def markdown(self) -> str:
+        """The rows as a Markdown table."""
+        lines = ["| figure | quantity | n | Q1 | median | Q3 |", "|---|---|---:|---:|---:|---:|"]
+        lines += [f"| {r.figure} | {r.quantity} | {r.n} | {_fmt(r.q1)} | {_fmt(r.median)} | {_fmt(r.q3)} |"
+                  for r in self.rows]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        head = ("figure", "quantity", "n", "Q1", "median", "Q3")
+        body = [(r.figure, r.quantity, str(r.n), _fmt(r.q1), _fmt(r.median), _fmt(r.q3)) for r in self.rows]
+        widths = [max(len(x[j]) for x in [head, *body]) for j in range(len(head))]
+        fmt = "  ".join(f"{{:{'<' if j < 2 else '>'}{w}}}" for j, w in enumerate(widths))
+        lines = [f"{self.experiment}: {self.n_trials} trials", fmt.format(*head)]
+        lines += [fmt.format(*x) for x in body]
+        return "\n".join(lines)
+
+
+# -- entry point ---------------------------------------------------------------------------------------------

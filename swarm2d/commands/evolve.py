@@ -1,0 +1,175 @@
+"""``swarm2d evolve``: a run from its config (or resumed, ``-r``) into its run directory.
+
+Ctrl-C or SIGTERM writes a checkpoint of the last completed generation first and exits with 130.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+from swarm2d.commands.common import CLIError, executor_from_args, fmt_time, load_experiment_args, start_log
+from swarm2d.errors import ConfigError
+from swarm2d.runfiles import RunDir, default_run_dir, save_genome, write_history_csv
+
+log = logging.getLogger("swarm2d")
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt():
+    """While active, SIGTERM (``kill PID``, a cluster scheduler's notice before the end of a job) stops
+    the run as Ctrl-C does: a checkpoint of the last completed generation, then exit code 130. A run
+    started in the background by a non-interactive shell ignores SIGINT, so this is its way to stop
+    cleanly. Worker processes forked meanwhile keep SIGTERM's default (they just end). From the first
+    SIGINT or SIGTERM on, both are ignored: the run is already ending, and a second Ctrl-C (a double
+    press, or a terminal's SIGINT to the whole process group twice) must neither interrupt the
+    interruption's message nor kill the interpreter's exit (death by SIGINT instead of exit code 130)."""
+    main_pid = os.getpid()
+    interrupted = False
+
+    def handler(signum, frame):
+        nonlocal interrupted
+        if os.getpid() != main_pid:  # a forked worker: die as if no handler were installed
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        interrupted = True
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread of the interpreter: leave signals alone
+        yield
+        return
+    previous_int = signal.getsignal(signal.SIGINT)
+    own_int = previous_int is signal.default_int_handler  # not when SIGINT is ignored (a background run)
+    if own_int:
+        signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        if not interrupted:
+            signal.signal(signal.SIGTERM, previous)
+            if own_int:
+                signal.signal(signal.SIGINT, previous_int)
+
+
+def cmd_evolve(args) -> int:
+    """``swarm2d evolve CONFIG [-r] [--out DIR] ...``: evolve, writing the run directory
+    (:mod:`swarm2d.runfiles`) after every generation; 0, or 130 when interrupted."""
+    from swarm2d.config import read_json
+    from swarm2d.episode import EpisodeFitness, Experiment
+    from swarm2d.evolution import make_experiment_strategy, run
+    from swarm2d.validation import check_run_config, check_runnable, check_writable_dir
+
+    experiment = load_experiment_args(args)
+    out = Path(args.out) if args.out else default_run_dir(experiment.name)
+    files = RunDir(out)
+    cfg_path = files.config
+    if args.resume:
+        if args.set or args.backend:
+            raise CLIError("-r resumes the run's saved config (config.json); --set and --backend cannot "
+                           "change it (start a new run with --out instead)")
+        if not cfg_path.is_file():
+            raise CLIError(f"{out}: nothing to resume (no config.json); run without -r to start")
+        seed, saved = check_run_config(read_json(cfg_path), str(cfg_path))
+        try:
+            experiment = Experiment.from_dict(saved, name=experiment.name, source=str(cfg_path))
+        except ConfigError as exc:
+            raise ConfigError(f"experiment.{exc.path}", exc.message, source=str(cfg_path)) from None
+        if args.seed is not None and args.seed != seed:
+            raise CLIError(f"--seed {args.seed} differs from the run's seed {seed} ({cfg_path})")
+    else:
+        if files.holds_checkpoints():
+            raise CLIError(f"{out}: already holds a run; resume it with -r or choose another --out")
+        seed = args.seed if args.seed is not None else int(experiment.algorithm.extra.get("seed", 0))
+    alg = experiment.algorithm
+    generations = args.generations or alg.generations
+    check_runnable(experiment)  # one world, one genome, one tick: config errors now, not in generation 1
+    check_writable_dir(out, "--out")
+    files.remove_stale_temporaries()  # left by a write that was killed
+    if not args.resume:
+        files.write_config(seed, experiment.raw)
+    start_log(files.log, args.verbose)
+    strategy = make_experiment_strategy(experiment)
+    fitness = EpisodeFitness(experiment)
+    t_start = time.perf_counter()
+    history_path = files.history
+    current = {"strategy": strategy}  # replaced by the strategy restored from the checkpoint on resume
+    rows: list[dict] = []
+    n_resumed = [0]
+
+    def write_best(strat, g: int) -> None:
+        try:
+            genome, fit = strat.best()
+        except RuntimeError:
+            return
+        save_genome(files.best_genome, experiment, strat.name, genome, float(fit), g)
+
+    def resumed(history: list[dict], strat) -> None:
+        """history.csv and best_genome.json as of the checkpoint (a kill may have left them behind it or
+        ahead of it)."""
+        current["strategy"] = strat
+        rows[:] = history
+        n_resumed[0] = len(history)
+        write_history_csv(history_path, rows)
+        write_best(strat, len(history))
+        print(f"resumed from the checkpoint of generation {len(history)}", flush=True)
+
+    def progress(rec: dict) -> None:
+        rows.append(rec)
+        write_history_csv(history_path, rows)
+        if rec["n_failed"] == alg.population_size:
+            raise CLIError(f"every genome failed in generation {int(rec['generation']) + 1}; the errors are "
+                           f"in {files.log}")
+        g = int(rec["generation"]) + 1
+        per_gen = (time.perf_counter() - t_start) / max(1, len(rows) - n_resumed[0])
+        eta = max(per_gen, 0.0) * (generations - g)
+        species = f"  species {rec['species']:3d}" if "species" in rec else ""
+        print(f"gen {g:4d}/{generations}  best {rec['best']:.4f}  mean {rec['mean']:.4f}  "
+              f"best-ever {rec['best_ever']:.4f}{species}  {rec['evals_per_s'] * alg.num_evaluations:7.1f} "
+              f"episodes/s  ETA {fmt_time(eta)}", flush=True)
+        log.info("generation %d: %s", g, json.dumps(rec))
+        # the best genome so far, after every generation: an interrupted run can be evaluated too
+        write_best(current["strategy"], g)
+
+    try:
+        with terminate_as_interrupt(), executor_from_args(args) as ex:
+            result = run(strategy, fitness, generations, trials=alg.num_evaluations, seed_tree=seed,
+                         executor=ex, checkpoint_dir=files.checkpoints, every=alg.checkpoint_every,
+                         keep=alg.checkpoint_keep, resume=args.resume, progress=progress,
+                         config=experiment.raw, batch_size=alg.extra.get("batch_size"),
+                         seeds=alg.evaluation.seeds, reevaluate=alg.evaluation.reevaluate_elites,
+                         reevaluate_trials=alg.evaluation.reevaluate_trials,
+                         batch_timeout=alg.extra.get("batch_timeout_s"), on_resume=resumed)
+    except KeyboardInterrupt:
+        args._interrupt_reported = True  # a further Ctrl-C ends quietly (errors.run_command)
+        with contextlib.suppress(KeyboardInterrupt):
+            print(interrupted_message(args, out), file=sys.stderr, flush=True)
+        return 130
+    write_history_csv(history_path, result.history)
+    if result.best_genome is not None:
+        save_genome(files.best_genome, experiment, result.strategy.name, result.best_genome,
+                    float(result.best_fitness), result.generations)
+    print(f"done: {result.generations} generations, best fitness {result.best_fitness:.4f}; "
+          f"run directory {out}")
+    return 0
+
+
+def interrupted_message(args, out: Path) -> str:
+    """What an interrupted evolve leaves behind, read from the disk (not from what was intended)."""
+    newest = RunDir(out).newest_checkpoint()
+    if newest is None:
+        return (f"interrupted before the first generation completed: no checkpoint was written; start it "
+                f"again with swarm2d evolve {args.config} -r --out {out}")
+    g, path = newest
+    return (f"interrupted: the newest checkpoint is {path} ({g} generation(s) completed; the generation in "
+            f"flight is lost); resume with swarm2d evolve {args.config} -r --out {out}")

@@ -1,0 +1,103 @@
+"""``swarm2d transfer RUN --backends A,B``: the same genome on the same trial seeds in two (or more) physics
+worlds; writes the per-trial scores to ``transfer.csv``, the summary to ``transfer_summary.csv`` and a
+boxplot to ``transfer.png`` (statistics: :mod:`swarm2d.transfer`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from swarm2d.commands.common import (
+    EVAL_GENERATION,
+    CLIError,
+    eval_scores,
+    executor_from_args,
+    out_dir,
+    task_names,
+)
+from swarm2d.runfiles import load_genome, write_csv_atomic
+from swarm2d.transfer import boxplot, summarize
+
+
+class _quiet_native_output:
+    """Silence file descriptors 1 and 2 while active (a C extension's import banner, e.g. pybullet's
+    "pybullet build time: ..."); Python-level output is flushed first."""
+
+    def __enter__(self):
+        import os
+        import sys
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self._saved = []
+        try:
+            null = os.open(os.devnull, os.O_WRONLY)
+            for fd in (1, 2):
+                self._saved.append((fd, os.dup(fd)))
+                os.dup2(null, fd)
+            os.close(null)
+        except OSError:  # no real descriptors (e.g. captured output): leave them alone
+            self.__exit__()
+        return self
+
+    def __exit__(self, *exc):
+        import os
+        for fd, saved in self._saved:
+            os.dup2(saved, fd)
+            os.close(saved)
+        self._saved = []
+        return False
+
+
+def cmd_transfer(args) -> int:
+    """``swarm2d transfer``: evaluate, compare, print the table, write the files."""
+    from swarm2d.episode import EpisodeFitness
+    from swarm2d.seeding import SeedTree
+
+    if args.trials < 2:
+        raise CLIError(f"--trials must be >= 2 for a two-sample test, got {args.trials}")
+    backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    if len(backends) < 2:
+        raise CLIError(f"--backends needs at least two names, got {args.backends!r}")
+    from backends import ALIASES, REGISTRY, UnknownBackendError, backend_class
+    from swarm2d.errors import did_you_mean, shorten
+    for b in backends:  # names first, without importing an engine (pybullet prints a banner on import)
+        if b not in REGISTRY and b not in ALIASES:
+            raise CLIError(f"--backends: unknown backend {shorten(repr(b))}"
+                           f"{did_you_mean(b, [*REGISTRY, *ALIASES])}")
+    experiment, genome, info = load_genome(args.run)
+    for b in backends:
+        try:
+            with _quiet_native_output():
+                backend_class(b)
+        except UnknownBackendError as exc:
+            raise CLIError(f"--backends: {exc}") from None
+    seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
+    names = task_names(experiment) + ["combined"]
+    scores: dict[str, np.ndarray] = {}
+    timing: dict[str, float] = {}
+    with executor_from_args(args) as ex:
+        for b in backends:
+            t0 = time.perf_counter()
+            scores[b] = eval_scores(EpisodeFitness(experiment, b), genome, seeds, ex)
+            timing[b] = time.perf_counter() - t0
+    out = out_dir(args, "transfer")
+    out.mkdir(parents=True, exist_ok=True)
+    per_trial = ([t, b, *[f"{v:.6g}" for v in row]] for b in backends for t, row in enumerate(scores[b]))
+    write_csv_atomic(out / "transfer.csv", ["trial", "backend", *names], per_trial)
+    rows = summarize(scores, names)
+    write_csv_atomic(out / "transfer_summary.csv", list(rows[0]), rows)
+    boxplot(scores, names, out / "transfer.png")
+    print(f"{args.run}: {info.get('strategy')} genome, {args.trials} trials with the same seeds on "
+          f"{' and '.join(backends)}")
+    b0, b1 = backends[0], backends[1]
+    print(f"{'task':<12}{b0 + ' median [q1, q3]':>34}{b1 + ' median [q1, q3]':>34}{'p (U test)':>12}")
+    for r in rows:
+        a = f"{r[f'{b0}_median']:.3f} [{r[f'{b0}_q1']:.3f}, {r[f'{b0}_q3']:.3f}]"
+        c = f"{r[f'{b1}_median']:.3f} [{r[f'{b1}_q1']:.3f}, {r[f'{b1}_q3']:.3f}]"
+        print(f"{r['task']:<12}{a:>34}{c:>34}{r.get('p_value', math.nan):12.3g}")
+    print("time: " + ", ".join(f"{b} {timing[b]:.1f} s" for b in backends))
+    print(f"wrote {out / 'transfer.csv'}, {out / 'transfer_summary.csv'}, {out / 'transfer.png'}")
+    return 0

@@ -1,0 +1,53 @@
+"""swarm2d.study: the U tests and the summary against hand computations, variants, best-so-far and bands."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swarm2d import study
+
+
+def test_mann_whitney_u_hand_computed():
+    """x = 1..5, y = 3, 6..10: pooled ranks 1, 2, 3.5 (tie), 5, 6 for x: R_x = 17.5, U_x = 17.5 - 15 = 2.5;
+    sigma^2 = 5 * 6 / 12 * (12 - (2^3 - 2) / (11 * 10)) = 29.8636...; z = (2.5 - 15 + 0.5) / sigma;
+    p = erfc(|z| / sqrt 2) = 0.0281."""
+    x = np.array([1, 2, 3, 4, 5.0])
+    y = np.array([3, 6, 7, 8, 9, 10.0])
+    var = 5 * 6 / 12 * (12 - 6 / 110)
+    p_hand = math.erfc(12 / math.sqrt(var) / math.sqrt(2))
+    assert p_hand == pytest.approx(0.02810, abs=5e-5)
+    post = {"a": [np.column_stack([x[:3], x[:3]]), np.column_stack([x[3:], x[3:]])],
+            "b": [np.column_stack([y, y])]}
+    rows = study.pairwise_tests(post, ["task0", "combined"])
+    assert len(rows) == 2
+    r = rows[0]
+    assert (r["task"], r["variant_a"], r["variant_b"]) == ("task0", "a", "b")
+    assert r["U_trials"] == 2.5
+    assert r["p_trials"] == pytest.approx(p_hand, rel=1e-12)
+    # run medians: a -> [2, 4.5], b -> [7.5]: U = 0, no ties, sigma^2 = 2 * 1 / 12 * 4,
+    # z = (0 - 1 + 0.5) / sigma
+    assert r["U_runs"] == 0.0
+    assert r["p_runs"] == pytest.approx(math.erfc(0.5 / math.sqrt(8 / 12) / math.sqrt(2)), rel=1e-12)
+    s = {(q["variant"], q["task"]): q for q in study.summarize(post, ["task0", "combined"])}
+    assert (s[("a", "task0")]["median"], s[("a", "task0")]["q1"], s[("a", "task0")]["q3"]) == (3.0, 2.0, 4.0)
+    assert s[("a", "task0")]["run_median"] == 3.25 and s[("b", "combined")]["runs"] == 1
+
+
+def test_variants_values_and_bands():
+    vs = study.make_variants([("topology.learning_rule.decay", [0, 0.01]),
+                              ("algorithm.evaluation.seeds", ["common", "independent"])])
+    assert [v.label for v in vs] == ["decay=0,seeds=common", "decay=0,seeds=independent",
+                                     "decay=0.01,seeds=common", "decay=0.01,seeds=independent"]
+    assert vs[3].overrides == ["topology.learning_rule.decay=0.01",
+                               'algorithm.evaluation.seeds="independent"']
+    vs = study.make_variants([("a.x.mode", [1, 2]), ("b.y.mode", [3])])
+    assert [v.label for v in vs] == ["x.mode=1,y.mode=3", "x.mode=2,y.mode=3"]
+    assert study.make_variants([("k", ["a/b c"])])[0].dir_name == "k=a_b_c"
+    q1, med, q3 = study.band_over_time([np.array([1.0, 2.0, 3.0]), np.array([2.0, 4.0])],
+                                       [np.array([0.1, 0.2, 0.3]), np.array([1.0, 2.0])],
+                                       np.array([0.0, 1.5, 2.0, 3.5, 5.0]))
+    np.testing.assert_allclose(med, [np.nan, 0.1, 0.6, 0.65, 1.15])
+    np.testing.assert_array_equal(study.best_so_far([0.1, np.nan, 0.05, 0.3]), [0.1, 0.1, 0.1, 0.3])
