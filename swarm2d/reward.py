@@ -25,7 +25,7 @@ class RunningScore:
     the slot's start and latest cube positions; ``S(t)`` is then Eq. 4.3-4.8 of those (the formulas of
     :func:`swarm2d.fitness.light_pursuit`, :func:`~swarm2d.fitness.cube_transport` and
     :func:`~swarm2d.fitness.geometric_mean` with their default constants), equal to the fitness function
-    evaluated on the truncated episode to rounding (tests/experiments/test_env.py). For the fitness
+    evaluated on the truncated episode to rounding (tests/test_reward.py). For the fitness
     names of :data:`TASK_KINDS`; other fitness functions are re-evaluated on the episode every tick.
     """
 
