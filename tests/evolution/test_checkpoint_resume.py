@@ -87,6 +87,26 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_matches(tmp_path):
     assert strip_wall_clock(resumed.history) == strip_wall_clock(fresh.history)
 
 
+def test_ctrl_c_after_the_rename_of_a_checkpoint_does_not_write_it_twice(tmp_path, monkeypatch):
+    """A KeyboardInterrupt inside CheckpointManager.save after the file is complete (here: in prune; in a
+    run, a SIGINT that reached the process on an executor thread): Ctrl-C propagates, not
+    "already exists", and the file on disk is the checkpoint of the generation just completed."""
+    real = CheckpointManager.prune
+    calls = []
+
+    def prune_then_interrupt(self):
+        real(self)
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(CheckpointManager, "prune", prune_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        run(make_strategy("SNES", dim=4), sphere_episode, 12, seed_tree=9, checkpoint_dir=tmp_path, every=1)
+    assert [p.name for p in _ckpts(tmp_path)] == [f"ckpt_g00000{g}.json" for g in (1, 2, 3)]
+    assert load_checkpoint(_ckpts(tmp_path)[-1])["generation"] == 3
+
+
 def test_failed_genomes_recorded_and_run_goes_on():
     hist = run(make_strategy("GA", dim=3, pop_size=12, sigma_mutation=0.6, p_mutation=1.0, bounds="clip"),
                _half_negative_episode, 4, seed_tree=1).history
