@@ -133,7 +133,7 @@ def plot_bands(table: Table, spec: ExperimentSpec, switches: dict[str, np.ndarra
     5.10-5.12).
 
     Args:
-        table: a band table of :mod:`swarm2d.analysis` (``order, group, tick, q1, median, q3, task``).
+        table: a band table of :mod:`swarm2d.analysis.tables` (``order, group, tick, q1, median, q3, task``).
         spec: the experiment (task names for the panel titles).
         switches: slot boundaries (ticks) per order label, drawn as vertical lines.
         ylabel, title: labels.
