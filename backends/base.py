@@ -3,7 +3,7 @@
 Every physics world (the exact kinematic integrator, pymunk 2D, pybullet 3D) implements :class:`Backend`.
 Sensors, the IR medium and the grasp actuator are written against this contract, never against engine
 calls, so the same experiment runs unchanged on every backend; ``swarm2d.testing.check_backend`` is the
-conformance suite each implementation passes.
+conformance suite each implementation passes (and checks that its declared capabilities are true).
 
 Frames and units (docs/model.md):
 
@@ -18,8 +18,9 @@ Frames and units (docs/model.md):
 from __future__ import annotations
 
 import enum
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -123,17 +124,54 @@ def check_index(i: int, n: int, what: str) -> int:
     return i
 
 
-@runtime_checkable
-class Backend(Protocol):
+#: Optional capabilities a backend class may declare in :attr:`Backend.capabilities` (see there).
+CAPABILITIES: frozenset[str] = frozenset({"set_poses", "step_with", "ray_footprints", "join_batch", "close",
+                                          "visuals"})
+
+
+class Backend:
     """A physics world stepping differential-drive robots, pushable cubes and static walls.
 
-    Bodies are added once (robots, then cubes, then walls, in any order of calls); their indices are their
-    identities everywhere (sensors, controller rows, rays). Only ``swarm2d.world`` writes to a backend.
+    Every backend subclasses this class. Bodies are added once (robots, then cubes, then walls, in any
+    order of calls); their indices are their identities everywhere (sensors, controller rows, rays). Only
+    ``swarm2d.world`` (and :class:`swarm2d.batch.WorldBatch`, which steps the worlds of a batch) writes to
+    a backend.
 
-    A backend whose walls are thick exposes ``wall_radius`` (float, config units): walls are capsules of
-    that radius around their segments, for collisions and rays alike; ``swarm2d.testing`` reads it with
-    ``getattr(backend, "wall_radius", 0.0)``.
+    **Required**: the methods below that raise ``NotImplementedError`` here (``add_robots`` ..
+    ``carried``), and the attributes :attr:`dt` and :attr:`spec`.
+
+    **Attribute with a default**: :attr:`wall_radius` (0.0: walls are lines). A backend whose walls are
+    thick sets it (float, config units): walls are capsules of that radius around their segments, for
+    collisions and rays alike.
+
+    **Optional capabilities**, declared by the class in :attr:`capabilities` (a frozenset of names from
+    :data:`CAPABILITIES`), never discovered by ``getattr``. The base class implements each member with the
+    contract's own calls, so a caller may always call it; a class declares a capability exactly when it
+    overrides the member (``swarm2d.testing.check_capabilities`` checks both directions and the
+    semantics):
+
+    ==================  =============================================================================
+    capability          member and what declaring it promises
+    ==================  =============================================================================
+    ``set_poses``       :meth:`set_poses` of its own (both at once; pymunk2d: one rebuild), with the
+                        result of ``set_robot_poses`` then ``set_cube_poses``
+    ``step_with``       :meth:`step_with` of its own (no copies of the state), the same numbers as
+                        ``set_wheel_speeds``, ``step``, ``robot_poses``, ``cube_poses``, ``carried``
+    ``ray_footprints``  :meth:`ray_footprints` may return footprints (it may still return None for an
+                        instance, e.g. pybullet3d with ``rays="bullet"``); without it, always None
+    ``join_batch``      the class method :meth:`join_batch` binds several instances to one shared
+                        ``(B, ...)`` state stepped by one ``step_with(speeds (B, N, 2), ...)`` call
+    ``close``           :meth:`close` releases engine resources (pybullet3d: its physics client); the
+                        base's close does nothing; idempotent
+    ``visuals``         rendering-only bodies and images: :meth:`add_lights`,
+                        :meth:`set_light_positions`, :meth:`add_ground_areas`, :meth:`set_led_colors`,
+                        :meth:`render_frame`; they move no number of the simulation. Without it they
+                        raise ``NotImplementedError``
+    ==================  =============================================================================
     """
+
+    capabilities: ClassVar[frozenset[str]] = frozenset()
+    """The optional capabilities this class implements (names from :data:`CAPABILITIES`)."""
 
     dt: float
     """Physics step, s."""
@@ -141,41 +179,45 @@ class Backend(Protocol):
     spec: RobotSpec
     """The robots' spec (set by :meth:`add_robots`)."""
 
+    wall_radius: float = 0.0
+    """Radius of the wall capsules around their segments, config units (0: walls are lines)."""
+
+    # -- required ------------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
         """Add ``N`` robots at ``poses`` ``(N, 3)`` ``[x, y, theta]``, at rest."""
-        ...
+        raise NotImplementedError
 
     def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
         """Add ``M`` cubes of side ``side`` and mass ``mass`` (kg) at ``poses`` ``(M, 3)``."""
-        ...
+        raise NotImplementedError
 
     def add_walls(self, segments: FloatArray) -> None:
         """Add static wall segments ``(W, 4)`` ``[x0, y0, x1, y1]``."""
-        ...
+        raise NotImplementedError
 
     def set_robot_poses(self, poses: FloatArray) -> None:
         """Teleport all robots to ``poses`` ``(N, 3)`` with zero velocity."""
-        ...
+        raise NotImplementedError
 
     def set_cube_poses(self, poses: FloatArray) -> None:
         """Teleport all cubes to ``poses`` ``(M, 3)`` with zero velocity; carried cubes are released."""
-        ...
+        raise NotImplementedError
 
     def set_wheel_speeds(self, speeds: FloatArray) -> None:
         """Command wheel speeds ``(N, 2)`` ``[right, left]`` rad/s, held until the next call."""
-        ...
+        raise NotImplementedError
 
     def step(self) -> None:
         """Advance the world by ``dt`` seconds."""
-        ...
+        raise NotImplementedError
 
     def robot_poses(self) -> FloatArray:
         """Robot poses ``(N, 3)``, theta wrapped to (-pi, pi]; a copy."""
-        ...
+        raise NotImplementedError
 
     def cube_poses(self) -> FloatArray:
         """Cube poses ``(M, 3)``; carried cubes report the carrier's position; a copy."""
-        ...
+        raise NotImplementedError
 
     def cast_rays(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None) -> RayHits:
         """First hit of each ray ``start[k] -> end[k]`` (``(R, 2)`` each) against robots, free cubes, walls.
@@ -183,24 +225,84 @@ class Backend(Protocol):
         Carried cubes are not hit (they ride above the sensors). ``ignore_robot`` ``(R,)`` names one robot
         per ray that the ray passes through (the sensing robot's own body), -1 for none.
         """
-        ...
-
-    def ray_footprints(self) -> tuple[float, float, FloatArray] | None:
-        """``(robot_radius, cube_half_side, segments)`` when :meth:`cast_rays` is exactly
-        :func:`backends._rays.cast_rays_kernel` on the footprints (robots: circles of ``robot_radius`` at
-        :meth:`robot_poses`; cubes not carried: squares at :meth:`cube_poses`; walls: the ``(W, 5)``
-        capsules ``segments``), so that :class:`swarm2d.batch.WorldBatch` may cast many worlds' rays in
-        one kernel call; None otherwise."""
-        ...
+        raise NotImplementedError
 
     def grasp(self, robot: int, cube: int) -> bool:
         """Attach ``cube`` to ``robot`` if it is free and within ``spec.grasp_reach``; True on success."""
-        ...
+        raise NotImplementedError
 
     def release(self, robot: int, pose: FloatArray) -> None:
         """Put the cube carried by ``robot`` (if any) down at ``pose`` ``[x, y, theta]``."""
-        ...
+        raise NotImplementedError
 
     def carried(self) -> IntArray:
         """``(N,)`` index of the cube each robot carries, -1 for none; a copy."""
-        ...
+        raise NotImplementedError
+
+    # -- optional capabilities (class docstring) ---------------------------------------------------------
+    def set_poses(self, robot_poses: FloatArray, cube_poses: FloatArray) -> None:
+        """Capability ``set_poses``: teleport robots ``(N, 3)`` and cubes ``(M, 3)`` at once (an episode's
+        start); here ``set_robot_poses`` then ``set_cube_poses``."""
+        self.set_robot_poses(robot_poses)
+        self.set_cube_poses(cube_poses)
+
+    def step_with(self, speeds: FloatArray, out_poses: FloatArray, out_cubes: FloatArray,
+                  out_carried: IntArray) -> None:
+        """Capability ``step_with``: ``set_wheel_speeds(speeds)`` ``(N, 2)``, ``step()``, then the new robot
+        poses ``(N, 3)``, cube poses ``(M, 3)`` and carried ``(N,)`` written into the ``out_*`` arrays (a
+        batched world's one call per tick); here through the contract's calls."""
+        self.set_wheel_speeds(speeds)
+        self.step()
+        out_poses[...] = self.robot_poses()
+        out_cubes[...] = self.cube_poses()
+        out_carried[...] = self.carried()
+
+    def ray_footprints(self) -> tuple[float, float, FloatArray] | None:
+        """Capability ``ray_footprints``: ``(robot_radius, cube_half_side, segments)`` when
+        :meth:`cast_rays` is exactly :func:`backends._rays.cast_rays_kernel` on the footprints (robots:
+        circles of ``robot_radius`` at :meth:`robot_poses`; cubes not carried: squares at
+        :meth:`cube_poses`; walls: the ``(W, 5)`` capsules ``segments``), so that
+        :class:`swarm2d.batch.WorldBatch` may cast many worlds' rays in one kernel call; None otherwise
+        (here always)."""
+        return None
+
+    @classmethod
+    def join_batch(cls, backends: Sequence[Backend]):
+        """Capability ``join_batch``: bind ``backends`` (instances of this class with the same bodies) to
+        one shared ``(B, ...)`` state; returns an object with ``step_with(speeds (B, N, 2), out_poses
+        (B, N, 3), out_cubes (B, M, 3), out_carried (B, N))``. Here: ``NotImplementedError``."""
+        raise NotImplementedError(f"{cls.__name__} does not declare the 'join_batch' capability")
+
+    def close(self) -> None:
+        """Capability ``close``: release engine resources (idempotent); here nothing to release."""
+
+    def add_lights(self, xy: FloatArray, colors: Sequence, height: float = 0.8, radius: float = 0.15) -> None:
+        """Capability ``visuals``: show ``L`` lights at ``xy`` ``(L, 2)`` in ``colors`` (rendering only)."""
+        raise NotImplementedError(f"{type(self).__name__} does not declare the 'visuals' capability")
+
+    def set_light_positions(self, xy: FloatArray) -> None:
+        """Capability ``visuals``: move the lights shown to ``xy`` ``(L, 2)`` (rendering only)."""
+        raise NotImplementedError(f"{type(self).__name__} does not declare the 'visuals' capability")
+
+    def add_ground_areas(self, xyr: FloatArray, colors: Sequence) -> None:
+        """Capability ``visuals``: show ground discs ``[x, y, radius]`` ``(G, 3)`` in ``colors``."""
+        raise NotImplementedError(f"{type(self).__name__} does not declare the 'visuals' capability")
+
+    def set_led_colors(self, codes: IntArray) -> None:
+        """Capability ``visuals``: show each robot's LED colour code ``(N,)`` (rendering only)."""
+        raise NotImplementedError(f"{type(self).__name__} does not declare the 'visuals' capability")
+
+    def render_frame(self, width: int = 320, height: int = 240, camera: str | dict = "oblique") -> np.ndarray:
+        """Capability ``visuals``: an RGB image ``(height, width, 3)`` uint8 of the world."""
+        raise NotImplementedError(f"{type(self).__name__} does not declare the 'visuals' capability")
+
+
+#: The members each capability names (what ``check_capabilities`` compares with the base class).
+CAPABILITY_MEMBERS: dict[str, tuple[str, ...]] = {
+    "set_poses": ("set_poses",),
+    "step_with": ("step_with",),
+    "ray_footprints": ("ray_footprints",),
+    "join_batch": ("join_batch",),
+    "close": ("close",),
+    "visuals": ("add_lights", "set_light_positions", "add_ground_areas", "set_led_colors", "render_frame"),
+}

@@ -19,15 +19,13 @@ import numba as nb
 import numpy as np
 
 from backends import _rays
-from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, wrap_angle
+from backends.base import Backend, BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, wrap_angle
+from backends.geometry import STRAIGHT_LIMIT, ray_shapes, unicycle_arc, wrap_theta
 
 try:  # the clip ufunc itself: np.clip's Python wrapper costs ~1 us per call (same function, same numbers)
     from numpy._core.umath import clip as _clip
 except ImportError:  # pragma: no cover - numpy < 2
     _clip = np.clip
-
-#: ``|omega dt|`` below which the straight-line limit of the arc formula is used (series to 2nd order).
-_STRAIGHT = 1e-9
 
 
 def unicycle_step(poses: FloatArray, v: FloatArray, omega: FloatArray, dt: float) -> FloatArray:
@@ -35,7 +33,7 @@ def unicycle_step(poses: FloatArray, v: FloatArray, omega: FloatArray, dt: float
     x, y, th = poses[:, 0], poses[:, 1], poses[:, 2]
     dth = omega * dt
     th1 = th + dth
-    small = np.abs(dth) < _STRAIGHT
+    small = np.abs(dth) < STRAIGHT_LIMIT
     safe = np.where(small, 1.0, omega)
     arc_x = (v / safe) * (np.sin(th1) - np.sin(th))
     arc_y = -(v / safe) * (np.cos(th1) - np.cos(th))
@@ -70,37 +68,12 @@ def push_out_of_segments(xy: FloatArray, radius: float, segments: FloatArray) ->
 
 
 # -- numba twins of unicycle_step + push_out_of_segments (the numpy functions above are their references) --
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
-
-
-@nb.njit(cache=True, inline="always")
-def _wrap(theta):
-    """:func:`backends.base.wrap_angle` of one angle (same operations, same numbers)."""
-    w = (theta + _PI) % _TWO_PI - _PI
-    if w <= -_PI:
-        w += _TWO_PI
-    return w
-
-
-@nb.njit(cache=True, inline="always")
-def _arc(x, y, th, v, omega, dt):
-    """One robot's :func:`unicycle_step`: ``(x', y', theta' unwrapped)``."""
-    dth = omega * dt
-    th1 = th + dth
-    if abs(dth) < _STRAIGHT:
-        mid = th + 0.5 * dth
-        return x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), th1
-    k = v / omega
-    return x + k * (math.sin(th1) - math.sin(th)), y + -k * (math.cos(th1) - math.cos(th)), th1
-
-
 @nb.njit(cache=True)
 def unicycle_chords(poses, v, omega, dt, out):
     """``out`` ``(N, 2)``: the chord velocity ``(p(t + dt) - p(t)) / dt`` of each robot's exact arc
     (:func:`unicycle_step`); pymunk2d's drive. Twin: ``(unicycle_step(...)[:, :2] - poses[:, :2]) / dt``."""
     for i in range(poses.shape[0]):
-        x1, y1, _th1 = _arc(poses[i, 0], poses[i, 1], poses[i, 2], v[i], omega[i], dt)
+        x1, y1, _th1 = unicycle_arc(poses[i, 0], poses[i, 1], poses[i, 2], v[i], omega[i], dt)
         out[i, 0] = (x1 - poses[i, 0]) / dt
         out[i, 1] = (y1 - poses[i, 1]) / dt
 
@@ -125,7 +98,7 @@ def kinematic_step(poses, speeds, params, segments):
     for i in range(poses.shape[0]):
         v = 0.5 * r * (speeds[i, 0] + speeds[i, 1])
         omega = r * (speeds[i, 0] - speeds[i, 1]) / b
-        x, y, th1 = _arc(poses[i, 0], poses[i, 1], poses[i, 2], v, omega, dt)
+        x, y, th1 = unicycle_arc(poses[i, 0], poses[i, 1], poses[i, 2], v, omega, dt)
         for w in range(segments.shape[0]):
             x0 = segments[w, 0]
             y0 = segments[w, 1]
@@ -157,7 +130,7 @@ def kinematic_step(poses, speeds, params, segments):
                 y = cy + ny * need
         poses[i, 0] = x
         poses[i, 1] = y
-        poses[i, 2] = _wrap(th1)
+        poses[i, 2] = wrap_theta(th1)
 
 
 def kinematic_step_ref(poses, speeds, params, segments):
@@ -172,22 +145,6 @@ def kinematic_step_ref(poses, speeds, params, segments):
 
 
 @nb.njit(cache=True)
-def _ray_shapes(poses, radius, cubes, half_side, holder, out_circles, out_boxes, out_active):
-    """The ray kernel's shapes: circles ``[x, y, radius]``, boxes ``[x, y, theta, half_side]``, and the
-    free-cube mask ``holder < 0``."""
-    for i in range(poses.shape[0]):
-        out_circles[i, 0] = poses[i, 0]
-        out_circles[i, 1] = poses[i, 1]
-        out_circles[i, 2] = radius
-    for c in range(cubes.shape[0]):
-        out_boxes[c, 0] = cubes[c, 0]
-        out_boxes[c, 1] = cubes[c, 1]
-        out_boxes[c, 2] = cubes[c, 2]
-        out_boxes[c, 3] = half_side
-        out_active[c] = holder[c] < 0
-
-
-@nb.njit(cache=True)
 def _sync_carried(carried, poses, cubes):
     """A carried cube rides on its robot: ``cubes[carried[i]] = poses[i]``."""
     for i in range(carried.shape[0]):
@@ -198,13 +155,16 @@ def _sync_carried(carried, poses, cubes):
             cubes[c, 2] = poses[i, 2]
 
 
-class KinematicBackend:
+class KinematicBackend(Backend):
     """Collision-free exact integrator (walls only). Implements :class:`backends.base.Backend`.
 
     Args:
         dt: physics step, s.
         wall_radius: half-thickness of wall capsules.
     """
+
+    capabilities = frozenset({"ray_footprints"})
+    """:attr:`backends.base.Backend.capabilities`."""
 
     name = "kinematic"
 
@@ -296,7 +256,7 @@ class KinematicBackend:
             circles = self._circles = np.zeros((n, 3))
             boxes = self._boxes = np.zeros((m, 4))
             active = self._active = np.zeros(m, dtype=np.bool_)
-        _ray_shapes(self._poses, self.spec.radius, self._cubes, 0.5 * self._cube_side, self._holder, circles,
+        ray_shapes(self._poses, self.spec.radius, self._cubes, 0.5 * self._cube_side, self._holder, circles,
                     boxes, active)
         frac, kind, index = _rays.cast_rays_fast(start, end, circles, boxes, active, self._walls,
                                                  ignore_robot)

@@ -72,8 +72,8 @@ import numba as nb
 import numpy as np
 
 from backends import _rays
-from backends.base import FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index, wrap_angle
-from backends.kinematic import _ray_shapes, _wrap
+from backends.base import Backend, FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index, wrap_angle
+from backends.geometry import ray_shapes, wrap_theta
 
 # -- parameters -----------------------------------------------------------------------------------------
 P_DT = 0             #: physics step, s
@@ -841,9 +841,9 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
             vel[k, 1] = vy
             w = (cub[k, 2] - old[k, 2]) / h_t
             vel[k, 2] = min(max(w, -w_cap), w_cap)
-            cub[k, 2] = _wrap(cub[k, 2])
+            cub[k, 2] = wrap_theta(cub[k, 2])
     for i in range(n):
-        rob[i, 2] = _wrap(rob[i, 2])
+        rob[i, 2] = wrap_theta(rob[i, 2])
     for i in range(n):
         c = carried[i]
         if c >= 0:
@@ -926,7 +926,7 @@ def release_world(robots, cubes, cube_vel, carried, holder, b, robot, x, y, thet
     holder[b, c] = -1
     cubes[b, c, 0] = x
     cubes[b, c, 1] = y
-    cubes[b, c, 2] = _wrap(theta)
+    cubes[b, c, 2] = wrap_theta(theta)
     cube_vel[b, c, 0] = 0.0
     cube_vel[b, c, 1] = 0.0
     cube_vel[b, c, 2] = 0.0
@@ -1124,7 +1124,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
 
 
 # -- one world behind the Backend contract; B of them bound to shared arrays -------------------------------
-class Numba2DBackend:
+class Numba2DBackend(Backend):
     """One numba2d world implementing :class:`backends.base.Backend` (module docstring: the model).
 
     Args:
@@ -1138,6 +1138,9 @@ class Numba2DBackend:
         contact_friction: Coulomb friction between touching shapes (pymunk2d's ``contact_friction``).
         use_numba: False steps with the numpy twin :func:`step_worlds_ref` (tests).
     """
+
+    capabilities = frozenset({"set_poses", "step_with", "ray_footprints", "join_batch"})
+    """:attr:`backends.base.Backend.capabilities`."""
 
     name = "numba2d"
 
@@ -1309,7 +1312,7 @@ class Numba2DBackend:
             self._circles = np.zeros((n, 3))
             self._boxes = np.zeros((m, 4))
             self._active = np.zeros(m, dtype=np.bool_)
-        _ray_shapes(self._robots[b], self.spec.radius, self._cubes[b], 0.5 * self._cube_side, self._holder[b],
+        ray_shapes(self._robots[b], self.spec.radius, self._cubes[b], 0.5 * self._cube_side, self._holder[b],
                     self._circles, self._boxes, self._active)
         frac, kind, index = _rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
                                                  self._walls, ignore_robot)

@@ -48,7 +48,7 @@ import numpy as np
 import pybullet as p
 
 from backends import _rays
-from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index
+from backends.base import Backend, BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index
 
 #: Collision filter groups (bit masks). Bullet pairs collide when ``group_a & mask_b`` and ``group_b &
 #: mask_a``; ray queries use group 1 (``_GROUND``), so anything a ray may hit includes ``_GROUND`` in its
@@ -183,7 +183,7 @@ def _yaw_quat(theta: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(0.5 * theta), math.cos(0.5 * theta))
 
 
-class PyBullet3DBackend:
+class PyBullet3DBackend(Backend):
     """pybullet world implementing :class:`backends.base.Backend` (see the module docstring).
 
     Args:
@@ -214,6 +214,9 @@ class PyBullet3DBackend:
         led_palette: colour of LED code ``k`` is ``led_palette[k - 1]`` (names or RGB); code 0 is off.
         cube_color: cube colour (name or RGB).
     """
+
+    capabilities = frozenset({"ray_footprints", "close", "visuals"})
+    """:attr:`backends.base.Backend.capabilities`."""
 
     name = "pybullet3d"
 

@@ -36,6 +36,7 @@ import pymunk
 
 from backends import _rays
 from backends.base import (
+    Backend,
     BodyKind,
     FloatArray,
     IntArray,
@@ -45,7 +46,8 @@ from backends.base import (
     check_index,
     wrap_angle,
 )
-from backends.kinematic import _arc, _wrap, unicycle_step
+from backends.geometry import unicycle_arc, wrap_theta
+from backends.kinematic import unicycle_step
 
 try:  # pymunk >= 7.4: all bodies' state in one call (setup.cfg pins pymunk < 7.5 for this API)
     import pymunk.batch as _batch
@@ -97,7 +99,7 @@ def _unpack(rec, robot_rows, cube_rows, carried, radius, half_side, out_robots, 
         r = robot_rows[k]
         out_robots[k, 0] = rec[r, 1]
         out_robots[k, 1] = rec[r, 2]
-        out_robots[k, 2] = _wrap(rec[r, 0])
+        out_robots[k, 2] = wrap_theta(rec[r, 0])
         if abs(rec[r, 0]) > _REWRAP:
             drift += 1
         out_circles[k, 0] = rec[r, 1]
@@ -108,7 +110,7 @@ def _unpack(rec, robot_rows, cube_rows, carried, radius, half_side, out_robots, 
         if r >= 0:
             out_cubes[c, 0] = rec[r, 1]
             out_cubes[c, 1] = rec[r, 2]
-            out_cubes[c, 2] = _wrap(rec[r, 0])
+            out_cubes[c, 2] = wrap_theta(rec[r, 0])
     for k in range(carried.shape[0]):
         c = carried[k]
         if c >= 0:
@@ -149,13 +151,13 @@ def _drive_arcs(rec, robot_rows, poses, v, omega, dt, out):
         out[r, 2] = rec[r, 5]
     for k in range(robot_rows.shape[0]):
         r = robot_rows[k]
-        x1, y1, _th1 = _arc(poses[k, 0], poses[k, 1], poses[k, 2], v[k], omega[k], dt)
+        x1, y1, _th1 = unicycle_arc(poses[k, 0], poses[k, 1], poses[k, 2], v[k], omega[k], dt)
         out[r, 0] = (x1 - poses[k, 0]) / dt
         out[r, 1] = (y1 - poses[k, 1]) / dt
         out[r, 2] = omega[k]
 
 
-class Pymunk2DBackend:
+class Pymunk2DBackend(Backend):
     """pymunk world implementing :class:`backends.base.Backend`.
 
     Args:
@@ -177,6 +179,9 @@ class Pymunk2DBackend:
         batch: read and drive all bodies with one ``pymunk.batch`` call each per step (velocity drive,
             pymunk >= 7.4); False uses per-body property calls. Same numbers either way (tested).
     """
+
+    capabilities = frozenset({"set_poses", "step_with", "ray_footprints"})
+    """:attr:`backends.base.Backend.capabilities`."""
 
     name = "pymunk2d"
 

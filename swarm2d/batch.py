@@ -19,7 +19,8 @@ at once. Every stage that the single world pays per call runs once for the whole
    (:meth:`~swarm2d.actuators.GraspActuator.resolve`) only in the worlds where something can happen;
    then each backend steps its physics (the only per-world calls left, with the state read back into
    the batch's ``(B, ...)`` arrays), or one call for all worlds when their backends share one
-   ``(B, ...)`` state (numba2d's ``join_batch``: :attr:`WorldBatch.joined`).
+   ``(B, ...)`` state (the ``join_batch`` capability of :class:`backends.base.Backend`, numba2d's:
+   :attr:`WorldBatch.joined`).
 
 On numba2d, :class:`swarm2d.compiled.CompiledEpisode` runs the same kernels for whole episodes inside
 numba (:meth:`swarm2d.episode.EpisodeRunner.run_batch`).
@@ -33,12 +34,13 @@ in a batch: reset one before using it alone again.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from swarm2d import _kernels as K
-from swarm2d.world import World, check_action_keys
+from swarm2d.controller import ACTUATOR_KEYS
+from swarm2d.errors import did_you_mean
 
 
 class BlockDraws:
@@ -89,14 +91,14 @@ class WorldBatch:
     """``B`` worlds of one configuration ticked together (module docstring).
 
     Args:
-        worlds: the worlds; all built from the same config and layout (their first one's plan, actuators
-            and scheduler parameters serve the batch).
+        worlds: the :class:`swarm2d.world.World` objects; all built from the same config and layout
+            (their first one's plan, actuators and scheduler parameters serve the batch).
         prefetch: ticks of noise and uniforms drawn ahead per refill (:class:`BlockDraws`); 1 draws
             exactly one tick's values per tick, so the worlds' generators stay where a tick leaves them
             (what a :class:`~swarm2d.world.World` ticking through its own one-world batch needs).
         fresh_obs: a new ``obs`` array every tick (the controller and the tick records may keep it);
             otherwise one buffer, overwritten by the next tick.
-        join: bind backends that can share one ``(B, ...)`` state (a ``join_batch`` class method, e.g.
+        join: bind backends that can share one ``(B, ...)`` state (the ``join_batch`` capability, e.g.
             numba2d) into it at every :meth:`load`, stepped by one call per tick (:attr:`joined`).
 
     Attributes:
@@ -112,7 +114,7 @@ class WorldBatch:
             robot grasped / dropped (-1 none).
     """
 
-    def __init__(self, worlds: Sequence[World], prefetch: int = 64, fresh_obs: bool = False,
+    def __init__(self, worlds: Sequence, prefetch: int = 64, fresh_obs: bool = False,
                  join: bool = True):
         worlds = list(worlds)
         if not worlds:
@@ -186,14 +188,14 @@ class WorldBatch:
     def _bind_backends(self) -> None:
         """The backends' ray footprints (None unless every world has them) and step functions (read at
         construction and again at every :meth:`load`)."""
-        fp = [getattr(w.backend, "ray_footprints", lambda: None)() for w in self.worlds]
+        fp = [w.backend.ray_footprints() for w in self.worlds]
         self._footprints = fp[0] if all(f is not None for f in fp) else None
         self.joined = None
-        be0 = self.worlds[0].backend
-        join = getattr(type(be0), "join_batch", None) if self._join else None
-        if join is not None and all(type(w.backend) is type(be0) for w in self.worlds):
-            self.joined = join([w.backend for w in self.worlds])
-        self._steppers = [getattr(w.backend, "step_with", None) or _stepper(w.backend) for w in self.worlds]
+        cls = type(self.worlds[0].backend)
+        if (self._join and "join_batch" in cls.capabilities
+                and all(type(w.backend) is cls for w in self.worlds)):
+            self.joined = cls.join_batch([w.backend for w in self.worlds])
+        self._steppers = [w.backend.step_with for w in self.worlds]
 
     # ---------------------------------------------------------------------------------------------------
     def reset(self, seeds: Sequence) -> None:
@@ -356,16 +358,13 @@ class WorldBatch:
         return actions
 
 
-def _stepper(backend):
-    """``step(speeds, out_poses, out_cubes, out_carried)`` through the contract's calls (for backends
-    without a ``step_with`` of their own)."""
-    def step(speeds, out_poses, out_cubes, out_carried):
-        backend.set_wheel_speeds(speeds)
-        backend.step()
-        out_poses[...] = backend.robot_poses()
-        out_cubes[...] = backend.cube_poses()
-        out_carried[...] = backend.carried()
-    return step
+def check_action_keys(actions: Mapping[str, object], actuator_of: Mapping[str, object]) -> None:
+    """``ValueError`` for an action block keyed by no known actuator or by one the robots lack."""
+    for key in actions:
+        if key not in ACTUATOR_KEYS:
+            raise ValueError(f"unknown action key {key!r}" + did_you_mean(key, ACTUATOR_KEYS))
+        if actuator_of.get(key) is None:
+            raise ValueError(f"action {key!r} given but the robots have no such actuator")
 
 
-__all__ = ["WorldBatch", "BlockDraws"]
+__all__ = ["WorldBatch", "BlockDraws", "check_action_keys"]

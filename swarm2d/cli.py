@@ -483,7 +483,7 @@ def cmd_render(args) -> int:
     seed = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.episode + 1)[args.episode]
     runner = EpisodeRunner(experiment, backend)
     frames3d = []
-    if hasattr(runner.world.backend, "render_frame"):
+    if "visuals" in runner.world.backend.capabilities:
         frames3d = _capture_3d_frames(runner, out / "frames3d", args.stride, args.camera)
     result = runner.run(genome, seed, record=True)
     runner.close()
@@ -513,8 +513,7 @@ def _capture_3d_frames(runner, out: Path, stride: int, camera: str) -> list[Path
         if rec.t % stride:
             return
         backend.set_light_positions(np.asarray(rec.sensed.lights))
-        if hasattr(backend, "set_led_colors"):
-            backend.set_led_colors(np.asarray(rec.sensed.leds))
+        backend.set_led_colors(np.asarray(rec.sensed.leds))
         path = out / f"frame_{rec.t:06d}.png"
         imsave(path, backend.render_frame(480, 360, camera=camera))
         paths.append(path)

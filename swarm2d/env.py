@@ -429,9 +429,7 @@ class _Core:
     def close(self) -> None:
         self.runner.close()
         for w in self.batch.worlds[1:]:
-            close = getattr(w.backend, "close", None)
-            if close is not None:
-                close()
+            w.backend.close()
 
 
 class SwarmParallelEnv(ParallelEnv):

@@ -267,17 +267,15 @@ class EpisodeRunner:
         self.light_colors = np.array([world.palette[c] for c in world.light_colors])
         self.ground_colors = np.array([world.palette[c] for c in world.ground_colors])
         be = world.backend
-        if hasattr(be, "add_lights") and len(self.light_colors):  # 3D visuals (rendering only)
+        if "visuals" in be.capabilities and len(self.light_colors):  # 3D visuals (rendering only)
             be.add_lights(np.asarray(world.view.lights), list(self.light_colors))
-        if hasattr(be, "add_ground_areas") and len(self.ground_colors):
+        if "visuals" in be.capabilities and len(self.ground_colors):
             be.add_ground_areas(np.asarray(world.view.ground), list(self.ground_colors))
 
     def close(self) -> None:
         """Release the backends (pybullet holds a physics client per world)."""
         for world in [self.world, *self._batch_worlds]:
-            close = getattr(world.backend, "close", None)
-            if close is not None:
-                close()
+            world.backend.close()
 
     @property
     def compile(self):

@@ -665,8 +665,7 @@ class SensePlan:
         readings need; without, ``SENSE_COLLECT`` writes every candidate's ray, the backend's
         ``cast_rays`` casts them in one call (none when no ray is needed), and ``SENSE_LOOKUP`` reads.
         """
-        fp = getattr(backend, "ray_footprints", None)
-        fp = fp() if fp is not None else None
+        fp = backend.ray_footprints()
         self._task[0] = task
         one = (poses[None], cubes[None], cube_free[None], lights[None], walls, radius, self.ci, self.cf,
                self.ti, self.tf)

@@ -19,6 +19,8 @@ check                          property
 ``check_determinism``          two fresh instances, same commands (with collisions) -> identical state
 ``check_no_escape``            30 robots, random full-speed commands, 10^5 steps: nobody leaves the arena
 ``check_agrees_with_kinematic``  robots that touch nothing follow ``backends.kinematic`` exactly
+``check_capabilities``         the class's declared capabilities (:class:`backends.base.Backend`) are
+                               true: declared iff overridden, and each gives the contract's numbers
 =============================  ==========================================================================
 
 Every check returns a dict of measured errors and raises ``AssertionError`` naming itself and the numbers.
@@ -32,7 +34,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from backends.base import Backend, BodyKind, RobotSpec, arena_walls
+from backends import _rays
+from backends.base import CAPABILITIES, CAPABILITY_MEMBERS, Backend, BodyKind, RobotSpec, arena_walls
+from backends.geometry import ray_shapes_ref
 from backends.kinematic import KinematicBackend
 
 Factory = Callable[[], Backend]
@@ -156,12 +160,13 @@ def _ray_scene(factory: Factory):
 def check_rays_analytic(factory: Factory, tol: float = 1e-9) -> dict:
     """First hits of hand-placed rays equal their closed-form fractions, kinds and indices.
 
-    Walls are capsules of ``getattr(backend, "wall_radius", 0)`` around the segments at +-5.
+    Walls are capsules of ``backend.wall_radius`` (:class:`backends.base.Backend`) around the segments
+    at +-5.
     """
     name = "check_rays_analytic"
     backend = _ray_scene(factory)
     r = backend.spec.radius
-    w = float(getattr(backend, "wall_radius", 0.0))
+    w = float(backend.wall_radius)
     h = 0.5 * CUBE_SIDE
     wall, robot, cube, none = BodyKind.WALL, BodyKind.ROBOT, BodyKind.CUBE, BodyKind.NONE
     # (label, start, end, ignore, fraction, kind, index)
@@ -198,7 +203,7 @@ def check_ray_inside(factory: Factory) -> dict:
     """A ray whose start lies inside a robot, a cube or (if walls are thick) a wall hits it at 0."""
     name = "check_ray_inside"
     backend = _ray_scene(factory)
-    w = float(getattr(backend, "wall_radius", 0.0))
+    w = float(backend.wall_radius)
     cases = [("inside robot 0", (0.05, 0.0), (1.0, 1.0), BodyKind.ROBOT, 0),
              ("inside robot 1, pointing out", (2.1, 0.05), (2.1, -3.0), BodyKind.ROBOT, 1),
              ("inside cube 0", (0.02, 2.01), (0.5, 2.5), BodyKind.CUBE, 0)]
@@ -418,6 +423,134 @@ def check_agrees_with_kinematic(factory: Factory, steps: int = 1000, tol: float 
     return {"position_error": pos_err, "heading_error": ang_err}
 
 
+def _defined_by(cls: type, member: str) -> type | None:
+    """The class of ``cls``'s MRO whose ``__dict__`` defines ``member`` (None: none does)."""
+    return next((k for k in cls.__mro__ if member in vars(k)), None)
+
+
+def _capability_scene(factory: Factory):
+    rng = np.random.default_rng(11)
+    robots = np.column_stack([_grid(6, 1.2), rng.uniform(-np.pi, np.pi, 6)])
+    cubes = np.column_stack([_grid(4, 2.4) + 0.31, rng.uniform(-np.pi, np.pi, 4)])
+    return robots, cubes, rng
+
+
+def _state(backend: Backend) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return (np.asarray(backend.robot_poses()), np.asarray(backend.cube_poses()),
+            np.asarray(backend.carried()))
+
+
+def check_capabilities(factory: Factory, steps: int = 60) -> dict:
+    """The optional capabilities the backend's class declares (:attr:`backends.base.Backend.capabilities`)
+    are true, and it overrides no optional member it does not declare.
+
+    * every name is one of :data:`backends.base.CAPABILITIES`; ``wall_radius`` is a finite float >= 0;
+    * ``set_poses``: the same state as ``set_robot_poses`` then ``set_cube_poses``, also ``steps`` steps on;
+    * ``step_with``: the same numbers, every step, as ``set_wheel_speeds``, ``step`` and the three reads;
+    * ``ray_footprints``: undeclared, always None; declared and not None, ``(spec.radius, side / 2, (W, 5)
+      segments)`` with :meth:`cast_rays` equal, bit for bit, to the ray kernel on those footprints (a
+      carried cube included);
+    * ``join_batch``: two joined worlds stepped by one call give the numbers of two worlds stepped alone;
+    * ``close``: may be called twice; ``visuals``: :meth:`render_frame` gives an ``(h, w, 3)`` uint8 image.
+    """
+    name = "check_capabilities"
+    robots, cubes, rng = _capability_scene(factory)
+    b0 = _world(factory, robots, cubes)
+    cls = type(b0)
+    caps = cls.capabilities
+    if not isinstance(caps, frozenset) or not caps <= CAPABILITIES:
+        _fail(name, f"{cls.__name__}.capabilities = {caps!r}: expected a frozenset of names from "
+                    f"{sorted(CAPABILITIES)}")
+    wr = b0.wall_radius
+    if not (isinstance(wr, (float, int)) and math.isfinite(wr) and wr >= 0):
+        _fail(name, f"wall_radius = {wr!r}: expected a finite float >= 0")
+    for cap, members in CAPABILITY_MEMBERS.items():
+        for m in members:
+            own = _defined_by(cls, m) is not Backend
+            if own != (cap in caps):
+                _fail(name, f"{cls.__name__} {'overrides' if own else 'does not override'} {m}() but "
+                            f"{'does not declare' if own else 'declares'} the {cap!r} capability")
+    limit = b0.spec.max_wheel_speed_rad_s
+    commands = [_random_commands(rng, len(robots), limit) for _ in range(steps // 20 + 1)]
+    measured: dict = {"capabilities": sorted(caps)}
+    worlds = [b0]
+
+    def drive(bs, t):
+        a = commands[t // 20]
+        if "step_with" in caps:
+            out = _state(bs[0])
+            out = tuple(x.copy() for x in out)
+            bs[0].step_with(a, *out)
+            bs[1].set_wheel_speeds(a)
+            bs[1].step()
+            if not all(np.array_equal(x, y) for x, y in zip(out, _state(bs[1]), strict=True)):
+                _fail(name, f"step_with() differs from set_wheel_speeds + step + reads at step {t + 1}")
+        else:
+            for b in bs:
+                b.set_wheel_speeds(a)
+                b.step()
+
+    if "set_poses" in caps or "step_with" in caps:
+        pair = [_world(factory, robots, cubes) for _ in range(2)]
+        worlds += pair
+        new_r = robots + np.array([0.2, -0.1, 0.5])
+        new_c = cubes + np.array([-0.15, 0.1, 0.3])
+        pair[0].set_poses(new_r, new_c)  # the base's default when the capability is not declared
+        pair[1].set_robot_poses(new_r)
+        pair[1].set_cube_poses(new_c)
+        for t in range(steps):
+            drive(pair, t)
+            if not all(np.array_equal(x, y) for x, y in zip(_state(pair[0]), _state(pair[1]), strict=True)):
+                _fail(name, f"set_poses() then {t + 1} steps differs from set_robot_poses + set_cube_poses")
+    fp = b0.ray_footprints()
+    if "ray_footprints" not in caps and fp is not None:
+        _fail(name, "ray_footprints() returned footprints but the class does not declare the capability")
+    if fp is not None:
+        r, half, seg = fp
+        seg = np.asarray(seg)
+        if r != b0.spec.radius or half != 0.5 * CUBE_SIDE or seg.ndim != 2 or seg.shape[1] != 5:
+            _fail(name, f"ray_footprints() = ({r}, {half}, segments {seg.shape}): expected "
+                        f"({b0.spec.radius}, {0.5 * CUBE_SIDE}, (W, 5))")
+        gap = b0.cube_poses()[:, :2] - b0.robot_poses()[0, :2]
+        b0.grasp(0, int(np.argmin(np.hypot(gap[:, 0], gap[:, 1]))))
+        start, end = rng.uniform(-5.5, 5.5, (256, 2)), rng.uniform(-5.5, 5.5, (256, 2))
+        ignore = rng.integers(-1, len(robots), 256)
+        poses, cube_poses, carried = _state(b0)
+        holder = np.full(len(cube_poses), -1, dtype=np.int64)
+        holder[carried[carried >= 0]] = np.flatnonzero(carried >= 0)
+        circles, boxes = np.zeros((len(poses), 3)), np.zeros((len(cube_poses), 4))
+        active = np.zeros(len(cube_poses), dtype=np.bool_)
+        ray_shapes_ref(poses, r, cube_poses, half, holder, circles, boxes, active)
+        want = _rays.cast_rays(start, end, circles, boxes, active, seg, ignore)
+        got = b0.cast_rays(start, end, ignore)
+        if not all(np.array_equal(np.asarray(x), y)
+                   for x, y in zip((got.fraction, got.kind, got.index), want, strict=True)):
+            _fail(name, "cast_rays() differs from the ray kernel on the declared ray_footprints()")
+    if "join_batch" in caps:
+        alone = [_world(factory, robots, cubes) for _ in range(2)]
+        joined_w = [_world(factory, robots, cubes) for _ in range(2)]
+        worlds += alone + joined_w
+        joined = cls.join_batch(joined_w)
+        out = [np.stack(x) for x in zip(*(_state(b) for b in joined_w), strict=True)]
+        for t in range(steps):
+            a = commands[t // 20]
+            joined.step_with(np.stack([a, -a]), *out)
+            for b, s in zip(alone, (a, -a), strict=True):
+                b.set_wheel_speeds(s)
+                b.step()
+            want = [np.stack(x) for x in zip(*(_state(b) for b in alone), strict=True)]
+            if not all(np.array_equal(x, y) for x, y in zip(out, want, strict=True)):
+                _fail(name, f"join_batch(): the joined worlds differ from the worlds alone at step {t + 1}")
+    if "visuals" in caps:
+        img = np.asarray(b0.render_frame(32, 24))
+        if img.shape != (24, 32, 3) or img.dtype != np.uint8:
+            _fail(name, f"render_frame(32, 24) gave {img.shape} {img.dtype}, expected (24, 32, 3) uint8")
+    for b in worlds:
+        b.close()
+        b.close()
+    return measured
+
+
 #: name -> check, in the order :func:`check_backend` runs them.
 CHECKS: dict[str, Callable[..., dict]] = {
     "drive_straight": check_drive_straight,
@@ -428,6 +561,7 @@ CHECKS: dict[str, Callable[..., dict]] = {
     "determinism": check_determinism,
     "no_escape": check_no_escape,
     "agrees_with_kinematic": check_agrees_with_kinematic,
+    "capabilities": check_capabilities,
 }
 
 
@@ -471,6 +605,7 @@ def check_backend(factory: Factory, *, straight_tol: float = 0.01, spin_tol: flo
                       "n_robots": escape_robots, "tol": escape_tol},
         "agrees_with_kinematic": {"tol": agree_tol, "steps": 300 if quick else 1000,
                                   "settle_steps": agree_settle_steps},
+        "capabilities": {"steps": 30 if quick else 60},
     }
     names = list(CHECKS) if checks is None else list(checks)
     unknown = [n for n in names if n not in CHECKS]
@@ -491,4 +626,4 @@ def check_backend(factory: Factory, *, straight_tol: float = 0.01, spin_tol: flo
 
 __all__ = ["check_backend", "CHECKS", "BackendCheckError", "check_drive_straight", "check_spin_in_place",
            "check_rays_analytic", "check_ray_inside", "check_grasp", "check_determinism", "check_no_escape",
-           "check_agrees_with_kinematic"]
+           "check_agrees_with_kinematic", "check_capabilities"]

@@ -35,7 +35,8 @@ from backends import make_backend
 from backends.base import Backend, RobotSpec, arena_walls
 from swarm2d import _kernels as K
 from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
-from swarm2d.controller import ACTUATOR_KEYS, Controller
+from swarm2d.batch import WorldBatch, check_action_keys
+from swarm2d.controller import Controller
 from swarm2d.errors import ConfigError, did_you_mean
 from swarm2d.medium import IRMedium, IRReceiverParams, IRReceiverSensor
 from swarm2d.objects import WorldConfig, place
@@ -363,7 +364,6 @@ class World:
 
         # the tick exists once, in batch form: this world ticks as a one-world batch that draws exactly
         # one tick's noise and uniforms per tick (so its generators stay where the tick leaves them)
-        from swarm2d.batch import WorldBatch
         self._batch = WorldBatch([self], prefetch=1, fresh_obs=True, join=False)
         self._batch.load()
 
@@ -388,13 +388,10 @@ class World:
         """
         self.rngs = WorldRngs.from_seed(seed)
         pl = place(self.config, self.spec.radius, self.rngs.init)
-        set_poses = getattr(self.backend, "set_poses", None)  # both at once (pymunk2d: one rebuild)
-        if len(pl.cubes) and set_poses is not None:
-            set_poses(pl.robots, pl.cubes)
+        if len(pl.cubes):  # both at once (the set_poses capability; pymunk2d: one rebuild)
+            self.backend.set_poses(pl.robots, pl.cubes)
         else:
             self.backend.set_robot_poses(pl.robots)
-            if len(pl.cubes):
-                self.backend.set_cube_poses(pl.cubes)
         self._lights = pl.lights.copy()
         self._ground = freeze(pl.ground)
         for sl, orbit in self._orbits:
@@ -626,15 +623,6 @@ class World:
         out["ground"] = np.array(self._ground)
         out["walls"] = np.array(self.walls)
         return out
-
-
-def check_action_keys(actions: Mapping[str, object], actuator_of: Mapping[str, object]) -> None:
-    """``ValueError`` for an action block keyed by no known actuator or by one the robots lack."""
-    for key in actions:
-        if key not in ACTUATOR_KEYS:
-            raise ValueError(f"unknown action key {key!r}" + did_you_mean(key, ACTUATOR_KEYS))
-        if actuator_of.get(key) is None:
-            raise ValueError(f"action {key!r} given but the robots have no such actuator")
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

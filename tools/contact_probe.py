@@ -93,7 +93,7 @@ def wall(name, w):
     p0 = b.robot_poses()[0].copy()
     _run(b, [[w, w]], 50)
     p1 = b.robot_poses()[0].copy()
-    wr = getattr(b, "wall_radius", 0.0)
+    wr = b.wall_radius
     return {"v_along_wall": (p1[1] - p0[1]) / 1.0, "v_free_component": 0.077 * w * math.sqrt(0.5),
             "gap_to_wall": (5.0 - wr) - p1[0] - 0.16, "theta_deg": math.degrees(p1[2])}
 

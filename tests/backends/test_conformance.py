@@ -125,6 +125,35 @@ class TunnellingPymunk(Pymunk2DBackend):
         super().__init__(collision_slop=0.1, wall_radius=0.0, substeps=1, **kw)
 
 
+class UndeclaredStepWith(KinematicBackend):
+    """Overrides an optional member without declaring its capability."""
+
+    def step_with(self, speeds, out_poses, out_cubes, out_carried):
+        super().step_with(speeds, out_poses, out_cubes, out_carried)
+
+
+class SkippingStepWith(Pymunk2DBackend):
+    """Declares step_with (inherited) but its step_with forgets to step."""
+
+    def step_with(self, speeds, out_poses, out_cubes, out_carried):
+        self.set_wheel_speeds(speeds)
+        out_poses[...] = self.robot_poses()
+        out_cubes[...] = self.cube_poses()
+        out_carried[...] = self.carried()
+
+
+class WideFootprints(KinematicBackend):
+    """Declares ray footprints that are not what cast_rays casts against."""
+
+    def ray_footprints(self):
+        r, h, seg = super().ray_footprints()
+        return (r * 1.5, h, seg)
+
+
+class UnknownCapability(KinematicBackend):
+    capabilities = frozenset({"ray_footprints", "teleport"})
+
+
 BROKEN = [
     (SwappedWheels, "check_spin_in_place"),
     (FastWheels, "check_drive_straight"),
@@ -140,7 +169,26 @@ BROKEN = [
     (EulerIntegrator, "check_agrees_with_kinematic"),
     (SwappedWheels, "check_agrees_with_kinematic"),
     (FastWheels, "check_spin_in_place"),
+    (UndeclaredStepWith, "check_capabilities"),
+    (SkippingStepWith, "check_capabilities"),
+    (WideFootprints, "check_capabilities"),
+    (UnknownCapability, "check_capabilities"),
+    (ThroughWalls, "check_capabilities"),
 ]
+
+
+def test_capabilities_are_declared_by_the_classes():
+    """The optional capabilities of the real backends, as their classes declare them."""
+    from backends import backend_class
+    caps = {n: backend_class(n).capabilities for n in ("kinematic", "pymunk2d", "numba2d", "pybullet3d")}
+    assert caps == {"kinematic": {"ray_footprints"},
+                    "pymunk2d": {"set_poses", "step_with", "ray_footprints"},
+                    "numba2d": {"set_poses", "step_with", "ray_footprints", "join_batch"},
+                    "pybullet3d": {"ray_footprints", "close", "visuals"}}
+    with pytest.raises(NotImplementedError, match="'visuals' capability"):
+        KinematicBackend().render_frame()
+    with pytest.raises(NotImplementedError, match="'join_batch' capability"):
+        KinematicBackend.join_batch([KinematicBackend()])
 
 
 @pytest.mark.parametrize(("cls", "check"), BROKEN, ids=[f"{c.__name__}-{k}" for c, k in BROKEN])
