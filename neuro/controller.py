@@ -22,7 +22,8 @@ import numpy as np
 
 from neuro import _kernels
 from neuro.network import NetworkParams
-from neuro.topology import BIAS_THESIS, Topology
+from neuro.topology import Topology
+from neuro.topology_parts import BIAS_THESIS
 
 
 def stack_params(params_list: Sequence[NetworkParams], dt: float, weight_bound: float):

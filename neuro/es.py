@@ -29,6 +29,7 @@ import numpy as np
 from neuro.strategy import (
     AskTellGuard,
     BestTracker,
+    Strategy,
     as_fitness,
     decode_state,
     encode_state,
@@ -60,7 +61,7 @@ def _x0(x0: Sequence[float] | np.ndarray | None, dim: int) -> np.ndarray:
     return x
 
 
-class _Base(abc.ABC):
+class _Base(Strategy, abc.ABC):
     """Shared bookkeeping: ask/tell order, best-ever tracking, state encoding."""
 
     name: ClassVar[str] = ""

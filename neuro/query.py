@@ -44,13 +44,13 @@ QUERIES = ("synapses:weights:all", "synapses:weights:sensory", "synapses:weights
            "neurons:tau:all", "learning_rule:params:all")
 
 
-def _normalize(values: np.ndarray, lo: float, hi: float, log: bool) -> np.ndarray:
+def normalize(values: np.ndarray, lo: float, hi: float, log: bool) -> np.ndarray:
     """Eq. 4.10: phenotype values -> [0, 1] (inside the bounds)."""
     y = np.log10(0.5 * values) if log else values
     return (y - lo) / (hi - lo)
 
 
-def _denormalize(x: np.ndarray, lo: float, hi: float, log: bool) -> np.ndarray:
+def denormalize(x: np.ndarray, lo: float, hi: float, log: bool) -> np.ndarray:
     """Eq. 4.11: [0, 1] -> phenotype values."""
     y = x * (hi - lo) + lo
     return 2.0 * 10.0 ** y if log else y
@@ -205,7 +205,7 @@ class ParamSpace:
                 vals = np.stack([params.A[idx], params.B[idx], params.C[idx], params.D[idx]], axis=1).ravel()
             else:
                 vals = getattr(params, key)[idx]
-            x[sl] = _normalize(vals, lo, hi, key == "tau")
+            x[sl] = normalize(vals, lo, hi, key == "tau")
         return x
 
     def set(self, params: NetworkParams, x: np.ndarray, *, clip: bool = False) -> NetworkParams:
@@ -225,7 +225,7 @@ class ParamSpace:
         names = ("W", "tau", "gain", "bias", "A", "B", "C", "D")
         new = {name: getattr(params, name).copy() for name in names}
         for (key, lo, hi, idx), q in zip(self._entries, self.objects, strict=True):
-            vals = _denormalize(x[self.slices[q]], lo, hi, key == "tau")
+            vals = denormalize(x[self.slices[q]], lo, hi, key == "tau")
             if key == "weights":
                 new["W"][idx] = vals
             elif key == "hebb":

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import importlib
 import math
-from collections.abc import Sequence
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -42,9 +42,8 @@ __all__ = [
 ]
 
 
-@runtime_checkable
-class Strategy(Protocol):
-    """An ask/tell optimiser with explicit, JSON-serializable state.
+class Strategy:
+    """An ask/tell optimiser with explicit, JSON-serializable state; every strategy subclasses it.
 
     Genomes are whatever the strategy decides: a ``(pop, dim)`` float array in the normalized ``[0, 1]``
     gene box for the ES family, JSON-able dicts for NEAT. The evaluator sends each genome (one row, or one
@@ -62,35 +61,73 @@ class Strategy(Protocol):
     ``ask``/``tell`` calls (population, distribution parameters, counters, innovation history, best so
     far). All randomness comes from the ``rng`` given to ``ask`` (and nowhere else), so a strategy rebuilt
     from its state and asked with a generator in the same state proposes the same genomes, bit for bit.
+
+    **What a genome is** is a capability of the class, :attr:`evolves_topology` (read by swarm2d to build
+    the strategy, compile and sample genomes and check the config's ``params``):
+
+    * False (the default; GA, CMA-ES, xNES, SNES): a genome is a ``(dim,)`` vector in the ``[0, 1]`` box
+      of a :class:`neuro.query.ParamSpace` (Eq. 4.10-4.11); the strategy is built as
+      ``cls(dim=..., pop_size=...)`` and knows nothing of networks;
+    * True (NEAT): the strategy builds its genomes from the network topology and compiles them itself,
+      through the class methods :meth:`from_topology`, :meth:`genome_compiler`, :meth:`sample_genome`
+      and :meth:`check_params`, which such a class overrides (here they raise ``NotImplementedError``).
     """
 
-    name: ClassVar[str]
+    name: ClassVar[str] = ""
+
+    evolves_topology: ClassVar[bool] = False
+    """Whether genomes are networks built from the topology by the class (see the class docstring)."""
 
     @property
     def population_size(self) -> int:
         """Number of genomes returned by each :meth:`ask`."""
-        ...
+        raise NotImplementedError
 
     def ask(self, rng: np.random.Generator) -> Sequence[Any]:
         """Propose the next population (uses only ``rng`` for randomness)."""
-        ...
+        raise NotImplementedError
 
     def tell(self, fitness: Sequence[float] | np.ndarray) -> None:
         """Receive ``(pop,)`` fitness values for the genomes of the last :meth:`ask`, in the same order."""
-        ...
+        raise NotImplementedError
 
     def best(self) -> tuple[Any, float]:
         """``(genome, fitness)`` of the best genome told so far (NaN fitness never counts)."""
-        ...
+        raise NotImplementedError
 
     def state_dict(self) -> dict:
         """JSON-safe dict with the full state (after a ``tell``), see :func:`encode_state`."""
-        ...
+        raise NotImplementedError
 
     @classmethod
     def from_state(cls, state: dict) -> Strategy:
         """Rebuild a strategy from :meth:`state_dict` output."""
-        ...
+        raise NotImplementedError
+
+    # -- evolves_topology = True (class docstring) ----------------------------------------------------
+    @classmethod
+    def from_topology(cls, topology: Any, population_cfg: Mapping, population_size: int | None = None,
+                      path: str = "algorithm.populations.p1") -> Strategy:
+        """The strategy for a ``neuro.topology.Topology`` and a config ``populations`` entry
+        (``{"objects", "max_vals", "min_vals", "params"}``), with ``algorithm.population_size``."""
+        raise NotImplementedError(f"{cls.__name__} does not evolve topologies")
+
+    @classmethod
+    def genome_compiler(cls, topology: Any, population_cfg: Mapping,
+                        path: str = "algorithm.populations.p1") -> Callable[[Any], Any]:
+        """``f(genome) -> neuro.network.NetworkParams`` for this topology and population entry."""
+        raise NotImplementedError(f"{cls.__name__} does not evolve topologies")
+
+    @classmethod
+    def sample_genome(cls, topology: Any, population_cfg: Mapping, rng: np.random.Generator) -> Any:
+        """One initial genome (JSON-able) drawn with ``rng``."""
+        raise NotImplementedError(f"{cls.__name__} does not evolve topologies")
+
+    @classmethod
+    def check_params(cls, params: Mapping | None, path: str) -> None:
+        """``ValueError`` (message ``"<JSON path>: <what>"``) for a bad ``populations.pX.params`` at
+        ``path``."""
+        raise NotImplementedError(f"{cls.__name__} does not evolve topologies")
 
 
 # ---------------------------------------------------------------------------------------------------------

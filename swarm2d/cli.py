@@ -147,13 +147,13 @@ def read_history_csv(path: Path) -> list[dict]:
 
 def make_experiment_strategy(experiment):
     """The strategy the ``algorithm`` section asks for, sized to the network's parameter space."""
-    from neuro.strategy import make_strategy
+    from neuro.strategy import get_strategy_class, make_strategy
     from swarm2d.episode import param_space, population_config
     alg = experiment.algorithm
     pop = population_config(experiment)
-    if alg.name == "NEAT":
-        from neuro.neat import NEAT
-        return NEAT.from_topology(experiment.topology, pop, population_size=alg.population_size)
+    cls = get_strategy_class(alg.name)
+    if cls.evolves_topology:
+        return cls.from_topology(experiment.topology, pop, population_size=alg.population_size)
     space, _ = param_space(experiment)
     kw: dict[str, Any] = {"dim": space.size, "pop_size": alg.population_size}
     params = pop["params"]

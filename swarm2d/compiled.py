@@ -250,8 +250,8 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
 # -- numba's on-disk cache of the functions above ---------------------------------------------------------
 #: source files whose compiled code the functions above contain (numba links the kernels they call into
 #: their own cached code, and keys that cache by this module's source alone)
-_DEPENDENCIES = ("backends/numba2d.py", "backends/kinematic.py", "backends/_rays.py", "swarm2d/_kernels.py",
-                 "neuro/_kernels.py")
+_DEPENDENCIES = ("backends/numba2d.py", "backends/kinematic.py", "backends/geometry.py", "backends/_rays.py",
+                 "swarm2d/_kernels.py", "neuro/_kernels.py")
 
 
 def _refresh_cache() -> None:

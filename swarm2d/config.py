@@ -241,11 +241,12 @@ def parse_algorithm(d: Mapping, path: str = "algorithm") -> AlgorithmConfig:
                 raise ConfigError(f"{ppath}.min_vals[{k}]", f"min {lo:g} must be < max {hi:g} "
                                   f"(for {objects[k]})")
         params = p.get("params", {})
-        if name == "NEAT":
-            from neuro.neat import NeatConfigError, NeatParams
+        from neuro.strategy import get_strategy_class
+        strategy = get_strategy_class(name)
+        if strategy.evolves_topology:
             try:
-                NeatParams.from_config(params, None, path=f"{ppath}.params")
-            except NeatConfigError as exc:
+                strategy.check_params(params, f"{ppath}.params")
+            except ValueError as exc:
                 raise ConfigError(*str(exc).split(": ", 1)) from None
         else:
             check_keys(params, f"{ppath}.params", ES_PARAM_KEYS)

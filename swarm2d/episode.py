@@ -188,10 +188,10 @@ def param_space(experiment: Experiment):
 
 def genome_compiler(experiment: Experiment):
     """``f(genome) -> NetworkParams`` for the experiment's strategy (NEAT dicts or ES vectors in [0, 1])."""
-    if experiment.algorithm.name == "NEAT":
-        from neuro.neat import NeatSpec, compile_genome
-        spec = NeatSpec.from_topology(experiment.topology, population_config(experiment))
-        return lambda genome: compile_genome(genome, spec)
+    from neuro.strategy import get_strategy_class
+    cls = get_strategy_class(experiment.algorithm.name)
+    if cls.evolves_topology:
+        return cls.genome_compiler(experiment.topology, population_config(experiment))
     space, template = param_space(experiment)
     return lambda genome: space.set(template, np.asarray(genome, dtype=np.float64), clip=True)
 

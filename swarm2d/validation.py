@@ -140,11 +140,11 @@ def check_bounds(topology, algorithm, world) -> None:
 def sample_genome(experiment) -> Any:
     """A genome of the experiment's strategy drawn with a fixed seed (NEAT: an initial genome; ES: the
     centre of the [0, 1] space)."""
+    from neuro.strategy import get_strategy_class
     from swarm2d.episode import param_space, population_config
-    if experiment.algorithm.name == "NEAT":
-        from neuro.neat import NeatSpec, init_genome
-        spec = NeatSpec.from_topology(experiment.topology, population_config(experiment))
-        return init_genome(spec, np.random.default_rng(0)).to_dict()
+    cls = get_strategy_class(experiment.algorithm.name)
+    if cls.evolves_topology:
+        return cls.sample_genome(experiment.topology, population_config(experiment), np.random.default_rng(0))
     space, _ = param_space(experiment)
     return np.full(space.size, 0.5)
 
@@ -241,7 +241,8 @@ def check_genome(experiment, genome: Any, strategy: str, source: str) -> Any:
     if strategy != alg:
         raise _fail(source, "strategy", f"genome of strategy {shorten(repr(strategy))}, but its config's "
                                         f"algorithm.name is {alg!r}")
-    if alg != "NEAT":
+    from neuro.strategy import get_strategy_class
+    if not get_strategy_class(alg).evolves_topology:
         from swarm2d.episode import param_space
         space, template = param_space(experiment)
         try:

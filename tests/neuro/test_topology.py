@@ -7,7 +7,8 @@ import pytest
 
 from neuro.examples import exp1_config, exp2_config
 from neuro.network import ACT_SIGMOID, ACT_TANH
-from neuro.topology import InitBounds, Topology, TopologyError, init_params
+from neuro.topology import Topology, TopologyError, init_params
+from neuro.topology_parts import InitBounds
 
 
 def test_appendix_a_builds_the_thesis_network():

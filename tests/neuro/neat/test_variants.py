@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from neuro.neat import NEAT, NeatConfigError, NeatParams, init_genome, mutate_parameters
-from tests.neat.helpers import small_spec
+from tests.neuro.neat.helpers import small_spec
 
 HEB = slice(1, 5)
 
@@ -174,7 +174,7 @@ def test_reenable_switches_a_disabled_gene_back_on():
     """Feed-forward genome whose only free pair is the disabled 0 -> 3: without ``reenable`` the network
     counts as full; with it the gene is enabled again (same innovation, same weight, no new gene)."""
     from neuro.neat import InnovationHistory, mutate_add_connection
-    from tests.neat.helpers import make_genome
+    from tests.neuro.neat.helpers import make_genome
 
     spec = small_spec(bounds=(("weight", -4.0, 4.0),))
     conns = [(4, 0, 2, True, [0.1]), (5, 1, 2, True, [0.2]), (6, 2, 3, True, [0.3]), (7, 0, 3, False, [0.4]),

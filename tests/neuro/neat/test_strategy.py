@@ -8,12 +8,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neuro.neat import NEAT, NeatConfigError, NeatParams, NeatSpec, adjusted_fitness, offspring_counts
+from neuro.neat import (
+    NEAT,
+    NeatConfigError,
+    NeatParams,
+    NeatSpec,
+    adjusted_fitness,
+    compile_genome,
+    init_genome,
+    offspring_counts,
+)
 from neuro.strategy import Strategy, get_strategy_class
 from neuro.topology import Topology
-from tests.neat.helpers import small_spec
+from tests.neuro.neat.helpers import small_spec
 
-APPENDIX_A = Path(__file__).resolve().parents[1] / "data" / "appendix_a.json"
+APPENDIX_A = Path(__file__).resolve().parents[2] / "data" / "appendix_a.json"
 
 
 def _fitness(genomes: list[dict]) -> np.ndarray:
@@ -176,3 +185,25 @@ def test_config_errors_name_the_path():
         NeatSpec.parse_objects({**base, "min_vals": [2]})
     with pytest.raises(NeatConfigError, match="needs 'synapses:weights:all'"):
         NeatSpec.parse_objects({"objects": ["neurons:bias:all"], "max_vals": [1], "min_vals": [-1]})
+
+
+def test_evolving_topologies_is_a_capability_of_the_strategy_class():
+    """swarm2d asks the class (``evolves_topology``), not the name: NEAT builds, compiles and samples its
+    genomes from the topology; the ES family does not (their class methods refuse)."""
+    assert get_strategy_class("NEAT").evolves_topology is True
+    for name in ("GA", "CMAES", "XNES", "SNES"):
+        cls = get_strategy_class(name)
+        assert issubclass(cls, Strategy) and cls.evolves_topology is False
+        with pytest.raises(NotImplementedError, match="does not evolve topologies"):
+            cls.sample_genome(None, {}, np.random.default_rng(0))
+    cfg = json.loads(APPENDIX_A.read_text())
+    topo = Topology.from_config(cfg["topology"])
+    pop = cfg["algorithm"]["populations"]["p1"]
+    spec = NeatSpec.from_topology(topo, pop)
+    genome = NEAT.sample_genome(topo, pop, np.random.default_rng(3))
+    assert genome == init_genome(spec, np.random.default_rng(3)).to_dict()
+    got, want = NEAT.genome_compiler(topo, pop)(genome), compile_genome(genome, spec)
+    assert got.W.shape == (10, 29) and np.array_equal(got.W, want.W) and np.array_equal(got.tau, want.tau)
+    NEAT.check_params(pop["params"], "algorithm.populations.p1.params")
+    with pytest.raises(NeatConfigError, match=r"^algorithm\.populations\.p1\.params\.c1: expected >= 0"):
+        NEAT.check_params({"c1": -1.0}, "algorithm.populations.p1.params")

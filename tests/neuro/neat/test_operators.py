@@ -28,7 +28,7 @@ from neuro.neat import (
     tournament_select,
     tournament_win_probability,
 )
-from tests.neat.helpers import make_genome, small_spec
+from tests.neuro.neat.helpers import make_genome, small_spec
 
 # ----------------------------------------------------------------------------------------------------
 # Innovation numbers

@@ -1,9 +1,10 @@
 """Numba kernels of NEAT speciation (thesis Eq. 2.11, section 2.2.3), each with a plain-numpy twin ``*_ref``.
 
-Private: numeric arguments only. The public face is :func:`neuro.neat.speciate` and
-:func:`neuro.neat.distance`.
+Private: numeric arguments only. The public face is :func:`neuro.neat.species.speciate` and
+:func:`neuro.neat.species.distance`.
 
-Packed genomes. Every genome becomes one block of a packed population (:func:`neuro.neat.pack_genomes`):
+Packed genomes. Every genome becomes one block of a packed population
+(:func:`neuro.neat.species.pack_genomes`):
 
 * ``keys (T,) int64``: the genome's gene innovation numbers (node ids and connection innovations share one
   counter, so they never collide), ascending within a block;

@@ -7,7 +7,7 @@ import pytest
 
 from neuro import _neat_kernels as K
 from neuro.neat import NEAT, NeatParams, Species, distance, init_genome, mutate, pack_genomes, speciate
-from tests.neat.helpers import small_spec
+from tests.neuro.neat.helpers import small_spec
 
 
 def _population(n: int, seed: int, generations: int = 6) -> list:

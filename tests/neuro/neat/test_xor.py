@@ -12,7 +12,7 @@ from neuro.benchmarks import XOR_X, XOR_Y, xor_fitness
 from neuro.neat import NEAT, compile_genome, init_genome
 from neuro.networks import FeedForwardNetwork
 
-DOCS = Path(__file__).resolve().parents[2] / "docs" / "neat.md"
+DOCS = Path(__file__).resolve().parents[3] / "docs" / "neat.md"
 
 
 def _docs_example() -> str:
