@@ -104,6 +104,11 @@ class Strategy:
         """Rebuild a strategy from :meth:`state_dict` output."""
         raise NotImplementedError
 
+    def generation_stats(self) -> dict[str, Any]:
+        """Extra numbers of the current generation for the history log (NEAT: ``{"species": count}``);
+        none here."""
+        return {}
+
     # -- evolves_topology = True (class docstring) ----------------------------------------------------
     @classmethod
     def from_topology(cls, topology: Any, population_cfg: Mapping, population_size: int | None = None,

@@ -171,7 +171,7 @@ def _record(g: int, fitness: np.ndarray, strategy: Strategy, n_evals: int, wall:
         "evaluations": n_evals,
         "wall_time_s": wall,
         "evals_per_s": (fitness.size / wall) if wall > 0 else math.inf,
-        **({"species": len(strategy.species)} if hasattr(strategy, "species") else {}),
+        **strategy.generation_stats(),
     }
 
 

@@ -85,6 +85,10 @@ class NEAT(Strategy):
         params = NeatParams.from_config(population_cfg.get("params"), population_size, f"{path}.params")
         return cls(spec, params)
 
+    def generation_stats(self) -> dict[str, int]:
+        """``{"species": number of species}`` for the history log."""
+        return {"species": len(self.species)}
+
     @classmethod
     def genome_compiler(cls, topology: Any, population_cfg: Mapping, path: str = "algorithm.populations.p1"
                         ) -> Callable[[Genome | Mapping], NetworkParams]:

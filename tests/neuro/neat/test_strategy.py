@@ -196,6 +196,7 @@ def test_evolving_topologies_is_a_capability_of_the_strategy_class():
         assert issubclass(cls, Strategy) and cls.evolves_topology is False
         with pytest.raises(NotImplementedError, match="does not evolve topologies"):
             cls.sample_genome(None, {}, np.random.default_rng(0))
+        assert cls(dim=3).generation_stats() == {}
     cfg = json.loads(APPENDIX_A.read_text())
     topo = Topology.from_config(cfg["topology"])
     pop = cfg["algorithm"]["populations"]["p1"]
@@ -204,6 +205,10 @@ def test_evolving_topologies_is_a_capability_of_the_strategy_class():
     assert genome == init_genome(spec, np.random.default_rng(3)).to_dict()
     got, want = NEAT.genome_compiler(topo, pop)(genome), compile_genome(genome, spec)
     assert got.W.shape == (10, 29) and np.array_equal(got.W, want.W) and np.array_equal(got.tau, want.tau)
+    neat = _neat(pop=30)
+    neat.tell(_fitness(neat.ask(np.random.default_rng(0))))
+    neat.ask(np.random.default_rng(1))
+    assert neat.generation_stats() == {"species": len(neat.species)} and len(neat.species) >= 1
     NEAT.check_params(pop["params"], "algorithm.populations.p1.params")
     with pytest.raises(NeatConfigError, match=r"^algorithm\.populations\.p1\.params\.c1: expected >= 0"):
         NEAT.check_params({"c1": -1.0}, "algorithm.populations.p1.params")

@@ -1,4 +1,5 @@
-"""pybullet 3D backend: conformance, 2D/3D calibration, rays vs the numba kernel, grasp, frames, isolation.
+"""pybullet 3D backend, its world: conformance, 2D/3D calibration, grasp, isolation (rays, URDF and frames:
+test_rays.py, test_urdf.py, test_render.py beside this file).
 
 The whole module needs pybullet (the optional ``bullet`` extra); CI installs it. The 10^5-step x 30-robot
 no-escape run takes ~3 minutes here (wall, loaded VM), so the suite runs 10^4 steps; docs/pybullet.md
@@ -7,12 +8,9 @@ gives the figure of the full run.
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 import textwrap
-import xml.etree.ElementTree as ET
-from importlib import resources
 
 import numpy as np
 import pytest
@@ -22,7 +20,7 @@ pb = pytest.importorskip("pybullet", reason="pybullet (the optional 'bullet' ext
 from backends import make_backend  # noqa: E402
 from backends.base import BodyKind, RobotSpec, arena_walls  # noqa: E402
 from backends.kinematic import KinematicBackend  # noqa: E402
-from backends.pybullet3d import IR_SHAPES, LED_SHAPE, PyBullet3DBackend, robot_urdf  # noqa: E402
+from backends.pybullet3d import PyBullet3DBackend  # noqa: E402
 from swarm2d import testing  # noqa: E402
 from swarm2d.testing import check_backend  # noqa: E402
 
@@ -119,61 +117,6 @@ def test_calibration_matches_the_2d_world(cmd):
     b.close()
 
 
-def _random_world(rng: np.random.Generator, rays: str) -> PyBullet3DBackend:
-    b = PyBullet3DBackend(rays=rays)
-    n, m = 12, 8
-    b.add_robots(RobotSpec(), np.column_stack([testing._grid(n, 3.5) + rng.uniform(-0.2, 0.2, (n, 2)),
-                                               rng.uniform(-np.pi, np.pi, n)]))
-    b.add_cubes(0.2, 0.1, np.column_stack([rng.uniform(-4.5, 4.5, (m, 2)), rng.uniform(-np.pi, np.pi, m)]))
-    b.add_walls(arena_walls(10, 10))
-    return b
-
-
-def test_bullet_rays_agree_with_the_numba_kernel():
-    """rayTestBatch (+ containment, exact fractions) and the numba kernel agree on random crowded arenas."""
-    rng = np.random.default_rng(5)
-    total = agree = 0
-    for _ in range(3):
-        b = _random_world(rng, "bullet")
-        b.set_wheel_speeds(rng.uniform(-15, 15, (12, 2)))
-        for _ in range(30):
-            b.step()
-        b.grasp(0, int(np.argmin(np.hypot(*(b.cube_poses()[:, :2] - b.robot_poses()[0, :2]).T))))
-        start = rng.uniform(-4.8, 4.8, (400, 2))
-        end = start + rng.uniform(-4, 4, (400, 2))
-        ignore = rng.integers(-1, 12, 400)
-        robots = b.robot_poses()
-        own = ignore >= 0
-        start[own] = robots[ignore[own], :2] + 0.05 * rng.standard_normal((int(own.sum()), 2))
-        hb = b.cast_rays_bullet(start, end, ignore)
-        hn = b.cast_rays_numba(start, end, ignore)
-        same = (hb.kind == hn.kind) & (hb.index == hn.index)
-        total += len(start)
-        agree += int(same.sum())
-        assert np.max(np.abs(hb.fraction[same] - hn.fraction[same])) < 1e-9
-        inside = hn.fraction == 0.0
-        assert np.array_equal(hb.fraction[inside & same], hn.fraction[inside & same])
-        b.close()
-    assert agree >= 0.995 * total, f"{total - agree} of {total} rays disagree"
-
-
-def test_rays_ignore_own_body_and_see_robots_from_inside():
-    b = _backend()
-    b.add_robots(RobotSpec(), np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [3.0, 0.0, 0.0]]))
-    b.add_walls(arena_walls(10, 10))
-    r = b.spec.radius
-    start = np.array([[0.0, 0.0], [0.0, 0.0], [-0.5, 0.0], [1.0, 0.0]])
-    end = np.array([[2.0, 0.0], [2.0, 0.0], [2.0, 0.0], [3.0, 0.0]])
-    h = b.cast_rays(start, end, np.array([0, -1, 0, -1]))
-    assert (int(h.kind[0]), int(h.index[0])) == (BodyKind.ROBOT, 1)
-    assert h.fraction[0] == pytest.approx((1.0 - r) / 2.0, abs=1e-12)
-    assert (float(h.fraction[1]), int(h.index[1])) == (0.0, 0)   # inside robot 0, not ignored
-    # enters robot 0 from outside, passes through it (ignored), hits robot 1
-    assert (int(h.index[2]), h.fraction[2]) == (1, pytest.approx((1.5 - r) / 2.5, abs=1e-12))
-    assert (float(h.fraction[3]), int(h.index[3])) == (0.0, 1)
-    b.close()
-
-
 def test_carried_cube_rides_on_top_without_collisions():
     b = _backend()
     b.add_robots(RobotSpec(), np.array([[0.0, 0.0, 0.0], [1.5, 0.0, np.pi]]))
@@ -265,71 +208,6 @@ def test_instances_are_isolated_and_close_disconnects():
     other.close()  # idempotent
     assert not pb.isConnected(physicsClientId=cid)
     a.close()
-
-
-def test_urdf_layout():
-    spec = RobotSpec()
-    shipped = resources.files("backends").joinpath("data", "epuck.urdf").read_text()
-    assert shipped == robot_urdf(spec)
-    b = _backend()
-    b.add_robots(spec, np.zeros((1, 3)))
-    uid, cid = b._robots[0], b.client
-    names = [pb.getJointInfo(uid, j, physicsClientId=cid)[1].decode() for j in
-             range(pb.getNumJoints(uid, physicsClientId=cid))]
-    assert names == ["right_wheel_joint", "left_wheel_joint", "casters_joint"]   # 3 links, nothing else
-    states = pb.getLinkStates(uid, [0, 1], physicsClientId=cid)
-    assert states[0][4][1] == pytest.approx(-spec.wheel_separation / 2, abs=1e-6)   # right wheel at -y
-    assert states[1][4][1] == pytest.approx(spec.wheel_separation / 2, abs=1e-6)
-    # IR devices and the LED ring are visual shapes of the body link (URDF frame: on the wheel axle)
-    body = ET.fromstring(robot_urdf(spec)).find("link[@name='body']")
-    visuals = body.findall("visual")
-    assert len(visuals) == 2 + 4 and len(body.findall("collision")) == 1
-    led = visuals[LED_SHAPE]
-    assert float(led.find("geometry/cylinder").get("radius")) == pytest.approx(0.75 * spec.radius)
-    assert float(led.find("origin").get("xyz").split()[2]) + spec.wheel_radius == pytest.approx(
-        b.geometry["body_top"] + 0.5 * b.geometry["led_height"])
-    for k, shape in enumerate(IR_SHAPES):
-        x, y, z = (float(v) for v in visuals[shape].find("origin").get("xyz").split())
-        a = math.radians(90 * k)
-        assert (x, y) == (pytest.approx(spec.radius * math.cos(a), abs=1e-6),
-                          pytest.approx(spec.radius * math.sin(a), abs=1e-6))
-        assert z + spec.wheel_radius == pytest.approx(b.sensor_height, abs=1e-6)
-    assert len(pb.getVisualShapeData(uid, physicsClientId=cid)) == 6 + 2 + 2     # body 6, wheels, casters 2
-    total = sum(pb.getDynamicsInfo(uid, j, physicsClientId=cid)[0] for j in range(-1, 3))
-    assert total == pytest.approx(spec.mass, rel=1e-9)
-    b.close()
-
-
-def test_render_frame_shows_leds_lights_and_ground(tmp_path):
-    plt = pytest.importorskip("matplotlib.pyplot")
-    b = _backend()
-    b.add_robots(RobotSpec(), np.array([[0.0, 0.0, 0.0], [2.0, -2.0, 1.0]]))
-    b.add_cubes(0.2, 0.1, np.array([[0.0, 2.0, 0.0]]))
-    b.add_walls(arena_walls(10, 10))
-    b.add_lights(np.array([[3.0, 3.0]]), ["yellow"])
-    b.add_ground_areas(np.array([[-3.0, 3.0, 1.0]]), ["black"])
-    w, h = 160, 120
-    for camera in ("top", "oblique"):
-        b.set_led_colors(np.array([1, 3]))  # red, blue
-        img = b.render_frame(w, h, camera)
-        assert img.shape == (h, w, 3) and img.dtype == np.uint8
-        floor = img[b.pixel_of((-1.0, -3.0, 0.0), w, h, camera)].astype(int)
-        led = img[b.pixel_of((0.0, 0.0, b.geometry["led_top"]), w, h, camera)].astype(int)
-        assert np.abs(led - floor).sum() > 100
-        assert led[0] > 150 and led[1] < 60 and led[2] < 60              # red ring
-        ground = img[b.pixel_of((-3.0, 3.0, 0.0), w, h, camera)].astype(int)
-        assert ground.sum() < floor.sum() - 300                          # the black area
-        b.set_led_colors(np.array([3, 3]))
-        led2 = img2 = b.render_frame(w, h, camera)
-        led2 = img2[b.pixel_of((0.0, 0.0, b.geometry["led_top"]), w, h, camera)].astype(int)
-        assert led2[2] > 150 and led2[0] < 60                            # now blue
-    b.set_light_positions(np.array([[-3.0, -3.0]]))
-    b.render_frame(w, h, "top")
-    path = tmp_path / "frame.png"
-    plt.imsave(path, img)
-    back = plt.imread(path)
-    assert back.shape[:2] == (h, w)
-    b.close()
 
 
 def test_backends_import_without_pybullet():
