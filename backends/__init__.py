@@ -1,4 +1,5 @@
-"""Physics backends behind one contract (:mod:`backends.base`), chosen by name.
+"""Physics backends behind one contract (:class:`backends.base.Backend`, which every backend subclasses,
+declaring its optional capabilities), chosen by name.
 
 ``make_backend(name, **kw)`` looks the name up in :data:`REGISTRY` and imports the module lazily, so an
 optional engine (pybullet) is only imported when asked for.

@@ -234,6 +234,9 @@ class _NoFootprints:
     def __init__(self, backend):
         self.cast_rays = backend.cast_rays
 
+    def ray_footprints(self):
+        return None
+
 
 @pytest.mark.parametrize("name", ["quick_task_switching", "quick_communication"])
 def test_sense_worlds_twin_and_loop_of_single_worlds(name):
