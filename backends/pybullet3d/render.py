@@ -30,15 +30,15 @@ def rgba(color, alpha: float | None = None) -> tuple[float, float, float, float]
     """RGBA in [0, 1] of a colour name (any matplotlib name) or an RGB/RGBA sequence."""
     if isinstance(color, str):
         from matplotlib.colors import to_rgba
-        rgba = to_rgba(color)
+        out = to_rgba(color)
     else:
         c = [float(v) for v in color]
         if len(c) not in (3, 4):
             raise ValueError(f"a colour must be a name or 3/4 numbers, got {color!r}")
-        rgba = tuple(c) if len(c) == 4 else (*c, 1.0)
+        out = tuple(c) if len(c) == 4 else (*c, 1.0)
     if alpha is not None:
-        rgba = (*rgba[:3], float(alpha))
-    return tuple(float(v) for v in rgba)
+        out = (*out[:3], float(alpha))
+    return tuple(float(v) for v in out)
 
 
 class PyBulletVisuals(Backend):
