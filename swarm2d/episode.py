@@ -187,10 +187,10 @@ def param_space(experiment: Experiment):
 
 def genome_compiler(experiment: Experiment):
     """``f(genome) -> NetworkParams`` for the experiment's strategy (NEAT dicts or ES vectors in [0, 1])."""
-    if experiment.algorithm.name == "NEAT":
-        from neuro.neat import NeatSpec, compile_genome
-        spec = NeatSpec.from_topology(experiment.topology, population_config(experiment))
-        return lambda genome: compile_genome(genome, spec)
+    from neuro.strategy import get_strategy_class
+    cls = get_strategy_class(experiment.algorithm.name)
+    if cls.evolves_topology:
+        return cls.genome_compiler(experiment.topology, population_config(experiment))
     space, template = param_space(experiment)
     return lambda genome: space.set(template, np.asarray(genome, dtype=np.float64), clip=True)
 
@@ -266,17 +266,15 @@ class EpisodeRunner:
         self.light_colors = np.array([world.palette[c] for c in world.light_colors])
         self.ground_colors = np.array([world.palette[c] for c in world.ground_colors])
         be = world.backend
-        if hasattr(be, "add_lights") and len(self.light_colors):  # 3D visuals (rendering only)
+        if "visuals" in be.capabilities and len(self.light_colors):  # 3D visuals (rendering only)
             be.add_lights(np.asarray(world.view.lights), list(self.light_colors))
-        if hasattr(be, "add_ground_areas") and len(self.ground_colors):
+        if "visuals" in be.capabilities and len(self.ground_colors):
             be.add_ground_areas(np.asarray(world.view.ground), list(self.ground_colors))
 
     def close(self) -> None:
         """Release the backends (pybullet holds a physics client per world)."""
         for world in [self.world, *self._batch_worlds]:
-            close = getattr(world.backend, "close", None)
-            if close is not None:
-                close()
+            world.backend.close()
 
     @property
     def compile(self):

@@ -168,7 +168,7 @@ def _record(g: int, fitness: np.ndarray, strategy: Strategy, n_evals: int, wall:
         "evaluations": n_evals,
         "wall_time_s": wall,
         "evals_per_s": (fitness.size / wall) if wall > 0 else math.inf,
-        **({"species": len(strategy.species)} if hasattr(strategy, "species") else {}),
+        **strategy.generation_stats(),
     }
 
 
@@ -368,13 +368,13 @@ def _restore(payload: dict, cls: type, path: Path, generation: int) -> tuple[Str
 
 def make_experiment_strategy(experiment):
     """The strategy the ``algorithm`` section asks for, sized to the network's parameter space."""
-    from neuro.strategy import make_strategy
+    from neuro.strategy import get_strategy_class, make_strategy
     from swarm2d.episode import param_space, population_config
     alg = experiment.algorithm
     pop = population_config(experiment)
-    if alg.name == "NEAT":
-        from neuro.neat import NEAT
-        return NEAT.from_topology(experiment.topology, pop, population_size=alg.population_size)
+    cls = get_strategy_class(alg.name)
+    if cls.evolves_topology:
+        return cls.from_topology(experiment.topology, pop, population_size=alg.population_size)
     space, _ = param_space(experiment)
     kw: dict[str, Any] = {"dim": space.size, "pop_size": alg.population_size}
     params = pop["params"]
