@@ -187,7 +187,7 @@ class Backend(Protocol):
 
     def ray_footprints(self) -> tuple[float, float, FloatArray] | None:
         """``(robot_radius, cube_half_side, segments)`` when :meth:`cast_rays` is exactly
-        :func:`backends._rays.cast_rays_kernel` on the footprints (robots: circles of ``robot_radius`` at
+        :func:`backends.rays.cast_rays_kernel` on the footprints (robots: circles of ``robot_radius`` at
         :meth:`robot_poses`; cubes not carried: squares at :meth:`cube_poses`; walls: the ``(W, 5)``
         capsules ``segments``), so that :class:`swarm2d.batch.WorldBatch` may cast many worlds' rays in
         one kernel call; None otherwise."""

@@ -18,7 +18,7 @@ import math
 import numba as nb
 import numpy as np
 
-from backends import _rays
+from backends import rays
 from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, wrap_angle
 
 try:  # the clip ufunc itself: np.clip's Python wrapper costs ~1 us per call (same function, same numbers)
@@ -298,7 +298,7 @@ class KinematicBackend:
             active = self._active = np.zeros(m, dtype=np.bool_)
         _ray_shapes(self._poses, self.spec.radius, self._cubes, 0.5 * self._cube_side, self._holder, circles,
                     boxes, active)
-        frac, kind, index = _rays.cast_rays_fast(start, end, circles, boxes, active, self._walls,
+        frac, kind, index = rays.cast_rays_fast(start, end, circles, boxes, active, self._walls,
                                                  ignore_robot)
         return RayHits(frac, kind, index)
 

@@ -71,7 +71,7 @@ import math
 import numba as nb
 import numpy as np
 
-from backends import _rays
+from backends import rays
 from backends.base import FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index, wrap_angle
 from backends.kinematic import _ray_shapes, _wrap
 
@@ -1311,7 +1311,7 @@ class Numba2DBackend:
             self._active = np.zeros(m, dtype=np.bool_)
         _ray_shapes(self._robots[b], self.spec.radius, self._cubes[b], 0.5 * self._cube_side, self._holder[b],
                     self._circles, self._boxes, self._active)
-        frac, kind, index = _rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
+        frac, kind, index = rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
                                                  self._walls, ignore_robot)
         return RayHits(frac, kind, index)
 

@@ -47,7 +47,7 @@ from importlib import resources
 import numpy as np
 import pybullet as p
 
-from backends import _rays
+from backends import rays
 from backends.base import BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index
 
 #: Collision filter groups (bit masks). Bullet pairs collide when ``group_a & mask_b`` and ``group_b &
@@ -210,7 +210,7 @@ class PyBullet3DBackend:
         damping: linear and angular damping of the robots (Bullet's default 0.04 is a drag the wheel
             motors must overcome through the unconverged solver: it made robots up to 0.7 % slow).
         rays: ``"bullet"`` (``rayTestBatch``, the engine's own query) or ``"numba"`` (the 2D kernel of
-            :mod:`backends._rays` on the same footprints; ~10x faster, tests bind the two together).
+            :mod:`backends.rays` on the same footprints; ~10x faster, tests bind the two together).
         led_palette: colour of LED code ``k`` is ``led_palette[k - 1]`` (names or RGB); code 0 is off.
         cube_color: cube colour (name or RGB).
     """
@@ -537,24 +537,24 @@ class PyBullet3DBackend:
 
     def cast_rays_numba(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None
                         ) -> RayHits:
-        """The numba kernel of :mod:`backends._rays` on the bodies' footprints at the sensor plane.
+        """The numba kernel of :mod:`backends.rays` on the bodies' footprints at the sensor plane.
 
         Robots are discs, free cubes squares, walls capsules of ``wall_radius`` (the boxes' rectangles
         differ only beyond the segments' ends); poses are read from pybullet.
         """
         robots = self._robot_state()
         if self._circles_of is not robots:      # shapes are rebuilt once per pose read, not per call
-            self._circles, self._circles_of = _rays.circles_of(robots, self.spec.radius), robots
+            self._circles, self._circles_of = rays.circles_of(robots, self.spec.radius), robots
         cubes = self._cube_state()
         if self._boxes_of is not cubes:
-            self._boxes, self._boxes_of = _rays.boxes_of(cubes, 0.5 * self._cube_side), cubes
-        return RayHits(*_rays.cast_rays(start, end, self._circles, self._boxes, self._holder < 0,
+            self._boxes, self._boxes_of = rays.boxes_of(cubes, 0.5 * self._cube_side), cubes
+        return RayHits(*rays.cast_rays(start, end, self._circles, self._boxes, self._holder < 0,
                                         self._segments, ignore_robot))
 
     def cast_rays_bullet(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None
                          ) -> RayHits:
         """pybullet ``rayTestBatch`` at the sensor plane; 2D containment, exact footprint fractions."""
-        start, end, ignore = _rays.ray_args(start, end, ignore_robot)
+        start, end, ignore = rays.ray_args(start, end, ignore_robot)
         n = len(start)
         fraction = np.ones(n)
         kind = np.zeros(n, dtype=np.int8)

@@ -21,7 +21,7 @@ and stop within ``v / (mu g)`` seconds when not. Walls are static segments with 
 ``collision_slop = 0.1`` is replaced by ``1e-3``: with 0.1 robots tunnel through walls.
 
 Rays are not pymunk queries: :meth:`Pymunk2DBackend.cast_rays` runs the numba kernel of
-:mod:`backends._rays` on the same circles, boxes and capsules (tests bind it to ``segment_query_first``).
+:mod:`backends.rays` on the same circles, boxes and capsules (tests bind it to ``segment_query_first``).
 A carried cube is removed from the space (no collisions, invisible to rays) and reported at its carrier's
 pose.
 """
@@ -34,7 +34,7 @@ import numba as nb
 import numpy as np
 import pymunk
 
-from backends import _rays
+from backends import rays
 from backends.base import (
     BodyKind,
     FloatArray,
@@ -456,12 +456,12 @@ class Pymunk2DBackend:
         if self._use_batch:
             self._robot_state()
             self._cube_state()
-            frac, kind, index = _rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
+            frac, kind, index = rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
                                                      self._walls, ignore_robot)
             return RayHits(frac, kind, index)
-        circles = _rays.circles_of(self._robot_state(), self.spec.radius)
-        boxes = _rays.boxes_of(self._cube_state(), 0.5 * self._cube_side)
-        frac, kind, index = _rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._walls,
+        circles = rays.circles_of(self._robot_state(), self.spec.radius)
+        boxes = rays.boxes_of(self._cube_state(), 0.5 * self._cube_side)
+        frac, kind, index = rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._walls,
                                             ignore_robot)
         return RayHits(frac, kind, index)
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from backends.base import Backend
-from swarm2d import _kernels as K
+from swarm2d import tick_kernels as K
 
 try:  # the clip ufunc itself: np.clip's Python wrapper costs ~1 us per call (same function, same numbers)
     from numpy._core.umath import clip as _clip
@@ -172,7 +172,7 @@ class GraspActuator:
     def resolve(self, act: np.ndarray, backend: Backend, poses: np.ndarray, cubes: np.ndarray,
                 carried: np.ndarray, blocked: np.ndarray, cooldown: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
-        """Steps (2)-(3) after :func:`swarm2d._kernels.grasp_prepare` found that something can happen.
+        """Steps (2)-(3) after :func:`swarm2d.tick_kernels.grasp_prepare` found that something can happen.
 
         ``act`` ``(N,)`` int64, ``blocked`` ``(N,)`` from step (1), ``cooldown`` ``(N,)`` (this actuator's,
         or one world's row of :class:`swarm2d.batch.WorldBatch`) updated in place. Returns ``(grasped,

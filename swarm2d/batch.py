@@ -5,17 +5,17 @@ observation layout (each with its own backend) and runs the tick of DESIGN.md se
 at once. Every stage that the single world pays per call runs once for the whole batch:
 
 1. light orbits (Eq. 4.1-4.2) and the task of tick ``t`` of every world from its scheduler's slot order:
-   one :func:`~swarm2d._kernels.scripted_batch`;
-2. sensors and IR links: **one** :func:`~swarm2d._kernels.sense_worlds` call for all worlds (candidates,
+   one :func:`~swarm2d.tick_kernels.scripted_batch`;
+2. sensors and IR links: **one** :func:`~swarm2d.sensing.fused.sense_worlds` call for all worlds (candidates,
    rays, readings), the rays a reading needs cast against the backends' footprints
    (:meth:`backends.base.Backend.ray_footprints`); a backend without footprints (pybullet with
    ``rays="bullet"``) gets its own ``cast_rays`` call per world;
 3. the controller steps the ``B * N`` rows at once (rows world-major: row ``b * N + i`` is robot ``i`` of
    world ``b``);
-4. decoders over all rows (:func:`~swarm2d._kernels.wheel_commands`, the LED,
-   :func:`~swarm2d._kernels.tx_commands`; the quantization's uniforms drawn per world);
-5. the IR medium of all worlds in one :func:`~swarm2d._kernels.deliver_batch`;
-6. grasps: one :func:`~swarm2d._kernels.grasp_prepare_batch`, the full grasp pass
+4. decoders over all rows (:func:`~swarm2d.tick_kernels.wheel_commands`, the LED,
+   :func:`~swarm2d.tick_kernels.tx_commands`; the quantization's uniforms drawn per world);
+5. the IR medium of all worlds in one :func:`~swarm2d.sensing.ir.deliver_batch`;
+6. grasps: one :func:`~swarm2d.tick_kernels.grasp_prepare_batch`, the full grasp pass
    (:meth:`~swarm2d.actuators.GraspActuator.resolve`) only in the worlds where something can happen;
    then each backend steps its physics (the only per-world calls left, with the state read back into
    the batch's ``(B, ...)`` arrays), or one call for all worlds when their backends share one
@@ -37,7 +37,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from swarm2d import _kernels as K
+from swarm2d import tick_kernels as K
+from swarm2d.sensing.fused import sense_worlds
+from swarm2d.sensing.ir import deliver_batch
+from swarm2d.sensing.tables import SENSE_CAST, SenseOutputs, WorldArrays
 from swarm2d.world import World, check_action_keys
 
 
@@ -180,6 +183,8 @@ class WorldBatch:
         self.resolved = False
         """Whether the last tick ran the full grasp pass in some world (else :attr:`grasped` and
         :attr:`dropped` are all -1)."""
+        self._world_arrays = WorldArrays(self.poses, self.cubes, self.cube_free, self.lights, w0.walls,
+                                         self.carried, self.ground, self.held, self.task)
         self._bind_backends()
         self.t = 0
 
@@ -188,6 +193,7 @@ class WorldBatch:
         construction and again at every :meth:`load`)."""
         fp = [getattr(w.backend, "ray_footprints", lambda: None)() for w in self.worlds]
         self._footprints = fp[0] if all(f is not None for f in fp) else None
+        self._ray_args = self.plan.ray_args(self._footprints) if self._footprints is not None else None
         self.joined = None
         be0 = self.worlds[0].backend
         join = getattr(type(be0), "join_batch", None) if self._join else None
@@ -257,19 +263,13 @@ class WorldBatch:
         else:
             self.noise[...] = 0.0
         if self._footprints is not None:
-            ray_r, half, segments = self._footprints
-            K.sense_worlds(K.SENSE_CAST, self.poses, self.cubes, self.cube_free, self.lights, w0.walls,
-                           w0.spec.radius, plan.ci, plan.cf, plan.ti, plan.tf, ray_r, half, segments,
-                           plan.start, plan.end, plan.ignore, plan._no_kind, plan._no_index, self.noise,
-                           self.carried, self.ground, plan.ground_match, self.held, plan.si, plan.sf,
-                           self.task, self._num_tasks, plan.pert_i, plan.pert_f, self.obs, self.sender,
-                           self.rays)
+            sense_worlds(SENSE_CAST, self._world_arrays, plan.tables, self._ray_args, self.noise,
+                         SenseOutputs(self.obs, self.sender, self.rays))
         else:
             for b, w in enumerate(self.worlds):
                 plan.run_arrays(self.poses[b], self.cubes[b], self.cube_free[b], self.lights[b], w0.walls,
-                                w0.spec.radius, int(self.task[b]), self._num_tasks, self.carried[b],
-                                self.ground[b], self.held[b], self.noise[b], w.backend, self.obs[b],
-                                self.sender[b])
+                                int(self.task[b]), self.carried[b], self.ground[b], self.held[b],
+                                self.noise[b], w.backend, self.obs[b], self.sender[b])
                 self.rays[b] = plan.rays
         return self.obs
 
@@ -285,7 +285,7 @@ class WorldBatch:
         else:
             cycle = -1
             self._u_medium[...] = self._draw_medium.take(self.n)
-        K.deliver_batch(self.sender, messages, self._u_medium, cycle, self.held, self.selected)
+        deliver_batch(self.sender, messages, self._u_medium, cycle, self.held, self.selected)
 
     def tick(self, controller) -> dict[str, np.ndarray]:
         """One tick of every world (module docstring); returns the controller's actions (``B * N`` rows).

@@ -6,21 +6,21 @@ all ticks of the batch's episodes inside numba: :func:`run_ticks` loops over the
 calls exactly the kernels the per-tick path (:meth:`WorldBatch.tick` driven by
 :class:`swarm2d.episode.EpisodeRunner`) calls, in its order:
 
-1. :func:`~swarm2d._kernels.scripted_batch`: light orbits (Eq. 4.1-4.2) and the task of tick ``t``;
-2. :func:`~swarm2d._kernels.sense_worlds` (``SENSE_CAST`` on the backend's footprints): every sensor
+1. :func:`~swarm2d.tick_kernels.scripted_batch`: light orbits (Eq. 4.1-4.2) and the task of tick ``t``;
+2. :func:`~swarm2d.sensing.fused.sense_worlds` (``SENSE_CAST`` on the backend's footprints): every sensor
    reading, the perturbations and the IR links, with this tick's standard normals;
 3. :func:`neuro._kernels.ctrnn_step`: the CTRNN Euler step and the Hebbian update of all ``B * N`` rows;
    the decoders of :meth:`neuro.controller.CTRNNController.decode` (identity, Heaviside,
    :func:`neuro._kernels.softmax_sample` with this tick's uniforms, outputs in topology order);
-4. :func:`~swarm2d._kernels.wheel_commands` and :func:`~swarm2d._kernels.tx_commands` (clip, and the
+4. :func:`~swarm2d.tick_kernels.wheel_commands` and :func:`~swarm2d.tick_kernels.tx_commands` (clip, and the
    quantization with this tick's uniforms);
-5. :func:`~swarm2d._kernels.deliver_batch` (cyclic or random sector, with this tick's uniforms);
-6. :func:`~swarm2d._kernels.grasp_prepare_batch`, then in the worlds where something can happen
-   :func:`~swarm2d._kernels.grasp_drops` / :func:`backends.numba2d.release_world`,
-   :func:`~swarm2d._kernels.grasp_candidates` / :func:`~swarm2d._kernels.grasp_pick` /
+5. :func:`~swarm2d.sensing.ir.deliver_batch` (cyclic or random sector, with this tick's uniforms);
+6. :func:`~swarm2d.tick_kernels.grasp_prepare_batch`, then in the worlds where something can happen
+   :func:`~swarm2d.tick_kernels.grasp_drops` / :func:`backends.numba2d.release_world`,
+   :func:`~swarm2d.tick_kernels.grasp_candidates` / :func:`~swarm2d.tick_kernels.grasp_pick` /
    :func:`backends.numba2d.grasp_world` (as :meth:`swarm2d.actuators.GraspActuator.resolve`); then
-   :func:`backends.numba2d.step_worlds` and :func:`~swarm2d._kernels.cube_free_batch`;
-7. :func:`~swarm2d._kernels.store_xy_batch` and the task: the ``(B, T, ...)`` arrays the fitness reads.
+   :func:`backends.numba2d.step_worlds` and :func:`~swarm2d.tick_kernels.cube_free_batch`;
+7. :func:`~swarm2d.tick_kernels.store_xy_batch` and the task: the ``(B, T, ...)`` arrays the fitness reads.
 
 Draws: each world's generators are the per-tick path's (``sensor_noise``, ``medium``,
 ``actuator_noise`` of its trial seed, and ``decoder``). A numpy Generator fills an array sequentially, so
@@ -43,7 +43,10 @@ import numpy as np
 
 from backends.numba2d import Numba2DWorlds, grasp_world, release_world, step_worlds
 from neuro import _kernels as NK
-from swarm2d import _kernels as K
+from swarm2d import tick_kernels as K
+from swarm2d.sensing.fused import sense_worlds
+from swarm2d.sensing.ir import deliver_batch
+from swarm2d.sensing.tables import SENSE_CAST, SenseOutputs, WorldArrays
 
 #: ticks per compiled call (the draw blocks of one call: ``B * CHUNK * k`` values per stream)
 CHUNK = 256
@@ -171,9 +174,11 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
     row ``t - t0`` of the draw blocks (``(B, C, k)``) holds tick ``t``'s draws.
     """
     orbit_of, oparams, angle, r, lights, sched, orders, task = sc
-    (walls, radius, ci, cf, ti, tf, ray_r, half, segments, start, end, ignore, no_kind, no_index, noise_blk,
-     noise, ground, ground_match, held, si, sf, num_tasks, pert_i, pert_f, obs, sender, rays,
-     cube_free) = se
+    world, tables, rays, sensed, noise_blk, noise = se
+    held = world.held
+    cube_free = world.cube_free
+    sender = sensed.sender
+    obs = sensed.obs
     kargs, u_lo, u_hi = net  # ctrnn_step's arguments after obs, as the controller passes them
     state = kargs[5]
     opts = kargs[8]
@@ -195,9 +200,7 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
         K.scripted_batch(t, orbit_of, oparams, angle, r, lights, sched, orders, task)  # 1
         if flags[F_NOISE]:  # 2
             noise[:, :] = noise_blk[:, tt, :]
-        K.sense_worlds(K.SENSE_CAST, robots, cubes, cube_free, lights, walls, radius, ci, cf, ti, tf, ray_r,
-                       half, segments, start, end, ignore, no_kind, no_index, noise, carried, ground,
-                       ground_match, held, si, sf, task, num_tasks, pert_i, pert_f, obs, sender, rays)
+        sense_worlds(SENSE_CAST, world, tables, rays, noise, sensed)
         opts[3] += 1  # 3
         NK.ctrnn_step(obs2, *kargs)
         dec_u[:, :] = dec_blk[:, tt, :]
@@ -224,7 +227,7 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
             else:
                 cyc = -1
                 med_u[:, :] = med_blk[:, tt, :]
-            K.deliver_batch(sender, messages, med_u, cyc, held, selected)
+            deliver_batch(sender, messages, med_u, cyc, held, selected)
         if flags[F_GRASP]:  # 6
             for b in range(B):
                 for i in range(N):
@@ -250,8 +253,9 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
 # -- numba's on-disk cache of the functions above ---------------------------------------------------------
 #: source files whose compiled code the functions above contain (numba links the kernels they call into
 #: their own cached code, and keys that cache by this module's source alone)
-_DEPENDENCIES = ("backends/numba2d.py", "backends/kinematic.py", "backends/_rays.py", "swarm2d/_kernels.py",
-                 "neuro/_kernels.py")
+_DEPENDENCIES = ("backends/numba2d.py", "backends/kinematic.py", "backends/rays.py", "backends/base.py",
+                 "swarm2d/tick_kernels.py", "swarm2d/sensing/tables.py", "swarm2d/sensing/fused.py",
+                 "swarm2d/sensing/ir.py", "neuro/_kernels.py")
 
 
 def _refresh_cache() -> None:
@@ -400,15 +404,15 @@ class CompiledEpisode:
             "medium": [r.medium for r in batch.rngs],
         }
         self._kind = {"noise": "standard_normal", "decoder": "random", "tx": "random", "medium": "random"}
-        ray_r, half, segments = batch._footprints
         Hm, Lm = ctrl.max_neurons, ctrl._w0.shape[1]
         sc = (batch.orbit_of, batch.orbit_params, batch.orbit_angle, batch.orbit_r, batch.lights, batch.sched,
               batch._orders, batch.task)
-        se = (w0.walls, float(w0.spec.radius), plan.ci, plan.cf, plan.ti, plan.tf, float(ray_r), float(half),
-              segments, plan.start, plan.end, plan.ignore, plan._no_kind, plan._no_index,
-              self._blocks["noise"], batch.noise, batch.ground, plan.ground_match, batch.held, plan.si,
-              plan.sf, int(batch._num_tasks), plan.pert_i, plan.pert_f, batch.obs, batch.sender,
-              batch.rays, batch.cube_free)
+        # the sensor pass reads the joined numba2d state (robots, cubes, carried) and the batch's arrays
+        world = WorldArrays(jb.robots, jb.cubes, batch.cube_free, batch.lights, w0.walls, jb.carried,
+                            batch.ground, batch.held, batch.task)
+        se = (world, plan.tables, plan.ray_args(batch._footprints), SenseOutputs(batch.obs, batch.sender,
+                                                                                 batch.rays),
+              self._blocks["noise"], batch.noise)
         if not flags[F_NOISE]:
             batch.noise[...] = 0.0
         opts = ctrl._opts

@@ -46,9 +46,12 @@ from swarm2d.actuators import GRASP_DROP
 from swarm2d.batch import BlockDraws, WorldBatch
 from swarm2d.episode import EpisodeRunner, Experiment, genome_compiler, load_experiment
 from swarm2d.fitness import EpisodeArrays
-from swarm2d.medium import IRReceiverParams
 from swarm2d.seeding import rng_from_seed
-from swarm2d.sensors import ColorSensorParams, DistanceSensorParams, GroundSensorParams, LightSensorParams
+from swarm2d.sensing.ir import IRReceiverParams
+from swarm2d.sensing.kinds.color import ColorSensorParams
+from swarm2d.sensing.kinds.distance import DistanceSensorParams
+from swarm2d.sensing.kinds.ground import GroundSensorParams
+from swarm2d.sensing.kinds.light import LightSensorParams
 from swarm2d.trace import Trace
 from swarm2d.world import IR_MSG_KEY, WorldRngs
 

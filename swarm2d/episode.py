@@ -32,7 +32,7 @@ from backends import ALIASES
 from neuro.controller import CTRNNController
 from neuro.network import NetworkParams
 from neuro.topology import Topology, TopologyError
-from swarm2d import _kernels
+from swarm2d import tick_kernels
 from swarm2d.batch import BlockDraws, WorldBatch
 from swarm2d.config import TOP_LEVEL_KEYS, AlgorithmConfig, check_keys, load_raw, parse_algorithm
 from swarm2d.errors import ConfigError
@@ -438,7 +438,7 @@ class EpisodeRunner:
         cube_xy = np.empty((B, T, M, 2))
         light_xy = np.empty((B, T, L, 2))
         task = np.empty((T, B), dtype=np.int64)
-        store = _kernels.store_xy_batch
+        store = tick_kernels.store_xy_batch
         for t in range(T):
             batch.tick(swarm)
             store(t, batch.poses, batch.cubes, batch.lights, robot_xy, cube_xy, light_xy)

@@ -23,17 +23,21 @@ are drawn by rejection sampling (:func:`place`).
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import re
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from swarm2d.actuators import COOLDOWN_MODES, GraspParams, LEDParams, TransmitterParams, WheelParams
+from swarm2d.checks import PRESETS
+from swarm2d.checks import boolean as _bool
+from swarm2d.checks import choice as _choice
+from swarm2d.checks import color as _color
+from swarm2d.checks import keys as _keys
+from swarm2d.checks import num as _num
+from swarm2d.checks import obj as _obj
+from swarm2d.checks import preset as _preset
 from swarm2d.errors import ConfigError, did_you_mean
-from swarm2d.medium import IR_RECEIVER_ORIGINAL, SELECTION_SCHEMES, IRReceiverParams
 from swarm2d.scheduler import (
     ORBIT_ORIGINAL,
     RADIUS_MODES,
@@ -43,193 +47,16 @@ from swarm2d.scheduler import (
     OrbitParams,
     SchedulerParams,
 )
-from swarm2d.sensors import (
-    DISTANCE_ORIGINAL,
-    DISTANCE_THESIS,
-    LIGHT_ORIGINAL,
-    LIGHT_THESIS,
-    ColorSensorParams,
-    DistanceSensorParams,
-    GroundSensorParams,
-    LightSensorParams,
-    ScalarSensorParams,
-    SectorParams,
-)
+from swarm2d.sensing import parse_sensor
 
-PRESETS = ("thesis", "original")
 OBJECT_TYPES = ("robot", "light_source", "cube", "ground_area", "task_scheduler")
 INITIALIZERS = ("fixed", "fixed_random", "random_uniform")
-SENSOR_KEYS = (
-    "distance_sensor3D",
-    "distance_sensor",
-    "<color>_light_sensor",
-    "color_sensor",
-    "ground_sensor",
-    "object_grasped_sensor",
-    "task_sensor",
-    "IR_receiver",
-)
 ACTUATOR_KEYS = ("joint_velocity_actuator", "grasp_actuator", "led_actuator", "wireless_transmitter")
-_LIGHT_KEY = re.compile(r"^([A-Za-z]+)_light_sensor$")
 
 
 # ---------------------------------------------------------------------------------------------------------
-# small strict readers
+# actuators (sensors: swarm2d.sensing.parse_sensor)
 # ---------------------------------------------------------------------------------------------------------
-def _obj(d, path: str) -> Mapping:
-    if not isinstance(d, Mapping):
-        raise ConfigError(path, f"expected an object, got {type(d).__name__} {d!r}")
-    return d
-
-
-def _keys(d: Mapping, path: str, allowed, required=()) -> None:
-    for key in d:
-        if key not in allowed:
-            raise ConfigError(f"{path}.{key}", "unknown key" + did_you_mean(str(key), allowed))
-    for key in required:
-        if key not in d:
-            raise ConfigError(f"{path}.{key}", "missing required key")
-
-
-def _num(v, path: str, lo=None, hi=None, integer=False, lo_open=False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(path, f"expected a number, got {v!r}")
-    if not math.isfinite(v):
-        raise ConfigError(path, f"expected a finite number, got {v!r}")
-    if integer and float(v) != int(v):
-        raise ConfigError(path, f"expected an integer, got {v!r}")
-    if lo is not None and (v < lo or (lo_open and v == lo)):
-        raise ConfigError(path, f"expected a value {'>' if lo_open else '>='} {lo}, got {v!r}")
-    if hi is not None and v > hi:
-        raise ConfigError(path, f"expected a value <= {hi}, got {v!r}")
-    return int(v) if integer else float(v)
-
-
-def _bool(v, path: str) -> bool:
-    if not isinstance(v, bool):
-        raise ConfigError(path, f"expected true or false, got {v!r}")
-    return v
-
-
-def _choice(v, path: str, options) -> str:
-    if not isinstance(v, str) or v not in options:
-        raise ConfigError(
-            path,
-            f"expected one of {', '.join(map(str, options))}, got {v!r}"
-            + (did_you_mean(v, options) if isinstance(v, str) else ""),
-        )
-    return v
-
-
-def _color(v, path: str) -> str:
-    if not isinstance(v, str) or not v:
-        raise ConfigError(path, f"expected a colour name, got {v!r}")
-    return v
-
-
-def _preset(d: Mapping, path: str, default: str) -> str:
-    return _choice(d["preset"], f"{path}.preset", PRESETS) if "preset" in d else default
-
-
-_SECTOR_NUMBERS = {
-    "range": (0.0, None, True),
-    "lambda_rho": (0.0, None, False),
-    "lambda_phi": (0.0, None, False),
-    "phi_exponent": (0.0, None, True),
-    "half_aperture": (0.0, math.pi, True),
-    "noise_sigma": (0.0, None, False),
-}
-_SECTOR_BOOLS = ("occlusion", "self_occlusion", "clip")
-_SECTOR_KEYS = ("n_sectors", *_SECTOR_NUMBERS, *_SECTOR_BOOLS, "preset")
-
-
-def _sector(d: Mapping, path: str, base: SectorParams) -> SectorParams:
-    kw = {}
-    if "n_sectors" in d:
-        kw["n_sectors"] = _num(d["n_sectors"], f"{path}.n_sectors", lo=1, integer=True)
-    for key, (lo, hi, lo_open) in _SECTOR_NUMBERS.items():
-        if key in d:
-            kw[key] = _num(d[key], f"{path}.{key}", lo=lo, hi=hi, lo_open=lo_open)
-    for key in _SECTOR_BOOLS:
-        if key in d:
-            kw[key] = _bool(d[key], f"{path}.{key}")
-    return dataclasses.replace(base, **kw)
-
-
-# ---------------------------------------------------------------------------------------------------------
-# sensors and actuators
-# ---------------------------------------------------------------------------------------------------------
-def parse_sensor(key: str, d, path: str, preset: str):
-    """Parse one entry of a robot group's ``sensors`` block into its params dataclass."""
-    d = _obj(d, path)
-    original = _preset(d, path, preset) == "original"
-    m = _LIGHT_KEY.match(key)
-    if m:
-        _keys(d, path, _SECTOR_KEYS)
-        return LightSensorParams(m.group(1), _sector(d, path, LIGHT_ORIGINAL if original else LIGHT_THESIS))
-    if key in ("distance_sensor3D", "distance_sensor"):
-        _keys(d, path, _SECTOR_KEYS)
-        return DistanceSensorParams(_sector(d, path, DISTANCE_ORIGINAL if original else DISTANCE_THESIS))
-    if key == "color_sensor":
-        _keys(
-            d, path, ("color", "n_sectors", "range", "half_aperture", "occlusion", "self_occlusion", "preset")
-        )
-        kw = {"half_aperture": math.radians(67.5)} if original else {}
-        if "color" in d:
-            kw["color"] = _color(d["color"], f"{path}.color")
-        if "n_sectors" in d:
-            kw["n_sectors"] = _num(d["n_sectors"], f"{path}.n_sectors", lo=1, integer=True)
-        if "range" in d:
-            kw["range"] = _num(d["range"], f"{path}.range", lo=0.0, lo_open=True)
-        if "half_aperture" in d:
-            kw["half_aperture"] = _num(
-                d["half_aperture"], f"{path}.half_aperture", lo=0.0, hi=math.pi, lo_open=True
-            )
-        for b in ("occlusion", "self_occlusion"):
-            if b in d:
-                kw[b] = _bool(d[b], f"{path}.{b}")
-        return ColorSensorParams(**kw)
-    if key == "ground_sensor":
-        _keys(d, path, ("color", "preset"))
-        color = None if original else "grey"
-        if "color" in d:
-            color = None if d["color"] in (None, "any") else _color(d["color"], f"{path}.color")
-        return GroundSensorParams(color)
-    if key in ("object_grasped_sensor", "task_sensor"):
-        _keys(d, path, ())
-        return ScalarSensorParams()
-    if key == "IR_receiver":
-        _keys(d, path, (*_SECTOR_KEYS, "msg_length", "selection_scheme"))
-        base = IRReceiverParams(**IR_RECEIVER_ORIGINAL) if original else IRReceiverParams()
-        sec = _sector(d, path, base.sector())
-        kw = dict(
-            n_sectors=sec.n_sectors,
-            range=sec.range,
-            lambda_rho=sec.lambda_rho,
-            lambda_phi=sec.lambda_phi,
-            phi_exponent=sec.phi_exponent,
-            noise_sigma=sec.noise_sigma,
-            occlusion=sec.occlusion,
-            self_occlusion=sec.self_occlusion,
-            clip=sec.clip,
-            half_aperture=sec.half_aperture if "half_aperture" in d else None,
-        )
-        if "msg_length" in d:
-            kw["msg_length"] = _num(d["msg_length"], f"{path}.msg_length", lo=1, integer=True)
-        if "selection_scheme" in d:
-            kw["selection_scheme"] = _choice(
-                d["selection_scheme"], f"{path}.selection_scheme", SELECTION_SCHEMES
-            )
-        return IRReceiverParams(**kw)
-    raise ConfigError(
-        path,
-        "unknown sensor"
-        + did_you_mean(
-            key, [k for k in SENSOR_KEYS if "<" not in k] + ["red_light_sensor", "yellow_light_sensor"]
-        ),
-    )
-
-
 def parse_actuator(key: str, d, path: str, preset: str):
     """Parse one entry of a robot group's ``actuators`` block into its params dataclass."""
     d = _obj(d, path)

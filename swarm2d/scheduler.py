@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarm2d import _kernels as K
+from swarm2d import tick_kernels as K
 
 SLOT_MODES = ("equal", "original")
 REPEAT_MODES = ("cycle", "reshuffle", "independent")
@@ -153,7 +153,7 @@ class LightOrbitController:
 
     @property
     def kparams(self) -> np.ndarray:
-        """The ``params`` row of :func:`swarm2d._kernels.orbit_advance` for this orbit ``(7,)``."""
+        """The ``params`` row of :func:`swarm2d.tick_kernels.orbit_advance` for this orbit ``(7,)``."""
         return self._kparams
 
     def reset(self, initial_xy: np.ndarray) -> np.ndarray:
@@ -181,7 +181,7 @@ class LightOrbitController:
 
     def advance_into(self, t: int, out: np.ndarray) -> None:
         """:meth:`advance` writing the positions into ``out`` ``(n, 2)`` (one numba call, same numbers:
-        :func:`swarm2d._kernels.orbit_advance`)."""
+        :func:`swarm2d.tick_kernels.orbit_advance`)."""
         K.orbit_advance(self.angle, self.r, self._kparams, t, out)
 
     def positions(self) -> np.ndarray:

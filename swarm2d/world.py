@@ -15,8 +15,8 @@
 The tick is written once, as :meth:`swarm2d.batch.WorldBatch.tick`: a ``World`` ticks as a one-world
 batch (drawing exactly one tick's noise and uniforms per tick from its own generators) and turns the
 batch's state into its :class:`TickRecord` and views. :meth:`advance_scripted`, :meth:`sense`,
-:meth:`sense_reference` and :meth:`decode` are the single-world forms of steps 1, 2 and 4 (references for
-tests and tools; the tick does not call them).
+and :meth:`decode` are the single-world forms of steps 1, 2 and 4 (references for tests and tools; the
+tick does not call them; ``tests/naive.py`` has the per-sensor reference of step 2).
 
 A light moved at tick ``t`` is therefore sensed at tick ``t``; the task of tick ``t`` is sensed at ``t``;
 a message sent at ``t`` is heard at ``t + 1``; a cube grasped at ``t`` is reported by the
@@ -33,30 +33,17 @@ import numpy as np
 
 from backends import make_backend
 from backends.base import Backend, RobotSpec, arena_walls
-from swarm2d import _kernels as K
+from swarm2d import tick_kernels as K
 from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
 from swarm2d.controller import ACTUATOR_KEYS, Controller
 from swarm2d.errors import ConfigError, did_you_mean
-from swarm2d.medium import IRMedium, IRReceiverParams, IRReceiverSensor
 from swarm2d.objects import WorldConfig, place
 from swarm2d.scheduler import LightOrbitController, TaskScheduler
-from swarm2d.sensors import (
-    ColorSensor,
-    ColorSensorParams,
-    DistanceSensor,
-    DistanceSensorParams,
-    GroundSensor,
-    GroundSensorParams,
-    LightSensor,
-    LightSensorParams,
-    ObjectGraspedSensor,
-    SensePlan,
-    TaskSensor,
-    WorldView,
-    freeze,
-)
+from swarm2d.sensing.ir import IR_MSG_KEY, IRMedium
+from swarm2d.sensing.plan import SensePlan
+from swarm2d.sensing.registry import kind_of, stimuli_of
+from swarm2d.sensing.view import WorldView, freeze
 
-IR_MSG_KEY = "IR_receiver:msg"
 RNG_STREAMS = ("init", "sensors", "medium", "actuators")
 
 
@@ -119,11 +106,11 @@ class TickRecord:
 
 
 def parse_layout(layout, sensors: Mapping[str, object], path: str = "topology.stimuli"):
-    """Normalise an observation layout to ``[(key, n), ...]`` and check it against the robot's sensors.
+    """Normalise an observation layout to ``[(key, n, where), ...]`` and check it against the robot's sensors.
 
     ``layout`` is a sequence of ``(sensor_key, n)`` or the topology's ``stimuli`` mapping
-    ``{name: {"n": n, "sensor": key}}``. ``n`` must equal the sensor's width (``n_sectors`` for directional
-    sensors, 1 for scalar ones, ``n_sectors * msg_length`` for ``IR_receiver:msg``).
+    ``{name: {"n": n, "sensor": key}}``. A layout key is a stimulus of one of the robot's sensors
+    (:func:`swarm2d.sensing.registry.stimuli_of`: the config key itself, or ``IR_receiver:msg``).
     """
     if isinstance(layout, Mapping):
         items = []
@@ -133,14 +120,11 @@ def parse_layout(layout, sensors: Mapping[str, object], path: str = "topology.st
             items.append((f"{path}.{name}", entry["sensor"], entry["n"]))
     else:
         items = [(f"{path}[{i}]", *entry) for i, entry in enumerate(layout)]
+    options = stimuli_of(sensors)
     seen = set()
     out = []
     for where, key, n in items:
-        base = IR_MSG_KEY.split(":")[0] if key == IR_MSG_KEY else key
-        if base not in sensors or (key == "IR_receiver"):
-            options = [k for k in sensors if k != "IR_receiver"] + (
-                [IR_MSG_KEY] if "IR_receiver" in sensors else []
-            )
+        if key not in options:
             raise ConfigError(
                 f"{where}.sensor" if isinstance(layout, Mapping) else where,
                 f"the robot has no sensor {key!r}" + did_you_mean(str(key), options),
@@ -152,35 +136,20 @@ def parse_layout(layout, sensors: Mapping[str, object], path: str = "topology.st
     return out
 
 
-def make_sensor(key: str, params):
-    """The sensor object for layout key ``key`` with its parsed ``params``."""
-    if key == IR_MSG_KEY:
-        assert isinstance(params, IRReceiverParams)
-        return IRReceiverSensor(params)
-    if isinstance(params, LightSensorParams):
-        return LightSensor(params)
-    if isinstance(params, DistanceSensorParams):
-        return DistanceSensor(params, key)
-    if isinstance(params, ColorSensorParams):
-        return ColorSensor(params)
-    if isinstance(params, GroundSensorParams):
-        return GroundSensor(params)
-    if key == "object_grasped_sensor":
-        return ObjectGraspedSensor()
-    return TaskSensor()
-
-
 def build_sensors(layout, sensors: Mapping[str, object], path: str = "topology.stimuli"):
-    """``[(key, n, sensor), ...]`` for a layout, checking each ``n`` against the sensor's width.
+    """``[(key, n, params), ...]`` for a layout (``params``: the sensor's parsed parameters), checking each
+    ``n`` against the sensor kind's width (``n_sectors`` for directional sensors, 1 for scalar ones,
+    ``n_sectors * msg_length`` for ``IR_receiver:msg``).
 
     Needs no backend, so configs are validated completely before any world is built.
     """
     out = []
     for key, n, where in parse_layout(layout, sensors, path):
-        sensor = make_sensor(key, sensors[key.split(":")[0] if key == IR_MSG_KEY else key])
-        if isinstance(n, bool) or not isinstance(n, int) or n != sensor.width:
-            raise ConfigError(where, f"{key} gives {sensor.width} value(s) per robot, layout says {n!r}")
-        out.append((key, n, sensor))
+        params = sensors[key.split(":")[0]]
+        width = kind_of(key).width(params)
+        if isinstance(n, bool) or not isinstance(n, int) or n != width:
+            raise ConfigError(where, f"{key} gives {width} value(s) per robot, layout says {n!r}")
+        out.append((key, n, params))
     return out
 
 
@@ -231,12 +200,12 @@ class World:
         self.palette = cfg.palette()
 
         # sensors in layout order
-        self.sensors = []
         entries = []
+        sensing = []
         col = 0
-        for key, n, sensor in build_sensors(layout, group.sensors):
-            self.sensors.append(sensor)
+        for key, n, params in build_sensors(layout, group.sensors):
             entries.append((key, n, slice(col, col + n)))
+            sensing.append((key, params, slice(col, col + n)))
             col += n
         self.layout = tuple(entries)
         self.obs_size = col
@@ -317,12 +286,12 @@ class World:
         self._trace: dict[str, list] = {}
         self._view: WorldView | None = None
 
-        # the fused sensor pass (one cast_rays call, two kernels) and what every tick reuses
-        self._plan = SensePlan(list(zip(self.sensors, (sl for _k, _n, sl in self.layout), strict=True)),
-                               self.medium, self.n, cfg.n_cubes, self.light_colors, self.light_heights,
-                               self.light_ranges, self.cube_colors, self.ground_colors, len(self.walls),
-                               self.palette, self._perturb)
+        # the fused sensor pass and what every tick reuses
         self._num_tasks = self.scheduler.params.num_tasks if self.scheduler else 0
+        self._plan = SensePlan(sensing, self.medium, self.n, cfg.n_cubes, self.light_colors,
+                               self.light_heights, self.light_ranges, self.cube_colors, self.ground_colors,
+                               len(self.walls), self.palette, self._perturb, radius=self.spec.radius,
+                               num_tasks=self._num_tasks)
         self._no_heard = freeze(np.zeros((self.n, 0, 0)))
         self._none = freeze(np.full(self.n, -1, dtype=np.int64))
         self._no_grasp = freeze(np.zeros(self.n, dtype=np.int64))
@@ -344,7 +313,7 @@ class World:
         }
         self.store_xy = K.store_xy
         """``store_xy(t, poses, cubes, lights, robot_xy, cube_xy, light_xy)``: one tick's rows of an
-        episode's position arrays in one call (:func:`swarm2d._kernels.store_xy`)."""
+        episode's position arrays in one call (:func:`swarm2d.tick_kernels.store_xy`)."""
         self._actuator_of = {
             "joint_velocity_actuator": self.wheels,
             "grasp_actuator": self.grasp,
@@ -353,7 +322,7 @@ class World:
         }
         # what a WorldBatch of this world's config reads (public names of the same objects)
         self.plan: SensePlan = self._plan
-        """The fused sensor pass of this layout (:class:`swarm2d.sensors.SensePlan`)."""
+        """The fused sensor pass of this layout (:class:`swarm2d.sensing.plan.SensePlan`)."""
         self.orbits = self._orbits
         """``[(slice, LightOrbitController), ...]``: the light groups driven by an orbit controller."""
         self.actuator_of = self._actuator_of
@@ -438,7 +407,7 @@ class World:
 
     def _view_of(self, t, poses, carried, cubes, free, lights, task, heard, leds) -> WorldView:
         """A :class:`WorldView` from ready read-only arrays (the static fields are the world's)."""
-        return WorldView._from_fields({
+        return WorldView.from_fields({
             **self._static_view,
             "t": t,
             "poses": poses,
@@ -449,7 +418,7 @@ class World:
             "task": task,
             "ir_heard": heard,
             "leds": leds,
-            "_cast": self.backend.cast_rays,
+            "cast_rays": self.backend.cast_rays,
         })
 
     def _sensed_view(self) -> WorldView:
@@ -476,27 +445,12 @@ class World:
         """Step 2: the observation matrix ``(N, I)`` for ``view`` (one kernel; rays on the backend's
         footprints, or one ``cast_rays`` call for all rays).
 
-        The fused pass of :class:`swarm2d.sensors.SensePlan`; it also sets the IR medium's links
-        (``medium.sender``) for this view, which step 5 delivers through. :meth:`sense_reference` computes
-        the same matrix sensor by sensor.
+        The fused pass of :class:`swarm2d.sensing.plan.SensePlan`; it also sets the IR medium's links
+        (``medium.sender``) for this view, which step 5 delivers through. ``tests/naive.py`` computes the
+        same matrix sensor by sensor.
         """
         obs = np.empty((self.n, self.obs_size))
         self._plan.run(view, self.backend, self.rngs.sensors if self.noise else None, obs)
-        return obs
-
-    def sense_reference(self, view: WorldView) -> np.ndarray:
-        """:meth:`sense` one sensor object at a time through ``view.rays`` (the reference of the fused
-        pass; the medium's links are then computed at routing by :meth:`IRMedium.links`)."""
-        for s in self.sensors:
-            s.request(view)
-        if self.medium is not None:
-            self.medium.request(view)
-        obs = np.empty((self.n, self.obs_size))
-        rng = self.rngs.sensors if self.noise else None
-        for s, (_k, _n, sl) in zip(self.sensors, self.layout, strict=True):
-            s.read(view, rng, obs[:, sl])
-        for robots, cols, value in self._perturb:
-            obs[np.ix_(robots, cols)] = value
         return obs
 
     def decode(self, actions: Mapping[str, np.ndarray]):
@@ -646,4 +600,4 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 
 __all__ = ["World", "WorldRngs", "TickRecord", "WorldConfig", "WorldView", "parse_layout", "build_sensors",
-           "make_sensor", "IR_MSG_KEY"]
+           "IR_MSG_KEY"]

@@ -6,7 +6,7 @@ import numpy as np
 import pymunk
 import pytest
 
-from backends import _rays
+from backends import rays
 from backends.base import BodyKind, RobotSpec, arena_walls
 from backends.pymunk2d import Pymunk2DBackend
 
@@ -34,8 +34,8 @@ def test_kernel_matches_numpy_twin_on_random_scenes():
             start[: n // 3] = circles[rng.integers(0, len(circles), n // 3), :2]
         end = start + rng.uniform(-6, 6, (n, 2))
         ignore = rng.integers(-1, max(len(circles), 1), n)
-        fast = _rays.cast_rays(start, end, circles, boxes, active, segs, ignore)
-        slow = _rays.cast_rays_ref(start, end, circles, boxes, active, segs, ignore)
+        fast = rays.cast_rays(start, end, circles, boxes, active, segs, ignore)
+        slow = rays.cast_rays_ref(start, end, circles, boxes, active, segs, ignore)
         np.testing.assert_array_equal(fast[1], slow[1])
         np.testing.assert_array_equal(fast[2], slow[2])
         np.testing.assert_allclose(fast[0], slow[0], rtol=0, atol=1e-12)
@@ -49,7 +49,7 @@ def test_kernel_known_answers():
     segs = np.array([[5.0, -5.0, 5.0, 5.0, 0.0], [-5.0, -5.0, -5.0, 5.0, 0.1]])
     start = np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0], [2.0, 0.0], [0.0, 0.0], [-5.0, 0.0]])
     end = np.array([[4.0, 0.0], [0.0, 3.0], [0.0, -3.0], [2.0, 3.0], [-10.0, 0.0], [0.0, 0.0]])
-    frac, kind, index = _rays.cast_rays(start, end, circles, boxes, np.array([True]), segs)
+    frac, kind, index = rays.cast_rays(start, end, circles, boxes, np.array([True]), segs)
     np.testing.assert_allclose(frac, [1.5 / 4, 0.75 / 2, 1.0, 0.0, 4.9 / 10, 0.0], atol=1e-15)
     assert kind.tolist() == [BodyKind.ROBOT, BodyKind.CUBE, BodyKind.NONE, BodyKind.ROBOT, BodyKind.WALL,
                              BodyKind.WALL]

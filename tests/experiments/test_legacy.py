@@ -19,7 +19,8 @@ from swarm2d.cli import main
 from swarm2d.config import load_raw
 from swarm2d.episode import EpisodeRunner, load_experiment
 from swarm2d.scheduler import SchedulerParams, TaskScheduler
-from swarm2d.sensors import DISTANCE_ORIGINAL, LIGHT_ORIGINAL
+from swarm2d.sensing.kinds.distance import DISTANCE_ORIGINAL
+from swarm2d.sensing.kinds.light import LIGHT_ORIGINAL
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "original"
 EXPERIMENTS = ["exp1_task_switching", "exp2_communication"]

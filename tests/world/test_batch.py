@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from neuro.topology import init_params
-from swarm2d import _kernels as K
+from swarm2d import tick_kernels as K
 from swarm2d.batch import WorldBatch
 from swarm2d.cli import make_experiment_strategy
 from swarm2d.episode import (
@@ -22,6 +22,10 @@ from swarm2d.episode import (
     run_batched,
 )
 from swarm2d.evaluation import Evaluator
+from swarm2d.sensing import ir
+from swarm2d.sensing.fused import sense_worlds
+from swarm2d.sensing.fused_ref import sense_worlds_ref
+from swarm2d.sensing.tables import SENSE_CAST, SenseOutputs
 
 
 class RowController:
@@ -193,7 +197,7 @@ def test_batched_kernel_twins():
     u = rng.random((B, N))
     for cycle in (-1, 5):
         outs = []
-        for fn in K.PAIRS["deliver_batch"]:
+        for fn in ir.PAIRS["deliver_batch"]:
             held = np.zeros((B, N, S, Ml))
             sel = np.zeros((B, N), dtype=np.int64)
             fn(sender, messages, u, cycle, held, sel)
@@ -250,14 +254,11 @@ def test_sense_worlds_twin_and_loop_of_single_worlds(name):
     wb.advance_scripted()
     plan, w0 = wb.plan, wb.worlds[0]
     wb.noise[...] = np.random.default_rng(1).standard_normal(wb.noise.shape)
-    ray_r, half, seg = wb._footprints
     outs = []
-    for fn in K.PAIRS["sense_worlds"]:
+    for fn in (sense_worlds, sense_worlds_ref):
         obs, sender, rays = np.zeros_like(wb.obs), np.zeros_like(wb.sender), np.zeros(B, dtype=np.int64)
-        fn(K.SENSE_CAST, wb.poses, wb.cubes, wb.cube_free, wb.lights, w0.walls, w0.spec.radius, plan.ci,
-           plan.cf, plan.ti, plan.tf, ray_r, half, seg, plan.start, plan.end, plan.ignore, plan._no_kind,
-           plan._no_index, wb.noise, wb.carried, wb.ground, plan.ground_match, wb.held, plan.si, plan.sf,
-           wb.task, wb._num_tasks, plan.pert_i, plan.pert_f, obs, sender, rays)
+        fn(SENSE_CAST, wb._world_arrays, plan.tables, plan.ray_args(wb._footprints), wb.noise,
+           SenseOutputs(obs, sender, rays))
         outs.append((obs, sender, rays))
     np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-14)
     np.testing.assert_array_equal(outs[0][1], outs[1][1])
@@ -269,8 +270,8 @@ def test_sense_worlds_twin_and_loop_of_single_worlds(name):
         for backend in (w.backend, _NoFootprints(w.backend)):
             obs, sender = np.zeros(wb.obs.shape[1:]), np.zeros(wb.sender.shape[1:], dtype=np.int64)
             plan.run_arrays(wb.poses[b], wb.cubes[b], wb.cube_free[b], wb.lights[b], w0.walls,
-                            w0.spec.radius, int(wb.task[b]), wb._num_tasks, wb.carried[b], wb.ground[b],
-                            wb.held[b], wb.noise[b], backend, obs, sender)
+                            int(wb.task[b]), wb.carried[b], wb.ground[b], wb.held[b], wb.noise[b], backend,
+                            obs, sender)
             np.testing.assert_array_equal(outs[0][0][b], obs)
             np.testing.assert_array_equal(outs[0][1][b], sender)
             assert (plan.rays == outs[0][2][b]) == (backend is w.backend)

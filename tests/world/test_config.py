@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from swarm2d.errors import ConfigError
-from swarm2d.medium import IRReceiverParams
 from swarm2d.objects import WorldConfig, place
-from swarm2d.sensors import DISTANCE_ORIGINAL, LIGHT_THESIS
+from swarm2d.sensing.ir import IRReceiverParams
+from swarm2d.sensing.kinds.distance import DISTANCE_ORIGINAL
+from swarm2d.sensing.kinds.light import LIGHT_THESIS
 from swarm2d.world import World
 from tests.world.conftest import robot_world
 

@@ -1,8 +1,9 @@
 """The fused sensor pass (SensePlan) equals the per-sensor reference path, and its kernels their twins.
 
-The reference is what the world computed before the fusion: each sensor object's ``request``/``read``
-through the view's RayTable, then the medium's ``links`` at routing. Noise included: both paths draw the
-same standard normals in the same (layout) order, so the observations are equal, not just close.
+The reference is what the world computed before the fusion (``tests/naive.py``): each sensor object's
+``request``/``read`` through the tick's RayTable, then the medium's links at routing. Noise included: both
+paths draw the same standard normals in the same (layout) order, so the observations are equal, not just
+close.
 """
 
 from __future__ import annotations
@@ -15,12 +16,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from backends._rays import boxes_of, cast_rays, circles_of
-from swarm2d import _kernels as K
+from backends.rays import boxes_of, cast_rays, circles_of
 from swarm2d.controller import FunctionController
-from swarm2d.scheduler import LightOrbitController, OrbitParams
+from swarm2d.sensing.fused import sense_worlds
+from swarm2d.sensing.fused_ref import sense_worlds_ref
+from swarm2d.sensing.tables import SENSE_CAST, SENSE_COLLECT, SENSE_LOOKUP, SenseOutputs, WorldArrays
 from swarm2d.world import World
+from tests.naive import NaiveTick
 from tests.world.conftest import EXP1_LAYOUT, robot_world
+
+TWINS = (sense_worlds, sense_worlds_ref)
 
 EXP1_IR = EXP1_LAYOUT + [("IR_receiver:msg", 8)]
 EXP2_LAYOUT = [("yellow_light_sensor", 4), ("red_light_sensor", 4), ("distance_sensor3D", 4),
@@ -91,11 +96,12 @@ def _compare_paths(d, layout, n, backend, steps=60, seed=5, noise=True, msg_len=
         # reference tick, by hand: the old step 2 and step 5 on the twin world
         ref.advance_scripted()
         view = ref._make_view()
-        obs = ref.sense_reference(view)
+        tick = NaiveTick(ref, view)
+        obs = tick.sense()
         np.testing.assert_array_equal(rec.obs, obs)
         speeds, grasp, leds, messages = ref.decode(dict(actions))
         if ref.medium is not None:
-            ref.medium.route(view, messages, ref.rngs.medium)
+            tick.route(messages, ref.rngs.medium)
             np.testing.assert_array_equal(fused.medium.sender, ref.medium.sender)
             np.testing.assert_array_equal(fused.medium.held, ref.medium.held)
         if ref.grasp is not None:
@@ -142,7 +148,7 @@ def test_fused_pass_without_rays_and_empty_light_colour():
     ref = World(d, [("red_light_sensor", 4), ("green_light_sensor", 4)], backend="kinematic")
     ref.reset(0)
     ref.advance_scripted()
-    np.testing.assert_array_equal(rec.obs, ref.sense_reference(ref._make_view()))
+    np.testing.assert_array_equal(rec.obs, NaiveTick(ref, ref._make_view()).sense())
 
 
 # -- kernel twins ------------------------------------------------------------------------------------------
@@ -156,21 +162,34 @@ def _plan_inputs(w, rng):
 
 
 def _sense_args(w, p, poses, cubes, free, lights, rng):
-    """The (B = 1) argument tuples of ``sense_worlds`` around the ray arguments, for plan ``p``."""
+    """The (B = 1) world arrays, tables and footprints of ``sense_worlds`` for plan ``p``, and a factory of
+    fresh noise + outputs (``obs`` NaN, ``sender`` -7)."""
     n = w.n
     held = rng.random((1, n, 4, 2))
     carried = np.array([[-1, 1, -1]])
     noise = rng.standard_normal((1, p.noise.size))
-    state = (poses[None], cubes[None], free[None], lights[None], np.array(w.walls), 0.16, p.ci, p.cf, p.ti,
-             p.tf)
-    ray_r, half, seg = w.backend.ray_footprints()
+    world = WorldArrays(poses[None], cubes[None], free[None], lights[None], np.array(w.walls), carried,
+                        w.view.ground[None], held, np.array([1]))
+    tables = p.tables._replace(radius=0.16, num_tasks=2)
+    fp = w.backend.ray_footprints()
 
     def rest():
-        obs = np.full((1, n, w.obs_size), np.nan)
-        sender = np.full((1, n, 4), -7, dtype=np.int64)
-        return (noise, carried, w.view.ground[None], p.ground_match, held, p.si, p.sf, np.array([1]), 2,
-                p.pert_i, p.pert_f, obs, sender, np.zeros(1, dtype=np.int64))
-    return state, (ray_r, half, seg), rest
+        return noise, SenseOutputs(np.full((1, n, w.obs_size), np.nan),
+                                   np.full((1, n, 4), -7, dtype=np.int64), np.zeros(1, dtype=np.int64))
+    return world, tables, fp, rest
+
+
+def _rays(p, fp, buf=None, hits=None):
+    """Ray arguments on footprints ``fp`` with buffers ``buf`` (start, end, ignore; fresh if None) and
+    first hits ``hits`` (kind, index; none if None)."""
+    a = p.ray_args(fp)
+    if buf is not None:
+        a = a._replace(start=buf[0], end=buf[1], ignore=buf[2])
+    else:
+        a = a._replace(start=np.zeros_like(p.start), end=np.zeros_like(p.end), ignore=np.zeros_like(p.ignore))
+    if hits is not None:
+        a = a._replace(hit_kind=hits[0], hit_index=hits[1])
+    return a
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -184,15 +203,14 @@ def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
     p = w._plan
     rng = np.random.default_rng(seed)
     poses, cubes, free, lights = _plan_inputs(w, rng)
-    state, fp, rest = _sense_args(w, p, poses, cubes, free, lights, rng)
-    no_hits = (np.zeros(0, np.int8), np.zeros(0, np.int64))
+    world, tables, fp, rest = _sense_args(w, p, poses, cubes, free, lights, rng)
     # COLLECT: the rays of every occluded candidate
     rays = []
-    for fn in K.PAIRS["sense_worlds"]:
-        buf = (np.zeros_like(p.start), np.zeros_like(p.end), np.zeros_like(p.ignore))
-        args = rest()
-        fn(K.SENSE_COLLECT, *state, *fp, *buf, *no_hits, *args)
-        rays.append((int(args[-1][0]), buf))
+    for fn in TWINS:
+        ra = _rays(p, fp)
+        noise, out = rest()
+        fn(SENSE_COLLECT, world, tables, ra, noise, out)
+        rays.append((int(out.rays_cast[0]), (ra.start, ra.end, ra.ignore)))
     (ra, a), (rb, b) = rays
     assert ra == rb and ra > 0
     np.testing.assert_allclose(a[0][:ra], b[0][:ra], rtol=0, atol=1e-14)
@@ -202,30 +220,30 @@ def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
     kind = np.where(rng.random(ra) < 0.5, 0, rng.integers(1, 4, ra)).astype(np.int8)
     index = rng.integers(0, 3, ra).astype(np.int64)
     outs = []
-    for fn in K.PAIRS["sense_worlds"]:
-        args = rest()
-        fn(K.SENSE_LOOKUP, *state, *fp, *a, kind, index, *args)
-        outs.append(args)
-    np.testing.assert_allclose(outs[0][11], outs[1][11], rtol=1e-12, atol=1e-15)
-    np.testing.assert_array_equal(outs[0][12], outs[1][12])
-    assert np.all(np.isfinite(outs[0][11]))
+    for fn in TWINS:
+        noise, out = rest()
+        fn(SENSE_LOOKUP, world, tables, _rays(p, fp, a, (kind, index)), noise, out)
+        outs.append(out)
+    np.testing.assert_allclose(outs[0].obs, outs[1].obs, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(outs[0].sender, outs[1].sender)
+    assert np.all(np.isfinite(outs[0].obs))
     # CAST, numba against its twin and against numba's COLLECT + cast_rays_kernel + LOOKUP
     outs = []
-    for fn in K.PAIRS["sense_worlds"]:
-        args = rest()
-        fn(K.SENSE_CAST, *state, *fp, *a, *no_hits, *args)
-        outs.append(args)
-    np.testing.assert_allclose(outs[0][11], outs[1][11], rtol=1e-12, atol=1e-15)
-    np.testing.assert_array_equal(outs[0][12], outs[1][12])
-    np.testing.assert_array_equal(outs[0][13], outs[1][13])
-    assert np.any(outs[0][12] >= 0), "some robot should hear a sender"
+    for fn in TWINS:
+        noise, out = rest()
+        fn(SENSE_CAST, world, tables, _rays(p, fp, a), noise, out)
+        outs.append(out)
+    np.testing.assert_allclose(outs[0].obs, outs[1].obs, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(outs[0].sender, outs[1].sender)
+    np.testing.assert_array_equal(outs[0].rays_cast, outs[1].rays_cast)
+    assert np.any(outs[0].sender >= 0), "some robot should hear a sender"
     _f, kd, ix = cast_rays(a[0][:ra], a[1][:ra], circles_of(poses, fp[0]), boxes_of(cubes, fp[1]), free,
                            fp[2], a[2][:ra])
-    eager = rest()
-    K.sense_worlds(K.SENSE_LOOKUP, *state, *fp, *a, kd, ix, *eager)
-    np.testing.assert_array_equal(outs[0][11], eager[11])
-    np.testing.assert_array_equal(outs[0][12], eager[12])
-    assert 0 < outs[0][13][0] < ra
+    noise, eager = rest()
+    sense_worlds(SENSE_LOOKUP, world, tables, _rays(p, fp, a, (kd, ix)), noise, eager)
+    np.testing.assert_array_equal(outs[0].obs, eager.obs)
+    np.testing.assert_array_equal(outs[0].sender, eager.sender)
+    assert 0 < outs[0].rays_cast[0] < ra
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -246,90 +264,16 @@ def test_hypothesis_lazy_rays_give_the_eager_readings(appendix_a, seed, spread, 
         cubes[0, :2] = poses[0, :2] + rng.normal(0, 0.05, 2)  # a robot on a cube
     free = rng.random(m) < 0.7
     lights = rng.uniform(-4, 4, (len(w.light_colors), 2))
-    state, fp, rest = _sense_args(w, p, poses, cubes, free, lights, rng)
-    no_hits = (np.zeros(0, np.int8), np.zeros(0, np.int64))
-    buf = (np.zeros_like(p.start), np.zeros_like(p.end), np.zeros_like(p.ignore))
-    collect = rest()
-    K.sense_worlds(K.SENSE_COLLECT, *state, *fp, *buf, *no_hits, *collect)
-    r = int(collect[-1][0])
-    _f, kd, ix = cast_rays(buf[0][:r], buf[1][:r], circles_of(poses, fp[0]), boxes_of(cubes, fp[1]), free,
-                           fp[2], buf[2][:r])
-    eager, lazy = rest(), rest()
-    K.sense_worlds(K.SENSE_LOOKUP, *state, *fp, *buf, kd, ix, *eager)
-    K.sense_worlds(K.SENSE_CAST, *state, *fp, *buf, *no_hits, *lazy)
-    np.testing.assert_array_equal(lazy[11], eager[11])
-    np.testing.assert_array_equal(lazy[12], eager[12])
-    assert lazy[13][0] <= r
-
-
-@pytest.mark.parametrize("seed", range(6))
-@pytest.mark.parametrize("cycles", [True, False])
-def test_grasp_prepare_twin(seed, cycles):
-    rng = np.random.default_rng(seed)
-    n, m = 4, 3
-    act = rng.integers(0, 3, n)
-    carried = np.where(rng.random(n) < 0.3, rng.integers(0, m, n), -1)
-    cooldown = rng.integers(0, 3, n)
-    poses = np.column_stack([rng.uniform(-1, 1, (n, 2)), np.zeros(n)])
-    cubes = np.column_stack([rng.uniform(-1, 1, (m, 2)), np.zeros(m)])
-    got = []
-    for fn in K.PAIRS["grasp_prepare"]:
-        cd = cooldown.copy()
-        blocked = np.zeros(n, dtype=bool)
-        got.append((fn(act, carried, cd, cycles, 0.5, poses, cubes, blocked), cd, blocked))
-    assert got[0][0] == got[1][0]
-    np.testing.assert_array_equal(got[0][1], got[1][1])
-    np.testing.assert_array_equal(got[0][2], got[1][2])
-
-
-def test_grasp_prepare_idle_means_the_full_pass_does_nothing():
-    """Robots that want to grasp with no cube in reach: IDLE; in reach (or a drop): FULL."""
-    poses = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
-    cubes = np.array([[0.6, 0.0, 0.0]])
-    blocked = np.zeros(2, dtype=bool)
-    cd = np.zeros(2, dtype=np.int64)
-    act = np.array([1, 1])
-    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.5, poses, cubes, blocked) == K.GRASP_IDLE
-    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.6, poses, cubes, blocked) == K.GRASP_FULL
-    assert K.grasp_prepare(np.array([2, 0]), np.array([0, -1]), cd, True, 0.1, poses, cubes,
-                           blocked) == K.GRASP_FULL
-    cd[:] = 5  # blocked robots cannot grasp
-    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.6, poses, cubes, blocked) == K.GRASP_IDLE
-    assert cd.tolist() == [4, 4] and blocked.tolist() == [True, True]
-
-
-@pytest.mark.parametrize("mode,start", [("relax", "centre"), ("linear", "initial")])
-def test_orbit_advance_into_equals_advance(mode, start):
-    p = OrbitParams(direction=-1, angular_step=0.013, target_radius=2.2, radius_mode=mode, start=start,
-                    centre_xy=(0.3, -0.2))
-    a, b = LightOrbitController(p, 2), LightOrbitController(p, 2)
-    init = np.array([[1.0, 2.0], [-0.5, 0.1]])
-    a.reset(init)
-    b.reset(init)
-    out = np.zeros((2, 2))
-    for t in range(300):
-        b.advance_into(t, out)
-        np.testing.assert_array_equal(out, a.advance(t))
-    fast, ref = K.PAIRS["orbit_advance"]
-    params = b._kparams
-    x = [np.array([0.1, 2.0]), np.array([0.0, 1.0])]
-    y = [v.copy() for v in x]
-    o1, o2 = np.zeros((2, 2)), np.zeros((2, 2))
-    for t in range(5):
-        fast(x[0], x[1], params, t, o1)
-        ref(y[0], y[1], params, t, o2)
-    np.testing.assert_array_equal(o1, o2)
-
-
-def test_store_xy_twin():
-    rng = np.random.default_rng(0)
-    poses, cubes, lights = rng.random((3, 3)), rng.random((2, 3)), rng.random((2, 2))
-    outs = []
-    for fn in K.PAIRS["store_xy"]:
-        arrays = (np.zeros((5, 3, 2)), np.zeros((5, 2, 2)), np.zeros((5, 2, 2)))
-        fn(3, poses, cubes, lights, *arrays)
-        outs.append(arrays)
-    for a, b in zip(*outs, strict=True):
-        np.testing.assert_array_equal(a, b)
-    np.testing.assert_array_equal(outs[0][0][3], poses[:, :2])
-    assert not outs[0][0][[0, 1, 2, 4]].any()
+    world, tables, fp, rest = _sense_args(w, p, poses, cubes, free, lights, rng)
+    ra = _rays(p, fp)
+    noise, collect = rest()
+    sense_worlds(SENSE_COLLECT, world, tables, ra, noise, collect)
+    r = int(collect.rays_cast[0])
+    _f, kd, ix = cast_rays(ra.start[:r], ra.end[:r], circles_of(poses, fp[0]), boxes_of(cubes, fp[1]), free,
+                           fp[2], ra.ignore[:r])
+    (noise, eager), (_, lazy) = rest(), rest()
+    sense_worlds(SENSE_LOOKUP, world, tables, ra._replace(hit_kind=kd, hit_index=ix), noise, eager)
+    sense_worlds(SENSE_CAST, world, tables, ra, noise, lazy)
+    np.testing.assert_array_equal(lazy.obs, eager.obs)
+    np.testing.assert_array_equal(lazy.sender, eager.sender)
+    assert lazy.rays_cast[0] <= r

@@ -22,18 +22,22 @@ import math
 import numba as nb
 import numpy as np
 
-KIND_NONE = 0
-KIND_WALL = 1
-KIND_ROBOT = 2
-KIND_CUBE = 3
+from backends.base import BodyKind
+
+#: The body-kind codes of :class:`backends.base.BodyKind` (the one table) as plain ints, for the kernels
+#: (numba reads module-level ints as compile-time constants). The first-hit tie order is this order.
+KIND_NONE = int(BodyKind.NONE)
+KIND_WALL = int(BodyKind.WALL)
+KIND_ROBOT = int(BodyKind.ROBOT)
+KIND_CUBE = int(BodyKind.CUBE)
 
 _EPS = 1e-15
 _BB_PAD = 1e-9  # bounding-box rejects are padded so that they never drop a touching hit
-_SQRT2 = math.sqrt(2.0)
+SQRT2 = math.sqrt(2.0)
 
 
 @nb.njit(cache=True, inline="always")
-def _ray_circle(sx, sy, dx, dy, cx, cy, r):
+def ray_circle(sx, sy, dx, dy, cx, cy, r):
     """Smallest t in [0, 1] where the ray enters the disc, 0 if it starts inside, inf if it misses."""
     fx = sx - cx
     fy = sy - cy
@@ -54,7 +58,7 @@ def _ray_circle(sx, sy, dx, dy, cx, cy, r):
 
 
 @nb.njit(cache=True, inline="always")
-def _ray_box(sx, sy, dx, dy, cx, cy, ct, st, h):
+def ray_box(sx, sy, dx, dy, cx, cy, ct, st, h):
     """Smallest t in [0, 1] where the ray enters the square box (slab method), 0 inside, inf on a miss.
 
     ``ct, st``: cosine and sine of the box's angle (computed once per call, not per ray).
@@ -105,7 +109,7 @@ def _ray_line(sx, sy, dx, dy, ax, ay, ex, ey):
 
 
 @nb.njit(cache=True, inline="always")
-def _ray_capsule(sx, sy, dx, dy, x0, y0, x1, y1, r):
+def ray_capsule(sx, sy, dx, dy, x0, y0, x1, y1, r):
     """Smallest t in [0, 1] where the ray enters the capsule around segment (x0, y0)-(x1, y1)."""
     ex = x1 - x0
     ey = y1 - y0
@@ -131,13 +135,13 @@ def _ray_capsule(sx, sy, dx, dy, x0, y0, x1, y1, r):
         best = min(best, t)
         t = _ray_line(sx, sy, dx, dy, x0 - nx, y0 - ny, ex, ey)
         best = min(best, t)
-    best = min(best, _ray_circle(sx, sy, dx, dy, x0, y0, r))
-    best = min(best, _ray_circle(sx, sy, dx, dy, x1, y1, r))
+    best = min(best, ray_circle(sx, sy, dx, dy, x0, y0, r))
+    best = min(best, ray_circle(sx, sy, dx, dy, x1, y1, r))
     return best
 
 
 @nb.njit(cache=True, inline="always")
-def _ray_bounds(sx, sy, dx, dy):
+def ray_bounds(sx, sy, dx, dy):
     """``(lox, hix, loy, hiy)``: the bounding box of the ray ``(sx, sy) -> (sx + dx, sy + dy)``, padded by
     ``_BB_PAD`` so that a reject never drops a touching hit."""
     return (min(sx, sx + dx) - _BB_PAD, max(sx, sx + dx) + _BB_PAD, min(sy, sy + dy) - _BB_PAD,
@@ -145,7 +149,7 @@ def _ray_bounds(sx, sy, dx, dy):
 
 
 @nb.njit(cache=True, inline="always")
-def _misses_box(x0, y0, x1, y1, r, lox, hix, loy, hiy):
+def misses_box(x0, y0, x1, y1, r, lox, hix, loy, hiy):
     """True when the bounding box of segment ``(x0, y0)-(x1, y1)`` grown by ``r`` (a capsule; a disc when
     the two ends are equal) misses the box ``[lox, hix] x [loy, hiy]``: a ray inside that box cannot hit
     the shape."""
@@ -176,13 +180,13 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
         kind = KIND_NONE
         index = -1
         # the ray's bounding box (a conservative early reject for capsules and boxes, which cost the most)
-        lox, hix, loy, hiy = _ray_bounds(sx, sy, dx, dy)
+        lox, hix, loy, hiy = ray_bounds(sx, sy, dx, dy)
         for w in range(segments.shape[0]):
             rw = segments[w, 4]
-            if _misses_box(segments[w, 0], segments[w, 1], segments[w, 2], segments[w, 3], rw, lox, hix, loy,
+            if misses_box(segments[w, 0], segments[w, 1], segments[w, 2], segments[w, 3], rw, lox, hix, loy,
                            hiy):
                 continue
-            t = _ray_capsule(sx, sy, dx, dy, segments[w, 0], segments[w, 1], segments[w, 2],
+            t = ray_capsule(sx, sy, dx, dy, segments[w, 0], segments[w, 1], segments[w, 2],
                              segments[w, 3], segments[w, 4])
             if t < best:
                 best = t
@@ -194,9 +198,9 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
                 continue
             cx = circles[c, 0]
             cy = circles[c, 1]
-            if _misses_box(cx, cy, cx, cy, circles[c, 2], lox, hix, loy, hiy):
+            if misses_box(cx, cy, cx, cy, circles[c, 2], lox, hix, loy, hiy):
                 continue
-            t = _ray_circle(sx, sy, dx, dy, cx, cy, circles[c, 2])
+            t = ray_circle(sx, sy, dx, dy, cx, cy, circles[c, 2])
             if t < best:
                 best = t
                 kind = KIND_ROBOT
@@ -204,10 +208,10 @@ def cast_rays_kernel(start, end, circles, boxes, box_active, segments, ignore_ro
         for b in range(n_boxes):
             if not box_active[b]:
                 continue
-            reach = boxes[b, 3] * _SQRT2  # circumradius
-            if _misses_box(boxes[b, 0], boxes[b, 1], boxes[b, 0], boxes[b, 1], reach, lox, hix, loy, hiy):
+            reach = boxes[b, 3] * SQRT2  # circumradius
+            if misses_box(boxes[b, 0], boxes[b, 1], boxes[b, 0], boxes[b, 1], reach, lox, hix, loy, hiy):
                 continue
-            t = _ray_box(sx, sy, dx, dy, boxes[b, 0], boxes[b, 1], box_cos[b], box_sin[b], boxes[b, 3])
+            t = ray_box(sx, sy, dx, dy, boxes[b, 0], boxes[b, 1], box_cos[b], box_sin[b], boxes[b, 3])
             if t < best:
                 best = t
                 kind = KIND_CUBE

@@ -1,17 +1,16 @@
-"""Every numba kernel of swarm2d._kernels agrees with its numpy twin (and runs with NUMBA_DISABLE_JIT=1)."""
+"""Every numba kernel of swarm2d.tick_kernels agrees with its numpy twin (also with NUMBA_DISABLE_JIT=1: the
+subprocess test of tests/sensing/test_kernels.py runs this file too)."""
 
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from swarm2d import _kernels as K
+from swarm2d import tick_kernels as K
+from swarm2d.scheduler import LightOrbitController, OrbitParams
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -29,130 +28,6 @@ def _both(name, *args_factory):
         ret = fn(*args)
         outs.append((ret, args))
     return outs
-
-
-@pytest.mark.parametrize("seed", range(5))
-@pytest.mark.parametrize(
-    "pexp,self_occ,half_ap", [(2.0, 1.0, math.pi), (1.0, 0.0, math.radians(67.5)), (1.5, 1.0, math.pi / 4)]
-)
-def test_sector_candidates_twin(seed, pexp, self_occ, half_ap):
-    rng = np.random.default_rng(seed)
-    n, k, s = 5, 7, 4
-    poses = _poses(rng, n)
-    targets = rng.uniform(-5, 5, (n, k, 2))
-    valid = rng.random((n, k)) < 0.8
-    height2 = rng.uniform(0, 1, k)
-    max_range = rng.uniform(1, 8, (n, k))
-    params = np.array([s, 0.5, 1.5, pexp, half_ap, self_occ])
-    (_, a), (_, b) = _both(
-        "sector_candidates",
-        poses,
-        0.16,
-        targets,
-        valid,
-        height2,
-        max_range,
-        params,
-        np.zeros((n, s, k)),
-        np.zeros((n, s, k), dtype=bool),
-    )
-    np.testing.assert_array_equal(a[8], b[8])
-    np.testing.assert_allclose(a[7], b[7], rtol=1e-12, atol=1e-15)
-    assert a[8].any() and not a[8].all()
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_geometry_twins(seed):
-    rng = np.random.default_rng(seed)
-    n, m = 4, 3
-    poses = _poses(rng, n)
-    walls = np.array([[-5, -5, 5, -5], [5, -5, 5, 5], [5, 5, -5, 5], [-5, 5, -5, -5], [0, 0, 0, 0.0]])
-    (_, a), (_, b) = _both("wall_closest_points", poses, walls, np.zeros((n, 5, 2)))
-    np.testing.assert_allclose(a[2], b[2], atol=1e-14)
-    (_, a), (_, b) = _both("device_points", poses, 0.16, 6, np.zeros((n, 6, 2)))
-    np.testing.assert_allclose(a[3], b[3], atol=1e-14)
-    cubes = _poses(rng, m)
-    free = np.array([True, False, True])
-    (_, a), (_, b) = _both(
-        "distance_targets",
-        poses,
-        cubes,
-        free,
-        walls,
-        np.zeros((n, n + m + 5, 2)),
-        np.zeros((n, n + m + 5), dtype=bool),
-    )
-    np.testing.assert_allclose(a[4], b[4], atol=1e-14)
-    np.testing.assert_array_equal(a[5], b[5])
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_ray_table_twins(seed):
-    rng = np.random.default_rng(seed)
-    n, s, k = 4, 4, 6
-    need = rng.random((n, s, k)) < 0.4
-    devices = rng.normal(size=(n, s, 2))
-    ends = rng.normal(size=(n, k, 2))
-    total = int(need.sum()) + 3
-    (ra, a), (rb, b) = _both(
-        "gather_rays",
-        need,
-        devices,
-        ends,
-        3,
-        np.zeros((total, 2)),
-        np.zeros((total, 2)),
-        np.zeros(total, dtype=np.int64),
-    )
-    assert ra == rb == total
-    for x, y in zip(a[4:], b[4:], strict=True):
-        np.testing.assert_array_equal(x[3:], y[3:])
-    kind = rng.integers(0, 4, total).astype(np.int8)
-    index = rng.integers(0, 3, total).astype(np.int64)
-    codes = np.array([0, 1, 2, 2, 3, 3], dtype=np.int64)
-    idx = np.array([0, 1, 0, 1, 0, 1], dtype=np.int64)
-    (ra, a), (rb, b) = _both(
-        "scatter_visibility", need, kind, index, 3, codes, idx, np.zeros((n, s, k), bool)
-    )
-    assert ra == rb == total
-    np.testing.assert_array_equal(a[6], b[6])
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_reduction_twins(seed):
-    rng = np.random.default_rng(seed)
-    n, s, k = 5, 4, 6
-    value = rng.random((n, s, k))
-    vis = rng.random((n, s, k)) < 0.5
-    noise = rng.normal(0, 0.3, (n, s))
-    for name in ("reduce_sum", "reduce_max"):
-        for clip in (True, False):
-            (_, a), (_, b) = _both(name, value, vis, noise, clip, np.zeros((n, s)))
-            np.testing.assert_allclose(a[4], b[4], atol=1e-14)
-    (_, a), (_, b) = _both("reduce_any", vis, np.zeros((n, s)))
-    np.testing.assert_array_equal(a[1], b[1])
-    areas = np.array([[0, 3.5, 1.5], [3.5, 0, 1.5], [-3.5, 0, 1.0]])
-    poses = _poses(rng, 40)
-    (_, a), (_, b) = _both("ground_reading", poses, areas, np.array([True, False, True]), np.zeros(40))
-    np.testing.assert_array_equal(a[3], b[3])
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_medium_twins(seed):
-    rng = np.random.default_rng(seed)
-    n, s, m = 6, 4, 3
-    value = rng.random((n, s, n))
-    vis = rng.random((n, s, n)) < 0.3
-    (_, a), (_, b) = _both("strongest_sender", value, vis, np.zeros((n, s), dtype=np.int64))
-    np.testing.assert_array_equal(a[2], b[2])
-    sender = a[2]
-    u = rng.random(n)
-    (_, a), (_, b) = _both("pick_random_sector", sender, u, np.zeros(n, dtype=np.int64))
-    np.testing.assert_array_equal(a[2], b[2])
-    msgs = rng.random((n, m))
-    held = rng.random((n, s, m))
-    (_, a), (_, b) = _both("hold_update", sender, msgs, a[2], held)
-    np.testing.assert_array_equal(a[3], b[3])
 
 
 @pytest.mark.parametrize("levels,m_len", [(2, 1), (3, 2), (4, 3)])
@@ -175,29 +50,6 @@ def test_quantize_picks_nearest_symbol_mostly():
     # logits (1 - 0.9)/0.1 = 1 for symbol 0 and (1 - 0.1)/0.1 = 9 for symbol 1: p(1) = 1 / (1 + e^-8)
     p1 = 1.0 / (1.0 + math.exp(-8.0))
     assert abs(np.mean(out[:, 0] == 1.0) - p1) < 0.01
-
-
-@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="already without JIT")
-def test_kernels_and_world_without_jit():
-    """The twin tests and a short world run pass with NUMBA_DISABLE_JIT=1 (pure-Python kernels)."""
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    cmd = [
-        sys.executable,
-        "-m",
-        "pytest",
-        "-q",
-        "-x",
-        "-p",
-        "no:cacheprovider",
-        str(ROOT / "tests/world/test_kernels.py"),
-        str(ROOT / "tests/world/test_medium.py"),
-        str(ROOT / "tests/world/test_fused.py"),
-        str(ROOT / "tests/backends/test_fast_paths.py"),
-        "-k",
-        "not without_jit and not hypothesis",
-    ]
-    res = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
 
 
 # -- the rest of the tick: scripted objects, commands, the grasp pass ----------------------------------------
@@ -298,3 +150,77 @@ def test_grasp_pass_twins(seed):
         c = K.grasp_pick(a[7], row, held)
         if c >= 0:
             held[c] = True
+
+
+# -- moved from the sensor tests: grasp_prepare, orbit_advance, store_xy -------------------------------------
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("cycles", [True, False])
+def test_grasp_prepare_twin(seed, cycles):
+    rng = np.random.default_rng(seed)
+    n, m = 4, 3
+    act = rng.integers(0, 3, n)
+    carried = np.where(rng.random(n) < 0.3, rng.integers(0, m, n), -1)
+    cooldown = rng.integers(0, 3, n)
+    poses = np.column_stack([rng.uniform(-1, 1, (n, 2)), np.zeros(n)])
+    cubes = np.column_stack([rng.uniform(-1, 1, (m, 2)), np.zeros(m)])
+    got = []
+    for fn in K.PAIRS["grasp_prepare"]:
+        cd = cooldown.copy()
+        blocked = np.zeros(n, dtype=bool)
+        got.append((fn(act, carried, cd, cycles, 0.5, poses, cubes, blocked), cd, blocked))
+    assert got[0][0] == got[1][0]
+    np.testing.assert_array_equal(got[0][1], got[1][1])
+    np.testing.assert_array_equal(got[0][2], got[1][2])
+
+
+def test_grasp_prepare_idle_means_the_full_pass_does_nothing():
+    """Robots that want to grasp with no cube in reach: IDLE; in reach (or a drop): FULL."""
+    poses = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+    cubes = np.array([[0.6, 0.0, 0.0]])
+    blocked = np.zeros(2, dtype=bool)
+    cd = np.zeros(2, dtype=np.int64)
+    act = np.array([1, 1])
+    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.5, poses, cubes, blocked) == K.GRASP_IDLE
+    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.6, poses, cubes, blocked) == K.GRASP_FULL
+    assert K.grasp_prepare(np.array([2, 0]), np.array([0, -1]), cd, True, 0.1, poses, cubes,
+                           blocked) == K.GRASP_FULL
+    cd[:] = 5  # blocked robots cannot grasp
+    assert K.grasp_prepare(act, np.array([-1, -1]), cd, True, 0.6, poses, cubes, blocked) == K.GRASP_IDLE
+    assert cd.tolist() == [4, 4] and blocked.tolist() == [True, True]
+
+
+@pytest.mark.parametrize("mode,start", [("relax", "centre"), ("linear", "initial")])
+def test_orbit_advance_into_equals_advance(mode, start):
+    p = OrbitParams(direction=-1, angular_step=0.013, target_radius=2.2, radius_mode=mode, start=start,
+                    centre_xy=(0.3, -0.2))
+    a, b = LightOrbitController(p, 2), LightOrbitController(p, 2)
+    init = np.array([[1.0, 2.0], [-0.5, 0.1]])
+    a.reset(init)
+    b.reset(init)
+    out = np.zeros((2, 2))
+    for t in range(300):
+        b.advance_into(t, out)
+        np.testing.assert_array_equal(out, a.advance(t))
+    fast, ref = K.PAIRS["orbit_advance"]
+    params = b._kparams
+    x = [np.array([0.1, 2.0]), np.array([0.0, 1.0])]
+    y = [v.copy() for v in x]
+    o1, o2 = np.zeros((2, 2)), np.zeros((2, 2))
+    for t in range(5):
+        fast(x[0], x[1], params, t, o1)
+        ref(y[0], y[1], params, t, o2)
+    np.testing.assert_array_equal(o1, o2)
+
+
+def test_store_xy_twin():
+    rng = np.random.default_rng(0)
+    poses, cubes, lights = rng.random((3, 3)), rng.random((2, 3)), rng.random((2, 2))
+    outs = []
+    for fn in K.PAIRS["store_xy"]:
+        arrays = (np.zeros((5, 3, 2)), np.zeros((5, 2, 2)), np.zeros((5, 2, 2)))
+        fn(3, poses, cubes, lights, *arrays)
+        outs.append(arrays)
+    for a, b in zip(*outs, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(outs[0][0][3], poses[:, :2])
+    assert not outs[0][0][[0, 1, 2, 4]].any()
