@@ -299,7 +299,7 @@ class KinematicBackend:
         _ray_shapes(self._poses, self.spec.radius, self._cubes, 0.5 * self._cube_side, self._holder, circles,
                     boxes, active)
         frac, kind, index = rays.cast_rays_fast(start, end, circles, boxes, active, self._walls,
-                                                 ignore_robot)
+                                                ignore_robot)
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:

@@ -1312,7 +1312,7 @@ class Numba2DBackend:
         _ray_shapes(self._robots[b], self.spec.radius, self._cubes[b], 0.5 * self._cube_side, self._holder[b],
                     self._circles, self._boxes, self._active)
         frac, kind, index = rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
-                                                 self._walls, ignore_robot)
+                                                self._walls, ignore_robot)
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:

@@ -549,7 +549,7 @@ class PyBullet3DBackend:
         if self._boxes_of is not cubes:
             self._boxes, self._boxes_of = rays.boxes_of(cubes, 0.5 * self._cube_side), cubes
         return RayHits(*rays.cast_rays(start, end, self._circles, self._boxes, self._holder < 0,
-                                        self._segments, ignore_robot))
+                                       self._segments, ignore_robot))
 
     def cast_rays_bullet(self, start: FloatArray, end: FloatArray, ignore_robot: IntArray | None = None
                          ) -> RayHits:

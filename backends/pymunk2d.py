@@ -457,12 +457,12 @@ class Pymunk2DBackend:
             self._robot_state()
             self._cube_state()
             frac, kind, index = rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
-                                                     self._walls, ignore_robot)
+                                                    self._walls, ignore_robot)
             return RayHits(frac, kind, index)
         circles = rays.circles_of(self._robot_state(), self.spec.radius)
         boxes = rays.boxes_of(self._cube_state(), 0.5 * self._cube_side)
         frac, kind, index = rays.cast_rays(start, end, circles, boxes, self._holder < 0, self._walls,
-                                            ignore_robot)
+                                           ignore_robot)
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:

@@ -183,8 +183,10 @@ class WorldBatch:
         self.resolved = False
         """Whether the last tick ran the full grasp pass in some world (else :attr:`grasped` and
         :attr:`dropped` are all -1)."""
-        self._world_arrays = WorldArrays(self.poses, self.cubes, self.cube_free, self.lights, w0.walls,
-                                         self.carried, self.ground, self.held, self.task)
+        # the sensor pass's arguments, as plain tuples (swarm2d.sensing.tables)
+        self._world_arrays = tuple(WorldArrays(self.poses, self.cubes, self.cube_free, self.lights, w0.walls,
+                                               self.carried, self.ground, self.held, self.task))
+        self._tables = tuple(self.plan.tables)
         self._bind_backends()
         self.t = 0
 
@@ -193,7 +195,8 @@ class WorldBatch:
         construction and again at every :meth:`load`)."""
         fp = [getattr(w.backend, "ray_footprints", lambda: None)() for w in self.worlds]
         self._footprints = fp[0] if all(f is not None for f in fp) else None
-        self._ray_args = self.plan.ray_args(self._footprints) if self._footprints is not None else None
+        self._ray_args = (tuple(self.plan.ray_args(self._footprints)) if self._footprints is not None
+                          else None)
         self.joined = None
         be0 = self.worlds[0].backend
         join = getattr(type(be0), "join_batch", None) if self._join else None
@@ -263,8 +266,8 @@ class WorldBatch:
         else:
             self.noise[...] = 0.0
         if self._footprints is not None:
-            sense_worlds(SENSE_CAST, self._world_arrays, plan.tables, self._ray_args, self.noise,
-                         SenseOutputs(self.obs, self.sender, self.rays))
+            sense_worlds(SENSE_CAST, self._world_arrays, self._tables, self._ray_args, self.noise,
+                         tuple(SenseOutputs(self.obs, self.sender, self.rays)))
         else:
             for b, w in enumerate(self.worlds):
                 plan.run_arrays(self.poses[b], self.cubes[b], self.cube_free[b], self.lights[b], w0.walls,

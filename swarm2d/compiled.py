@@ -174,11 +174,10 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
     row ``t - t0`` of the draw blocks (``(B, C, k)``) holds tick ``t``'s draws.
     """
     orbit_of, oparams, angle, r, lights, sched, orders, task = sc
-    world, tables, rays, sensed, noise_blk, noise = se
-    held = world.held
-    cube_free = world.cube_free
-    sender = sensed.sender
-    obs = sensed.obs
+    world, tables, rays, sensed, noise_blk, noise = se  # the sensor pass's argument groups: plain tuples
+    cube_free = world[2]  # WorldArrays fields: poses, cubes, cube_free, lights, walls, carried, ground, held
+    held = world[7]
+    obs, sender, _rays = sensed  # SenseOutputs
     kargs, u_lo, u_hi = net  # ctrnn_step's arguments after obs, as the controller passes them
     state = kargs[5]
     opts = kargs[8]
@@ -410,9 +409,8 @@ class CompiledEpisode:
         # the sensor pass reads the joined numba2d state (robots, cubes, carried) and the batch's arrays
         world = WorldArrays(jb.robots, jb.cubes, batch.cube_free, batch.lights, w0.walls, jb.carried,
                             batch.ground, batch.held, batch.task)
-        se = (world, plan.tables, plan.ray_args(batch._footprints), SenseOutputs(batch.obs, batch.sender,
-                                                                                 batch.rays),
-              self._blocks["noise"], batch.noise)
+        se = (tuple(world), tuple(plan.tables), tuple(plan.ray_args(batch._footprints)),
+              tuple(SenseOutputs(batch.obs, batch.sender, batch.rays)), self._blocks["noise"], batch.noise)
         if not flags[F_NOISE]:
             batch.noise[...] = 0.0
         opts = ctrl._opts

@@ -78,6 +78,9 @@ def sense_worlds(mode, world, tables, rays, noise, out):
         noise: ``(B, Z)`` each world's standard normals of the tick, in layout order.
         out: :class:`~swarm2d.sensing.tables.SenseOutputs`, written.
 
+    The four groups come as plain tuples of their fields (``tuple(world)``: the dispatcher types a plain
+    tuple in C, a NamedTuple in Python; :mod:`swarm2d.sensing.tables`).
+
     Per world, sector client and robot ``i``:
 
     1. candidates: every target ``k`` of the client that is valid (robots: not ``i``; cubes: not carried),

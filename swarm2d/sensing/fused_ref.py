@@ -42,6 +42,10 @@ from swarm2d.sensing.tables import (
     TARGET_RANGE,
     TARGET_VALID,
     TWO_PI,
+    RayArgs,
+    SenseOutputs,
+    SensorTables,
+    WorldArrays,
     task_reading,
 )
 
@@ -281,7 +285,8 @@ def sense_worlds_ref(mode, world, tables, rays, noise, out):
     """Numpy twin of :func:`swarm2d.sensing.fused.sense_worlds` (same arguments): per world, every
     candidate and its ray (:func:`_candidates_ref`), all rays cast by :func:`backends.rays.cast_rays_ref`
     on the footprints (``SENSE_CAST``) or the given hits (``SENSE_LOOKUP``), then every reading
-    (:func:`_readings_ref`)."""
+    (:func:`_readings_ref`). The four groups may be the NamedTuples or plain tuples of their fields."""
+    world, tables, rays, out = WorldArrays(*world), SensorTables(*tables), RayArgs(*rays), SenseOutputs(*out)
     rows = tables.sector_rows
     poses = world.poses
     n = poses.shape[1]

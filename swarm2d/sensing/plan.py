@@ -149,6 +149,7 @@ class SensePlan:
                                                                           len(b.ground_colors)),
             perturbed_cells=np.array(cells, dtype=np.int64).reshape(-1, 2),
             perturbed_values=np.array(vals, dtype=np.float64))
+        self._tables = tuple(self.tables)  # what the kernel gets (tables module: plain tuples)
         n_rays = int(sum(n * row[0] * row[2] for row in rows if row[5]))
         self.start = np.zeros((n_rays, 2))
         self.end = np.zeros((n_rays, 2))
@@ -157,7 +158,7 @@ class SensePlan:
         self._zeros = np.zeros(b.noise_size)
         self._no_kind = np.zeros(0, dtype=np.int8)
         self._no_index = np.zeros(0, dtype=np.int64)
-        self._collect = self.ray_args(None)
+        self._collect = tuple(self.ray_args(None))
         self._task = np.zeros(1, dtype=np.int64)
         self._rays = np.zeros(1, dtype=np.int64)
         self.rays = 0
@@ -199,21 +200,21 @@ class SensePlan:
         fp = getattr(backend, "ray_footprints", None)
         fp = fp() if fp is not None else None
         self._task[0] = task
-        world = WorldArrays(poses[None], cubes[None], cube_free[None], lights[None], walls, carried[None],
-                            ground[None], held[None], self._task)
-        out = SenseOutputs(obs[None], sender[None], self._rays)
+        world = tuple(WorldArrays(poses[None], cubes[None], cube_free[None], lights[None], walls,
+                                  carried[None], ground[None], held[None], self._task))
+        out = tuple(SenseOutputs(obs[None], sender[None], self._rays))
         if fp is not None:
-            sense_worlds(SENSE_CAST, world, self.tables, self.ray_args(fp), noise[None], out)
+            sense_worlds(SENSE_CAST, world, self._tables, tuple(self.ray_args(fp)), noise[None], out)
             self.rays = int(self._rays[0])
             return
-        sense_worlds(SENSE_COLLECT, world, self.tables, self._collect, noise[None], out)
+        sense_worlds(SENSE_COLLECT, world, self._tables, self._collect, noise[None], out)
         r = self.rays = int(self._rays[0])
         rays = self._collect
         if r:
             hits = backend.cast_rays(self.start[:r], self.end[:r], self.ignore[:r])
-            rays = self.ray_args(None, np.asarray(hits.kind, dtype=np.int8),
-                                 np.asarray(hits.index, dtype=np.int64))
-        sense_worlds(SENSE_LOOKUP, world, self.tables, rays, noise[None], out)
+            rays = tuple(self.ray_args(None, np.asarray(hits.kind, dtype=np.int8),
+                                       np.asarray(hits.index, dtype=np.int64)))
+        sense_worlds(SENSE_LOOKUP, world, self._tables, rays, noise[None], out)
 
 
 __all__ = ["SensePlan", "PlanBuilder"]

@@ -14,6 +14,12 @@ that :class:`swarm2d.sensing.plan.SensePlan` builds once per layout from the sen
   ``[reading, obs column, width, noise offset, clip]``, ``scalar_sigma`` ``(Q,)`` and ``ground_match``
   ``(Q, G)`` bool (the ground areas a ground reading senses).
 
+The kernel takes the four argument groups :class:`WorldArrays`, :class:`SensorTables`, :class:`RayArgs`,
+:class:`SenseOutputs` as **plain tuples of their fields** (``tuple(world)``, built once where the arrays
+are): numba's dispatcher types a plain tuple in C but a NamedTuple through Python, element by element
+(~4.7 us more per call for these ~30 fields, +75 % on a one-world call of experiment 1). The twin takes
+either.
+
 A noise offset is the first of the client's ``N * width`` standard normals in the tick's noise row
 (layout order), -1 for none. Sector model (thesis Eq. 3.1, 3.3-3.5): sector ``j`` of robot ``i`` points at
 ``theta_i + j 2 pi / S``; for a target at ``x_k`` ``rho = sqrt(|x_k - x_i|^2 + h_k^2)``, ``phi = min(|theta_ij

@@ -27,6 +27,11 @@ from tests.world.conftest import EXP1_LAYOUT, robot_world
 
 TWINS = (sense_worlds, sense_worlds_ref)
 
+
+def call(fn, mode, world, tables, rays, noise, out):
+    """``fn`` on the argument groups as the callers pass them: plain tuples (swarm2d.sensing.tables)."""
+    fn(mode, tuple(world), tuple(tables), tuple(rays), noise, tuple(out))
+
 EXP1_IR = EXP1_LAYOUT + [("IR_receiver:msg", 8)]
 EXP2_LAYOUT = [("yellow_light_sensor", 4), ("red_light_sensor", 4), ("distance_sensor3D", 4),
                ("IR_receiver:msg", 4), ("task_sensor", 1)]
@@ -209,7 +214,7 @@ def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
     for fn in TWINS:
         ra = _rays(p, fp)
         noise, out = rest()
-        fn(SENSE_COLLECT, world, tables, ra, noise, out)
+        call(fn, SENSE_COLLECT, world, tables, ra, noise, out)
         rays.append((int(out.rays_cast[0]), (ra.start, ra.end, ra.ignore)))
     (ra, a), (rb, b) = rays
     assert ra == rb and ra > 0
@@ -222,7 +227,7 @@ def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
     outs = []
     for fn in TWINS:
         noise, out = rest()
-        fn(SENSE_LOOKUP, world, tables, _rays(p, fp, a, (kind, index)), noise, out)
+        call(fn, SENSE_LOOKUP, world, tables, _rays(p, fp, a, (kind, index)), noise, out)
         outs.append(out)
     np.testing.assert_allclose(outs[0].obs, outs[1].obs, rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(outs[0].sender, outs[1].sender)
@@ -231,7 +236,7 @@ def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
     outs = []
     for fn in TWINS:
         noise, out = rest()
-        fn(SENSE_CAST, world, tables, _rays(p, fp, a), noise, out)
+        call(fn, SENSE_CAST, world, tables, _rays(p, fp, a), noise, out)
         outs.append(out)
     np.testing.assert_allclose(outs[0].obs, outs[1].obs, rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(outs[0].sender, outs[1].sender)
@@ -240,7 +245,7 @@ def test_sense_worlds_twins_in_every_mode(appendix_a, seed, original):
     _f, kd, ix = cast_rays(a[0][:ra], a[1][:ra], circles_of(poses, fp[0]), boxes_of(cubes, fp[1]), free,
                            fp[2], a[2][:ra])
     noise, eager = rest()
-    sense_worlds(SENSE_LOOKUP, world, tables, _rays(p, fp, a, (kd, ix)), noise, eager)
+    call(sense_worlds, SENSE_LOOKUP, world, tables, _rays(p, fp, a, (kd, ix)), noise, eager)
     np.testing.assert_array_equal(outs[0].obs, eager.obs)
     np.testing.assert_array_equal(outs[0].sender, eager.sender)
     assert 0 < outs[0].rays_cast[0] < ra
@@ -267,13 +272,13 @@ def test_hypothesis_lazy_rays_give_the_eager_readings(appendix_a, seed, spread, 
     world, tables, fp, rest = _sense_args(w, p, poses, cubes, free, lights, rng)
     ra = _rays(p, fp)
     noise, collect = rest()
-    sense_worlds(SENSE_COLLECT, world, tables, ra, noise, collect)
+    call(sense_worlds, SENSE_COLLECT, world, tables, ra, noise, collect)
     r = int(collect.rays_cast[0])
     _f, kd, ix = cast_rays(ra.start[:r], ra.end[:r], circles_of(poses, fp[0]), boxes_of(cubes, fp[1]), free,
                            fp[2], ra.ignore[:r])
     (noise, eager), (_, lazy) = rest(), rest()
-    sense_worlds(SENSE_LOOKUP, world, tables, ra._replace(hit_kind=kd, hit_index=ix), noise, eager)
-    sense_worlds(SENSE_CAST, world, tables, ra, noise, lazy)
+    call(sense_worlds, SENSE_LOOKUP, world, tables, ra._replace(hit_kind=kd, hit_index=ix), noise, eager)
+    call(sense_worlds, SENSE_CAST, world, tables, ra, noise, lazy)
     np.testing.assert_array_equal(lazy.obs, eager.obs)
     np.testing.assert_array_equal(lazy.sender, eager.sender)
     assert lazy.rays_cast[0] <= r

@@ -1,5 +1,5 @@
-"""The naive path's numba kernels (tests/naive.py) equal their numpy twins (swarm2d.sensing.fused_ref), the IR
-medium's delivery kernels theirs, and the sensing tests pass with NUMBA_DISABLE_JIT=1."""
+"""The naive path's numba kernels (tests/naive_kernels.py) equal their numpy twins (sensing.fused_ref),
+the IR medium's delivery kernels theirs, and the sensing tests pass with NUMBA_DISABLE_JIT=1."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from swarm2d.sensing import ir
-from tests import naive
+from tests import naive_kernels
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -24,7 +24,7 @@ def _poses(rng, n):
 
 def _both(name, *args_factory):
     """Run kernel and twin on fresh copies of the same outputs; return both output tuples."""
-    fast, ref = {**naive.PAIRS, **ir.PAIRS}[name]
+    fast, ref = {**naive_kernels.PAIRS, **ir.PAIRS}[name]
     outs = []
     for fn in (fast, ref):
         args = [a.copy() if isinstance(a, np.ndarray) else a for a in args_factory]

@@ -257,8 +257,8 @@ def test_sense_worlds_twin_and_loop_of_single_worlds(name):
     outs = []
     for fn in (sense_worlds, sense_worlds_ref):
         obs, sender, rays = np.zeros_like(wb.obs), np.zeros_like(wb.sender), np.zeros(B, dtype=np.int64)
-        fn(SENSE_CAST, wb._world_arrays, plan.tables, plan.ray_args(wb._footprints), wb.noise,
-           SenseOutputs(obs, sender, rays))
+        fn(SENSE_CAST, wb._world_arrays, wb._tables, tuple(plan.ray_args(wb._footprints)), wb.noise,
+           tuple(SenseOutputs(obs, sender, rays)))
         outs.append((obs, sender, rays))
     np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-14)
     np.testing.assert_array_equal(outs[0][1], outs[1][1])
