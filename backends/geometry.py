@@ -5,7 +5,7 @@
   :func:`backends.kinematic.unicycle_step`; docs/model.md), used by kinematic, pymunk2d (its drive) and
   numba2d;
 * :func:`ray_shapes`: a world's bodies as the shapes the ray kernel casts against
-  (:func:`backends._rays.cast_rays_kernel`).
+  (:func:`backends.rays.cast_rays_kernel`).
 
 Their numpy twins are :func:`backends.base.wrap_angle`, :func:`backends.kinematic.unicycle_step` and the
 array expressions in :func:`ray_shapes_ref` (``tests/backends/test_geometry.py`` binds them).

@@ -18,7 +18,7 @@ import math
 import numba as nb
 import numpy as np
 
-from backends import _rays
+from backends import rays
 from backends.base import Backend, BodyKind, FloatArray, IntArray, RayHits, RobotSpec, as_poses, wrap_angle
 from backends.geometry import STRAIGHT_LIMIT, ray_shapes, unicycle_arc, wrap_theta
 
@@ -258,8 +258,8 @@ class KinematicBackend(Backend):
             active = self._active = np.zeros(m, dtype=np.bool_)
         ray_shapes(self._poses, self.spec.radius, self._cubes, 0.5 * self._cube_side, self._holder, circles,
                     boxes, active)
-        frac, kind, index = _rays.cast_rays_fast(start, end, circles, boxes, active, self._walls,
-                                                 ignore_robot)
+        frac, kind, index = rays.cast_rays_fast(start, end, circles, boxes, active, self._walls,
+                                                ignore_robot)
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:

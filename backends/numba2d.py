@@ -71,7 +71,7 @@ import math
 import numba as nb
 import numpy as np
 
-from backends import _rays
+from backends import rays
 from backends.base import Backend, FloatArray, IntArray, RayHits, RobotSpec, as_poses, check_index, wrap_angle
 from backends.geometry import ray_shapes, wrap_theta
 
@@ -1314,8 +1314,8 @@ class Numba2DBackend(Backend):
             self._active = np.zeros(m, dtype=np.bool_)
         ray_shapes(self._robots[b], self.spec.radius, self._cubes[b], 0.5 * self._cube_side, self._holder[b],
                     self._circles, self._boxes, self._active)
-        frac, kind, index = _rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
-                                                 self._walls, ignore_robot)
+        frac, kind, index = rays.cast_rays_fast(start, end, self._circles, self._boxes, self._active,
+                                                self._walls, ignore_robot)
         return RayHits(frac, kind, index)
 
     def grasp(self, robot: int, cube: int) -> bool:

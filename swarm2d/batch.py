@@ -5,17 +5,17 @@ observation layout (each with its own backend) and runs the tick of DESIGN.md se
 at once. Every stage that the single world pays per call runs once for the whole batch:
 
 1. light orbits (Eq. 4.1-4.2) and the task of tick ``t`` of every world from its scheduler's slot order:
-   one :func:`~swarm2d._kernels.scripted_batch`;
-2. sensors and IR links: **one** :func:`~swarm2d._kernels.sense_worlds` call for all worlds (candidates,
+   one :func:`~swarm2d.tick_kernels.scripted_batch`;
+2. sensors and IR links: **one** :func:`~swarm2d.sensing.fused.sense_worlds` call for all worlds (candidates,
    rays, readings), the rays a reading needs cast against the backends' footprints
    (:meth:`backends.base.Backend.ray_footprints`); a backend without footprints (pybullet with
    ``rays="bullet"``) gets its own ``cast_rays`` call per world;
 3. the controller steps the ``B * N`` rows at once (rows world-major: row ``b * N + i`` is robot ``i`` of
    world ``b``);
-4. decoders over all rows (:func:`~swarm2d._kernels.wheel_commands`, the LED,
-   :func:`~swarm2d._kernels.tx_commands`; the quantization's uniforms drawn per world);
-5. the IR medium of all worlds in one :func:`~swarm2d._kernels.deliver_batch`;
-6. grasps: one :func:`~swarm2d._kernels.grasp_prepare_batch`, the full grasp pass
+4. decoders over all rows (:func:`~swarm2d.tick_kernels.wheel_commands`, the LED,
+   :func:`~swarm2d.tick_kernels.tx_commands`; the quantization's uniforms drawn per world);
+5. the IR medium of all worlds in one :func:`~swarm2d.sensing.ir.deliver_batch`;
+6. grasps: one :func:`~swarm2d.tick_kernels.grasp_prepare_batch`, the full grasp pass
    (:meth:`~swarm2d.actuators.GraspActuator.resolve`) only in the worlds where something can happen;
    then each backend steps its physics (the only per-world calls left, with the state read back into
    the batch's ``(B, ...)`` arrays), or one call for all worlds when their backends share one
@@ -38,9 +38,12 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from swarm2d import _kernels as K
+from swarm2d import tick_kernels as K
 from swarm2d.controller import ACTUATOR_KEYS
 from swarm2d.errors import did_you_mean
+from swarm2d.sensing.fused import sense_worlds
+from swarm2d.sensing.ir import deliver_batch
+from swarm2d.sensing.tables import SENSE_CAST, SenseOutputs, WorldArrays
 
 
 class BlockDraws:
@@ -182,6 +185,10 @@ class WorldBatch:
         self.resolved = False
         """Whether the last tick ran the full grasp pass in some world (else :attr:`grasped` and
         :attr:`dropped` are all -1)."""
+        # the sensor pass's arguments, as plain tuples (swarm2d.sensing.tables)
+        self._world_arrays = tuple(WorldArrays(self.poses, self.cubes, self.cube_free, self.lights, w0.walls,
+                                               self.carried, self.ground, self.held, self.task))
+        self._tables = tuple(self.plan.tables)
         self._bind_backends()
         self.t = 0
 
@@ -190,6 +197,8 @@ class WorldBatch:
         construction and again at every :meth:`load`)."""
         fp = [w.backend.ray_footprints() for w in self.worlds]
         self._footprints = fp[0] if all(f is not None for f in fp) else None
+        self._ray_args = (tuple(self.plan.ray_args(self._footprints)) if self._footprints is not None
+                          else None)
         self.joined = None
         cls = type(self.worlds[0].backend)
         if (self._join and "join_batch" in cls.capabilities
@@ -259,19 +268,13 @@ class WorldBatch:
         else:
             self.noise[...] = 0.0
         if self._footprints is not None:
-            ray_r, half, segments = self._footprints
-            K.sense_worlds(K.SENSE_CAST, self.poses, self.cubes, self.cube_free, self.lights, w0.walls,
-                           w0.spec.radius, plan.ci, plan.cf, plan.ti, plan.tf, ray_r, half, segments,
-                           plan.start, plan.end, plan.ignore, plan._no_kind, plan._no_index, self.noise,
-                           self.carried, self.ground, plan.ground_match, self.held, plan.si, plan.sf,
-                           self.task, self._num_tasks, plan.pert_i, plan.pert_f, self.obs, self.sender,
-                           self.rays)
+            sense_worlds(SENSE_CAST, self._world_arrays, self._tables, self._ray_args, self.noise,
+                         tuple(SenseOutputs(self.obs, self.sender, self.rays)))
         else:
             for b, w in enumerate(self.worlds):
                 plan.run_arrays(self.poses[b], self.cubes[b], self.cube_free[b], self.lights[b], w0.walls,
-                                w0.spec.radius, int(self.task[b]), self._num_tasks, self.carried[b],
-                                self.ground[b], self.held[b], self.noise[b], w.backend, self.obs[b],
-                                self.sender[b])
+                                int(self.task[b]), self.carried[b], self.ground[b], self.held[b],
+                                self.noise[b], w.backend, self.obs[b], self.sender[b])
                 self.rays[b] = plan.rays
         return self.obs
 
@@ -287,7 +290,7 @@ class WorldBatch:
         else:
             cycle = -1
             self._u_medium[...] = self._draw_medium.take(self.n)
-        K.deliver_batch(self.sender, messages, self._u_medium, cycle, self.held, self.selected)
+        deliver_batch(self.sender, messages, self._u_medium, cycle, self.held, self.selected)
 
     def tick(self, controller) -> dict[str, np.ndarray]:
         """One tick of every world (module docstring); returns the controller's actions (``B * N`` rows).

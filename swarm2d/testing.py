@@ -34,7 +34,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from backends import _rays
+from backends import rays
 from backends.base import CAPABILITIES, CAPABILITY_MEMBERS, Backend, BodyKind, RobotSpec, arena_walls
 from backends.geometry import ray_shapes_ref
 from backends.kinematic import KinematicBackend
@@ -521,7 +521,7 @@ def check_capabilities(factory: Factory, steps: int = 60) -> dict:
         circles, boxes = np.zeros((len(poses), 3)), np.zeros((len(cube_poses), 4))
         active = np.zeros(len(cube_poses), dtype=np.bool_)
         ray_shapes_ref(poses, r, cube_poses, half, holder, circles, boxes, active)
-        want = _rays.cast_rays(start, end, circles, boxes, active, seg, ignore)
+        want = rays.cast_rays(start, end, circles, boxes, active, seg, ignore)
         got = b0.cast_rays(start, end, ignore)
         if not all(np.array_equal(np.asarray(x), y)
                    for x, y in zip((got.fraction, got.kind, got.index), want, strict=True)):

@@ -71,7 +71,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
         damping: linear and angular damping of the robots (Bullet's default 0.04 is a drag the wheel
             motors must overcome through the unconverged solver: it made robots up to 0.7 % slow).
         rays: ``"bullet"`` (``rayTestBatch``, the engine's own query) or ``"numba"`` (the 2D kernel of
-            :mod:`backends._rays` on the same footprints; ~10x faster, tests bind the two together).
+            :mod:`backends.rays` on the same footprints; ~10x faster, tests bind the two together).
         led_palette: colour of LED code ``k`` is ``led_palette[k - 1]`` (names or RGB); code 0 is off.
         cube_color: cube colour (name or RGB).
     """
