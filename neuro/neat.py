@@ -36,7 +36,6 @@ order and for the places where we read the thesis in a particular way.
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -45,6 +44,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from neuro.checks import CheckError, Checks, did_you_mean
 from neuro.network import ACT_SIGMOID, ACTIVATIONS, NetworkParams
 from neuro.query import _denormalize, _normalize  # the Eq. 4.10-4.11 maps, shared with the ES genomes
 from neuro.strategy import AskTellGuard, BestTracker, decode_state, encode_state
@@ -115,7 +115,7 @@ _THESIS_NORMAL = {"weight": (0.0, 0.1), "hebbian": (0.0, 0.1), "bias": (0.0, 0.1
 _THESIS_TAU_RAYLEIGH = 0.7
 
 
-class NeatConfigError(ValueError):
+class NeatConfigError(CheckError):
     """An invalid NEAT configuration. The message is one line starting with the JSON path."""
 
 
@@ -123,9 +123,7 @@ def _fail(path: str, msg: str) -> NeatConfigError:
     return NeatConfigError(f"{path}: {msg}")
 
 
-def _suggest(word: Any, choices: Any) -> str:
-    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.5)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+_check = Checks(NeatConfigError)  # the shared validators (neuro.checks)
 
 
 def _kind_of(key: str) -> str:
@@ -307,8 +305,7 @@ class NeatSpec:
                 raise _fail(p, f"query {q!r} is not supported by NEAT, which evolves every gene of a kind; "
                                f"use one of {list(QUERY_KINDS)}")
             if q not in QUERY_KINDS:
-                raise _fail(p, f"unknown query {q!r}{_suggest(q, QUERY_KINDS)}; expected one of "
-                               f"{list(QUERY_KINDS)}")
+                raise _fail(p, f"unknown query {q!r}{did_you_mean(q, QUERY_KINDS)}")
             for name, v in (("max_vals", hi), ("min_vals", lo)):
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                     raise _fail(f"{path}.{name}[{i}]", f"expected a finite number, got {v!r}")
@@ -568,10 +565,7 @@ class NeatParams:
             if getattr(self, name) < 0:
                 raise _fail(f"{path}.{name}", f"expected >= 0, got {getattr(self, name)!r}")
         for name, choices in self._CHOICES.items():
-            v = getattr(self, name)
-            if v not in choices:
-                raise _fail(f"{path}.{name}", f"expected one of {list(choices)}, got {v!r}"
-                                              f"{_suggest(v, choices)}")
+            _check.choice(getattr(self, name), f"{path}.{name}", choices)
 
     @classmethod
     def from_config(cls, params: Mapping | None, population_size: int | None = None,
@@ -584,29 +578,17 @@ class NeatParams:
                 key in ``params``.
             path: JSON path for error messages.
         """
-        params = dict(params or {})
         names = [f.name for f in fields(cls)]
+        params = _check.keys({} if params is None else params, path, names)
         kw: dict[str, Any] = {}
         for key, val in params.items():
             p = f"{path}.{key}"
-            if key not in names:
-                raise _fail(p, f"unknown key{_suggest(key, names)}; expected one of {names}")
             if key in cls._CHOICES:
-                if not isinstance(val, str):
-                    raise _fail(p, f"expected a string, got {val!r}")
-            elif key in cls._OPT_FLOATS and val is None:
-                pass
+                val = _check.string(val, p, nonempty=False)
             elif key in cls._BOOLS:
-                if not isinstance(val, bool):
-                    raise _fail(p, f"expected true or false, got {val!r}")
-            elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-                raise _fail(p, f"expected a finite number, got {val!r}")
-            elif key in cls._INTS:
-                if int(val) != val:
-                    raise _fail(p, f"expected an integer, got {val!r}")
-                val = int(val)
-            else:
-                val = float(val)
+                val = _check.boolean(val, p)
+            elif not (key in cls._OPT_FLOATS and val is None):
+                val = _check.num(val, p, integer=key in cls._INTS)
             kw[key] = val
         if population_size is not None:
             kw["population_size"] = int(population_size)
@@ -1694,9 +1676,7 @@ class NEAT:
             raise NeatConfigError(f"for_network: needs n_inputs >= 1 and n_outputs >= 1, got "
                                   f"{n_inputs}, {n_outputs}")
         for name, act in (("output_activation", output_activation), ("hidden_activation", hidden_activation)):
-            if act not in ACTIVATIONS:
-                raise NeatConfigError(f"for_network.{name}: unknown activation {act!r}"
-                                      f"{_suggest(act, ACTIVATIONS)}; expected one of {list(ACTIVATIONS)}")
+            _check.choice(act, f"for_network.{name}", ACTIVATIONS)
         if bias not in ("input", "gene", "both", "none"):
             raise NeatConfigError(f"for_network.bias: expected 'input', 'gene', 'both' or 'none', "
                                   f"got {bias!r}")

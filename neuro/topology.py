@@ -21,12 +21,12 @@ Index conventions (shared with :class:`neuro.network.NetworkParams`):
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
 
+from neuro.checks import CheckError, Checks, did_you_mean
 from neuro.network import ACT_SIGMOID, ACTIVATIONS, NetworkParams
 
 BIAS_THESIS = 0
@@ -56,8 +56,8 @@ DEFAULT_WEIGHT_BOUND = 6.0
 """Weights are clipped to +-this after each Hebbian update (the original code's clip)."""
 
 
-class TopologyError(ValueError):
-    """An invalid topology config. The message is one line starting with the JSON path."""
+class TopologyError(CheckError):
+    """An invalid topology config: ``path`` and ``message``; ``str()`` is the one line ``path: message``."""
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -297,71 +297,9 @@ class InitBounds:
 
 
 # ----------------------------------------------------------------------------------------------------
-# Validation helpers
+# Validation (the shared validators of neuro.checks, raising TopologyError)
 
-
-def _fail(path: str, msg: str) -> TopologyError:
-    return TopologyError(f"{path}: {msg}")
-
-
-def _suggest(word: str, choices: Any) -> str:
-    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.5)
-    return f" (did you mean '{close[0]}'?)" if close else ""
-
-
-def _check_keys(obj: Mapping, path: str, required: tuple[str, ...], optional: tuple[str, ...]) -> None:
-    allowed = required + optional
-    for key in obj:
-        if key not in allowed:
-            raise _fail(f"{path}.{key}",
-                        f"unknown key{_suggest(key, allowed)}; expected one of {list(allowed)}")
-    for key in required:
-        if key not in obj:
-            raise _fail(f"{path}.{key}", "missing required key")
-
-
-def _mapping(value: Any, path: str) -> Mapping:
-    if not isinstance(value, Mapping):
-        raise _fail(path, f"expected an object, got {type(value).__name__} {value!r}")
-    return value
-
-
-def _pos_int(value: Any, path: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise _fail(path, f"expected a positive integer, got {value!r}")
-    return int(value)
-
-
-def _number(value: Any, path: str, *, lo: float | None = None, hi: float | None = None,
-            lo_open: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise _fail(path, f"expected a number, got {value!r}")
-    x = float(value)
-    if not np.isfinite(x):
-        raise _fail(path, f"expected a finite number, got {value!r}")
-    if lo is not None and (x < lo or (lo_open and x == lo)):
-        raise _fail(path, f"expected a number {'>' if lo_open else '>='} {lo}, got {value!r}")
-    if hi is not None and x > hi:
-        raise _fail(path, f"expected a number <= {hi}, got {value!r}")
-    return x
-
-
-def _string(value: Any, path: str) -> str:
-    if not isinstance(value, str) or not value:
-        raise _fail(path, f"expected a non-empty string, got {value!r}")
-    return value
-
-
-def _boolean(value: Any, path: str) -> bool:
-    if not isinstance(value, bool):
-        raise _fail(path, f"expected true or false, got {value!r}")
-    return value
-
-
-def _choice(value: Any, path: str, choices: Any) -> str:
-    if value not in choices:
-        raise _fail(path, f"expected one of {list(choices)}, got {value!r}{_suggest(value, choices)}")
-    return value
+_check = Checks(TopologyError)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -417,50 +355,49 @@ class Topology:
             TopologyError: one line ``<json path>: <what is wrong>`` (with a did-you-mean suggestion
                 for unknown keys and names).
         """
-        cfg = _mapping(cfg, path)
-        _check_keys(cfg, path, _TOP_REQUIRED, _TOP_OPTIONAL)
-        dt = _number(cfg.get("dt", 0.1), f"{path}.dt", lo=0.0, lo_open=True)
-        time_scale = _number(cfg.get("time_scale", 1.0), f"{path}.time_scale", lo=0.0, lo_open=True)
-        neuron_model = _choice(cfg.get("neuron_model", "rate_model"), f"{path}.neuron_model", ("rate_model",))
-        synapse_model = _choice(cfg.get("synapse_model", "static_synapse"), f"{path}.synapse_model",
-                                ("static_synapse",))
-        bias_mode = _choice(cfg.get("bias_mode", "thesis"), f"{path}.bias_mode", tuple(BIAS_MODES))
+        cfg = _check.keys(cfg, path, _TOP_REQUIRED + _TOP_OPTIONAL, _TOP_REQUIRED)
+        dt = _check.num(cfg.get("dt", 0.1), f"{path}.dt", lo=0.0, lo_open=True)
+        time_scale = _check.num(cfg.get("time_scale", 1.0), f"{path}.time_scale", lo=0.0, lo_open=True)
+        neuron_model = _check.choice(cfg.get("neuron_model", "rate_model"), f"{path}.neuron_model",
+                                     ("rate_model",))
+        synapse_model = _check.choice(cfg.get("synapse_model", "static_synapse"), f"{path}.synapse_model",
+                                      ("static_synapse",))
+        bias_mode = _check.choice(cfg.get("bias_mode", "thesis"), f"{path}.bias_mode", tuple(BIAS_MODES))
 
         # stimuli
         spath = f"{path}.stimuli"
-        stimuli_cfg = _mapping(cfg["stimuli"], spath)
+        stimuli_cfg = _check.obj(cfg["stimuli"], spath)
         if not stimuli_cfg:
-            raise _fail(spath, "expected at least one stimulus")
+            raise _check.fail(spath, "expected at least one stimulus")
         stimuli: list[Stimulus] = []
         col = 0
         for name, s in stimuli_cfg.items():
             p = f"{spath}.{name}"
-            s = _mapping(s, p)
-            _check_keys(s, p, ("n", "sensor"), ())
-            n = _pos_int(s["n"], f"{p}.n")
-            stimuli.append(Stimulus(name=str(name), sensor=_string(s["sensor"], f"{p}.sensor"), n=n,
+            s = _check.keys(s, p, ("n", "sensor"), ("n", "sensor"))
+            n = _check.num(s["n"], f"{p}.n", lo=1, integer=True)
+            stimuli.append(Stimulus(name=str(name), sensor=_check.string(s["sensor"], f"{p}.sensor"), n=n,
                                     start=col, stop=col + n))
             col += n
         n_inputs = col
 
         # outputs first (they decide which ensembles are motor), validated against ensembles below
         opath = f"{path}.outputs"
-        outputs_cfg = _mapping(cfg["outputs"], opath)
+        outputs_cfg = _check.obj(cfg["outputs"], opath)
         if not outputs_cfg:
-            raise _fail(opath, "expected at least one output")
-        ens_cfg = _mapping(cfg["ensembles"], f"{path}.ensembles")
+            raise _check.fail(opath, "expected at least one output")
+        ens_cfg = _check.obj(cfg["ensembles"], f"{path}.ensembles")
         if not ens_cfg:
-            raise _fail(f"{path}.ensembles", "expected at least one ensemble")
+            raise _check.fail(f"{path}.ensembles", "expected at least one ensemble")
         motor_names: set[str] = set()
         for oname, o in outputs_cfg.items():
             p = f"{opath}.{oname}"
-            o = _mapping(o, p)
-            _check_keys(o, p, ("ensemble", "actuator"), ("enc",))
-            ename = _string(o["ensemble"], f"{p}.ensemble")
+            o = _check.keys(o, p, ("ensemble", "actuator", "enc"), ("ensemble", "actuator"))
+            ename = _check.string(o["ensemble"], f"{p}.ensemble")
             if ename not in ens_cfg:
-                raise _fail(f"{p}.ensemble", f"unknown ensemble '{ename}'{_suggest(ename, ens_cfg)}")
+                raise _check.fail(f"{p}.ensemble",
+                                  f"unknown ensemble '{ename}'{did_you_mean(ename, ens_cfg)}")
             if ename in motor_names:
-                raise _fail(f"{p}.ensemble", f"ensemble '{ename}' is already read by another output")
+                raise _check.fail(f"{p}.ensemble", f"ensemble '{ename}' is already read by another output")
             motor_names.add(ename)
 
         # ensembles
@@ -469,16 +406,15 @@ class Topology:
         for name, e in ens_cfg.items():
             p = f"{path}.ensembles.{name}"
             if name in stimuli_cfg:
-                raise _fail(p, f"name '{name}' is already used by a stimulus")
-            e = _mapping(e, p)
-            _check_keys(e, p, ("n",), ("params",))
-            n = _pos_int(e["n"], f"{p}.n")
-            prm = _mapping(e.get("params", {}), f"{p}.params")
-            _check_keys(prm, f"{p}.params", (), ("activation", "tau", "gain", "bias"))
-            act = _choice(prm.get("activation", "sigmoid"), f"{p}.params.activation", ("sigmoid", "tanh"))
-            tau = _number(prm["tau"], f"{p}.params.tau", lo=0.0, lo_open=True) if "tau" in prm else None
-            gain = _number(prm["gain"], f"{p}.params.gain") if "gain" in prm else None
-            bias = _number(prm["bias"], f"{p}.params.bias") if "bias" in prm else None
+                raise _check.fail(p, f"name '{name}' is already used by a stimulus")
+            e = _check.keys(e, p, ("n", "params"), ("n",))
+            n = _check.num(e["n"], f"{p}.n", lo=1, integer=True)
+            prm = _check.keys(e.get("params", {}), f"{p}.params", ("activation", "tau", "gain", "bias"))
+            act = _check.choice(prm.get("activation", "sigmoid"), f"{p}.params.activation",
+                                ("sigmoid", "tanh"))
+            tau = _check.num(prm["tau"], f"{p}.params.tau", lo=0.0, lo_open=True) if "tau" in prm else None
+            gain = _check.num(prm["gain"], f"{p}.params.gain") if "gain" in prm else None
+            bias = _check.num(prm["bias"], f"{p}.params.bias") if "bias" in prm else None
             ensembles.append(Ensemble(name=str(name), n=n, start=k, stop=k + n, activation=act, tau=tau,
                                       gain=gain, bias=bias, is_motor=name in motor_names))
             k += n
@@ -487,46 +423,47 @@ class Topology:
 
         # decoding
         dpath = f"{path}.decoding"
-        dec_cfg = _mapping(cfg.get("decoding", {}), dpath)
+        dec_cfg = _check.obj(cfg.get("decoding", {}), dpath)
         for dname in dec_cfg:
             if dname not in outputs_cfg:
-                raise _fail(f"{dpath}.{dname}", f"unknown output '{dname}'{_suggest(dname, outputs_cfg)}")
+                raise _check.fail(f"{dpath}.{dname}",
+                                  f"unknown output '{dname}'{did_you_mean(dname, outputs_cfg)}")
         outputs: list[Output] = []
         for oname, o in outputs_cfg.items():
             p = f"{opath}.{oname}"
             ens = ens_by_name[o["ensemble"]]
             decoder = _parse_decoder(dec_cfg.get(oname), f"{dpath}.{oname}")
-            outputs.append(Output(name=str(oname), ensemble=ens.name, actuator=_string(o["actuator"],
-                                  f"{p}.actuator"), enc=_string(o.get("enc", "real"), f"{p}.enc"),
+            outputs.append(Output(name=str(oname), ensemble=ens.name, actuator=_check.string(o["actuator"],
+                                  f"{p}.actuator"), enc=_check.string(o.get("enc", "real"), f"{p}.enc"),
                                   start=ens.start, stop=ens.stop, decoder=decoder))
 
         # synapses
         sypath = f"{path}.synapses"
-        syn_cfg = _mapping(cfg["synapses"], sypath)
+        syn_cfg = _check.obj(cfg["synapses"], sypath)
         blocks: list[SynapseBlock] = []
         seen: dict[tuple[str, str], str] = {}
         node_names = list(stim_by_name) + list(ens_by_name)
         for sname, s in syn_cfg.items():
             p = f"{sypath}.{sname}"
-            s = _mapping(s, p)
-            _check_keys(s, p, ("pre", "post"), ("trainable", "p"))
-            pre = _string(s["pre"], f"{p}.pre")
-            post = _string(s["post"], f"{p}.post")
+            s = _check.keys(s, p, ("pre", "post", "trainable", "p"), ("pre", "post"))
+            pre = _check.string(s["pre"], f"{p}.pre")
+            post = _check.string(s["post"], f"{p}.post")
             if pre in stim_by_name:
                 pre_start, pre_stop = stim_by_name[pre].start, stim_by_name[pre].stop
             elif pre in ens_by_name:
                 pre_start, pre_stop = n_inputs + ens_by_name[pre].start, n_inputs + ens_by_name[pre].stop
             else:
-                raise _fail(f"{p}.pre", f"unknown stimulus or ensemble '{pre}'{_suggest(pre, node_names)}")
+                raise _check.fail(f"{p}.pre",
+                                  f"unknown stimulus or ensemble '{pre}'{did_you_mean(pre, node_names)}")
             if post not in ens_by_name:
                 hint = (" (a stimulus cannot be postsynaptic)" if post in stim_by_name
-                        else _suggest(post, ens_by_name))
-                raise _fail(f"{p}.post", f"unknown ensemble '{post}'{hint}")
+                        else did_you_mean(post, ens_by_name))
+                raise _check.fail(f"{p}.post", f"unknown ensemble '{post}'{hint}")
             if (pre, post) in seen:
-                raise _fail(p, f"duplicates synapse block '{seen[(pre, post)]}' ({pre} -> {post})")
+                raise _check.fail(p, f"duplicates synapse block '{seen[(pre, post)]}' ({pre} -> {post})")
             seen[(pre, post)] = str(sname)
-            trainable = _boolean(s.get("trainable", True), f"{p}.trainable")
-            prob = _number(s.get("p", 1.0), f"{p}.p", lo=0.0, hi=1.0)
+            trainable = _check.boolean(s.get("trainable", True), f"{p}.trainable")
+            prob = _check.num(s.get("p", 1.0), f"{p}.p", lo=0.0, hi=1.0)
             ens = ens_by_name[post]
             blocks.append(SynapseBlock(name=str(sname), pre=pre, post=post, trainable=trainable, p=prob,
                                        pre_start=pre_start, pre_stop=pre_stop, post_start=ens.start,
@@ -569,21 +506,21 @@ class Topology:
         for s in self.stimuli:
             if s.name == name:
                 return s
-        raise KeyError(f"unknown stimulus '{name}'{_suggest(name, [s.name for s in self.stimuli])}")
+        raise KeyError(f"unknown stimulus '{name}'{did_you_mean(name, [s.name for s in self.stimuli])}")
 
     def ensemble(self, name: str) -> Ensemble:
         """The ensemble called ``name`` (``KeyError`` with a suggestion if unknown)."""
         for e in self.ensembles:
             if e.name == name:
                 return e
-        raise KeyError(f"unknown ensemble '{name}'{_suggest(name, [e.name for e in self.ensembles])}")
+        raise KeyError(f"unknown ensemble '{name}'{did_you_mean(name, [e.name for e in self.ensembles])}")
 
     def output(self, name: str) -> Output:
         """The output called ``name`` (``KeyError`` with a suggestion if unknown)."""
         for o in self.outputs:
             if o.name == name:
                 return o
-        raise KeyError(f"unknown output '{name}'{_suggest(name, [o.name for o in self.outputs])}")
+        raise KeyError(f"unknown output '{name}'{did_you_mean(name, [o.name for o in self.outputs])}")
 
     @property
     def nodes(self) -> tuple[Node, ...]:
@@ -628,33 +565,32 @@ class Topology:
 def _parse_decoder(d: Any, path: str) -> Decoder:
     if d is None:
         return Decoder(scheme="IdentityDecoding")
-    d = _mapping(d, path)
-    _check_keys(d, path, ("scheme",), ("params",))
-    scheme = _choice(d["scheme"], f"{path}.scheme", DECODING_SCHEMES)
-    prm = _mapping(d.get("params", {}), f"{path}.params")
+    d = _check.keys(d, path, ("scheme", "params"), ("scheme",))
+    scheme = _check.choice(d["scheme"], f"{path}.scheme", DECODING_SCHEMES)
+    prm = _check.obj(d.get("params", {}), f"{path}.params")
     optional = {"IdentityDecoding": ("is_cat",), "SoftmaxDecoding": ("is_cat", "temperature"),
                 "HeavisideDecoding": ("is_cat", "threshold")}[scheme]
-    _check_keys(prm, f"{path}.params", (), optional)
-    is_cat = _boolean(prm.get("is_cat", scheme != "IdentityDecoding"), f"{path}.params.is_cat")
-    temperature = _number(prm.get("temperature", SOFTMAX_TEMPERATURE), f"{path}.params.temperature",
-                          lo=0.0, lo_open=True)
-    threshold = _number(prm.get("threshold", 0.5), f"{path}.params.threshold")
+    _check.keys(prm, f"{path}.params", optional)
+    is_cat = _check.boolean(prm.get("is_cat", scheme != "IdentityDecoding"), f"{path}.params.is_cat")
+    temperature = _check.num(prm.get("temperature", SOFTMAX_TEMPERATURE), f"{path}.params.temperature",
+                             lo=0.0, lo_open=True)
+    threshold = _check.num(prm.get("threshold", 0.5), f"{path}.params.threshold")
     return Decoder(scheme=scheme, temperature=temperature, threshold=threshold, is_cat=is_cat)
 
 
 def _parse_learning_rule(d: Any, path: str) -> LearningRule:
     if d is None:
         return LearningRule(rule="none")
-    d = _mapping(d, path)
-    _check_keys(d, path, ("rule",), ("eta", "weight_bound", "timing", "reward", "mode", "decay"))
-    rule = _choice(d["rule"], f"{path}.rule", ("generalized_hebbian", "none"))
-    eta = _number(d.get("eta", DEFAULT_ETA), f"{path}.eta", lo=0.0)
-    bound = _number(d.get("weight_bound", DEFAULT_WEIGHT_BOUND), f"{path}.weight_bound", lo=0.0, lo_open=True)
-    timing = _choice(d.get("timing", "thesis"), f"{path}.timing", tuple(HEBBIAN_TIMINGS))
-    mode = _choice(d.get("mode", "clip"), f"{path}.mode", tuple(HEBBIAN_MODES))
-    decay = _number(d.get("decay", 0.0), f"{path}.decay", lo=0.0, hi=1.0)
+    d = _check.keys(d, path, ("rule", "eta", "weight_bound", "timing", "reward", "mode", "decay"), ("rule",))
+    rule = _check.choice(d["rule"], f"{path}.rule", ("generalized_hebbian", "none"))
+    eta = _check.num(d.get("eta", DEFAULT_ETA), f"{path}.eta", lo=0.0)
+    bound = _check.num(d.get("weight_bound", DEFAULT_WEIGHT_BOUND), f"{path}.weight_bound", lo=0.0,
+                       lo_open=True)
+    timing = _check.choice(d.get("timing", "thesis"), f"{path}.timing", tuple(HEBBIAN_TIMINGS))
+    mode = _check.choice(d.get("mode", "clip"), f"{path}.mode", tuple(HEBBIAN_MODES))
+    decay = _check.num(d.get("decay", 0.0), f"{path}.decay", lo=0.0, hi=1.0)
     if d.get("reward") is not None:
-        raise _fail(f"{path}.reward",
+        raise _check.fail(f"{path}.reward",
                     f"expected null (only the unsupervised rule is implemented), got {d['reward']!r}")
     return LearningRule(rule=rule, eta=eta, weight_bound=bound, timing=timing, mode=mode, decay=decay)
 

@@ -32,8 +32,9 @@ from typing import Any
 
 import numpy as np
 
+from swarm2d.config import BOUNDS
 from swarm2d.errors import ConfigError, Swarm2DError, run_command
-from swarm2d.validation import BOUNDS, MAX_SEED, backend_arg, int_arg
+from swarm2d.validation import MAX_SEED, backend_arg, int_arg
 
 log = logging.getLogger("swarm2d")
 
@@ -80,8 +81,7 @@ def save_genome(path: Path, experiment, strategy_name: str, genome: Any, fitness
 def load_genome(run_or_genome: str):
     """``(experiment, genome, info)`` from a run directory (its best_genome.json) or a genome file."""
     from neuro.strategy import decode_state
-    from swarm2d.config import read_json
-    from swarm2d.episode import Experiment
+    from swarm2d.config import Experiment, read_json
     p = Path(run_or_genome)
     if p.is_dir():
         p = p / "best_genome.json"
@@ -148,7 +148,7 @@ def read_history_csv(path: Path) -> list[dict]:
 def make_experiment_strategy(experiment):
     """The strategy the ``algorithm`` section asks for, sized to the network's parameter space."""
     from neuro.strategy import make_strategy
-    from swarm2d.episode import param_space, population_config
+    from swarm2d.config import param_space, population_config
     alg = experiment.algorithm
     pop = population_config(experiment)
     if alg.name == "NEAT":
@@ -167,7 +167,7 @@ def make_experiment_strategy(experiment):
 # -- commands --------------------------------------------------------------------------------------------
 
 def _load(args) -> Any:
-    from swarm2d.episode import load_experiment
+    from swarm2d.config import load_experiment
     overrides = list(args.set or [])
     if getattr(args, "backend", None):
         overrides.append(f"world.engine={args.backend}")
@@ -231,8 +231,8 @@ def _fmt_time(s: float) -> str:
 
 
 def cmd_evolve(args) -> int:
-    from swarm2d.config import read_json
-    from swarm2d.episode import EpisodeFitness, Experiment
+    from swarm2d.config import Experiment, read_json
+    from swarm2d.episode import EpisodeFitness
     from swarm2d.evolution import run
     from swarm2d.validation import check_run_config, check_runnable, check_writable_dir
 
@@ -575,8 +575,8 @@ def cmd_experiments(args) -> int:
 def cmd_config_convert(args) -> int:
     """``swarm2d config convert FILE [-o OUT]``: a config in the original implementation's spelling
     rewritten in swarm2d's (swarm2d/legacy.py), validated, to OUT (atomically) or stdout."""
-    from swarm2d.config import load_raw, read_json
-    from swarm2d.episode import Experiment, write_json_atomic
+    from swarm2d.config import Experiment, load_raw, read_json
+    from swarm2d.episode import write_json_atomic
     from swarm2d.legacy import is_original
     cfg, path = load_raw(args.file)  # translated there (the notes go to stderr)
     if not is_original(read_json(path)):

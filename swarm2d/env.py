@@ -44,7 +44,8 @@ except ImportError as exc:  # pragma: no cover - the optional dependency group
 from neuro.controller import CTRNNController
 from swarm2d.actuators import GRASP_DROP
 from swarm2d.batch import BlockDraws, WorldBatch
-from swarm2d.episode import EpisodeRunner, Experiment, genome_compiler, load_experiment
+from swarm2d.config import Experiment, load_experiment
+from swarm2d.episode import EpisodeRunner, genome_compiler
 from swarm2d.fitness import EpisodeArrays
 from swarm2d.medium import IRReceiverParams
 from swarm2d.seeding import rng_from_seed

@@ -1,9 +1,10 @@
-"""Experiments end to end: a validated config, genomes -> controllers, episodes -> fitness and traces.
+"""Experiments end to end: genomes -> controllers, episodes -> fitness and traces.
 
-:class:`Experiment` is a whole config file, validated before any work starts (:func:`load_experiment`).
-:class:`EpisodeRunner` builds the world once (on the chosen backend) and runs episodes of a homogeneous
-swarm: every robot gets the same genome (thesis section 3.1.4), the task scheduler's slots run in order,
-and the fitness function of the config scores each task on its own slots (Eq. 4.3-4.8).
+An :class:`~swarm2d.config.Experiment` (a whole config file, validated before any work starts by
+:func:`swarm2d.config.load_experiment`) runs here: :class:`EpisodeRunner` builds the world once (on the
+chosen backend) and runs episodes of a homogeneous swarm: every robot gets the same genome (thesis section
+3.1.4), the task scheduler's slots run in order, and the fitness function of the config scores each task
+on its own slots (Eq. 4.3-4.8).
 
 One episode, tick ``t = 0 .. T-1``: the world tick of :mod:`swarm2d.world` (scripted objects, sensors,
 controller, actuators, IR, physics); after it, the robots', cubes' and lights' positions go into
@@ -18,7 +19,6 @@ decoders (the softmax grasp action), so an episode is a pure function of (genome
 from __future__ import annotations
 
 import atexit
-import copy
 import json
 import time
 from collections.abc import Mapping, Sequence
@@ -31,159 +31,13 @@ import numpy as np
 from backends import ALIASES
 from neuro.controller import CTRNNController
 from neuro.network import NetworkParams
-from neuro.topology import Topology, TopologyError
 from swarm2d import _kernels
 from swarm2d.batch import BlockDraws, WorldBatch
-from swarm2d.config import TOP_LEVEL_KEYS, AlgorithmConfig, check_keys, load_raw, parse_algorithm
-from swarm2d.errors import ConfigError
+from swarm2d.config import Experiment, param_space, population_config
 from swarm2d.fitness import EpisodeArrays, TaskScores, make_fitness
-from swarm2d.objects import WorldConfig
 from swarm2d.seeding import rng_from_seed
 from swarm2d.trace import Trace
-from swarm2d.validation import check_bounds
-from swarm2d.world import World, WorldRngs, build_sensors
-
-
-@dataclass(frozen=True)
-class Experiment:
-    """A validated experiment config (thesis schema: ``topology``, ``algorithm``, ``world``).
-
-    Attributes:
-        raw: the config as a JSON-able dict (after overrides); what checkpoints hash and workers receive.
-        topology: the parsed network topology.
-        algorithm: the parsed algorithm section.
-        world: the parsed world section.
-        name: config name (file stem).
-        source: file it came from (None when built from a dict).
-    """
-
-    raw: Mapping[str, Any]
-    topology: Topology
-    algorithm: AlgorithmConfig
-    world: WorldConfig
-    name: str = "experiment"
-    source: str | None = None
-
-    @classmethod
-    def from_dict(cls, cfg: Mapping, name: str = "experiment", source: str | None = None) -> Experiment:
-        """Validate every section and the rules across them; raises :class:`ConfigError` (one line)."""
-        try:
-            check_keys(cfg, "", TOP_LEVEL_KEYS, {"topology", "algorithm", "world"})
-            topology = Topology.from_config(cfg["topology"])
-            world = WorldConfig.from_dict(cfg["world"])
-            algorithm = parse_algorithm(cfg["algorithm"])
-            build_sensors({s.name: {"n": s.n, "sensor": s.sensor} for s in topology.stimuli},
-                          world.robots.sensors, "topology.stimuli")
-            for out in topology.outputs:
-                if out.actuator not in world.robots.actuators:
-                    raise ConfigError(f"topology.outputs.{out.name}.actuator",
-                                      f"the robot group {world.robots.name!r} has no actuator "
-                                      f"{out.actuator!r} "
-                                      f"(it has: {', '.join(world.robots.actuators) or 'none'})")
-            if algorithm.evolvable_object and algorithm.evolvable_object != world.robots.name:
-                raise ConfigError("algorithm.evolvable_object",
-                                  f"{algorithm.evolvable_object!r} is not the robot group (expected "
-                                  f"{world.robots.name!r})")
-            sched = world.scheduler
-            if sched is not None and sched.params.total_timesteps != algorithm.evaluation_steps:
-                raise ConfigError("algorithm.evaluation_steps",
-                                  f"{algorithm.evaluation_steps} differs from the task scheduler's "
-                                  f"total_timesteps {world.scheduler.params.total_timesteps}")
-            _check_fitness_objects(algorithm.fitness_function, world)
-            check_bounds(topology, algorithm, world)  # size bounds, engine name, wheel width (validation.py)
-        except TopologyError as exc:
-            raise ConfigError(*_split(str(exc)), source=source) from None
-        except ConfigError as exc:
-            if exc.source is None and source is not None:
-                raise ConfigError(exc.path, exc.message, source=source) from None
-            raise
-        return cls(raw=copy.deepcopy(dict(cfg)), topology=topology, algorithm=algorithm, world=world,
-                   name=name, source=source)
-
-    def with_overrides(self, **changes: Any) -> Experiment:
-        """A copy with dotted-path changes, e.g. ``{"algorithm.evaluation_steps": 8000}``, re-validated."""
-        from swarm2d.config import apply_override
-        raw = copy.deepcopy(dict(self.raw))
-        for path, value in changes.items():
-            apply_override(raw, f"{path}={json.dumps(value)}")
-        return Experiment.from_dict(raw, self.name, self.source)
-
-    def with_schedule(self, steps: int | None = None, slots: int | None = None) -> Experiment:
-        """Episodes of ``steps`` ticks split into ``slots`` task slots (e.g. A-B-A-B: 8000 steps, 4 slots)."""
-        changes: dict[str, Any] = {}
-        objects = self.raw["world"]["objects"]
-        sched = next((k for k, g in objects.items() if g.get("type") == "task_scheduler"), None)
-        if steps is not None:
-            changes["algorithm.evaluation_steps"] = int(steps)
-            if sched:
-                changes[f"world.objects.{sched}.params.total_timesteps"] = int(steps)
-        if slots is not None:
-            if not sched:
-                raise ConfigError("world.objects", "--slots needs a task_scheduler object")
-            changes[f"world.objects.{sched}.params.num_slots"] = int(slots)
-        return self.with_overrides(**changes) if changes else self
-
-    @property
-    def informed(self) -> np.ndarray:
-        """``(N,)`` bool: robots whose task input is not replaced by a perturbation."""
-        out = np.ones(self.world.n_robots, dtype=bool)
-        for pert in self.world.robots.perturbations:
-            if "task_sensor" in pert.stimuli:
-                out[list(pert.affected_robots)] = False
-        return out
-
-
-def _split(message: str) -> tuple[str, str]:
-    path, sep, rest = message.partition(": ")
-    return (path, rest) if sep else ("topology", message)
-
-
-def _check_fitness_objects(name: str, world: WorldConfig) -> None:
-    colours = {g.color for g in world.lights}
-    needs = {"task_switching": ({"red", "yellow"}, True), "communication": ({"red", "yellow"}, False),
-             "light_switching": ({"red", "yellow"}, False)}[name]
-    missing = needs[0] - colours
-    if missing:
-        raise ConfigError("world.objects", f"fitness function {name!r} needs light_source objects of colour "
-                          f"{', '.join(sorted(missing))}")
-    if needs[1] and (not world.cubes or not world.grounds):
-        raise ConfigError("world.objects", f"fitness function {name!r} needs cube and ground_area objects")
-    if world.scheduler is None:
-        raise ConfigError("world.objects", f"fitness function {name!r} needs a task_scheduler object")
-
-
-def load_experiment(name_or_path: str, overrides: Sequence[str] = ()) -> Experiment:
-    """Read, override (``path=value``) and validate a config given by path or by bundled name."""
-    raw, path = load_raw(name_or_path, list(overrides))
-    return Experiment.from_dict(raw, name=path.stem, source=str(path))
-
-
-# -- genomes ----------------------------------------------------------------------------------------------
-
-def population_config(experiment: Experiment) -> dict:
-    """The first ``algorithm.populations`` block as the plain dict NEAT and the query system take."""
-    pops = experiment.algorithm.populations
-    if not pops:
-        raise ConfigError("algorithm.populations", "expected one population with objects/min_vals/max_vals")
-    pop = next(iter(pops.values()))
-    return {"objects": list(pop.objects), "min_vals": list(pop.min_vals), "max_vals": list(pop.max_vals),
-            "params": dict(pop.params)}
-
-
-def param_space(experiment: Experiment):
-    """``(space, template)``: the flat [0, 1] genome space of the ES strategies and the network it fills.
-
-    The template is the topology's network drawn with a fixed seed (its structure: synapses with
-    ``p < 1`` exist or not once and for all); the space is built on it, so ``space.set(template, x)``
-    always matches (Table 3.1 queries, Eq. 4.10-4.11).
-    """
-    from neuro.query import ParamSpace
-    from neuro.topology import init_params
-    pop = population_config(experiment)
-    template = init_params(experiment.topology, np.random.default_rng(0))
-    space = ParamSpace(template, pop["objects"], pop["min_vals"], pop["max_vals"],
-                       topology=experiment.topology)
-    return space, template
+from swarm2d.world import World, WorldRngs
 
 
 def genome_compiler(experiment: Experiment):
@@ -198,8 +52,9 @@ def genome_compiler(experiment: Experiment):
 
 # -- episodes ---------------------------------------------------------------------------------------------
 
-class _SwarmController:
-    """Adapts the batched CTRNN to the world's controller protocol (actions keyed by actuator)."""
+class SwarmController:
+    """Adapts the batched CTRNN to the world's controller protocol (actions keyed by actuator); the
+    decoders draw from ``rng`` (a trial seed's ``decoder`` component)."""
 
     def __init__(self, ctrl: CTRNNController, rng: np.random.Generator):
         self.ctrl = ctrl
@@ -312,8 +167,8 @@ class EpisodeRunner:
             params = self.compile(genome)
         world, n, T = self.world, self.n, self.steps
         ctrl = CTRNNController([params], self.experiment.topology, rows_per_genome=n)
-        swarm = _SwarmController(ctrl, rng_from_seed(seed, "decoder"))
-        start = world.reset(_world_rngs(seed), controller=swarm)
+        swarm = SwarmController(ctrl, rng_from_seed(seed, "decoder"))
+        start = world.reset(world_rngs(seed), controller=swarm)
         cube_start = np.array(start.cubes[:, :2])  # x_c before the first tick (Eq. 4.7 of a slot at t = 0)
         L, M = len(world.light_colors), world.config.n_cubes
         robot_xy = np.empty((T, n, 2))
@@ -422,8 +277,8 @@ class EpisodeRunner:
         batch = WorldBatch(self._batch_worlds[:B])
         ctrl = CTRNNController(params, self.experiment.topology, rows_per_genome=n)
         decoder_gens = [rng_from_seed(s, "decoder") for s in seeds]
-        swarm = _SwarmController(ctrl, BlockDraws(decoder_gens, "random"))
-        batch.reset([_world_rngs(s) for s in seeds])
+        swarm = SwarmController(ctrl, BlockDraws(decoder_gens, "random"))
+        batch.reset([world_rngs(s) for s in seeds])
         ctrl.reset()
         cube_start = batch.cubes[:, :, :2].copy()
         if compiled is not False and T > 0:
@@ -446,7 +301,7 @@ class EpisodeRunner:
         return robot_xy, cube_xy, light_xy, task.T, batch.ground.copy(), cube_start
 
 
-def _world_rngs(seed: Any) -> WorldRngs:
+def world_rngs(seed: Any) -> WorldRngs:
     """The world's generators of one trial seed (its ``init``, ``sensor_noise``, ``medium`` and
     ``actuator_noise`` components)."""
     return WorldRngs(init=rng_from_seed(seed, "init"), sensors=rng_from_seed(seed, "sensor_noise"),

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable
+from neuro.checks import CheckError
 
 ECHO_LIMIT = 80
 """User input (keys, values) echoed in a ConfigError is cut to this many characters."""
@@ -19,8 +18,8 @@ class Swarm2DError(Exception):
     """Base of every error the CLI reports as one line (exit code 2) instead of a traceback."""
 
 
-class ConfigError(Swarm2DError, ValueError):
-    """A bad configuration value.
+class ConfigError(Swarm2DError, CheckError):
+    """A bad configuration value (the :class:`neuro.checks.CheckError` of swarm2d, with the file).
 
     Args:
         path: JSON path of the offending value, e.g. ``world.objects.robotA.num_instances``.
@@ -35,16 +34,7 @@ class ConfigError(Swarm2DError, ValueError):
         self.message = message
         self.source = source
         where = f"{source}: " if source else ""
-        super().__init__(f"{where}{path}: {message}")
-
-
-def did_you_mean(name: str, options: Iterable[str]) -> str:
-    """`` (did you mean 'x'?)`` for the closest option, or a list of the valid ones."""
-    options = sorted(options)
-    close = difflib.get_close_matches(name, options, n=1)
-    if close:
-        return f" (did you mean {close[0]!r}?)"
-    return f" (expected one of: {', '.join(options)})" if options else ""
+        Exception.__init__(self, f"{where}{path}: {message}")
 
 
 # -- the error boundary of every command ---------------------------------------------------------------
@@ -87,9 +77,8 @@ class InputTooLarge(Swarm2DError):
 def _user_error_types() -> tuple[type, ...]:
     """Exception classes that always mean bad input (defined in modules the boundary does not import
     eagerly: only those already imported are looked up)."""
-    found: list[type] = [Swarm2DError]
-    for module, name in (("swarm2d.checkpoint", "CheckpointError"), ("neuro.topology", "TopologyError"),
-                         ("neuro.neat", "NeatConfigError"), ("backends", "UnknownBackendError")):
+    found: list[type] = [Swarm2DError, CheckError]  # CheckError: TopologyError, NeatConfigError, ...
+    for module, name in (("swarm2d.checkpoint", "CheckpointError"), ("backends", "UnknownBackendError")):
         mod = _sys.modules.get(module)
         cls = getattr(mod, name, None) if mod is not None else None
         if isinstance(cls, type):

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from swarm2d.errors import ConfigError, did_you_mean
+from neuro.checks import did_you_mean
+from swarm2d.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -259,11 +260,30 @@ def _communication(light=LightPursuitParams()) -> TaskSwitchingFitness:
     return TaskSwitchingFitness((_light_slot("red", light), _light_slot("yellow", light)))
 
 
-#: fitness-function names usable in ``algorithm.fitness_function``.
-FITNESS_FUNCTIONS: dict[str, Callable[..., TaskSwitchingFitness]] = {
-    "task_switching": _task_switching,
-    "communication": _communication,
-    "light_switching": _communication,
+@dataclass(frozen=True)
+class FitnessEntry:
+    """A fitness function of the registry and what it needs in the world (checked at load time by
+    :func:`swarm2d.config.experiment.check_fitness_objects`, so a config that cannot be scored fails before
+    generation 1).
+
+    Attributes:
+        make: builds the fitness function (no arguments: the thesis constants).
+        light_colors: colours of the ``light_source`` objects its tasks pursue or use as a beacon.
+        object_types: other object types it reads (``cube``, ``ground_area``), all needed together.
+        scheduler: whether it needs a ``task_scheduler`` (the task slots it scores).
+    """
+
+    make: Callable[[], TaskSwitchingFitness]
+    light_colors: tuple[str, ...] = ()
+    object_types: tuple[str, ...] = ()
+    scheduler: bool = True
+
+
+#: the fitness functions usable in ``algorithm.fitness_function``, by name.
+FITNESS_FUNCTIONS: dict[str, FitnessEntry] = {
+    "task_switching": FitnessEntry(_task_switching, ("red", "yellow"), ("cube", "ground_area")),
+    "communication": FitnessEntry(_communication, ("red", "yellow")),
+    "light_switching": FitnessEntry(_communication, ("red", "yellow")),
 }
 
 
@@ -271,4 +291,4 @@ def make_fitness(name: str, path: str = "algorithm.fitness_function") -> TaskSwi
     """The fitness function registered under ``name``; a ``ConfigError`` naming the valid ones otherwise."""
     if name not in FITNESS_FUNCTIONS:
         raise ConfigError(path, f"unknown fitness function {name!r}{did_you_mean(name, FITNESS_FUNCTIONS)}")
-    return FITNESS_FUNCTIONS[name]()
+    return FITNESS_FUNCTIONS[name].make()

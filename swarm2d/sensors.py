@@ -176,14 +176,6 @@ class WorldView:
             self._memo[key] = out
         return self._memo[key]
 
-    def wall_points(self) -> FloatArray:
-        """``(N, W, 2)`` closest point of each wall to each robot centre (cached per view)."""
-        if "walls" not in self._memo:
-            out = np.empty((self.n_robots, len(self.walls), 2))
-            K.wall_closest_points(self.poses, self.walls, out)
-            self._memo["walls"] = out
-        return self._memo["walls"]
-
 
 def freeze(a, dtype=None) -> np.ndarray:
     """A read-only contiguous copy of ``a``."""

@@ -280,8 +280,7 @@ def _base_sets(args) -> list[str]:
 def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
     """Validate everything before any work: the config, every variant's config, the run directories."""
     from swarm2d.cli import CLIError
-    from swarm2d.config import read_json
-    from swarm2d.episode import load_experiment
+    from swarm2d.config import load_experiment, read_json
     if args.seeds < 1:
         raise CLIError(f"--seeds must be >= 1, got {args.seeds}")
     if args.post_trials < 1:

@@ -142,7 +142,8 @@ def main(args) -> int:
     if len(backends) < 2:
         raise CLIError(f"--backends needs at least two names, got {args.backends!r}")
     from backends import ALIASES, REGISTRY, UnknownBackendError, backend_class
-    from swarm2d.errors import did_you_mean, shorten
+    from neuro.checks import did_you_mean
+    from swarm2d.errors import shorten
     for b in backends:  # names first, without importing an engine (pybullet prints a banner on import)
         if b not in REGISTRY and b not in ALIASES:
             raise CLIError(f"--backends: unknown backend {shorten(repr(b))}"

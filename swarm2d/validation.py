@@ -4,10 +4,9 @@ Everything here runs before the first generation (or the first post-evaluation e
 one-line :class:`~swarm2d.errors.ConfigError` / :class:`~swarm2d.errors.Swarm2DError` naming the file and
 the JSON path (docs/evolution.md, "Errors"):
 
-* :data:`BOUNDS`: upper bounds on sizes (population, generations, steps, trials, robots, cubes, lights,
-  neurons) that keep memory and time predictable; :func:`check_bounds` is called by
-  :meth:`swarm2d.episode.Experiment.from_dict`, so every way of loading a config applies them; the same
-  bounds are in ``experiments/schema.json`` (``maximum``).
+* the size bounds of a config (population, generations, steps, trials, robots, cubes, lights, neurons)
+  are :data:`swarm2d.config.BOUNDS`, applied by :meth:`swarm2d.config.Experiment.from_dict` (so by every
+  way of loading a config) and by the arguments' ranges;
 * :func:`check_runnable`: build one world of the config on its backend, place one episode, compile one
   genome and run one tick, so that an unknown engine, a motor ensemble of the wrong width or robots
   outside the arena fail at load time instead of as "every genome failed" in generation 1.
@@ -25,26 +24,9 @@ from typing import Any
 
 import numpy as np
 
+from neuro.checks import did_you_mean
+from swarm2d.config import param_space, population_config, type_name
 from swarm2d.errors import ConfigError, Swarm2DError, shorten
-
-#: upper bounds on the sizes a config or an argument may ask for (name -> bound, inclusive)
-BOUNDS: dict[str, int] = {
-    "population_size": 100_000,
-    "generations": 1_000_000,
-    "evaluation_steps": 1_000_000,
-    "num_evaluations": 10_000,
-    "robots": 1_000,
-    "cubes": 1_000,
-    "lights": 100,
-    "ground_areas": 100,
-    "neurons_per_ensemble": 10_000,
-    "neurons": 20_000,
-    "stimulus_width": 10_000,
-    "trials": 100_000,
-    "episode_positions": 50_000_000,
-}
-"""``episode_positions`` bounds ``evaluation_steps * (robots + cubes + lights)``: an episode keeps every
-tick's positions (16 bytes each), so this caps one episode's trajectory memory at 800 MB."""
 
 MAX_SEED = 2**63 - 1
 
@@ -77,62 +59,8 @@ def backend_arg(text: str) -> str:
     from backends import ALIASES, REGISTRY
     if text in REGISTRY or text in ALIASES:
         return text
-    from swarm2d.errors import did_you_mean
     raise argparse.ArgumentTypeError(f"unknown backend {shorten(repr(text))}"
                                      f"{did_you_mean(text, [*REGISTRY, *ALIASES])}")
-
-
-# -- config bounds -------------------------------------------------------------------------------------------
-
-def _bound(value: int, key: str, path: str) -> None:
-    if value > BOUNDS[key]:
-        raise ConfigError(path, f"{value} is above the supported maximum {BOUNDS[key]} ({key}: a bound that "
-                                f"keeps memory and time predictable)")
-
-
-def check_bounds(topology, algorithm, world) -> None:
-    """Sizes of a parsed config against :data:`BOUNDS`, and its engine name against the registry.
-
-    Raises:
-        ConfigError: the JSON path, the value and the bound.
-    """
-    from backends import ALIASES, REGISTRY
-    from swarm2d.errors import did_you_mean
-    a = "algorithm"
-    for key in ("population_size", "generations", "evaluation_steps", "num_evaluations"):
-        _bound(getattr(algorithm, key), key, f"{a}.{key}")
-    objects = "world.objects"
-    _bound(world.robots.num_instances, "robots", f"{objects}.{world.robots.name}.num_instances")
-    for groups, key in ((world.cubes, "cubes"), (world.lights, "lights"), (world.grounds, "ground_areas")):
-        total = 0
-        for g in groups:
-            total += g.num_instances
-            _bound(total, key, f"{objects}.{g.name}.num_instances")
-    total = 0
-    for ens in topology.ensembles:
-        _bound(ens.n, "neurons_per_ensemble", f"topology.ensembles.{ens.name}.n")
-        total += ens.n
-        _bound(total, "neurons", f"topology.ensembles.{ens.name}.n")
-    for s in topology.stimuli:
-        _bound(s.n, "stimulus_width", f"topology.stimuli.{s.name}.n")
-    positions = algorithm.evaluation_steps * (world.n_robots + world.n_cubes + world.n_lights)
-    if positions > BOUNDS["episode_positions"]:
-        raise ConfigError(f"{a}.evaluation_steps", f"{algorithm.evaluation_steps} steps x "
-                          f"{world.n_robots + world.n_cubes + world.n_lights} objects = {positions} "
-                          f"positions per episode is above the supported maximum "
-                          f"{BOUNDS['episode_positions']} (episode_positions)")
-    if world.engine not in REGISTRY and world.engine not in ALIASES:
-        raise ConfigError("world.engine", f"unknown engine {world.engine!r}"
-                          f"{did_you_mean(world.engine, [*REGISTRY, *ALIASES])}")
-    wheels = world.robots.actuators.get("joint_velocity_actuator")
-    if wheels is not None:
-        for out in topology.outputs:
-            width = out.stop - out.start
-            if out.actuator == "joint_velocity_actuator" and width != len(wheels.joint_ids):
-                n = len(wheels.joint_ids)
-                raise ConfigError(f"topology.ensembles.{out.ensemble}.n",
-                                  f"drives joint_velocity_actuator ({n} wheels): expected {n} neurons, "
-                                  f"got {width}")
 
 
 # -- one world, one genome, one tick ----------------------------------------------------------------------
@@ -140,7 +68,6 @@ def check_bounds(topology, algorithm, world) -> None:
 def sample_genome(experiment) -> Any:
     """A genome of the experiment's strategy drawn with a fixed seed (NEAT: an initial genome; ES: the
     centre of the [0, 1] space)."""
-    from swarm2d.episode import param_space, population_config
     if experiment.algorithm.name == "NEAT":
         from neuro.neat import NeatSpec, init_genome
         spec = NeatSpec.from_topology(experiment.topology, population_config(experiment))
@@ -159,7 +86,7 @@ def check_runnable(experiment, backend: str | None = None, genome: Any = None,
     """
     from backends import UnknownBackendError, backend_class
     from neuro.controller import CTRNNController
-    from swarm2d.episode import EpisodeRunner, _SwarmController, _world_rngs
+    from swarm2d.episode import EpisodeRunner, SwarmController, world_rngs
     from swarm2d.seeding import SeedTree, rng_from_seed
     source = experiment.source
     name = backend or experiment.world.engine
@@ -173,8 +100,8 @@ def check_runnable(experiment, backend: str | None = None, genome: Any = None,
         params = runner.compile(sample_genome(experiment) if genome is None else genome)
         seed = SeedTree(0).trial_seeds(0, 1)[0]
         ctrl = CTRNNController([params], experiment.topology, rows_per_genome=runner.n)
-        swarm = _SwarmController(ctrl, rng_from_seed(seed, "decoder"))
-        runner.world.reset(_world_rngs(seed), controller=swarm)
+        swarm = SwarmController(ctrl, rng_from_seed(seed, "decoder"))
+        runner.world.reset(world_rngs(seed), controller=swarm)
         runner.world.tick(swarm)
     except ConfigError as exc:
         raise ConfigError(exc.path, exc.message, source=exc.source or source) from None
@@ -198,7 +125,7 @@ def _fail(source: str, path: str, message: str) -> ConfigError:
 def check_genome_file(d: Any, source: str, format_name: str) -> None:
     """The fields of a genome file (before its config is parsed)."""
     if not isinstance(d, Mapping):
-        raise _fail(source, "(top level)", f"expected a swarm2d genome object, got {_tname(d)}")
+        raise _fail(source, "(top level)", f"expected a swarm2d genome object, got {type_name(d)}")
     if d.get("format") != format_name:
         raise _fail(source, "format", f"not a swarm2d genome file (expected \"format\": "
                                       f"\"{format_name}\", got {shorten(repr(d.get('format')))})")
@@ -210,9 +137,9 @@ def check_genome_file(d: Any, source: str, format_name: str) -> None:
         if key not in d:
             raise _fail(source, key, "missing required key")
     if not isinstance(d["config"], Mapping):
-        raise _fail(source, "config", f"expected the experiment config object, got {_tname(d['config'])}")
+        raise _fail(source, "config", f"expected the experiment config object, got {type_name(d['config'])}")
     if not isinstance(d["strategy"], str):
-        raise _fail(source, "strategy", f"expected a strategy name, got {_tname(d['strategy'])}")
+        raise _fail(source, "strategy", f"expected a strategy name, got {type_name(d['strategy'])}")
     fit = d.get("fitness")
     if fit is not None and (isinstance(fit, bool) or not isinstance(fit, (int, float))
                             or not math.isfinite(fit)):
@@ -220,11 +147,6 @@ def check_genome_file(d: Any, source: str, format_name: str) -> None:
     gen = d.get("generation", 0)
     if isinstance(gen, bool) or not isinstance(gen, int) or gen < 0:
         raise _fail(source, "generation", f"expected an integer >= 0, got {shorten(repr(gen))}")
-
-
-def _tname(v: Any) -> str:
-    from swarm2d.config import _type_name
-    return _type_name(v)
 
 
 def check_genome(experiment, genome: Any, strategy: str, source: str) -> Any:
@@ -242,7 +164,6 @@ def check_genome(experiment, genome: Any, strategy: str, source: str) -> Any:
         raise _fail(source, "strategy", f"genome of strategy {shorten(repr(strategy))}, but its config's "
                                         f"algorithm.name is {alg!r}")
     if alg != "NEAT":
-        from swarm2d.episode import param_space
         space, template = param_space(experiment)
         try:
             x = np.asarray(genome, dtype=np.float64)
@@ -257,21 +178,20 @@ def check_genome(experiment, genome: Any, strategy: str, source: str) -> Any:
             raise _fail(source, f"genome[{bad[0]}]", f"expected a finite number, got {x[bad[0]]}")
         return space.set(template, x, clip=True)
     from neuro.neat import ACTIVATIONS, KIND_CODES, Genome, NeatSpec, compile_genome
-    from swarm2d.episode import population_config
     if not isinstance(genome, Mapping):
-        raise _fail(source, "genome", f"expected a NEAT genome object, got {_tname(genome)}")
+        raise _fail(source, "genome", f"expected a NEAT genome object, got {type_name(genome)}")
     for part, keys in (("nodes", ("id", "kind", "activation", "params")),
                        ("connections", ("innovation", "pre", "post", "enabled", "trainable", "params"))):
         sec = genome.get(part)
         if not isinstance(sec, Mapping):
-            raise _fail(source, f"genome.{part}", f"expected an object, got {_tname(sec)}")
+            raise _fail(source, f"genome.{part}", f"expected an object, got {type_name(sec)}")
         for k in keys:
             if k not in sec:
                 raise _fail(source, f"genome.{part}.{k}", "missing required key")
             want = Mapping if k == "params" else list
             if not isinstance(sec[k], want):
                 kind = "an object" if want is Mapping else "a list"
-                raise _fail(source, f"genome.{part}.{k}", f"expected {kind}, got {_tname(sec[k])}")
+                raise _fail(source, f"genome.{part}.{k}", f"expected {kind}, got {type_name(sec[k])}")
     nodes, conns = genome["nodes"], genome["connections"]
     for k, a in enumerate(nodes["activation"]):
         if not isinstance(a, str) or a not in ACTIVATIONS:
@@ -348,7 +268,7 @@ def check_run_config(saved: Any, source: str) -> tuple[int, Mapping]:
     """``(seed, experiment dict)`` of a run directory's ``config.json``."""
     if not isinstance(saved, Mapping):
         raise _fail(source, "(top level)", f"expected an object with \"seed\" and \"experiment\", got "
-                                           f"{_tname(saved)}")
+                                           f"{type_name(saved)}")
     for key in ("seed", "experiment"):
         if key not in saved:
             raise _fail(source, key, "missing required key (this file is written by swarm2d evolve)")
@@ -357,7 +277,7 @@ def check_run_config(saved: Any, source: str) -> tuple[int, Mapping]:
         raise _fail(source, "seed", f"expected an integer in [0, {MAX_SEED}], got {shorten(repr(seed))}")
     if not isinstance(saved["experiment"], Mapping):
         raise _fail(source, "experiment", f"expected the experiment config object, got "
-                                          f"{_tname(saved['experiment'])}")
+                                          f"{type_name(saved['experiment'])}")
     return seed, saved["experiment"]
 
 

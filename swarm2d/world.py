@@ -33,12 +33,14 @@ import numpy as np
 
 from backends import make_backend
 from backends.base import Backend, RobotSpec, arena_walls
+from neuro.checks import did_you_mean
 from swarm2d import _kernels as K
 from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
+from swarm2d.config.placement import place
+from swarm2d.config.world import WorldConfig
 from swarm2d.controller import ACTUATOR_KEYS, Controller
-from swarm2d.errors import ConfigError, did_you_mean
+from swarm2d.errors import ConfigError
 from swarm2d.medium import IRMedium, IRReceiverParams, IRReceiverSensor
-from swarm2d.objects import WorldConfig, place
 from swarm2d.scheduler import LightOrbitController, TaskScheduler
 from swarm2d.sensors import (
     ColorSensor,
@@ -141,10 +143,8 @@ def parse_layout(layout, sensors: Mapping[str, object], path: str = "topology.st
             options = [k for k in sensors if k != "IR_receiver"] + (
                 [IR_MSG_KEY] if "IR_receiver" in sensors else []
             )
-            raise ConfigError(
-                f"{where}.sensor" if isinstance(layout, Mapping) else where,
-                f"the robot has no sensor {key!r}" + did_you_mean(str(key), options),
-            )
+            raise ConfigError(f"{where}.sensor" if isinstance(layout, Mapping) else where,
+                              f"the robot has no sensor {key!r}" + did_you_mean(str(key), options))
         if key in seen:
             raise ConfigError(where, f"sensor {key!r} appears twice in the layout")
         seen.add(key)

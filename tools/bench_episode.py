@@ -34,7 +34,8 @@ def measure(config: str, backend: str, repeats: int = 5, seed: int = 1, batch: i
     runs; ``compiled`` as its argument: on numba2d, None/True run whole episodes in numba, False per
     tick)."""
     from neuro.topology import init_params
-    from swarm2d.episode import EpisodeRunner, load_experiment
+    from swarm2d.config import load_experiment
+    from swarm2d.episode import EpisodeRunner
 
     ex = load_experiment(config)
     runner = EpisodeRunner(ex, backend)

@@ -89,7 +89,8 @@ def bench_scale(sizes=(4, 30, 100), steps: int = 4000, repeats: int = 3, **kw) -
 
 def bench_batches(configs=("task_switching", "communication"), batch: int = 64, ticks: int = 2000,
                   repeats: int = 3, **kw) -> list[dict]:
-    from swarm2d.episode import EpisodeRunner, load_experiment
+    from swarm2d.config import load_experiment
+    from swarm2d.episode import EpisodeRunner
 
     rows = []
     for name in configs:

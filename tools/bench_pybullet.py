@@ -108,7 +108,8 @@ def bench_episodes(repeats: int = 3) -> list[tuple[str, int, float, float]]:
     """``[(row label, robots, wall us per tick, CPU us per tick)]``: one whole episode of each quick
     experiment on pybullet3d (best of ``repeats`` seeds, after one warm-up episode for numba)."""
     from neuro.topology import init_params
-    from swarm2d.episode import EpisodeRunner, load_experiment
+    from swarm2d.config import load_experiment
+    from swarm2d.episode import EpisodeRunner
 
     rows = []
     for name in EXPERIMENTS:

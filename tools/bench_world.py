@@ -26,8 +26,9 @@ import time
 import numpy as np
 
 from swarm2d.batch import WorldBatch
+from swarm2d.config import load_experiment
 from swarm2d.controller import ConstantController
-from swarm2d.episode import EpisodeRunner, load_experiment
+from swarm2d.episode import EpisodeRunner
 from swarm2d.world import World
 
 #: the layouts benchmarked: the bundled thesis experiments, as ``swarm2d evolve`` runs them

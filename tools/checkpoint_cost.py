@@ -18,7 +18,8 @@ import numpy as np
 
 from swarm2d.checkpoint import CheckpointManager, load_checkpoint
 from swarm2d.cli import make_experiment_strategy
-from swarm2d.episode import EpisodeRunner, load_experiment
+from swarm2d.config import load_experiment
+from swarm2d.episode import EpisodeRunner
 from swarm2d.evolution import PAYLOAD_KIND
 from swarm2d.seeding import SeedTree, generator_state
 

@@ -23,7 +23,8 @@ import numpy as np
 
 def scores(config: str, backend: str, genomes: int, trials: int, seed: int, backend_kwargs=None):
     from neuro.topology import init_params
-    from swarm2d.episode import EpisodeRunner, load_experiment
+    from swarm2d.config import load_experiment
+    from swarm2d.episode import EpisodeRunner
 
     ex = load_experiment(config)
     runner = EpisodeRunner(ex, backend, backend_kwargs=backend_kwargs)

@@ -70,8 +70,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from neuro.topology import init_params
-    from swarm2d.config import bundled_experiments, load_raw
-    from swarm2d.episode import EpisodeRunner, load_experiment
+    from swarm2d.config import bundled_experiments, load_experiment, load_raw
+    from swarm2d.episode import EpisodeRunner
 
     lines = []
     for cfg in sorted(bundled_experiments()):

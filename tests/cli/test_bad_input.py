@@ -565,7 +565,7 @@ GENOMES = {
 
 def _other_genome() -> dict:
     """An initial NEAT genome of the other experiment (task switching: other sensors, other outputs)."""
-    from swarm2d.episode import load_experiment
+    from swarm2d.config import load_experiment
     from swarm2d.validation import sample_genome
     return sample_genome(load_experiment("quick_task_switching"))
 
@@ -601,7 +601,7 @@ def test_unreadable_genome_file(raw, tmp_path, capsys):
 
 def _es_genome(run_dir: Path, name: str = "GA") -> tuple[dict, int]:
     """The run's genome file turned into an ES genome file (config algorithm.name GA), and its size."""
-    from swarm2d.episode import Experiment, param_space
+    from swarm2d.config import Experiment, param_space
     d = copy.deepcopy(_genome(run_dir))
     d["strategy"] = name
     d["config"]["algorithm"]["name"] = name
@@ -749,7 +749,7 @@ def test_nan_wheel_command_is_a_wheel_at_rest():
 def test_nan_wheel_command_keeps_the_pose_finite():
     """A controller that outputs NaN on the wheels for a whole episode leaves every pose finite (and the
     robots where they started, since the wheels rest)."""
-    from swarm2d.episode import load_experiment
+    from swarm2d.config import load_experiment
     from swarm2d.seeding import SeedTree
     from swarm2d.world import World, WorldRngs
 

@@ -101,7 +101,8 @@ def test_variants_resume_bit_for_bit_and_guard_the_hash(tmp_path):
 
 def test_parse_evaluation_errors():
     assert parse_evaluation(None, "algorithm.evaluation", 10).seeds == "common"
-    with pytest.raises(ConfigError, match=r"algorithm\.evaluation\.seeds: unknown value 'indep'"):
+    with pytest.raises(ConfigError, match=r"algorithm\.evaluation\.seeds: expected one of \['common', "
+                                          r"'independent'\], got 'indep' \(did you mean 'independent'\?\)"):
         parse_evaluation({"seeds": "indep"}, "algorithm.evaluation", 10)
     with pytest.raises(ConfigError, match=r"reevaluate_elites: expected at most the population size 10"):
         parse_evaluation({"reevaluate_elites": 11}, "algorithm.evaluation", 10)

@@ -15,6 +15,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
 
 from neuro import init_params  # noqa: E402
 from swarm2d.cli import EVAL_GENERATION, load_genome, main  # noqa: E402
+from swarm2d.config import load_experiment
 from swarm2d.env import (  # noqa: E402
     GenomePolicy,
     RunningScore,
@@ -22,7 +23,7 @@ from swarm2d.env import (  # noqa: E402
     SwarmVecEnv,
     braitenberg_policy,
 )
-from swarm2d.episode import EpisodeRunner, load_experiment  # noqa: E402
+from swarm2d.episode import EpisodeRunner  # noqa: E402
 from swarm2d.fitness import EpisodeArrays, make_fitness  # noqa: E402
 from swarm2d.seeding import SeedTree  # noqa: E402
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from neuro import init_params
-from swarm2d.episode import EpisodeFitness, EpisodeRunner, genome_compiler, load_experiment, param_space
+from swarm2d.config import load_experiment, param_space
+from swarm2d.episode import EpisodeFitness, EpisodeRunner, genome_compiler
 from swarm2d.seeding import SeedTree
 
 
@@ -65,7 +66,7 @@ def test_episode_fitness_returns_the_combined_score_per_trial(comm):
     ex, _runner, _params = comm
     fn = EpisodeFitness(ex, "pymunk2d")
     from neuro.neat import NEAT
-    from swarm2d.episode import population_config
+    from swarm2d.config import population_config
     neat = NEAT.from_topology(ex.topology, population_config(ex), population_size=4)
     genomes = neat.ask(np.random.default_rng(0))
     seeds = SeedTree(0).trial_seeds(0, 2)
@@ -79,7 +80,7 @@ def test_worker_fitness_equals_an_in_process_runner(comm):
     """The evaluator's runner (built from the config's JSON) draws the same episodes as any other."""
     ex, runner, params = comm
     from neuro.neat import NEAT
-    from swarm2d.episode import population_config
+    from swarm2d.config import population_config
     genome = NEAT.from_topology(ex.topology, population_config(ex), population_size=2).ask(
         np.random.default_rng(1))[0]
     seeds = SeedTree(3).trial_seeds(0, 3)

@@ -16,8 +16,8 @@ import pytest
 from neuro import init_params
 from swarm2d import legacy
 from swarm2d.cli import main
-from swarm2d.config import load_raw
-from swarm2d.episode import EpisodeRunner, load_experiment
+from swarm2d.config import load_experiment, load_raw
+from swarm2d.episode import EpisodeRunner
 from swarm2d.scheduler import SchedulerParams, TaskScheduler
 from swarm2d.sensors import DISTANCE_ORIGINAL, LIGHT_ORIGINAL
 

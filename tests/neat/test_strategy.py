@@ -160,7 +160,7 @@ def test_from_topology_with_the_appendix_a_config():
 def test_config_errors_name_the_path():
     with pytest.raises(NeatConfigError, match=r"p_weight_mutt: unknown key \(did you mean 'p_weight_mut'"):
         NeatParams.from_config({"p_weight_mutt": 0.1})
-    with pytest.raises(NeatConfigError, match=r"params\.c3: expected a finite number"):
+    with pytest.raises(NeatConfigError, match=r"params\.c3: expected a number, got 'big'"):
         NeatParams.from_config({"c3": "big"})
     with pytest.raises(NeatConfigError, match=r"params\.p_node_mut: expected a probability"):
         NeatParams.from_config({"p_node_mut": 2})

@@ -158,7 +158,7 @@ def test_config_keys_are_parsed_and_validated():
 
 def test_set_reaches_the_variants_through_the_experiment_config():
     from swarm2d.cli import make_experiment_strategy
-    from swarm2d.episode import load_experiment
+    from swarm2d.config import load_experiment
 
     exp = load_experiment("quick_communication",
                           ["algorithm.populations.p1.params.selection=\"truncation\"",

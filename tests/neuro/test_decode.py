@@ -93,7 +93,7 @@ def test_grasp_drop_rate_floor(temperature, floor):
 
 
 def test_experiment_1_configs_sample_grasps_at_one_fifth():
-    from swarm2d.episode import load_experiment
+    from swarm2d.config import load_experiment
     for name in ("task_switching", "quick_task_switching"):
         exp = load_experiment(name)
         dec = {o.actuator: o.decoder for o in exp.topology.outputs}

@@ -169,7 +169,8 @@ def test_variants_reach_the_episodes():
     """Through a whole episode (whatever path the episode uses to step the network), decay and the soft
     bound change the scores, and the explicit defaults do not."""
     from swarm2d.cli import make_experiment_strategy
-    from swarm2d.episode import EpisodeFitness, load_experiment
+    from swarm2d.config import load_experiment
+    from swarm2d.episode import EpisodeFitness
     short = ["algorithm.evaluation_steps=200", "world.objects.task_scheduler.params.total_timesteps=200"]
     exp = load_experiment("quick_communication", short)
     genome = make_experiment_strategy(exp).ask(np.random.default_rng(1))[0]

@@ -73,7 +73,7 @@ def test_connection_probability_and_fixed_draws():
      "topology.synapses.I1-H.post: unknown ensemble 'HH' (did you mean 'H'?)"),
     (lambda c: c["synapses"]["I1-H"].update(pre="I9"),
      "topology.synapses.I1-H.pre: unknown stimulus or ensemble"),
-    (lambda c: c["stimuli"]["I1"].update(n=0), "topology.stimuli.I1.n: expected a positive integer, got 0"),
+    (lambda c: c["stimuli"]["I1"].update(n=0), "topology.stimuli.I1.n: expected an integer >= 1, got 0"),
     (lambda c: c["ensembles"]["H"]["params"].update(activaton="tanh"),
      "topology.ensembles.H.params.activaton: unknown key (did you mean 'activation'?)"),
     (lambda c: c["ensembles"]["H"]["params"].update(activation="relu"),

@@ -14,13 +14,8 @@ from neuro.topology import init_params
 from swarm2d import _kernels as K
 from swarm2d.batch import WorldBatch
 from swarm2d.cli import make_experiment_strategy
-from swarm2d.episode import (
-    EpisodeFitness,
-    EpisodeRunner,
-    _world_rngs,
-    load_experiment,
-    run_batched,
-)
+from swarm2d.config import load_experiment
+from swarm2d.episode import EpisodeFitness, EpisodeRunner, run_batched, world_rngs
 from swarm2d.evaluation import Evaluator
 
 
@@ -81,7 +76,7 @@ def test_batch_ticks_equal_single_worlds(name, overrides, backend):
     keys = set(alone._actuator_of) & {k for k, v in alone._actuator_of.items() if v is not None}
     single = []
     for s in seeds:
-        alone.reset(_world_rngs(s))
+        alone.reset(world_rngs(s))
         ctrl = RowController(alone.obs_size, keys, seed=2)
         rows = []
         for _ in range(T):
@@ -90,7 +85,7 @@ def test_batch_ticks_equal_single_worlds(name, overrides, backend):
                          alone.medium.held.copy() if alone.medium is not None else None))
         single.append(rows)
     batch = WorldBatch([runner.make_world() for _ in range(B)])
-    batch.reset([_world_rngs(s) for s in seeds])
+    batch.reset([world_rngs(s) for s in seeds])
     ctrl = RowController(alone.obs_size, keys, seed=2)
     grasps = 0
     for t in range(T):
@@ -123,7 +118,7 @@ def test_batch_without_ray_footprints_casts_per_world(monkeypatch):
     assert slow._footprints is None and fast._footprints is not None
     keys = {"joint_velocity_actuator", "grasp_actuator"}
     for wb in (fast, slow):
-        wb.reset([_world_rngs(s) for s in seeds])
+        wb.reset([world_rngs(s) for s in seeds])
     ca, cb = RowController(fast.obs.shape[2], keys), RowController(fast.obs.shape[2], keys)
     lazy = eager = 0
     for _ in range(100):
@@ -241,7 +236,7 @@ def test_sense_worlds_twin_and_loop_of_single_worlds(name):
     runner = EpisodeRunner(ex, "kinematic")
     B = 4
     wb = WorldBatch([runner.make_world() for _ in range(B)])
-    wb.reset([_world_rngs((9, b)) for b in range(B)])
+    wb.reset([world_rngs((9, b)) for b in range(B)])
     keys = {"joint_velocity_actuator", "grasp_actuator", "wireless_transmitter"} & set(
         k for k, v in wb.worlds[0]._actuator_of.items() if v is not None)
     ctrl = RowController(wb.obs.shape[2], keys)
@@ -288,12 +283,12 @@ def test_batch_on_pybullet_equals_single_worlds(rays):
     alone = runner.make_world()
     single = []
     for s in seeds:
-        alone.reset(_world_rngs(s))
+        alone.reset(world_rngs(s))
         ctrl = RowController(alone.obs_size, keys, seed=2)
         single.append([(alone.tick(ctrl).obs, alone.view.poses) for _ in range(60)])
     batch = WorldBatch([runner.make_world() for _ in seeds])
     assert (batch._footprints is None) == (rays == "bullet")
-    batch.reset([_world_rngs(s) for s in seeds])
+    batch.reset([world_rngs(s) for s in seeds])
     ctrl = RowController(alone.obs_size, keys, seed=2)
     for t in range(60):
         batch.tick(ctrl)

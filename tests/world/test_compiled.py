@@ -19,7 +19,8 @@ import pytest
 from neuro import init_params
 from swarm2d import compiled as C
 from swarm2d.batch import WorldBatch
-from swarm2d.episode import EpisodeRunner, load_experiment
+from swarm2d.config import load_experiment
+from swarm2d.episode import EpisodeRunner
 
 COMM_RANDOM = {"world.objects.robotA.sensors.IR_receiver.selection_scheme": "random",
                "world.objects.robotA.actuators.wireless_transmitter.quantize": True}
@@ -127,7 +128,8 @@ def test_decode_outputs_twin(seed):
 _NO_JIT = """
 import numpy as np
 from neuro import init_params
-from swarm2d.episode import EpisodeRunner, load_experiment
+from swarm2d.config import load_experiment
+from swarm2d.episode import EpisodeRunner
 for name in ("quick_task_switching", "quick_communication"):
     ex = load_experiment(name).with_schedule(steps=12)
     r = EpisodeRunner(ex, "numba2d")

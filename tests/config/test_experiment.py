@@ -7,8 +7,7 @@ from pathlib import Path
 import pytest
 
 from swarm2d.cli import main
-from swarm2d.config import apply_override, resolve_config_path
-from swarm2d.episode import Experiment, load_experiment
+from swarm2d.config import Experiment, load_experiment, resolve_config_path
 from swarm2d.errors import ConfigError
 
 DATA = Path(__file__).resolve().parent.parent / "data"
@@ -41,16 +40,6 @@ def test_communication_informs_only_robot_zero():
     ex = load_experiment("communication")
     assert ex.informed.tolist() == [True, False, False, False]
     assert ex.topology.n_inputs == 17 and ex.topology.n_neurons == 13
-
-
-def test_overrides_parse_json_values_and_index_lists():
-    cfg = {"a": {"b": [1, 2, 3], "c": "x"}}
-    apply_override(cfg, "a.b.1=20")
-    apply_override(cfg, "a.c=hello")
-    apply_override(cfg, 'a.d={"k": true}')
-    assert cfg == {"a": {"b": [1, 20, 3], "c": "hello", "d": {"k": True}}}
-    with pytest.raises(ConfigError, match="a.b.7: index 7 out of range"):
-        apply_override(cfg, "a.b.7=1")
 
 
 def _set(path, value):
@@ -121,14 +110,6 @@ def test_broken_config_is_one_line_and_exit_code_2(tmp_path, capsys, label, muta
     assert "Traceback" not in err
     assert expected in lines[0], lines[0]
     assert not (tmp_path / "run").exists()  # nothing written before validation passed
-
-
-def test_json_syntax_error_names_line_and_column(tmp_path, capsys):
-    path = tmp_path / "bad.json"
-    path.write_text('{\n  "topology": {},\n  "algorithm": {,\n}')
-    assert main(["evolve", str(path)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "line 3 column" in err and "invalid JSON" in err
 
 
 def test_bad_override_and_bad_argument(capsys):

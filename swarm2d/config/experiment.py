@@ -1,0 +1,238 @@
+"""A whole experiment config, validated before any work starts (thesis section 3.1.5, Appendix A).
+
+:class:`Experiment` holds a config file's sections parsed (``topology`` by :mod:`neuro.topology`,
+``algorithm`` by :mod:`swarm2d.config.algorithm`, ``world`` by :mod:`swarm2d.config.world`) and checks the
+rules across them: a sensor the topology reads exists on the robot with that width, an output's actuator
+exists, the task scheduler's length is the episode's, the fitness function finds the objects it needs
+(:func:`check_fitness_objects`, from its registry entry), and the sizes are within :data:`BOUNDS`.
+:func:`load_experiment` reads, overrides and validates a config given by path or bundled name.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from neuro.checks import CheckError, did_you_mean
+from neuro.query import ParamSpace
+from neuro.topology import Topology, init_params
+from swarm2d import checks
+from swarm2d.config.algorithm import AlgorithmConfig, parse_algorithm
+from swarm2d.config.files import apply_override, load_raw
+from swarm2d.config.world import WorldConfig
+from swarm2d.errors import ConfigError
+from swarm2d.fitness import FITNESS_FUNCTIONS
+
+TOP_LEVEL_KEYS = ("checkpoint_file", "topology", "algorithm", "world", "description", "analysis")
+
+#: upper bounds on the sizes a config or an argument may ask for (name -> bound, inclusive)
+BOUNDS: dict[str, int] = {
+    "population_size": 100_000,
+    "generations": 1_000_000,
+    "evaluation_steps": 1_000_000,
+    "num_evaluations": 10_000,
+    "robots": 1_000,
+    "cubes": 1_000,
+    "lights": 100,
+    "ground_areas": 100,
+    "neurons_per_ensemble": 10_000,
+    "neurons": 20_000,
+    "stimulus_width": 10_000,
+    "trials": 100_000,
+    "episode_positions": 50_000_000,
+}
+"""Bounds that keep memory and time predictable (the same bounds are in ``experiments/schema.json`` as
+``maximum``). ``episode_positions`` bounds ``evaluation_steps * (robots + cubes + lights)``: an episode keeps
+every tick's positions (16 bytes each), so this caps one episode's trajectory memory at 800 MB."""
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A validated experiment config (thesis schema: ``topology``, ``algorithm``, ``world``).
+
+    Attributes:
+        raw: the config as a JSON-able dict (after overrides); what checkpoints hash and workers receive.
+        topology: the parsed network topology.
+        algorithm: the parsed algorithm section.
+        world: the parsed world section.
+        name: config name (file stem).
+        source: file it came from (None when built from a dict).
+    """
+
+    raw: Mapping[str, Any]
+    topology: Topology
+    algorithm: AlgorithmConfig
+    world: WorldConfig
+    name: str = "experiment"
+    source: str | None = None
+
+    @classmethod
+    def from_dict(cls, cfg: Mapping, name: str = "experiment", source: str | None = None) -> Experiment:
+        """Validate every section and the rules across them; raises :class:`ConfigError` (one line)."""
+        from swarm2d.world import build_sensors  # the sensors' widths (swarm2d.world imports this package)
+        try:
+            checks.keys(cfg, "", TOP_LEVEL_KEYS, {"topology", "algorithm", "world"})
+            topology = Topology.from_config(cfg["topology"])
+            world = WorldConfig.from_dict(cfg["world"])
+            algorithm = parse_algorithm(cfg["algorithm"])
+            build_sensors({s.name: {"n": s.n, "sensor": s.sensor} for s in topology.stimuli},
+                          world.robots.sensors, "topology.stimuli")
+            for out in topology.outputs:
+                if out.actuator not in world.robots.actuators:
+                    raise ConfigError(f"topology.outputs.{out.name}.actuator",
+                                      f"the robot group {world.robots.name!r} has no actuator "
+                                      f"{out.actuator!r} "
+                                      f"(it has: {', '.join(world.robots.actuators) or 'none'})")
+            if algorithm.evolvable_object and algorithm.evolvable_object != world.robots.name:
+                raise ConfigError("algorithm.evolvable_object",
+                                  f"{algorithm.evolvable_object!r} is not the robot group (expected "
+                                  f"{world.robots.name!r})")
+            sched = world.scheduler
+            if sched is not None and sched.params.total_timesteps != algorithm.evaluation_steps:
+                raise ConfigError("algorithm.evaluation_steps",
+                                  f"{algorithm.evaluation_steps} differs from the task scheduler's "
+                                  f"total_timesteps {world.scheduler.params.total_timesteps}")
+            check_fitness_objects(algorithm.fitness_function, world)
+            check_bounds(topology, algorithm, world)
+        except ConfigError as exc:
+            if exc.source is None and source is not None:
+                raise ConfigError(exc.path, exc.message, source=source) from None
+            raise
+        except CheckError as exc:  # the topology's TopologyError
+            raise ConfigError(exc.path or "topology", exc.message, source=source) from None
+        return cls(raw=copy.deepcopy(dict(cfg)), topology=topology, algorithm=algorithm, world=world,
+                   name=name, source=source)
+
+    def with_overrides(self, **changes: Any) -> Experiment:
+        """A copy with dotted-path changes, e.g. ``{"algorithm.evaluation_steps": 8000}``, re-validated."""
+        raw = copy.deepcopy(dict(self.raw))
+        for path, value in changes.items():
+            apply_override(raw, f"{path}={json.dumps(value)}")
+        return Experiment.from_dict(raw, self.name, self.source)
+
+    def with_schedule(self, steps: int | None = None, slots: int | None = None) -> Experiment:
+        """Episodes of ``steps`` ticks split into ``slots`` task slots (e.g. A-B-A-B: 8000 steps, 4 slots)."""
+        changes: dict[str, Any] = {}
+        objects = self.raw["world"]["objects"]
+        sched = next((k for k, g in objects.items() if g.get("type") == "task_scheduler"), None)
+        if steps is not None:
+            changes["algorithm.evaluation_steps"] = int(steps)
+            if sched:
+                changes[f"world.objects.{sched}.params.total_timesteps"] = int(steps)
+        if slots is not None:
+            if not sched:
+                raise ConfigError("world.objects", "--slots needs a task_scheduler object")
+            changes[f"world.objects.{sched}.params.num_slots"] = int(slots)
+        return self.with_overrides(**changes) if changes else self
+
+    @property
+    def informed(self) -> np.ndarray:
+        """``(N,)`` bool: robots whose task input is not replaced by a perturbation."""
+        out = np.ones(self.world.n_robots, dtype=bool)
+        for pert in self.world.robots.perturbations:
+            if "task_sensor" in pert.stimuli:
+                out[list(pert.affected_robots)] = False
+        return out
+
+
+def check_fitness_objects(name: str, world: WorldConfig) -> None:
+    """The objects the fitness function ``name`` needs (its :class:`~swarm2d.fitness.FitnessEntry`:
+    light colours, object types, a task scheduler) are in ``world``; else a :class:`ConfigError` at
+    ``world.objects`` naming what is missing."""
+    need = FITNESS_FUNCTIONS[name]
+    missing = set(need.light_colors) - {g.color for g in world.lights}
+    if missing:
+        raise ConfigError("world.objects", f"fitness function {name!r} needs light_source objects of colour "
+                          f"{', '.join(sorted(missing))}")
+    present = {"cube": bool(world.cubes), "ground_area": bool(world.grounds)}
+    if not all(present[kind] for kind in need.object_types):
+        raise ConfigError("world.objects", f"fitness function {name!r} needs "
+                          f"{' and '.join(need.object_types)} objects")
+    if need.scheduler and world.scheduler is None:
+        raise ConfigError("world.objects", f"fitness function {name!r} needs a task_scheduler object")
+
+
+def _bound(value: int, key: str, path: str) -> None:
+    if value > BOUNDS[key]:
+        raise ConfigError(path, f"{value} is above the supported maximum {BOUNDS[key]} ({key}: a bound that "
+                                f"keeps memory and time predictable)")
+
+
+def check_bounds(topology: Topology, algorithm: AlgorithmConfig, world: WorldConfig) -> None:
+    """Sizes of a parsed config against :data:`BOUNDS`, its engine name against the backend registry and
+    the wheel ensemble's width against the wheels.
+
+    Raises:
+        ConfigError: the JSON path, the value and the bound.
+    """
+    from backends import ALIASES, REGISTRY
+    a = "algorithm"
+    for key in ("population_size", "generations", "evaluation_steps", "num_evaluations"):
+        _bound(getattr(algorithm, key), key, f"{a}.{key}")
+    objects = "world.objects"
+    _bound(world.robots.num_instances, "robots", f"{objects}.{world.robots.name}.num_instances")
+    for groups, key in ((world.cubes, "cubes"), (world.lights, "lights"), (world.grounds, "ground_areas")):
+        total = 0
+        for g in groups:
+            total += g.num_instances
+            _bound(total, key, f"{objects}.{g.name}.num_instances")
+    total = 0
+    for ens in topology.ensembles:
+        _bound(ens.n, "neurons_per_ensemble", f"topology.ensembles.{ens.name}.n")
+        total += ens.n
+        _bound(total, "neurons", f"topology.ensembles.{ens.name}.n")
+    for s in topology.stimuli:
+        _bound(s.n, "stimulus_width", f"topology.stimuli.{s.name}.n")
+    positions = algorithm.evaluation_steps * (world.n_robots + world.n_cubes + world.n_lights)
+    if positions > BOUNDS["episode_positions"]:
+        raise ConfigError(f"{a}.evaluation_steps", f"{algorithm.evaluation_steps} steps x "
+                          f"{world.n_robots + world.n_cubes + world.n_lights} objects = {positions} "
+                          f"positions per episode is above the supported maximum "
+                          f"{BOUNDS['episode_positions']} (episode_positions)")
+    if world.engine not in REGISTRY and world.engine not in ALIASES:
+        raise ConfigError("world.engine", f"unknown engine {world.engine!r}"
+                          f"{did_you_mean(world.engine, [*REGISTRY, *ALIASES])}")
+    wheels = world.robots.actuators.get("joint_velocity_actuator")
+    if wheels is not None:
+        for out in topology.outputs:
+            width = out.stop - out.start
+            if out.actuator == "joint_velocity_actuator" and width != len(wheels.joint_ids):
+                n = len(wheels.joint_ids)
+                raise ConfigError(f"topology.ensembles.{out.ensemble}.n",
+                                  f"drives joint_velocity_actuator ({n} wheels): expected {n} neurons, "
+                                  f"got {width}")
+
+
+def load_experiment(name_or_path: str, overrides: Sequence[str] = ()) -> Experiment:
+    """Read, override (``path=value``) and validate a config given by path or by bundled name."""
+    raw, path = load_raw(name_or_path, list(overrides))
+    return Experiment.from_dict(raw, name=path.stem, source=str(path))
+
+
+def population_config(experiment: Experiment) -> dict:
+    """The first ``algorithm.populations`` block as the plain dict NEAT and the query system take."""
+    pops = experiment.algorithm.populations
+    if not pops:
+        raise ConfigError("algorithm.populations", "expected one population with objects/min_vals/max_vals")
+    pop = next(iter(pops.values()))
+    return {"objects": list(pop.objects), "min_vals": list(pop.min_vals), "max_vals": list(pop.max_vals),
+            "params": dict(pop.params)}
+
+
+def param_space(experiment: Experiment) -> tuple[ParamSpace, Any]:
+    """``(space, template)``: the flat [0, 1] genome space of the ES strategies and the network it fills.
+
+    The template is the topology's network drawn with a fixed seed (its structure: synapses with
+    ``p < 1`` exist or not once and for all); the space is built on it, so ``space.set(template, x)``
+    always matches (Table 3.1 queries, Eq. 4.10-4.11).
+    """
+    pop = population_config(experiment)
+    template = init_params(experiment.topology, np.random.default_rng(0))
+    space = ParamSpace(template, pop["objects"], pop["min_vals"], pop["max_vals"],
+                       topology=experiment.topology)
+    return space, template

@@ -1,0 +1,46 @@
+"""Initializers and an episode's layout: no overlaps, the fixed_random choices, clear errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swarm2d.config import WorldConfig, place
+from swarm2d.errors import ConfigError
+from tests.world.conftest import robot_world
+
+
+def test_initializers_no_overlap_and_choices(appendix_a):
+    cfg = WorldConfig.from_dict(appendix_a)
+    seen_yellow = set()
+    for seed in range(60):
+        p = place(cfg, 0.16, np.random.default_rng(seed))
+        discs = [(x, y, 0.16) for x, y, _ in p.robots] + [(x, y, 0.2 / math.sqrt(2)) for x, y, _ in p.cubes]
+        for a in range(len(discs)):
+            for b in range(a):
+                assert math.dist(discs[a][:2], discs[b][:2]) >= discs[a][2] + discs[b][2]
+        assert np.all((p.robots[:, 0] >= -1) & (p.robots[:, 0] <= 1) & (p.robots[:, 1] >= -3))
+        assert np.all(np.abs(p.robots[:, 2]) <= math.pi)
+        np.testing.assert_array_equal(p.ground[:, 2], 1.5)
+        yellow = [g for g in cfg.lights].index([g for g in cfg.lights if g.color == "yellow"][0])
+        seen_yellow.add(tuple(p.lights[yellow]))
+    assert seen_yellow == {(0.0, 3.5), (3.5, 0.0), (-3.5, 0.0)}
+    a = place(cfg, 0.16, np.random.default_rng(5))
+    b = place(cfg, 0.16, np.random.default_rng(5))
+    np.testing.assert_array_equal(a.robots, b.robots)
+
+
+def test_impossible_placement_is_a_clear_error():
+    d = robot_world([(0, 0, 0)] * 1, {"ground_sensor": {}})
+    d["objects"]["robots"]["num_instances"] = 6
+    d["objects"]["robots"]["initializers"] = {
+        "positions": {"name": "random_uniform", "params": {"low": [0, 0], "high": [0.3, 0.3]}}
+    }
+    cfg = WorldConfig.from_dict(d)
+    with pytest.raises(ConfigError, match="could not place instance"):
+        place(cfg, 0.16, np.random.default_rng(0), max_tries=200)
+    d = robot_world([(0, 0, 0), (0.2, 0, 0)], {"ground_sensor": {}})
+    with pytest.raises(ConfigError, match="overlaps"):
+        place(WorldConfig.from_dict(d), 0.16, np.random.default_rng(0))
