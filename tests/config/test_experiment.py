@@ -2,6 +2,7 @@
 
 import copy
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -142,3 +143,27 @@ def test_bundled_configs_and_appendix_a_follow_the_json_schema():
     broken["algorithm"]["population_size"] = -3
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(broken, schema)
+
+
+def test_fitness_requirements_are_data_on_the_registry():
+    from swarm2d.config import check_fitness_objects
+    from swarm2d.fitness import FITNESS_FUNCTIONS, FitnessEntry, TaskSwitchingFitness
+    assert FITNESS_FUNCTIONS["task_switching"].light_colors == ("red", "yellow")
+    assert FITNESS_FUNCTIONS["task_switching"].object_types == ("cube", "ground_area")
+    comm = FITNESS_FUNCTIONS["communication"]
+    assert comm.light_colors == ("red", "yellow") and comm.object_types == () and comm.scheduler
+    assert all(isinstance(e, FitnessEntry) and isinstance(e.make(), TaskSwitchingFitness)
+               for e in FITNESS_FUNCTIONS.values())
+    world = load_experiment("quick_task_switching").world
+    check_fitness_objects("task_switching", world)  # the bundled world has all it needs
+    lights = tuple(g for g in world.lights if g.color != "yellow")
+    for name, w, text in [
+        ("task_switching", replace(world, lights=lights), "needs light_source objects of colour yellow"),
+        ("communication", replace(world, lights=()), "needs light_source objects of colour red, yellow"),
+        ("task_switching", replace(world, cubes=()), "needs cube and ground_area objects"),
+        ("task_switching", replace(world, grounds=()), "needs cube and ground_area objects"),
+        ("light_switching", replace(world, scheduler=None), "needs a task_scheduler object"),
+    ]:
+        with pytest.raises(ConfigError) as err:
+            check_fitness_objects(name, w)
+        assert str(err.value) == f"world.objects: fitness function {name!r} {text}"
