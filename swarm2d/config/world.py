@@ -57,7 +57,7 @@ ACTUATOR_KEYS = ("joint_velocity_actuator", "grasp_actuator", "led_actuator", "w
 
 
 # --- sensor parsing (moves to swarm2d.sensing) ---
-# The sensors' parse as it was in swarm2d/objects.py, unchanged; the first line names the shared
+# The sensors' parse as it was in swarm2d/objects.py, unchanged; the first statement names the shared
 # validators (swarm2d.checks) as the block calls them and goes with it.
 _obj, _keys, _num, _bool, _choice, _color, _preset = (checks.obj, checks.keys, checks.num, checks.boolean,
                                                       checks.choice, checks.color, checks.preset)
