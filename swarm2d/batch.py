@@ -38,9 +38,9 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from neuro.checks import did_you_mean
 from swarm2d import tick_kernels as K
 from swarm2d.controller import ACTUATOR_KEYS
-from swarm2d.errors import did_you_mean
 from swarm2d.sensing.fused import sense_worlds
 from swarm2d.sensing.ir import deliver_batch
 from swarm2d.sensing.tables import SENSE_CAST, SenseOutputs, WorldArrays

@@ -30,9 +30,10 @@ from swarm2d.commands.post import cmd_analyze, cmd_eval, cmd_render
 from swarm2d.commands.study import cmd_study
 from swarm2d.commands.tools import cmd_config_convert, cmd_experiments
 from swarm2d.commands.transfer import cmd_transfer
+from swarm2d.config import BOUNDS
 from swarm2d.errors import run_command
 from swarm2d.runfiles import default_run_dir
-from swarm2d.validation import BOUNDS, MAX_SEED, backend_arg, int_arg
+from swarm2d.validation import MAX_SEED, backend_arg, int_arg
 
 
 class _Parser(argparse.ArgumentParser):

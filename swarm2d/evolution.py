@@ -369,7 +369,7 @@ def _restore(payload: dict, cls: type, path: Path, generation: int) -> tuple[Str
 def make_experiment_strategy(experiment):
     """The strategy the ``algorithm`` section asks for, sized to the network's parameter space."""
     from neuro.strategy import get_strategy_class, make_strategy
-    from swarm2d.episode import param_space, population_config
+    from swarm2d.config import param_space, population_config
     alg = experiment.algorithm
     pop = population_config(experiment)
     cls = get_strategy_class(alg.name)

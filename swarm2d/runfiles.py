@@ -187,8 +187,7 @@ def load_genome(run_or_genome: str):
         ConfigError: a malformed genome file (its JSON path named).
     """
     from neuro.strategy import decode_state
-    from swarm2d.config import read_json
-    from swarm2d.episode import Experiment
+    from swarm2d.config import Experiment, read_json
     from swarm2d.errors import ConfigError
     from swarm2d.validation import check_genome, check_genome_file
     p = Path(run_or_genome)

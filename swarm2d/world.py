@@ -33,12 +33,14 @@ import numpy as np
 
 from backends import make_backend
 from backends.base import Backend, RobotSpec, arena_walls
+from neuro.checks import did_you_mean
 from swarm2d import tick_kernels as K
 from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
 from swarm2d.batch import WorldBatch, check_action_keys
+from swarm2d.config.placement import place
+from swarm2d.config.world import WorldConfig
 from swarm2d.controller import Controller
-from swarm2d.errors import ConfigError, did_you_mean
-from swarm2d.objects import WorldConfig, place
+from swarm2d.errors import ConfigError
 from swarm2d.scheduler import LightOrbitController, TaskScheduler
 from swarm2d.sensing.ir import IR_MSG_KEY, IRMedium
 from swarm2d.sensing.plan import SensePlan

@@ -98,7 +98,7 @@ def test_run_dir_layout_newest_checkpoint_and_stale_temporaries(tmp_path):
 
 def test_genome_file_round_trip_and_missing_files(tmp_path):
     from neuro.strategy import encode_state
-    from swarm2d.episode import load_experiment
+    from swarm2d.config import load_experiment
     from swarm2d.evolution import make_experiment_strategy
     exp = load_experiment("quick_communication")
     strategy = make_experiment_strategy(exp)

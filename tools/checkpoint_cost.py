@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from swarm2d.episode import EpisodeRunner, load_experiment
+from swarm2d.config import load_experiment
+from swarm2d.episode import EpisodeRunner
 from swarm2d.evolution import PAYLOAD_KIND, make_experiment_strategy
 from swarm2d.runfiles import CheckpointManager, load_checkpoint, save_genome, write_history_csv
 from swarm2d.seeding import SeedTree, generator_state

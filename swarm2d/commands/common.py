@@ -25,7 +25,7 @@ class CLIError(Swarm2DError):
 
 def load_experiment_args(args) -> Any:
     """The experiment of ``args.config`` with ``--set`` and ``--backend`` (as ``world.engine``) applied."""
-    from swarm2d.episode import load_experiment
+    from swarm2d.config import load_experiment
     overrides = list(args.set or [])
     if getattr(args, "backend", None):
         overrides.append(f"world.engine={args.backend}")

@@ -27,8 +27,7 @@ def cmd_experiments(args) -> int:
 def cmd_config_convert(args) -> int:
     """``swarm2d config convert FILE [-o OUT]``: a config in the original implementation's spelling
     rewritten in swarm2d's (swarm2d/legacy.py), validated, to OUT (atomically) or stdout."""
-    from swarm2d.config import load_raw, read_json
-    from swarm2d.episode import Experiment
+    from swarm2d.config import Experiment, load_raw, read_json
     from swarm2d.legacy import is_original
     cfg, path = load_raw(args.file)  # translated there (the notes go to stderr)
     if not is_original(read_json(path)):

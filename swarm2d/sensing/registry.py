@@ -11,8 +11,9 @@ import pkgutil
 import re
 from collections.abc import Mapping
 
+from neuro.checks import did_you_mean
 from swarm2d import checks
-from swarm2d.errors import ConfigError, did_you_mean
+from swarm2d.errors import ConfigError
 from swarm2d.sensing import kinds
 from swarm2d.sensing.base import SensorKind
 

@@ -1,12 +1,12 @@
-"""The compiled speciation (neuro._neat_kernels) against its numpy twin and the reference distance()."""
+"""The compiled speciation (neuro.neat.kernels) against its numpy twin and the reference distance()."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from neuro import _neat_kernels as K
 from neuro.neat import NEAT, NeatParams, Species, distance, init_genome, mutate, pack_genomes, speciate
+from neuro.neat import kernels as K
 from tests.neuro.neat.helpers import small_spec
 
 

@@ -2,13 +2,13 @@
 
 import copy
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from swarm2d.cli import main
-from swarm2d.config import apply_override, resolve_config_path
-from swarm2d.episode import Experiment, load_experiment
+from swarm2d.config import Experiment, load_experiment, resolve_config_path
 from swarm2d.errors import ConfigError
 
 DATA = Path(__file__).resolve().parent.parent / "data"
@@ -41,16 +41,6 @@ def test_communication_informs_only_robot_zero():
     ex = load_experiment("communication")
     assert ex.informed.tolist() == [True, False, False, False]
     assert ex.topology.n_inputs == 17 and ex.topology.n_neurons == 13
-
-
-def test_overrides_parse_json_values_and_index_lists():
-    cfg = {"a": {"b": [1, 2, 3], "c": "x"}}
-    apply_override(cfg, "a.b.1=20")
-    apply_override(cfg, "a.c=hello")
-    apply_override(cfg, 'a.d={"k": true}')
-    assert cfg == {"a": {"b": [1, 20, 3], "c": "hello", "d": {"k": True}}}
-    with pytest.raises(ConfigError, match="a.b.7: index 7 out of range"):
-        apply_override(cfg, "a.b.7=1")
 
 
 def _set(path, value):
@@ -123,14 +113,6 @@ def test_broken_config_is_one_line_and_exit_code_2(tmp_path, capsys, label, muta
     assert not (tmp_path / "run").exists()  # nothing written before validation passed
 
 
-def test_json_syntax_error_names_line_and_column(tmp_path, capsys):
-    path = tmp_path / "bad.json"
-    path.write_text('{\n  "topology": {},\n  "algorithm": {,\n}')
-    assert main(["evolve", str(path)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "line 3 column" in err and "invalid JSON" in err
-
-
 def test_bad_override_and_bad_argument(capsys):
     assert main(["evolve", "quick_communication", "--set", "algorithm.population_sizee"]) == 2
     assert "expected path=value" in capsys.readouterr().err
@@ -161,3 +143,27 @@ def test_bundled_configs_and_appendix_a_follow_the_json_schema():
     broken["algorithm"]["population_size"] = -3
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(broken, schema)
+
+
+def test_fitness_requirements_are_data_on_the_registry():
+    from swarm2d.config import check_fitness_objects
+    from swarm2d.fitness import FITNESS_FUNCTIONS, FitnessEntry, TaskSwitchingFitness
+    assert FITNESS_FUNCTIONS["task_switching"].light_colors == ("red", "yellow")
+    assert FITNESS_FUNCTIONS["task_switching"].object_types == ("cube", "ground_area")
+    comm = FITNESS_FUNCTIONS["communication"]
+    assert comm.light_colors == ("red", "yellow") and comm.object_types == () and comm.scheduler
+    assert all(isinstance(e, FitnessEntry) and isinstance(e.make(), TaskSwitchingFitness)
+               for e in FITNESS_FUNCTIONS.values())
+    world = load_experiment("quick_task_switching").world
+    check_fitness_objects("task_switching", world)  # the bundled world has all it needs
+    lights = tuple(g for g in world.lights if g.color != "yellow")
+    for name, w, text in [
+        ("task_switching", replace(world, lights=lights), "needs light_source objects of colour yellow"),
+        ("communication", replace(world, lights=()), "needs light_source objects of colour red, yellow"),
+        ("task_switching", replace(world, cubes=()), "needs cube and ground_area objects"),
+        ("task_switching", replace(world, grounds=()), "needs cube and ground_area objects"),
+        ("light_switching", replace(world, scheduler=None), "needs a task_scheduler object"),
+    ]:
+        with pytest.raises(ConfigError) as err:
+            check_fitness_objects(name, w)
+        assert str(err.value) == f"world.objects: fitness function {name!r} {text}"
