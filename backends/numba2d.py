@@ -92,8 +92,9 @@ P_MARGIN = 12        #: broad-phase growth of the bounding boxes, units
 P_REACH = 13         #: grasp reach (centre to centre), units
 P_SPIN_CAP = 14      #: largest cube turn rate a sub-step's contacts leave, rad/s
 P_CONTACT_MU = 15    #: Coulomb friction between touching shapes (all contacts)
-P_SPEED_CAP = 16     #: largest cube speed a sub-step's contacts can raise a cube to, units/s
-NUM_PARAMS = 17
+P_COLLISION_BIAS = 16  #: fraction of an overlap found at a sub-step's start left after 1 s (Chipmunk's)
+P_SLOP = 17          #: overlap (units) an overlap found at a sub-step's start is corrected down to
+NUM_PARAMS = 18
 
 #: two incident corners whose depths differ by less than this (units) touch together (a face contact)
 _TIE = 1e-9
@@ -112,13 +113,16 @@ _SINC = 1e-4
 def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: float = 0.2,
                 cube_mass: float = 0.1, cube_friction: float = 0.5, gravity: float = 9.81,
                 substeps: int = 1, iterations: int = 4, margin: float = 0.02,
-                spin_cap: float = 1.0, contact_friction: float = 0.2, speed_cap: float = 1.0) -> FloatArray:
+                spin_cap: float = 1.0, contact_friction: float = 0.2, collision_bias: float = 1e-30,
+                collision_slop: float = 1e-3) -> FloatArray:
     """The ``(NUM_PARAMS,)`` parameter array of :func:`step_worlds` (indices ``P_*``).
 
     ``spin_cap``: the cube turn-rate cap in units of ``v_max / half_side`` (a cube's edge moving at the
-    robots' top speed ``r w_max``); ``speed_cap``: contacts leave a cube at most ``max(its speed before
-    them, speed_cap v_max)`` (the projection of an overlap a drop created is not momentum: without the
-    cap a cube released onto another body was shot out at 10-14 units/s); see docs/numba2d.md.
+    robots' top speed ``r w_max``). ``collision_bias`` and ``collision_slop``: an overlap a pair already
+    had at a sub-step's start (a drop onto a body, a teleport) is position error, not momentum: each
+    sub-step of ``h`` corrects the fraction ``1 - collision_bias^h`` of its depth beyond
+    ``collision_slop``, and that correction is kept out of the velocities (Chipmunk's bias velocity; the
+    defaults are pymunk2d's settings); see docs/numba2d.md.
     """
     spec = spec or RobotSpec()
     p = np.zeros(NUM_PARAMS)
@@ -138,7 +142,8 @@ def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: floa
     p[P_REACH] = spec.grasp_reach
     p[P_SPIN_CAP] = spin_cap * spec.wheel_radius * spec.max_wheel_speed_rad_s / (0.5 * cube_side)
     p[P_CONTACT_MU] = contact_friction
-    p[P_SPEED_CAP] = speed_cap * spec.wheel_radius * spec.max_wheel_speed_rad_s
+    p[P_COLLISION_BIAS] = collision_bias
+    p[P_SLOP] = collision_slop
     return p
 
 
@@ -431,17 +436,40 @@ def box_capsule(bx, by, c, s, h, x0, y0, x1, y1, rw):
 
 # -- the solver ------------------------------------------------------------------------------------------
 @nb.njit(cache=True, inline="always")
-def _push_box(cub, k, nx, ny, px, py, depth, w_other, inv_m, inv_i):
+def _target(d0, slop, beta):
+    """``(target, bias)`` of a pair whose shapes overlapped ``d0`` at the sub-step's start (before its
+    motion): the sweeps project the pair down to depth ``target`` (never deeper than it started) and the
+    first ``bias`` of that correction is position error, not momentum (kept out of the velocities, as
+    Chipmunk's bias velocity): ``bias = beta (d0 - slop)`` for ``d0 > slop``, else 0."""
+    if d0 <= 0.0:
+        return 0.0, 0.0
+    if d0 <= slop:
+        return d0, 0.0
+    bias = beta * (d0 - slop)
+    return d0 - bias, bias
+
+
+@nb.njit(cache=True, inline="always")
+def _push_box(cub, ref, k, nx, ny, px, py, depth, bias, w_other, inv_m, inv_i):
     """Move box ``k`` by its share of ``depth`` along ``n`` (applied at ``p``) against a body of inverse
-    mass ``w_other``; returns the impulse-like multiplier ``lam`` (the other body moves ``-lam n w``)."""
+    mass ``w_other``, and its reference pose ``ref[k]`` by its share of ``bias`` (``<= depth``: the part
+    that is not momentum); returns the multipliers ``(lam, lam_bias)`` (the other body moves
+    ``-lam n w``, its reference ``-lam_bias n w``)."""
     rx = px - cub[k, 0]
     ry = py - cub[k, 1]
     rn = _cross(rx, ry, nx, ny)
-    lam = depth / (w_other + inv_m + rn * rn * inv_i)
+    den = w_other + inv_m + rn * rn * inv_i
+    lam = depth / den
     cub[k, 0] += lam * inv_m * nx
     cub[k, 1] += lam * inv_m * ny
     cub[k, 2] += lam * inv_i * rn
-    return lam
+    lb = 0.0
+    if bias > 0.0:
+        lb = bias / den
+        ref[k, 0] += lb * inv_m * nx
+        ref[k, 1] += lb * inv_m * ny
+        ref[k, 2] += lb * inv_i * rn
+    return lam, lb
 
 
 @nb.njit(cache=True)
@@ -518,21 +546,37 @@ def _friction(a, b, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv
 
 
 @nb.njit(cache=True, inline="always")
-def _solve_pair(a, b, n, rob, r0, cub, old, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
-    """Project bodies ``a < b`` (robots ``0..n-1``, cubes ``n + k``) apart, then apply contact friction
-    (:func:`_friction`); True if they overlapped."""
+def _solve_pair(a, b, n, rob, r0, cub, old, rs, cs, q, tgt, bud, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu,
+                slop, beta):
+    """Project bodies ``a < b`` (robots ``0..n-1``, cubes ``n + k``; candidate ``q``) down to their target
+    depth (:func:`_target`, from the sub-step's start poses ``rs`` / ``cs`` at the pair's first overlap;
+    ``tgt[q]`` NaN until then, ``bud[q]`` the bias left), the bias part also moving the reference poses
+    ``r0`` / ``old``; then contact friction (:func:`_friction`) on the rest. True if they were corrected."""
     if b < n:  # robot - robot
         depth, nx, ny = disc_disc(rob[a, 0], rob[a, 1], rob[b, 0], rob[b, 1], r, r)
         if depth <= 0.0:
             return False
-        half = 0.5 * depth
+        if tgt[q] != tgt[q]:
+            tgt[q], bud[q] = _target(disc_disc(rs[a, 0], rs[a, 1], rs[b, 0], rs[b, 1], r, r)[0], slop, beta)
+        corr = depth - tgt[q]
+        if corr <= 0.0:
+            return False
+        bias = min(corr, bud[q])
+        bud[q] -= bias
+        half = 0.5 * corr
         rob[a, 0] -= half * nx
         rob[a, 1] -= half * ny
         rob[b, 0] += half * nx
         rob[b, 1] += half * ny
+        if bias > 0.0:
+            hb = 0.5 * bias
+            r0[a, 0] -= hb * nx
+            r0[a, 1] -= hb * ny
+            r0[b, 0] += hb * nx
+            r0[b, 1] += hb * ny
         if mu > 0.0:
-            _friction(a, b, n, rob, r0, cub, old, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny, depth, mu,
-                      inv_mr, inv_ir, inv_mc, inv_ic)
+            _friction(a, b, n, rob, r0, cub, old, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny, corr - bias,
+                      mu, inv_mr, inv_ir, inv_mc, inv_ic)
         return True
     cb = b - n
     cbc = math.cos(cub[cb, 2])
@@ -541,12 +585,23 @@ def _solve_pair(a, b, n, rob, r0, cub, old, r, h, inv_mr, inv_ir, inv_mc, inv_ic
         depth, nx, ny, px, py = disc_box(rob[a, 0], rob[a, 1], r, cub[cb, 0], cub[cb, 1], cbc, cbs, h)
         if depth <= 0.0:
             return False
-        lam = _push_box(cub, cb, -nx, -ny, px, py, depth, inv_mr, inv_mc, inv_ic)
+        if tgt[q] != tgt[q]:
+            tgt[q], bud[q] = _target(disc_box(rs[a, 0], rs[a, 1], r, cs[cb, 0], cs[cb, 1], math.cos(cs[cb, 2]),
+                                              math.sin(cs[cb, 2]), h)[0], slop, beta)
+        corr = depth - tgt[q]
+        if corr <= 0.0:
+            return False
+        bias = min(corr, bud[q])
+        bud[q] -= bias
+        lam, lb = _push_box(cub, old, cb, -nx, -ny, px, py, corr, bias, inv_mr, inv_mc, inv_ic)
         rob[a, 0] += lam * inv_mr * nx
         rob[a, 1] += lam * inv_mr * ny
+        if lb > 0.0:
+            r0[a, 0] += lb * inv_mr * nx
+            r0[a, 1] += lb * inv_mr * ny
         if mu > 0.0:  # cube first: the normal from the cube to the robot
-            _friction(b, a, n, rob, r0, cub, old, rob[a, 0] - r * nx, rob[a, 1] - r * ny, nx, ny, depth, mu,
-                      inv_mr, inv_ir, inv_mc, inv_ic)
+            _friction(b, a, n, rob, r0, cub, old, rob[a, 0] - r * nx, rob[a, 1] - r * ny, nx, ny, corr - bias,
+                      mu, inv_mr, inv_ir, inv_mc, inv_ic)
         return True
     ca = a - n
     cac = math.cos(cub[ca, 2])
@@ -554,21 +609,39 @@ def _solve_pair(a, b, n, rob, r0, cub, old, r, h, inv_mr, inv_ir, inv_mc, inv_ic
     depth, nx, ny, px, py = box_box(cub[ca, 0], cub[ca, 1], cac, cas, cub[cb, 0], cub[cb, 1], cbc, cbs, h)
     if depth <= 0.0:
         return False
+    if tgt[q] != tgt[q]:
+        tgt[q], bud[q] = _target(box_box(cs[ca, 0], cs[ca, 1], math.cos(cs[ca, 2]), math.sin(cs[ca, 2]),
+                                         cs[cb, 0], cs[cb, 1], math.cos(cs[cb, 2]), math.sin(cs[cb, 2]), h)[0],
+                                 slop, beta)
+    corr = depth - tgt[q]
+    if corr <= 0.0:
+        return False
+    bias = min(corr, bud[q])
+    bud[q] -= bias
     rax = px - cub[ca, 0]
     ray = py - cub[ca, 1]
     rbx = px - cub[cb, 0]
     rby = py - cub[cb, 1]
     ran = _cross(rax, ray, nx, ny)
     rbn = _cross(rbx, rby, nx, ny)
-    lam = depth / (2.0 * inv_mc + (ran * ran + rbn * rbn) * inv_ic)
+    den = 2.0 * inv_mc + (ran * ran + rbn * rbn) * inv_ic
+    lam = corr / den
     cub[ca, 0] -= lam * inv_mc * nx
     cub[ca, 1] -= lam * inv_mc * ny
     cub[ca, 2] -= lam * inv_ic * ran
     cub[cb, 0] += lam * inv_mc * nx
     cub[cb, 1] += lam * inv_mc * ny
     cub[cb, 2] += lam * inv_ic * rbn
+    if bias > 0.0:
+        lb = bias / den
+        old[ca, 0] -= lb * inv_mc * nx
+        old[ca, 1] -= lb * inv_mc * ny
+        old[ca, 2] -= lb * inv_ic * ran
+        old[cb, 0] += lb * inv_mc * nx
+        old[cb, 1] += lb * inv_mc * ny
+        old[cb, 2] += lb * inv_ic * rbn
     if mu > 0.0:
-        _friction(a, b, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic)
+        _friction(a, b, n, rob, r0, cub, old, px, py, nx, ny, corr - bias, mu, inv_mr, inv_ir, inv_mc, inv_ic)
     return True
 
 
@@ -618,9 +691,11 @@ def _wall_candidates(rob, cub, holder, wbox, r, h, margin, out):
 
 
 @nb.njit(cache=True, inline="always")
-def _solve_walls(keys, count, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
+def _solve_walls(keys, count, n, rob, r0, cub, old, rs, cs, tgt, bud, walls, r, h, inv_mr, inv_ir, inv_mc,
+                 inv_ic, mu, slop, beta):
     """Project each body of the wall candidates ``keys[:count]`` (:func:`_wall_candidates`) out of its
-    wall; True if any overlapped."""
+    wall down to its target depth (as :func:`_solve_pair`; walls are immovable); True if any was
+    corrected."""
     nwall = walls.shape[0]
     moved = False
     for q in range(count):
@@ -629,13 +704,25 @@ def _solve_walls(keys, count, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir,
         if body < n:
             depth, nx, ny = disc_capsule(rob[body, 0], rob[body, 1], r, walls[w, 0], walls[w, 1], walls[w, 2],
                                          walls[w, 3], walls[w, 4])
-            if depth > 0.0:
-                rob[body, 0] += depth * nx
-                rob[body, 1] += depth * ny
-                moved = True
-                if mu > 0.0:
-                    _friction(-1, body, n, rob, r0, cub, old, rob[body, 0] - r * nx, rob[body, 1] - r * ny,
-                              nx, ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic)
+            if depth <= 0.0:
+                continue
+            if tgt[q] != tgt[q]:
+                tgt[q], bud[q] = _target(disc_capsule(rs[body, 0], rs[body, 1], r, walls[w, 0], walls[w, 1],
+                                                      walls[w, 2], walls[w, 3], walls[w, 4])[0], slop, beta)
+            corr = depth - tgt[q]
+            if corr <= 0.0:
+                continue
+            bias = min(corr, bud[q])
+            bud[q] -= bias
+            rob[body, 0] += corr * nx
+            rob[body, 1] += corr * ny
+            if bias > 0.0:
+                r0[body, 0] += bias * nx
+                r0[body, 1] += bias * ny
+            moved = True
+            if mu > 0.0:
+                _friction(-1, body, n, rob, r0, cub, old, rob[body, 0] - r * nx, rob[body, 1] - r * ny,
+                          nx, ny, corr - bias, mu, inv_mr, inv_ir, inv_mc, inv_ic)
         else:  # a cube: repeated (the rotation's share is linearised: a deep corner needs a few)
             k = body - n
             for _rep in range(_WALL_REPEATS):
@@ -644,10 +731,19 @@ def _solve_walls(keys, count, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir,
                                                     walls[w, 2], walls[w, 3], walls[w, 4])
                 if depth <= 0.0:
                     break
-                _push_box(cub, k, nx, ny, px, py, depth, 0.0, inv_mc, inv_ic)
+                if tgt[q] != tgt[q]:
+                    tgt[q], bud[q] = _target(box_capsule(cs[k, 0], cs[k, 1], math.cos(cs[k, 2]),
+                                                         math.sin(cs[k, 2]), h, walls[w, 0], walls[w, 1],
+                                                         walls[w, 2], walls[w, 3], walls[w, 4])[0], slop, beta)
+                corr = depth - tgt[q]
+                if corr <= 0.0:
+                    break
+                bias = min(corr, bud[q])
+                bud[q] -= bias
+                _push_box(cub, old, k, nx, ny, px, py, corr, bias, 0.0, inv_mc, inv_ic)
                 moved = True
                 if mu > 0.0:
-                    _friction(-1, body, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir,
+                    _friction(-1, body, n, rob, r0, cub, old, px, py, nx, ny, corr - bias, mu, inv_mr, inv_ir,
                               inv_mc, inv_ic)
     return moved
 
@@ -730,8 +826,8 @@ def _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, scratch_order)
 
 
 @nb.njit(cache=True, inline="always")
-def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, r0, old, ids, lo_x, hi_x,
-                lo_y, hi_y, keys, order, wbox, wkeys):
+def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, r0, old, rs, cs, ids, lo_x,
+                hi_x, lo_y, hi_y, keys, order, tgt, bud, wbox, wkeys, wtgt, wbud):
     """One world's step (see :func:`step_worlds`); the trailing arrays are scratch space."""
     n = rob.shape[0]
     m = cub.shape[0]
@@ -753,7 +849,8 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
     dw = dv / h                                       # turn rate removed per sub-step
     margin = params[P_MARGIN]
     w_cap = params[P_SPIN_CAP]
-    v_cap = params[P_SPEED_CAP]
+    slop = params[P_SLOP]
+    beta = 1.0 - params[P_COLLISION_BIAS] ** h_t     # share of a start overlap corrected per sub-step
     total = n + m
     for i in range(n):  # the arc of each sub-step: chord length and the rotations (4 trig per robot)
         s0 = min(max(wheels[i, 0], -lim), lim)
@@ -776,6 +873,9 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
             r0[i, 0] = rob[i, 0]
             r0[i, 1] = rob[i, 1]
             r0[i, 2] = rob[i, 2]
+            rs[i, 0] = rob[i, 0]
+            rs[i, 1] = rob[i, 1]
+            rs[i, 2] = rob[i, 2]
             c = arc[i, 5]
             s = arc[i, 6]
             rob[i, 0] += arc[i, 0] * (c * arc[i, 1] - s * arc[i, 2])
@@ -804,21 +904,30 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
             old[k, 0] = cub[k, 0]
             old[k, 1] = cub[k, 1]
             old[k, 2] = cub[k, 2]
+            cs[k, 0] = cub[k, 0]
+            cs[k, 1] = cub[k, 1]
+            cs[k, 2] = cub[k, 2]
             cub[k, 0] += vel[k, 0] * h_t
             cub[k, 1] += vel[k, 1] * h_t
             cub[k, 2] += vel[k, 2] * h_t
         count = _bounds(rob, cub, holder, r, h, margin, ids, lo_x, hi_x, lo_y, hi_y)
         keys, npairs = _broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, order)
         nwc = _wall_candidates(rob, cub, holder, wbox, r, h, _WALL_MARGIN * margin, wkeys)
+        if tgt.shape[0] < npairs:
+            tgt = np.empty(keys.shape[0])
+            bud = np.empty(keys.shape[0])
+        tgt[:npairs] = np.nan  # target depths: measured at each candidate's first overlap
+        wtgt[:nwc] = np.nan
         for _it in range(iters):
             moved = False
             for q in range(npairs):
                 a = keys[q] // total
                 b = keys[q] - a * total
-                if _solve_pair(a, b, n, rob, r0, cub, old, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu):
+                if _solve_pair(a, b, n, rob, r0, cub, old, rs, cs, q, tgt, bud, r, h, inv_mr, inv_ir, inv_mc,
+                               inv_ic, mu, slop, beta):
                     moved = True
-            if _solve_walls(wkeys, nwc, n, rob, r0, cub, old, walls, r, h, inv_mr, inv_ir, inv_mc, inv_ic,
-                            mu):
+            if _solve_walls(wkeys, nwc, n, rob, r0, cub, old, rs, cs, wtgt, wbud, walls, r, h, inv_mr, inv_ir,
+                            inv_mc, inv_ic, mu, slop, beta):
                 moved = True
             if not moved:
                 break
@@ -826,19 +935,11 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
             if rob[i, 2] != r0[i, 2] + om[i] * h_t:
                 arc[i, 5] = math.cos(rob[i, 2])
                 arc[i, 6] = math.sin(rob[i, 2])
-        for k in range(m):  # velocity = displacement over the sub-step, no faster than the speed cap
+        for k in range(m):  # velocity = displacement over the sub-step less the bias (old holds it)
             if holder[k] >= 0:
                 continue
-            vx = (cub[k, 0] - old[k, 0]) / h_t
-            vy = (cub[k, 1] - old[k, 1]) / h_t
-            s2 = vx * vx + vy * vy
-            lim2 = max(vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1], v_cap * v_cap)
-            if s2 > lim2:
-                f = math.sqrt(lim2 / s2)
-                vx *= f
-                vy *= f
-            vel[k, 0] = vx
-            vel[k, 1] = vy
+            vel[k, 0] = (cub[k, 0] - old[k, 0]) / h_t
+            vel[k, 1] = (cub[k, 1] - old[k, 1]) / h_t
             w = (cub[k, 2] - old[k, 2]) / h_t
             vel[k, 2] = min(max(w, -w_cap), w_cap)
             cub[k, 2] = _wrap(cub[k, 2])
@@ -867,6 +968,8 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     om = np.empty(n)
     r0 = np.empty((n, 3))
     old = np.empty((m, 3))
+    rs = np.empty((n, 3))
+    cs = np.empty((m, 3))
     ids = np.empty(n + m, dtype=np.int64)
     lo_x = np.empty(n + m)
     hi_x = np.empty(n + m)
@@ -874,11 +977,16 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     hi_y = np.empty(n + m)
     keys = np.empty(4 * (n + m) + 8, dtype=np.int64)
     order = np.empty(n + m, dtype=np.int64)
+    tgt = np.empty(keys.shape[0])
+    bud = np.empty(keys.shape[0])
     wbox = _wall_boxes(walls)
     wkeys = np.empty((n + m) * walls.shape[0], dtype=np.int64)
+    wtgt = np.empty(wkeys.shape[0])
+    wbud = np.empty(wkeys.shape[0])
     for b in range(nw):
         _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, arc,
-                    om, r0, old, ids, lo_x, hi_x, lo_y, hi_y, keys, order, wbox, wkeys)
+                    om, r0, old, rs, cs, ids, lo_x, hi_x, lo_y, hi_y, keys, order, tgt, bud, wbox, wkeys, wtgt,
+                    wbud)
 
 
 @nb.njit(cache=True)
@@ -952,6 +1060,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
     disc_capsule_py = getattr(disc_capsule, "py_func", disc_capsule)
     box_capsule_py = getattr(box_capsule, "py_func", box_capsule)
     friction_py = getattr(_friction, "py_func", _friction)
+    target_py = getattr(_target, "py_func", _target)
     dt = params[P_DT]
     sub = max(int(params[P_SUBSTEPS]), 1)
     iters = max(int(params[P_ITERATIONS]), 1)
@@ -968,6 +1077,8 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
     lim = params[P_MAX_WHEEL]
     hr = h * math.sqrt(2.0)
     margin = params[P_MARGIN]
+    slop = float(params[P_SLOP])
+    beta = 1.0 - float(params[P_COLLISION_BIAS]) ** h_t
     n = robots.shape[1]
     m = cubes.shape[1]
 
@@ -975,13 +1086,32 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
         if mu > 0.0:
             friction_py(a, c, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_mr, inv_ir, inv_mc, inv_ic)
 
-    def push_box(cub, k, nx, ny, px, py, depth, w_other):
+    def split(state, key, depth, start_depth):
+        """The correction of a candidate now ``depth`` deep and its bias part (``_target``): ``state``
+        maps the sub-step's candidates to ``[target, bias left]``, filled at the first overlap."""
+        if key not in state:
+            state[key] = list(target_py(start_depth(), slop, beta))
+        corr = depth - state[key][0]
+        if corr <= 0.0:
+            return 0.0, 0.0
+        bias = min(corr, state[key][1])
+        state[key][1] -= bias
+        return corr, bias
+
+    def push_box(cub, old, k, nx, ny, px, py, depth, bias, w_other):
         rn = (px - cub[k, 0]) * ny - (py - cub[k, 1]) * nx
-        lam = depth / (w_other + inv_mc + rn * rn * inv_ic)
+        den = w_other + inv_mc + rn * rn * inv_ic
+        lam = depth / den
         cub[k, 0] += lam * inv_mc * nx
         cub[k, 1] += lam * inv_mc * ny
         cub[k, 2] += lam * inv_ic * rn
-        return lam
+        lb = 0.0
+        if bias > 0.0:
+            lb = bias / den
+            old[k, 0] += lb * inv_mc * nx
+            old[k, 1] += lb * inv_mc * ny
+            old[k, 2] += lb * inv_ic * rn
+        return lam, lb
 
     for b in range(robots.shape[0]):
         rob, cub, vel, hold = robots[b], cubes[b], cube_vel[b], holder[b]
@@ -997,7 +1127,8 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
         cth, sth = np.cos(rob[:, 2]), np.sin(rob[:, 2])
         free = hold < 0
         for _ in range(sub):
-            r0 = rob.copy()
+            r0 = rob.copy()   # reference poses: the start, moved by the bias corrections
+            rs = rob.copy()   # the start poses
             if n:  # the chord of the exact arc at the sub-step's mid-heading; then turn by omega h
                 rob[:, 0] += chord * (cth * ch - sth * sh)
                 rob[:, 1] += chord * (sth * ch + cth * sh)
@@ -1016,6 +1147,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
             w = vel[:, 2]
             vel[free, 2] = np.where(np.abs(w) <= dw, 0.0, np.where(w > 0.0, w - dw, w + dw))[free]
             old = cub.copy()
+            cs = cub.copy()
             cub[free] += vel[free] * h_t
             # broad phase: every pair of bodies (robots i, free cubes n + k) whose grown boxes overlap
             ids = list(range(n)) + [n + k for k in range(m) if free[k]]
@@ -1038,60 +1170,100 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
             wall_pairs = [(i, w) for s, i in enumerate(ids) for w in range(len(walls))
                           if not (ctr[s, 0] - wext[s] > whi_x[w] or ctr[s, 0] + wext[s] < wlo_x[w]
                                   or ctr[s, 1] - wext[s] > whi_y[w] or ctr[s, 1] + wext[s] < wlo_y[w])]
+            state = {}
             for _it in range(iters):
                 moved = False
                 for a, c in pairs:
                     if c < n:
                         depth, nx, ny = disc_disc_py(rob[a, 0], rob[a, 1], rob[c, 0], rob[c, 1], r, r)
-                        if depth > 0.0:
-                            half = 0.5 * depth
+                        if depth <= 0.0:
+                            continue
+                        corr, bias = split(state, (a, c), depth, lambda a=a, c=c: disc_disc_py(
+                            rs[a, 0], rs[a, 1], rs[c, 0], rs[c, 1], r, r)[0])
+                        if corr > 0.0:
+                            half = 0.5 * corr
                             rob[a, 0] -= half * nx
                             rob[a, 1] -= half * ny
                             rob[c, 0] += half * nx
                             rob[c, 1] += half * ny
+                            if bias > 0.0:
+                                hb = 0.5 * bias
+                                r0[a, 0] -= hb * nx
+                                r0[a, 1] -= hb * ny
+                                r0[c, 0] += hb * nx
+                                r0[c, 1] += hb * ny
                             moved = True
                             fric(rob, r0, cub, old, a, c, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny,
-                                 depth)
+                                 corr - bias)
                         continue
                     cb = c - n
                     cbc, cbs = math.cos(cub[cb, 2]), math.sin(cub[cb, 2])
                     if a < n:
                         depth, nx, ny, px, py = disc_box_py(rob[a, 0], rob[a, 1], r, cub[cb, 0], cub[cb, 1],
                                                             cbc, cbs, h)
-                        if depth > 0.0:
-                            lam = push_box(cub, cb, -nx, -ny, px, py, depth, inv_mr)
+                        if depth <= 0.0:
+                            continue
+                        corr, bias = split(state, (a, c), depth, lambda a=a, cb=cb: disc_box_py(
+                            rs[a, 0], rs[a, 1], r, cs[cb, 0], cs[cb, 1], math.cos(cs[cb, 2]),
+                            math.sin(cs[cb, 2]), h)[0])
+                        if corr > 0.0:
+                            lam, lb = push_box(cub, old, cb, -nx, -ny, px, py, corr, bias, inv_mr)
                             rob[a, 0] += lam * inv_mr * nx
                             rob[a, 1] += lam * inv_mr * ny
+                            if lb > 0.0:
+                                r0[a, 0] += lb * inv_mr * nx
+                                r0[a, 1] += lb * inv_mr * ny
                             moved = True
                             fric(rob, r0, cub, old, c, a, rob[a, 0] - r * nx, rob[a, 1] - r * ny, nx, ny,
-                                 depth)
+                                 corr - bias)
                         continue
                     ca = a - n
                     depth, nx, ny, px, py = box_box_py(cub[ca, 0], cub[ca, 1], math.cos(cub[ca, 2]),
                                                        math.sin(cub[ca, 2]), cub[cb, 0], cub[cb, 1], cbc, cbs,
                                                        h)
-                    if depth > 0.0:
+                    if depth <= 0.0:
+                        continue
+                    corr, bias = split(state, (a, c), depth, lambda ca=ca, cb=cb: box_box_py(
+                        cs[ca, 0], cs[ca, 1], math.cos(cs[ca, 2]), math.sin(cs[ca, 2]), cs[cb, 0], cs[cb, 1],
+                        math.cos(cs[cb, 2]), math.sin(cs[cb, 2]), h)[0])
+                    if corr > 0.0:
                         ran = (px - cub[ca, 0]) * ny - (py - cub[ca, 1]) * nx
                         rbn = (px - cub[cb, 0]) * ny - (py - cub[cb, 1]) * nx
-                        lam = depth / (2.0 * inv_mc + (ran * ran + rbn * rbn) * inv_ic)
+                        den = 2.0 * inv_mc + (ran * ran + rbn * rbn) * inv_ic
+                        lam = corr / den
                         cub[ca, 0] -= lam * inv_mc * nx
                         cub[ca, 1] -= lam * inv_mc * ny
                         cub[ca, 2] -= lam * inv_ic * ran
                         cub[cb, 0] += lam * inv_mc * nx
                         cub[cb, 1] += lam * inv_mc * ny
                         cub[cb, 2] += lam * inv_ic * rbn
+                        if bias > 0.0:
+                            lb = bias / den
+                            old[ca, 0] -= lb * inv_mc * nx
+                            old[ca, 1] -= lb * inv_mc * ny
+                            old[ca, 2] -= lb * inv_ic * ran
+                            old[cb, 0] += lb * inv_mc * nx
+                            old[cb, 1] += lb * inv_mc * ny
+                            old[cb, 2] += lb * inv_ic * rbn
                         moved = True
-                        fric(rob, r0, cub, old, a, c, px, py, nx, ny, depth)
+                        fric(rob, r0, cub, old, a, c, px, py, nx, ny, corr - bias)
                 for i, w in wall_pairs:  # walls: robots, then free cubes
                     x0, y0, x1, y1, rw = walls[w]
                     if i < n:
                         depth, nx, ny = disc_capsule_py(rob[i, 0], rob[i, 1], r, x0, y0, x1, y1, rw)
-                        if depth > 0.0:
-                            rob[i, 0] += depth * nx
-                            rob[i, 1] += depth * ny
+                        if depth <= 0.0:
+                            continue
+                        corr, bias = split(state, (i, -1 - w), depth, lambda i=i, w=w: disc_capsule_py(
+                            rs[i, 0], rs[i, 1], r, *walls[w])[0])
+                        if corr > 0.0:
+                            rob[i, 0] += corr * nx
+                            rob[i, 1] += corr * ny
+                            if bias > 0.0:
+                                r0[i, 0] += bias * nx
+                                r0[i, 1] += bias * ny
                             moved = True
                             fric(rob, r0, cub, old, -1, i, rob[i, 0] - r * nx, rob[i, 1] - r * ny, nx, ny,
-                                 depth)
+                                 corr - bias)
                         continue
                     k = i - n
                     for _rep in range(_WALL_REPEATS):
@@ -1099,22 +1271,19 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                                                                math.sin(cub[k, 2]), h, x0, y0, x1, y1, rw)
                         if depth <= 0.0:
                             break
-                        push_box(cub, k, nx, ny, px, py, depth, 0.0)
+                        corr, bias = split(state, (i, -1 - w), depth, lambda k=k, w=w: box_capsule_py(
+                            cs[k, 0], cs[k, 1], math.cos(cs[k, 2]), math.sin(cs[k, 2]), h, *walls[w])[0])
+                        if corr <= 0.0:
+                            break
+                        push_box(cub, old, k, nx, ny, px, py, corr, bias, 0.0)
                         moved = True
-                        fric(rob, r0, cub, old, -1, i, px, py, nx, ny, depth)
+                        fric(rob, r0, cub, old, -1, i, px, py, nx, ny, corr - bias)
                 if not moved:
                     break
             turned = rob[:, 2] != r0[:, 2] + om * h_t
             cth = np.where(turned, np.cos(rob[:, 2]), cth)
             sth = np.where(turned, np.sin(rob[:, 2]), sth)
             new = (cub - old) / h_t
-            s2 = new[:, 0] * new[:, 0] + new[:, 1] * new[:, 1]
-            lim2 = np.maximum(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1],
-                              params[P_SPEED_CAP] * params[P_SPEED_CAP])
-            over = free & (s2 > lim2)
-            f = np.sqrt(lim2[over] / s2[over])
-            new[over, 0] *= f
-            new[over, 1] *= f
             vel[free] = new[free]
             vel[free, 2] = np.clip(vel[free, 2], -params[P_SPIN_CAP], params[P_SPIN_CAP])
             cub[free, 2] = wrap_angle(cub[free, 2])

@@ -394,20 +394,53 @@ def test_without_jit():
 
 
 @pytest.mark.parametrize(("overlap", "use_numba"), [(0.05, True), (0.10, True), (0.10, False)])
-def test_an_overlap_a_release_made_is_not_shot_out(overlap, use_numba):
-    """Two cubes placed overlapping (a drop onto a cube) are separated by the projection, but the contacts
-    leave each at most the robots' top speed ``v_max = r w_max``: each travels at most half the overlap
-    plus one step at ``v_max`` plus the Coulomb slide ``v_max^2 / (2 mu g)`` (without the cap: 0.65 and
-    2.57 units, pymunk2d 0.025 and 0.05)."""
-    spec = RobotSpec()
-    v_max = spec.wheel_radius * spec.max_wheel_speed_rad_s
+def test_an_overlap_found_at_a_step_start_is_position_not_momentum(overlap, use_numba):
+    """Two aligned cubes placed ``overlap`` into each other (a drop onto a cube): the overlap is position
+    error, corrected as Chipmunk's bias velocity, never kept as velocity. Each step of ``h`` removes the
+    fraction ``beta = 1 - collision_bias^h`` of the depth beyond the slop (pymunk2d's 1e-30 and 1e-3:
+    beta = 0.749 per 0.02 s), shared equally, the cubes at rest all the while; after 2 s each has moved
+    ``(overlap - slop) / 2`` (pymunk2d 0.0245 / 0.0495 for 0.05 / 0.10; before this fix, with position
+    corrections kept as velocity, 0.65 / 2.57, and 0.150 / 0.175 under the cube speed cap)."""
+    slop, beta = 1e-3, 1.0 - 1e-30 ** 0.02
     x = 2 * H - overlap
     b = _world([[3.0, 3.0, 0.0]], [[0.0, 0.0, 0.0], [x, 0.0, 0.0]], use_numba=use_numba)
+    for k in range(1, 101):
+        b.step()
+        cubes = b.cube_poses()
+        assert np.max(np.abs(b.cube_velocities())) < 1e-12   # rounding of d0 - (d0 - bias) only
+        depth = 2 * H - (cubes[1, 0] - cubes[0, 0])
+        assert depth == pytest.approx(slop + (1 - beta) ** k * (overlap - slop), abs=1e-12)
+    np.testing.assert_allclose([-cubes[0, 0], cubes[1, 0] - x], (overlap - slop) / 2, atol=1e-12)
+    np.testing.assert_allclose(cubes[:, 1:], 0.0, atol=1e-15)     # along the normal only, no turn
+
+
+def test_a_cube_released_into_a_robot_is_moved_out_by_inverse_mass_at_rest():
+    """A cube released 0.06 into an idle robot (centres 0.2 apart, contact at 0.26): both end separated
+    to the slop, the cube moved ``m_r / (m_r + m_c) (0.06 - slop)`` = 0.04425, the robot the rest (pymunk2d
+    0.0442 / 0.0148), neither given any speed."""
+    b = _world([[0.0, 0.0, 0.0], [-3.0, -3.0, 0.0]], [[-3.0, -3.0, 0.0]])
+    assert b.grasp(1, 0)
+    b.release(1, np.array([0.2, 0.0, 0.0]))
     for _ in range(100):
         b.step()
-    cubes = b.cube_poses()
-    travel = [abs(cubes[0, 0]), abs(cubes[1, 0] - x)]
-    bound = overlap / 2 + v_max * 0.02 + v_max ** 2 / (2 * MU_G)
-    assert all(overlap / 2 - 1e-9 <= t <= bound for t in travel), (travel, bound)
-    assert cubes[1, 0] - cubes[0, 0] >= 2 * H - 1e-6          # separated
-    assert np.all(b.cube_velocities() == 0.0)                  # and at rest
+        assert np.max(np.abs(b.cube_velocities())) < 1e-12
+    travel = 0.06 - 1e-3
+    assert b.cube_poses()[0, 0] - 0.2 == pytest.approx(0.75 * travel, abs=1e-12)
+    assert b.robot_poses()[0, 0] == pytest.approx(-0.25 * travel, abs=1e-12)
+
+
+def test_a_robot_driving_into_a_cube_it_overlaps_pushes_it_with_the_motion_only():
+    """A cube released 0.04 into a robot that then drives on at full speed: the drive is a genuine push
+    (momentum, the push lag of ``test_robot_pushes_cube_straight_at_its_speed``), the overlap is not. After
+    the robot stops the cube slides the Coulomb distance of the pushing speed, not of a shot."""
+    spec = RobotSpec()
+    v = spec.wheel_radius * spec.max_wheel_speed_rad_s
+    b = _world([[0.0, 0.0, 0.0], [-3.0, -3.0, 0.0]], [[-3.0, -3.0, 0.0]])
+    assert b.grasp(1, 0)
+    b.release(1, np.array([R + H - 0.04, 0.0, 0.0]))
+    b.set_wheel_speeds(np.array([[15.0, 15.0], [0.0, 0.0]]))
+    for _ in range(50):
+        b.step()
+    speed = b.cube_velocities()[0, 0]
+    assert speed == pytest.approx(v - MU_G * 0.02 * 0.1 / 0.3, abs=1e-9)   # robot and cube as one push
+    assert float(np.max(np.abs(b.cube_velocities()))) <= v
