@@ -250,15 +250,16 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
 # -- numba's on-disk cache of the functions above ---------------------------------------------------------
 #: source files whose compiled code the functions above contain (numba links the kernels they call into
 #: their own cached code, and keys that cache by this module's source alone)
-_DEPENDENCIES = ("backends/numba2d.py", "backends/kinematic.py", "backends/_rays.py", "swarm2d/_kernels.py",
-                 "neuro/_kernels.py")
+_DEPENDENCIES = ("backends/numba2d/params.py", "backends/numba2d/contacts.py", "backends/numba2d/solver.py",
+                 "backends/numba2d/step.py", "backends/kinematic.py", "backends/_rays.py",
+                 "swarm2d/_kernels.py", "neuro/_kernels.py")
 
 
 def _refresh_cache() -> None:
     """Drop the cached machine code of this module's kernels when a kernel they call has changed.
 
     Numba keys a function's cache by its own source file only, so after an edit of, say,
-    ``backends/numba2d.py`` the cached :func:`run_ticks` would keep running the old ``step_worlds``. A
+    ``backends/numba2d/solver.py`` the cached :func:`run_ticks` would keep running the old ``step_worlds``. A
     SHA-1 of the dependencies' sources is kept next to the cache; when it differs, the caches of
     :func:`run_ticks`, :func:`grasp_world_pass` and :func:`decode_outputs` are emptied (recompiled on
     first use). Under ``NUMBA_DISABLE_JIT=1`` there is nothing to refresh.

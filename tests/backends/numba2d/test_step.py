@@ -1,5 +1,6 @@
-"""numba2d with known answers: contact geometry, pushing, Coulomb friction, head-on, sliding along walls;
-the kernel against its numpy twin; batches against single worlds."""
+"""numba2d's step with known answers: pushing, Coulomb friction, head-on, sliding along walls, overlaps
+corrected as position (bias), not momentum; the kernel against its numpy twin; batches against single
+worlds; the numba cache's dependency lists. The narrow phase: test_contacts.py."""
 
 from __future__ import annotations
 
@@ -17,10 +18,6 @@ from backends.base import RobotSpec, arena_walls
 from backends.numba2d import (
     Numba2DBackend,
     box_box,
-    box_capsule,
-    disc_box,
-    disc_capsule,
-    disc_disc,
     grasp_world,
     make_params,
     release_world,
@@ -40,69 +37,6 @@ def _world(robots, cubes=None, **kw):
         b.add_cubes(0.2, 0.1, np.asarray(cubes, dtype=np.float64).reshape(-1, 3))
     b.add_walls(arena_walls(10, 10))
     return b
-
-
-# -- narrow phase: closed-form depths, normals, contact points ----------------------------------------
-def test_disc_disc_and_disc_capsule():
-    np.testing.assert_allclose(disc_disc(0.0, 0.0, 0.3, 0.0, R, R), (0.02, 1.0, 0.0), atol=1e-12)
-    np.testing.assert_allclose(disc_disc(0.0, 0.0, 0.0, -0.4, R, R), (-0.08, 0.0, -1.0), atol=1e-12)
-    # the bottom wall y = -5 (radius 0.05), a disc centred 0.2 above it: 0.01 deep, pushed up
-    np.testing.assert_allclose(disc_capsule(1.0, -4.8, R, -5, -5, 5, -5, 0.05), (0.01, 0.0, 1.0), atol=1e-12)
-    # beyond the segment's end: the end cap, along the diagonal
-    d, nx, ny = disc_capsule(5.1, -5.1, R, -5, -5, 5, -5, 0.05)
-    assert d == pytest.approx(0.21 - 0.1 * math.sqrt(2), abs=1e-12)
-    np.testing.assert_allclose((nx, ny), (1 / math.sqrt(2), -1 / math.sqrt(2)), atol=1e-12)
-
-
-def test_disc_box():
-    c, s = 1.0, 0.0
-    # face contact: disc 0.2 right of the centre, 0.06 deep, contact at the face's middle
-    np.testing.assert_allclose(disc_box(0.2, 0.0, R, 0.0, 0.0, c, s, H), (0.06, 1.0, 0.0, 0.1, 0.0),
-                               atol=1e-12)
-    # a box turned 45 degrees shows its corner (h sqrt 2 from the centre) to a disc on the x axis
-    c = s = math.sqrt(0.5)
-    d, nx, ny, px, py = disc_box(0.28, 0.0, R, 0.0, 0.0, c, s, H)
-    assert d == pytest.approx(R - (0.28 - H * math.sqrt(2)), abs=1e-12)
-    np.testing.assert_allclose((nx, ny, px, py), (1.0, 0.0, H * math.sqrt(2), 0.0), atol=1e-12)
-    # centre inside: leaves through the nearest face (here the top one, 0.03 away)
-    d, nx, ny, px, py = disc_box(0.01, 0.07, R, 0.0, 0.0, 1.0, 0.0, H)
-    np.testing.assert_allclose((d, nx, ny, px, py), (R + 0.03, 0.0, 1.0, 0.01, 0.1), atol=1e-12)
-
-
-def test_box_box():
-    # aligned, 0.15 apart: 0.05 deep along x; face against face: the middle of the shared face
-    np.testing.assert_allclose(box_box(0, 0, 1, 0, 0.15, 0.0, 1, 0, H), (0.05, 1, 0, 0.05, 0.0), atol=1e-12)
-    # offset by 0.05 in y: the incident face [-0.05, 0.15] clipped to the reference face [-0.1, 0.1]
-    np.testing.assert_allclose(box_box(0, 0, 1, 0, 0.15, 0.05, 1, 0, H), (0.05, 1, 0, 0.05, 0.025),
-                               atol=1e-12)
-    # B turned 45 degrees, its corner 0.02 into A's right face: contact at that corner
-    q = math.sqrt(0.5)
-    bx = H + H * math.sqrt(2) - 0.02
-    d, nx, ny, px, py = box_box(0, 0, 1, 0, bx, 0.0, q, q, H)
-    np.testing.assert_allclose((d, nx, ny, px, py), (0.02, 1.0, 0.0, H - 0.02, 0.0), atol=1e-12)
-    # the same from B's side: the normal still points from the first box to the second
-    d, nx, ny, px, py = box_box(bx, 0.0, q, q, 0, 0, 1, 0, H)
-    np.testing.assert_allclose((d, nx, ny, px, py), (0.02, -1.0, 0.0, H - 0.02, 0.0), atol=1e-12)
-    assert box_box(0, 0, 1, 0, 0.25, 0.0, 1, 0, H)[0] == pytest.approx(-0.05)
-
-
-def test_box_capsule():
-    wall = (-1.0, 0.0, 1.0, 0.0, 0.05)
-    # aligned box 0.12 above the wall line: 0.03 deep, pushed up, contact at the bottom face's middle
-    np.testing.assert_allclose(box_capsule(0.0, 0.12, 1.0, 0.0, H, *wall), (0.03, 0, 1, 0.0, 0.02),
-                               atol=1e-12)
-    # turned 45 degrees: its lowest corner
-    q = math.sqrt(0.5)
-    low = 0.15 - H * math.sqrt(2)
-    np.testing.assert_allclose(box_capsule(0.0, 0.15, q, q, H, *wall), (0.05 - low, 0, 1, 0.0, low),
-                               atol=1e-12)
-    # deep (the segment crosses the box): out along the wall normal by h + radius - 0.05
-    d, nx, ny, _px, _py = box_capsule(0.0, 0.05, 1.0, 0.0, H, *wall)
-    np.testing.assert_allclose((d, nx, ny), (0.1, 0.0, 1.0), atol=1e-12)
-    # a segment's end pointing at the box's right face
-    np.testing.assert_allclose(box_capsule(0.0, 0.0, 1.0, 0.0, H, 0.12, 0.0, 1.0, 0.0, 0.05),
-                               (0.03, -1.0, 0.0, 0.1, 0.0), atol=1e-12)
-    assert box_capsule(0.0, 0.2, 1.0, 0.0, H, *wall)[0] == pytest.approx(-0.05)
 
 
 # -- motion with known answers ---------------------------------------------------------------------------
@@ -385,10 +319,10 @@ def test_set_poses_and_bad_arguments():
 @pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="already without JIT")
 def test_without_jit():
     """The known answers and one twin case hold with NUMBA_DISABLE_JIT=1 (the kernels as plain Python)."""
-    root = Path(__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", str(Path(__file__)), "-k",
-           "not without_jit and (not twin or 1-1)"]
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", str(Path(__file__).parent),
+           "-k", "not without_jit and (not twin or 1-1)"]
     res = subprocess.run(cmd, env=env, cwd=root, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
 
@@ -444,3 +378,19 @@ def test_a_robot_driving_into_a_cube_it_overlaps_pushes_it_with_the_motion_only(
     speed = b.cube_velocities()[0, 0]
     assert speed == pytest.approx(v - MU_G * 0.02 * 0.1 / 0.3, abs=1e-9)   # robot and cube as one push
     assert float(np.max(np.abs(b.cube_velocities()))) <= v
+
+
+def test_the_cache_dependency_lists_cover_every_kernel_module():
+    """numba keys a cache by one file: every numba2d module with compiled code is in the hash lists of
+    backends.numba2d.step (its own cache) and swarm2d.compiled (the whole-episode kernel), and every
+    listed file exists."""
+    import swarm2d.compiled as compiled
+    from backends.numba2d import step
+
+    root = Path(__file__).resolve().parents[3]
+    kernels = {f"backends/numba2d/{p.name}" for p in (root / "backends" / "numba2d").glob("*.py")
+               if "@nb.njit" in p.read_text()}
+    assert kernels == {f"backends/numba2d/{m}.py" for m in ("contacts", "solver", "step")}
+    for deps in (step.DEPENDENCIES, compiled._DEPENDENCIES):
+        assert kernels | {"backends/numba2d/params.py", "backends/kinematic.py"} <= set(deps)
+        assert all((root / rel).is_file() for rel in deps)
