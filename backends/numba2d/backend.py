@@ -26,6 +26,9 @@ class Numba2DBackend:
         iterations: most projection sweeps per sub-step (the sweeps stop when one moves nothing).
         margin: broad-phase growth of the bounding boxes, units.
         contact_friction: Coulomb friction between touching shapes (pymunk2d's ``contact_friction``).
+        collision_bias: fraction of an overlap found at a sub-step's start left uncorrected after 1 s (as
+            pymunk2d's; that correction is position, never velocity).
+        collision_slop: overlap left uncorrected, units (pymunk2d's ``collision_slop``).
         use_numba: False steps with the numpy twin :func:`step_worlds_ref` (tests).
     """
 
@@ -33,7 +36,8 @@ class Numba2DBackend:
 
     def __init__(self, dt: float = 0.02, *, wall_radius: float = 0.05, cube_friction: float = 0.5,
                  gravity: float = 9.81, substeps: int = 1, iterations: int = 4, margin: float = 0.02,
-                 contact_friction: float = 0.2, use_numba: bool = True):
+                 contact_friction: float = 0.2, collision_bias: float = 1e-30, collision_slop: float = 1e-3,
+                 use_numba: bool = True):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if int(substeps) < 1 or int(substeps) != substeps:
@@ -44,12 +48,16 @@ class Numba2DBackend:
             raise ValueError(f"wall_radius must be >= 0, got {wall_radius!r}")
         if not (cube_friction >= 0 and gravity >= 0 and margin >= 0 and contact_friction >= 0):
             raise ValueError("cube_friction, gravity, margin and contact_friction must be >= 0")
+        if not (0 <= collision_bias <= 1 and collision_slop >= 0):
+            raise ValueError("collision_bias must be in [0, 1] and collision_slop >= 0, got "
+                             f"{collision_bias!r}, {collision_slop!r}")
         self.dt = float(dt)
         self.wall_radius = float(wall_radius)
         self.spec = RobotSpec()
         self._settings = dict(cube_friction=float(cube_friction), gravity=float(gravity),
                               substeps=int(substeps), iterations=int(iterations), margin=float(margin),
-                              contact_friction=float(contact_friction))
+                              contact_friction=float(contact_friction), collision_bias=float(collision_bias),
+                              collision_slop=float(collision_slop))
         self._cube_side = 0.2
         self._cube_mass = 0.1
         self._has_cubes = False

@@ -47,9 +47,10 @@ from backends.numba2d.solver import bounds, broad_phase, solve_pair, solve_walls
 
 
 @nb.njit(cache=True, inline="always")
-def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, r0, old, rs, cs, ids, lo_x,
-                hi_x, lo_y, hi_y, keys, order, tgt, bud, wbox, wkeys, wtgt, wbud):
-    """One world's step (see :func:`step_worlds`); the trailing arrays are scratch space."""
+def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, beta, arc, om, r0, old, rs, cs, ids,
+                lo_x, hi_x, lo_y, hi_y, keys, order, tgt, bud, wbox, wkeys, wtgt, wbud):
+    """One world's step (see :func:`step_worlds`; ``beta`` = ``1 - collision_bias^h``); the trailing arrays
+    are scratch space."""
     n = rob.shape[0]
     m = cub.shape[0]
     dt = params[P_DT]
@@ -71,7 +72,6 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, arc, om, 
     margin = params[P_MARGIN]
     w_cap = params[P_SPIN_CAP]
     slop = params[P_SLOP]
-    beta = 1.0 - params[P_COLLISION_BIAS] ** h_t     # share of a start overlap corrected per sub-step
     total = n + m
     for i in range(n):  # the arc of each sub-step: chord length and the rotations (4 trig per robot)
         s0 = min(max(wheels[i, 0], -lim), lim)
@@ -200,13 +200,15 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     order = np.empty(n + m, dtype=np.int64)
     tgt = np.empty(keys.shape[0])
     bud = np.empty(keys.shape[0])
+    # share of an overlap found at a sub-step's start corrected per sub-step: 1 - collision_bias^h
+    beta = 1.0 - params[P_COLLISION_BIAS] ** (params[P_DT] / max(int(params[P_SUBSTEPS]), 1))
     wbox = wall_boxes(walls)
     wkeys = np.empty((n + m) * walls.shape[0], dtype=np.int64)
     wtgt = np.empty(wkeys.shape[0])
     wbud = np.empty(wkeys.shape[0])
     for b in range(nw):
-        _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, arc,
-                    om, r0, old, rs, cs, ids, lo_x, hi_x, lo_y, hi_y, keys, order, tgt, bud, wbox, wkeys,
+        _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, beta,
+                    arc, om, r0, old, rs, cs, ids, lo_x, hi_x, lo_y, hi_y, keys, order, tgt, bud, wbox, wkeys,
                     wtgt, wbud)
 
 

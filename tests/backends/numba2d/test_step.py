@@ -394,3 +394,15 @@ def test_the_cache_dependency_lists_cover_every_kernel_module():
     for deps in (step.DEPENDENCIES, compiled._DEPENDENCIES):
         assert kernels | {"backends/numba2d/params.py", "backends/kinematic.py"} <= set(deps)
         assert all((root / rel).is_file() for rel in deps)
+
+
+def test_collision_bias_zero_separates_a_start_overlap_in_one_step_at_rest():
+    """``collision_bias = 0`` (nothing left after 1 s) corrects a start overlap in one step (beta = 1),
+    still as position only; bad values are refused."""
+    b = _world([[3.0, 3.0, 0.0]], [[0.0, 0.0, 0.0], [0.15, 0.0, 0.0]], collision_bias=0.0, collision_slop=0.0)
+    b.step()
+    c = b.cube_poses()
+    np.testing.assert_allclose([c[0, 0], c[1, 0]], [-0.025, 0.175], atol=1e-12)
+    assert np.max(np.abs(b.cube_velocities())) < 1e-12
+    with pytest.raises(ValueError, match="collision_bias"):
+        Numba2DBackend(collision_bias=1.5)
