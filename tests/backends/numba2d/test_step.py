@@ -1,5 +1,6 @@
-"""numba2d with known answers: contact geometry, pushing, Coulomb friction, head-on, sliding along walls;
-the kernel against its numpy twin; batches against single worlds."""
+"""numba2d's step with known answers: pushing, Coulomb friction, head-on, sliding along walls, overlaps
+corrected as position (bias), not momentum; the kernel against its numpy twin; batches against single
+worlds; the numba cache's dependency lists. The narrow phase: test_contacts.py."""
 
 from __future__ import annotations
 
@@ -17,10 +18,6 @@ from backends.base import RobotSpec, arena_walls
 from backends.numba2d import (
     Numba2DBackend,
     box_box,
-    box_capsule,
-    disc_box,
-    disc_capsule,
-    disc_disc,
     grasp_world,
     make_params,
     release_world,
@@ -40,69 +37,6 @@ def _world(robots, cubes=None, **kw):
         b.add_cubes(0.2, 0.1, np.asarray(cubes, dtype=np.float64).reshape(-1, 3))
     b.add_walls(arena_walls(10, 10))
     return b
-
-
-# -- narrow phase: closed-form depths, normals, contact points ----------------------------------------
-def test_disc_disc_and_disc_capsule():
-    np.testing.assert_allclose(disc_disc(0.0, 0.0, 0.3, 0.0, R, R), (0.02, 1.0, 0.0), atol=1e-12)
-    np.testing.assert_allclose(disc_disc(0.0, 0.0, 0.0, -0.4, R, R), (-0.08, 0.0, -1.0), atol=1e-12)
-    # the bottom wall y = -5 (radius 0.05), a disc centred 0.2 above it: 0.01 deep, pushed up
-    np.testing.assert_allclose(disc_capsule(1.0, -4.8, R, -5, -5, 5, -5, 0.05), (0.01, 0.0, 1.0), atol=1e-12)
-    # beyond the segment's end: the end cap, along the diagonal
-    d, nx, ny = disc_capsule(5.1, -5.1, R, -5, -5, 5, -5, 0.05)
-    assert d == pytest.approx(0.21 - 0.1 * math.sqrt(2), abs=1e-12)
-    np.testing.assert_allclose((nx, ny), (1 / math.sqrt(2), -1 / math.sqrt(2)), atol=1e-12)
-
-
-def test_disc_box():
-    c, s = 1.0, 0.0
-    # face contact: disc 0.2 right of the centre, 0.06 deep, contact at the face's middle
-    np.testing.assert_allclose(disc_box(0.2, 0.0, R, 0.0, 0.0, c, s, H), (0.06, 1.0, 0.0, 0.1, 0.0),
-                               atol=1e-12)
-    # a box turned 45 degrees shows its corner (h sqrt 2 from the centre) to a disc on the x axis
-    c = s = math.sqrt(0.5)
-    d, nx, ny, px, py = disc_box(0.28, 0.0, R, 0.0, 0.0, c, s, H)
-    assert d == pytest.approx(R - (0.28 - H * math.sqrt(2)), abs=1e-12)
-    np.testing.assert_allclose((nx, ny, px, py), (1.0, 0.0, H * math.sqrt(2), 0.0), atol=1e-12)
-    # centre inside: leaves through the nearest face (here the top one, 0.03 away)
-    d, nx, ny, px, py = disc_box(0.01, 0.07, R, 0.0, 0.0, 1.0, 0.0, H)
-    np.testing.assert_allclose((d, nx, ny, px, py), (R + 0.03, 0.0, 1.0, 0.01, 0.1), atol=1e-12)
-
-
-def test_box_box():
-    # aligned, 0.15 apart: 0.05 deep along x; face against face: the middle of the shared face
-    np.testing.assert_allclose(box_box(0, 0, 1, 0, 0.15, 0.0, 1, 0, H), (0.05, 1, 0, 0.05, 0.0), atol=1e-12)
-    # offset by 0.05 in y: the incident face [-0.05, 0.15] clipped to the reference face [-0.1, 0.1]
-    np.testing.assert_allclose(box_box(0, 0, 1, 0, 0.15, 0.05, 1, 0, H), (0.05, 1, 0, 0.05, 0.025),
-                               atol=1e-12)
-    # B turned 45 degrees, its corner 0.02 into A's right face: contact at that corner
-    q = math.sqrt(0.5)
-    bx = H + H * math.sqrt(2) - 0.02
-    d, nx, ny, px, py = box_box(0, 0, 1, 0, bx, 0.0, q, q, H)
-    np.testing.assert_allclose((d, nx, ny, px, py), (0.02, 1.0, 0.0, H - 0.02, 0.0), atol=1e-12)
-    # the same from B's side: the normal still points from the first box to the second
-    d, nx, ny, px, py = box_box(bx, 0.0, q, q, 0, 0, 1, 0, H)
-    np.testing.assert_allclose((d, nx, ny, px, py), (0.02, -1.0, 0.0, H - 0.02, 0.0), atol=1e-12)
-    assert box_box(0, 0, 1, 0, 0.25, 0.0, 1, 0, H)[0] == pytest.approx(-0.05)
-
-
-def test_box_capsule():
-    wall = (-1.0, 0.0, 1.0, 0.0, 0.05)
-    # aligned box 0.12 above the wall line: 0.03 deep, pushed up, contact at the bottom face's middle
-    np.testing.assert_allclose(box_capsule(0.0, 0.12, 1.0, 0.0, H, *wall), (0.03, 0, 1, 0.0, 0.02),
-                               atol=1e-12)
-    # turned 45 degrees: its lowest corner
-    q = math.sqrt(0.5)
-    low = 0.15 - H * math.sqrt(2)
-    np.testing.assert_allclose(box_capsule(0.0, 0.15, q, q, H, *wall), (0.05 - low, 0, 1, 0.0, low),
-                               atol=1e-12)
-    # deep (the segment crosses the box): out along the wall normal by h + radius - 0.05
-    d, nx, ny, _px, _py = box_capsule(0.0, 0.05, 1.0, 0.0, H, *wall)
-    np.testing.assert_allclose((d, nx, ny), (0.1, 0.0, 1.0), atol=1e-12)
-    # a segment's end pointing at the box's right face
-    np.testing.assert_allclose(box_capsule(0.0, 0.0, 1.0, 0.0, H, 0.12, 0.0, 1.0, 0.0, 0.05),
-                               (0.03, -1.0, 0.0, 0.1, 0.0), atol=1e-12)
-    assert box_capsule(0.0, 0.2, 1.0, 0.0, H, *wall)[0] == pytest.approx(-0.05)
 
 
 # -- motion with known answers ---------------------------------------------------------------------------
@@ -385,29 +319,90 @@ def test_set_poses_and_bad_arguments():
 @pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="already without JIT")
 def test_without_jit():
     """The known answers and one twin case hold with NUMBA_DISABLE_JIT=1 (the kernels as plain Python)."""
-    root = Path(__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", str(Path(__file__)), "-k",
-           "not without_jit and (not twin or 1-1)"]
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", str(Path(__file__).parent),
+           "-k", "not without_jit and (not twin or 1-1)"]
     res = subprocess.run(cmd, env=env, cwd=root, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
 
 
 @pytest.mark.parametrize(("overlap", "use_numba"), [(0.05, True), (0.10, True), (0.10, False)])
-def test_an_overlap_a_release_made_is_not_shot_out(overlap, use_numba):
-    """Two cubes placed overlapping (a drop onto a cube) are separated by the projection, but the contacts
-    leave each at most the robots' top speed ``v_max = r w_max``: each travels at most half the overlap
-    plus one step at ``v_max`` plus the Coulomb slide ``v_max^2 / (2 mu g)`` (without the cap: 0.65 and
-    2.57 units, pymunk2d 0.025 and 0.05)."""
-    spec = RobotSpec()
-    v_max = spec.wheel_radius * spec.max_wheel_speed_rad_s
+def test_an_overlap_found_at_a_step_start_is_position_not_momentum(overlap, use_numba):
+    """Two aligned cubes placed ``overlap`` into each other (a drop onto a cube): the overlap is position
+    error, corrected as Chipmunk's bias velocity, never kept as velocity. Each step of ``h`` removes the
+    fraction ``beta = 1 - collision_bias^h`` of the depth beyond the slop (pymunk2d's 1e-30 and 1e-3:
+    beta = 0.749 per 0.02 s), shared equally, the cubes at rest all the while; after 2 s each has moved
+    ``(overlap - slop) / 2`` (pymunk2d 0.0245 / 0.0495 for 0.05 / 0.10; before this fix, with position
+    corrections kept as velocity, 0.65 / 2.57, and 0.150 / 0.175 under the cube speed cap)."""
+    slop, beta = 1e-3, 1.0 - 1e-30 ** 0.02
     x = 2 * H - overlap
     b = _world([[3.0, 3.0, 0.0]], [[0.0, 0.0, 0.0], [x, 0.0, 0.0]], use_numba=use_numba)
+    for k in range(1, 101):
+        b.step()
+        cubes = b.cube_poses()
+        assert np.max(np.abs(b.cube_velocities())) < 1e-12   # rounding of d0 - (d0 - bias) only
+        depth = 2 * H - (cubes[1, 0] - cubes[0, 0])
+        assert depth == pytest.approx(slop + (1 - beta) ** k * (overlap - slop), abs=1e-12)
+    np.testing.assert_allclose([-cubes[0, 0], cubes[1, 0] - x], (overlap - slop) / 2, atol=1e-12)
+    np.testing.assert_allclose(cubes[:, 1:], 0.0, atol=1e-15)     # along the normal only, no turn
+
+
+def test_a_cube_released_into_a_robot_is_moved_out_by_inverse_mass_at_rest():
+    """A cube released 0.06 into an idle robot (centres 0.2 apart, contact at 0.26): both end separated
+    to the slop, the cube moved ``m_r / (m_r + m_c) (0.06 - slop)`` = 0.04425, the robot the rest (pymunk2d
+    0.0442 / 0.0148), neither given any speed."""
+    b = _world([[0.0, 0.0, 0.0], [-3.0, -3.0, 0.0]], [[-3.0, -3.0, 0.0]])
+    assert b.grasp(1, 0)
+    b.release(1, np.array([0.2, 0.0, 0.0]))
     for _ in range(100):
         b.step()
-    cubes = b.cube_poses()
-    travel = [abs(cubes[0, 0]), abs(cubes[1, 0] - x)]
-    bound = overlap / 2 + v_max * 0.02 + v_max ** 2 / (2 * MU_G)
-    assert all(overlap / 2 - 1e-9 <= t <= bound for t in travel), (travel, bound)
-    assert cubes[1, 0] - cubes[0, 0] >= 2 * H - 1e-6          # separated
-    assert np.all(b.cube_velocities() == 0.0)                  # and at rest
+        assert np.max(np.abs(b.cube_velocities())) < 1e-12
+    travel = 0.06 - 1e-3
+    assert b.cube_poses()[0, 0] - 0.2 == pytest.approx(0.75 * travel, abs=1e-12)
+    assert b.robot_poses()[0, 0] == pytest.approx(-0.25 * travel, abs=1e-12)
+
+
+def test_a_robot_driving_into_a_cube_it_overlaps_pushes_it_with_the_motion_only():
+    """A cube released 0.04 into a robot that then drives on at full speed: the drive is a genuine push
+    (momentum, the push lag of ``test_robot_pushes_cube_straight_at_its_speed``), the overlap is not. After
+    the robot stops the cube slides the Coulomb distance of the pushing speed, not of a shot."""
+    spec = RobotSpec()
+    v = spec.wheel_radius * spec.max_wheel_speed_rad_s
+    b = _world([[0.0, 0.0, 0.0], [-3.0, -3.0, 0.0]], [[-3.0, -3.0, 0.0]])
+    assert b.grasp(1, 0)
+    b.release(1, np.array([R + H - 0.04, 0.0, 0.0]))
+    b.set_wheel_speeds(np.array([[15.0, 15.0], [0.0, 0.0]]))
+    for _ in range(50):
+        b.step()
+    speed = b.cube_velocities()[0, 0]
+    assert speed == pytest.approx(v - MU_G * 0.02 * 0.1 / 0.3, abs=1e-9)   # robot and cube as one push
+    assert float(np.max(np.abs(b.cube_velocities()))) <= v
+
+
+def test_the_cache_dependency_lists_cover_every_kernel_module():
+    """numba keys a cache by one file: every numba2d module with compiled code is in the hash lists of
+    backends.numba2d.step (its own cache) and swarm2d.compiled (the whole-episode kernel), and every
+    listed file exists."""
+    import swarm2d.compiled as compiled
+    from backends.numba2d import step
+
+    root = Path(__file__).resolve().parents[3]
+    kernels = {f"backends/numba2d/{p.name}" for p in (root / "backends" / "numba2d").glob("*.py")
+               if "@nb.njit" in p.read_text()}
+    assert kernels == {f"backends/numba2d/{m}.py" for m in ("contacts", "solver", "step")}
+    for deps in (step.DEPENDENCIES, compiled._DEPENDENCIES):
+        assert kernels | {"backends/numba2d/params.py", "backends/kinematic.py"} <= set(deps)
+        assert all((root / rel).is_file() for rel in deps)
+
+
+def test_collision_bias_zero_separates_a_start_overlap_in_one_step_at_rest():
+    """``collision_bias = 0`` (nothing left after 1 s) corrects a start overlap in one step (beta = 1),
+    still as position only; bad values are refused."""
+    b = _world([[3.0, 3.0, 0.0]], [[0.0, 0.0, 0.0], [0.15, 0.0, 0.0]], collision_bias=0.0, collision_slop=0.0)
+    b.step()
+    c = b.cube_poses()
+    np.testing.assert_allclose([c[0, 0], c[1, 0]], [-0.025, 0.175], atol=1e-12)
+    assert np.max(np.abs(b.cube_velocities())) < 1e-12
+    with pytest.raises(ValueError, match="collision_bias"):
+        Numba2DBackend(collision_bias=1.5)
