@@ -42,6 +42,7 @@ import numba as nb
 import numpy as np
 
 from backends.numba2d import Numba2DWorlds, grasp_world, release_world, step_worlds
+from backends.numba_cache import refresh_cache
 from neuro import _kernels as NK
 from swarm2d import tick_kernels as K
 from swarm2d.sensing.fused import sense_worlds
@@ -263,43 +264,12 @@ def _refresh_cache() -> None:
     """Drop the cached machine code of this module's kernels when a kernel they call has changed.
 
     Numba keys a function's cache by its own source file only, so after an edit of, say,
-    ``backends/numba2d/solver.py`` the cached :func:`run_ticks` would keep running the old ``step_worlds``. A
-    SHA-1 of the dependencies' sources is kept next to the cache; when it differs, the caches of
-    :func:`run_ticks`, :func:`grasp_world_pass` and :func:`decode_outputs` are emptied (recompiled on
-    first use). Under ``NUMBA_DISABLE_JIT=1`` there is nothing to refresh.
+    ``backends/numba2d/solver.py`` the cached :func:`run_ticks` would keep running the old ``step_worlds``;
+    :func:`backends.numba_cache.refresh_cache` keeps a SHA-1 of :data:`_DEPENDENCIES` next to the cache
+    (``compiled.dependencies.sha1``) and empties the caches of :func:`run_ticks`,
+    :func:`grasp_world_pass` and :func:`decode_outputs` when it differs (recompiled on first use).
     """
-    import hashlib
-    import os
-    cache = getattr(run_ticks, "_cache", None)
-    path = getattr(cache, "_cache_path", None)
-    if path is None:
-        return
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    h = hashlib.sha1()
-    for rel in _DEPENDENCIES:
-        try:
-            with open(os.path.join(root, rel), "rb") as f:
-                h.update(f.read())
-        except OSError:
-            h.update(rel.encode())
-    stamp = os.path.join(path, "compiled.dependencies.sha1")
-    digest = h.hexdigest()
-    try:
-        with open(stamp, encoding="ascii") as f:
-            if f.read().strip() == digest:
-                return
-    except OSError:
-        pass
-    for fn in (run_ticks, grasp_world_pass, decode_outputs):
-        fn._cache.flush()
-    try:
-        os.makedirs(path, exist_ok=True)
-        tmp = f"{stamp}.{os.getpid()}.tmp"
-        with open(tmp, "w", encoding="ascii") as f:
-            f.write(digest + "\n")
-        os.replace(tmp, stamp)
-    except OSError:  # a read-only install: the cache then only lives as long as its sources
-        pass
+    refresh_cache((run_ticks, grasp_world_pass, decode_outputs), _DEPENDENCIES, "compiled.dependencies.sha1")
 
 
 _refresh_cache()

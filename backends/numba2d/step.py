@@ -44,6 +44,7 @@ from backends.numba2d.params import (
     WALL_MARGIN,
 )
 from backends.numba2d.solver import bounds, broad_phase, solve_pair, solve_walls, wall_boxes, wall_candidates
+from backends.numba_cache import refresh_cache
 
 
 @nb.njit(cache=True, inline="always")
@@ -272,46 +273,14 @@ DEPENDENCIES = ("backends/numba2d/params.py", "backends/numba2d/contacts.py", "b
 
 def _refresh_cache() -> None:
     """Drop the cached machine code of this module's and :mod:`~backends.numba2d.solver`'s kernels when
-    one of :data:`DEPENDENCIES` changed since it was compiled (a SHA-1 of their sources in
-    ``numba2d.dependencies.sha1`` next to the cache); recompiled on first use. Nothing to do under
-    ``NUMBA_DISABLE_JIT=1`` or without a cache directory."""
-    import hashlib
-    import os
-
+    one of :data:`DEPENDENCIES` changed since it was compiled (:func:`backends.numba_cache.refresh_cache`,
+    stamp ``numba2d.dependencies.sha1``)."""
     from backends.numba2d import solver
 
-    path = getattr(getattr(step_worlds, "_cache", None), "_cache_path", None)
-    if path is None:
-        return
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    h = hashlib.sha1()
-    for rel in DEPENDENCIES:
-        try:
-            with open(os.path.join(root, rel), "rb") as f:
-                h.update(f.read())
-        except OSError:
-            h.update(rel.encode())
-    digest = h.hexdigest()
-    stamp = os.path.join(path, "numba2d.dependencies.sha1")
-    try:
-        with open(stamp, encoding="ascii") as f:
-            if f.read().strip() == digest:
-                return
-    except OSError:
-        pass
-    for module in (solver, __import__(__name__, fromlist=["_"])):
-        for obj in vars(module).values():
-            cache = getattr(obj, "_cache", None)
-            if isinstance(obj, nb.core.registry.CPUDispatcher) and cache is not None:
-                cache.flush()
-    try:
-        os.makedirs(path, exist_ok=True)
-        tmp = f"{stamp}.{os.getpid()}.tmp"
-        with open(tmp, "w", encoding="ascii") as f:
-            f.write(digest + "\n")
-        os.replace(tmp, stamp)
-    except OSError:  # a read-only install: the cache then only lives as long as its sources
-        pass
+    dispatchers = [obj for module in (solver, __import__(__name__, fromlist=["_"]))
+                   for obj in vars(module).values() if isinstance(obj, nb.core.registry.CPUDispatcher)]
+    dispatchers.sort(key=lambda d: d is not step_worlds)  # step_worlds's cache directory holds the stamp
+    refresh_cache(dispatchers, DEPENDENCIES, "numba2d.dependencies.sha1")
 
 
 _refresh_cache()

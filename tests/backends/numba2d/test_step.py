@@ -392,7 +392,7 @@ def test_the_cache_dependency_lists_cover_every_kernel_module():
                if "@nb.njit" in p.read_text()}
     assert kernels == {f"backends/numba2d/{m}.py" for m in ("contacts", "solver", "step")}
     for deps in (step.DEPENDENCIES, compiled._DEPENDENCIES):
-        assert kernels | {"backends/numba2d/params.py", "backends/kinematic.py"} <= set(deps)
+        assert kernels | {"backends/numba2d/params.py", "backends/geometry.py"} <= set(deps)
         assert all((root / rel).is_file() for rel in deps)
 
 
