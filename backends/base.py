@@ -173,6 +173,13 @@ class Backend:
     capabilities: ClassVar[frozenset[str]] = frozenset()
     """The optional capabilities this class implements (names from :data:`CAPABILITIES`)."""
 
+    episode_kwargs: ClassVar[dict] = {}
+    """Constructor keyword arguments an episode runner uses by default (its own ``backend_kwargs`` win)."""
+
+    max_batch: ClassVar[int] = 64
+    """Worlds an evaluator steps in lockstep per batch (a backend whose worlds are heavy, e.g. physics
+    clients, sets 1)."""
+
     dt: float
     """Physics step, s."""
 

@@ -196,8 +196,10 @@ class WorldBatch:
         """The backends' ray footprints (None unless every world has them) and step functions (read at
         construction and again at every :meth:`load`)."""
         fp = [w.backend.ray_footprints() for w in self.worlds]
-        self._footprints = fp[0] if all(f is not None for f in fp) else None
-        self._ray_args = (tuple(self.plan.ray_args(self._footprints)) if self._footprints is not None
+        self.footprints = fp[0] if all(f is not None for f in fp) else None
+        """The worlds' :meth:`~backends.base.Backend.ray_footprints` when every world has them (the fused
+        pass then casts the rays itself), else None."""
+        self._ray_args = (tuple(self.plan.ray_args(self.footprints)) if self.footprints is not None
                           else None)
         self.joined = None
         cls = type(self.worlds[0].backend)
@@ -267,7 +269,7 @@ class WorldBatch:
             self.noise[...] = self._draw_noise.take(self.noise.shape[1])
         else:
             self.noise[...] = 0.0
-        if self._footprints is not None:
+        if self.footprints is not None:
             sense_worlds(SENSE_CAST, self._world_arrays, self._tables, self._ray_args, self.noise,
                          tuple(SenseOutputs(self.obs, self.sender, self.rays)))
         else:

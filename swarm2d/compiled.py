@@ -280,7 +280,7 @@ def supports(batch, ctrl) -> bool:
     :class:`neuro.controller.CTRNNController`): every world on numba2d (joined to one ``(B, ...)`` state),
     the backends' ray footprints, and one output per driven actuator (a single-column one for the grasp
     actuator)."""
-    if getattr(batch, "joined", None) is None or batch._footprints is None:
+    if getattr(batch, "joined", None) is None or batch.footprints is None:
         return False
     if not isinstance(batch.joined, Numba2DWorlds):
         return False
@@ -381,7 +381,7 @@ class CompiledEpisode:
         # the sensor pass reads the joined numba2d state (robots, cubes, carried) and the batch's arrays
         world = WorldArrays(jb.robots, jb.cubes, batch.cube_free, batch.lights, w0.walls, jb.carried,
                             batch.ground, batch.held, batch.task)
-        se = (tuple(world), tuple(plan.tables), tuple(plan.ray_args(batch._footprints)),
+        se = (tuple(world), tuple(plan.tables), tuple(plan.ray_args(batch.footprints)),
               tuple(SenseOutputs(batch.obs, batch.sender, batch.rays)), self._blocks["noise"], batch.noise)
         if not flags[F_NOISE]:
             batch.noise[...] = 0.0

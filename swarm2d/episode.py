@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from backends import ALIASES
+from backends import backend_class
 from neuro.controller import CTRNNController
 from neuro.network import NetworkParams
 from swarm2d import tick_kernels
@@ -82,13 +82,6 @@ class EpisodeResult:
     wall_s: float
 
 
-#: constructor defaults per backend: pybullet3d casts its sensor rays with the numba kernel on the same
-#: footprints (about 100x cheaper than rayTestBatch and equal to 1e-9, docs/pybullet.md).
-BACKEND_DEFAULTS: dict[str, dict[str, Any]] = {"pybullet3d": {"rays": "numba"}}
-#: episodes per lockstep batch of the evaluator, per backend (default 64)
-MAX_BATCH: dict[str, int] = {"pybullet3d": 1}
-
-
 class EpisodeRunner:
     """Runs episodes of one experiment on one backend, reusing the world between episodes.
 
@@ -104,14 +97,14 @@ class EpisodeRunner:
         self.experiment = experiment
         self.backend_name = backend or experiment.world.engine
         stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in experiment.topology.stimuli}
-        kwargs = {**BACKEND_DEFAULTS.get(ALIASES.get(self.backend_name, self.backend_name), {}),
-                  **dict(backend_kwargs or {})}
+        cls = backend_class(self.backend_name)
+        kwargs = {**cls.episode_kwargs, **dict(backend_kwargs or {})}
         self._world_args = (stimuli, noise, kwargs)
         self.world = self.make_world()
         self._batch_worlds: list[World] = []  # the worlds of run_batch (built on first use, then reused)
-        self.max_batch = MAX_BATCH.get(ALIASES.get(self.backend_name, self.backend_name), 64)
-        """Episodes per :meth:`run_batch` call of :meth:`EpisodeFitness.batch` (pybullet3d: 1, its worlds
-        are physics clients and its physics dominates; 64 otherwise)."""
+        self.max_batch = cls.max_batch
+        """Episodes per :meth:`run_batch` call of :meth:`EpisodeFitness.batch` (the backend's
+        :attr:`~backends.base.Backend.max_batch`: pybullet3d 1, 64 otherwise)."""
         self.fitness = make_fitness(experiment.algorithm.fitness_function)
         self.steps = experiment.algorithm.evaluation_steps
         self.n = experiment.world.n_robots

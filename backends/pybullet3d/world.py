@@ -77,6 +77,11 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
     """
 
     capabilities = frozenset({"ray_footprints", "close", "visuals"})
+    episode_kwargs = {"rays": "numba"}
+    """Episodes cast the sensor rays with the numba kernel on the same footprints (about 100x cheaper than
+    ``rayTestBatch`` and equal to 1e-9, docs/pybullet.md)."""
+    max_batch = 1
+    """One world per batch: each world is a physics client, and its physics dominates an episode."""
     """:attr:`backends.base.Backend.capabilities`."""
 
     name = "pybullet3d"

@@ -119,7 +119,7 @@ def test_batch_without_ray_footprints_casts_per_world(monkeypatch):
     for w in worlds:
         monkeypatch.setattr(w.backend, "ray_footprints", lambda: None)
     slow = WorldBatch(worlds)
-    assert slow._footprints is None and fast._footprints is not None
+    assert slow.footprints is None and fast.footprints is not None
     keys = {"joint_velocity_actuator", "grasp_actuator"}
     for wb in (fast, slow):
         wb.reset([world_rngs(s) for s in seeds])
@@ -255,7 +255,7 @@ def test_sense_worlds_twin_and_loop_of_single_worlds(name):
     outs = []
     for fn in (sense_worlds, sense_worlds_ref):
         obs, sender, rays = np.zeros_like(wb.obs), np.zeros_like(wb.sender), np.zeros(B, dtype=np.int64)
-        fn(SENSE_CAST, wb._world_arrays, wb._tables, tuple(plan.ray_args(wb._footprints)), wb.noise,
+        fn(SENSE_CAST, wb._world_arrays, wb._tables, tuple(plan.ray_args(wb.footprints)), wb.noise,
            tuple(SenseOutputs(obs, sender, rays)))
         outs.append((obs, sender, rays))
     np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-14)
@@ -291,7 +291,7 @@ def test_batch_on_pybullet_equals_single_worlds(rays):
         ctrl = RowController(alone.obs_size, keys, seed=2)
         single.append([(alone.tick(ctrl).obs, alone.view.poses) for _ in range(60)])
     batch = WorldBatch([runner.make_world() for _ in seeds])
-    assert (batch._footprints is None) == (rays == "bullet")
+    assert (batch.footprints is None) == (rays == "bullet")
     batch.reset([world_rngs(s) for s in seeds])
     ctrl = RowController(alone.obs_size, keys, seed=2)
     for t in range(60):
