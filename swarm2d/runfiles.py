@@ -32,9 +32,9 @@ from swarm2d.errors import Swarm2DError
 
 __all__ = [
     "CONFIG_FILE", "HISTORY_FILE", "BEST_GENOME_FILE", "LOG_FILE", "CHECKPOINT_DIR", "GENOME_FORMAT",
-    "HISTORY_FIELDS", "RunFileError", "RunDir", "default_run_dir", "write_text_atomic", "write_json_atomic",
-    "write_csv_atomic", "save_genome", "load_genome", "write_history_csv", "read_history_csv",
-    "save_checkpoint", "load_checkpoint", "CheckpointManager",
+    "HISTORY_FIELDS", "RunFileError", "RunDir", "default_run_dir", "write_bytes_atomic", "write_text_atomic",
+    "write_json_atomic", "write_csv_atomic", "save_genome", "load_genome", "write_history_csv",
+    "read_history_csv", "save_checkpoint", "load_checkpoint", "CheckpointManager",
 ]
 
 CONFIG_FILE = "config.json"
@@ -58,9 +58,9 @@ class RunFileError(Swarm2DError):
 
 # -- writing -----------------------------------------------------------------------------------------------
 
-def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` (UTF-8, verbatim: no newline translation) to ``path`` atomically: a temporary file in
-    the same directory, flush, ``fsync``, ``os.replace``, ``fsync`` of the directory.
+def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically: a temporary file in the same directory, flush, ``fsync``,
+    ``os.replace``, ``fsync`` of the directory (every file a command writes goes through here).
 
     Raises:
         OSError: naming ``path`` (a failed flush or fsync has no file name of its own); ``path`` is then
@@ -69,8 +69,8 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+        with open(tmp, "wb") as fh:
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -88,6 +88,11 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
         if tmp.exists():
             tmp.unlink()
     return path
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    """``text`` as UTF-8, verbatim (no newline translation), through :func:`write_bytes_atomic`."""
+    return write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:

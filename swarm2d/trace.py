@@ -32,6 +32,7 @@ field                         shape / dtype        meaning
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from dataclasses import dataclass, field, fields
@@ -40,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from swarm2d.errors import Swarm2DError
+from swarm2d.runfiles import write_bytes_atomic
 
 TRACE_VERSION = 1
 
@@ -90,7 +92,8 @@ class Trace:
         return self.light_xy[:, idx[0], :]
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write to ``path`` (``.npz``) atomically (temporary file + rename)."""
+        """Write to ``path`` (``.npz``) atomically (:func:`swarm2d.runfiles.write_bytes_atomic`: temporary
+        file, fsync, rename)."""
         path = Path(path)
         arrays = {}
         for f in fields(self):
@@ -99,11 +102,9 @@ class Trace:
                 arrays["meta"] = np.array(json.dumps({**value, "trace_version": TRACE_VERSION}))
             else:
                 arrays[f.name] = np.asarray(value)
-        tmp = path.with_name(f".{path.name}.tmp")
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-        os.replace(tmp, path)
-        return path
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **arrays)
+        return write_bytes_atomic(path, buf.getvalue())
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Trace:

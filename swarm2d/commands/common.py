@@ -23,13 +23,27 @@ class CLIError(Swarm2DError):
     """A bad command-line argument (or a run directory that does not fit the command)."""
 
 
+def cli_overrides(args) -> list[str]:
+    """``--set`` assignments in order, then ``--backend`` as ``world.engine``."""
+    overrides = list(getattr(args, "set", None) or [])
+    if getattr(args, "backend", None):
+        overrides.append(f"world.engine={args.backend}")
+    return overrides
+
+
 def load_experiment_args(args) -> Any:
     """The experiment of ``args.config`` with ``--set`` and ``--backend`` (as ``world.engine``) applied."""
     from swarm2d.config import load_experiment
-    overrides = list(args.set or [])
-    if getattr(args, "backend", None):
-        overrides.append(f"world.engine={args.backend}")
-    return load_experiment(args.config, overrides)
+    return load_experiment(args.config, cli_overrides(args))
+
+
+def load_genome_args(args) -> tuple[Any, Any, dict]:
+    """``(experiment, genome, info)`` of ``args.run`` (a run directory or a genome file), the experiment
+    being the genome's own with ``--set`` and ``--backend`` applied (what ``eval``, ``render``,
+    ``analyze`` and ``transfer`` evaluate)."""
+    from swarm2d.runfiles import load_genome
+    experiment, genome, info = load_genome(args.run)
+    return experiment.with_assignments(cli_overrides(args)), genome, info
 
 
 def executor_from_args(args):

@@ -13,12 +13,13 @@ from swarm2d.commands.common import (
     EVAL_GENERATION,
     eval_scores,
     executor_from_args,
+    load_genome_args,
     out_dir,
     print_table,
     stats_table,
     task_names,
 )
-from swarm2d.runfiles import RunDir, load_genome, read_history_csv, write_csv_atomic
+from swarm2d.runfiles import RunDir, read_history_csv, write_csv_atomic
 
 
 def cmd_eval(args) -> int:
@@ -28,9 +29,7 @@ def cmd_eval(args) -> int:
     from swarm2d.validation import check_runnable, check_writable_file
     if args.csv:
         check_writable_file(args.csv, "--csv")  # before the evaluation, not after it
-    experiment, genome, info = load_genome(args.run)
-    if args.backend:
-        experiment = experiment.with_overrides(**{"world.engine": args.backend})
+    experiment, genome, info = load_genome_args(args)
     check_runnable(experiment, genome=genome, backend_from="--backend" if args.backend else "world.engine")
     fitness = EpisodeFitness(experiment)
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
@@ -53,10 +52,10 @@ def cmd_render(args) -> int:
     from swarm2d.episode import EpisodeRunner
     from swarm2d.seeding import SeedTree
     from swarm2d.validation import check_runnable, check_writable_dir
-    experiment, genome, _info = load_genome(args.run)
+    experiment, genome, _info = load_genome_args(args)
     if args.steps or args.slots:
         experiment = experiment.with_schedule(args.steps, args.slots)
-    backend = args.backend or experiment.world.engine
+    backend = experiment.world.engine
     check_runnable(experiment, backend, genome=genome,
                    backend_from="--backend" if args.backend else "world.engine")
     out = out_dir(args, "render")
@@ -110,11 +109,9 @@ def cmd_analyze(args) -> int:
     from swarm2d.seeding import SeedTree
     run_dir = Path(args.run)
     from swarm2d.validation import check_runnable, check_writable_dir
-    experiment, genome, _info = load_genome(args.run)
+    experiment, genome, _info = load_genome_args(args)
     if args.steps or args.slots:
         experiment = experiment.with_schedule(args.steps, args.slots)
-    if args.backend:
-        experiment = experiment.with_overrides(**{"world.engine": args.backend})
     check_runnable(experiment, genome=genome, backend_from="--backend" if args.backend else "world.engine")
     check_writable_dir(out_dir(args, "analysis"), "--out")
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)

@@ -40,6 +40,7 @@ import numpy as np
 from swarm2d.commands.common import (
     EVAL_GENERATION,
     CLIError,
+    cli_overrides,
     executor_from_args,
     fmt_time,
     task_names,
@@ -145,7 +146,7 @@ class _Run:
 
 def _base_sets(args) -> list[str]:
     """``--set`` overrides, then ``--backend`` as ``world.engine`` (before the variant's own)."""
-    return list(args.set or []) + ([f"world.engine={args.backend}"] if args.backend else [])
+    return cli_overrides(args)
 
 
 def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:

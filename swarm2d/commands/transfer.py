@@ -15,10 +15,11 @@ from swarm2d.commands.common import (
     CLIError,
     eval_scores,
     executor_from_args,
+    load_genome_args,
     out_dir,
     task_names,
 )
-from swarm2d.runfiles import load_genome, write_csv_atomic
+from swarm2d.runfiles import write_csv_atomic
 from swarm2d.transfer import boxplot, summarize
 
 
@@ -68,7 +69,7 @@ def cmd_transfer(args) -> int:
         if b not in REGISTRY and b not in ALIASES:
             raise CLIError(f"--backends: unknown backend {shorten(repr(b))}"
                            f"{did_you_mean(b, [*REGISTRY, *ALIASES])}")
-    experiment, genome, info = load_genome(args.run)
+    experiment, genome, info = load_genome_args(args)
     for b in backends:
         try:
             with _quiet_native_output():

@@ -23,33 +23,13 @@ from neuro.query import ParamSpace
 from neuro.topology import Topology, init_params
 from swarm2d import checks
 from swarm2d.config.algorithm import AlgorithmConfig, parse_algorithm
+from swarm2d.config.bounds import BOUNDS, bound
 from swarm2d.config.files import apply_override, load_raw
 from swarm2d.config.world import WorldConfig
 from swarm2d.errors import ConfigError
 from swarm2d.fitness import FITNESS_FUNCTIONS
 
 TOP_LEVEL_KEYS = ("checkpoint_file", "topology", "algorithm", "world", "description", "analysis")
-
-#: upper bounds on the sizes a config or an argument may ask for (name -> bound, inclusive)
-BOUNDS: dict[str, int] = {
-    "population_size": 100_000,
-    "generations": 1_000_000,
-    "evaluation_steps": 1_000_000,
-    "num_evaluations": 10_000,
-    "robots": 1_000,
-    "cubes": 1_000,
-    "lights": 100,
-    "ground_areas": 100,
-    "neurons_per_ensemble": 10_000,
-    "neurons": 20_000,
-    "stimulus_width": 10_000,
-    "trials": 100_000,
-    "episode_positions": 50_000_000,
-}
-"""Bounds that keep memory and time predictable (the same bounds are in ``experiments/schema.json`` as
-``maximum``). ``episode_positions`` bounds ``evaluation_steps * (robots + cubes + lights)``: an episode keeps
-every tick's positions (16 bytes each), so this caps one episode's trajectory memory at 800 MB."""
-
 
 @dataclass(frozen=True)
 class Experiment:
@@ -110,9 +90,16 @@ class Experiment:
 
     def with_overrides(self, **changes: Any) -> Experiment:
         """A copy with dotted-path changes, e.g. ``{"algorithm.evaluation_steps": 8000}``, re-validated."""
+        return self.with_assignments([f"{path}={json.dumps(value)}" for path, value in changes.items()])
+
+    def with_assignments(self, assignments: Sequence[str]) -> Experiment:
+        """A copy with ``PATH=VALUE`` assignments applied in order (``--set``'s spelling: the value is
+        JSON, else a string; :func:`~swarm2d.config.files.apply_override`), re-validated."""
+        if not assignments:
+            return self
         raw = copy.deepcopy(dict(self.raw))
-        for path, value in changes.items():
-            apply_override(raw, f"{path}={json.dumps(value)}")
+        for assignment in assignments:
+            apply_override(raw, assignment)
         return Experiment.from_dict(raw, self.name, self.source)
 
     def with_schedule(self, steps: int | None = None, slots: int | None = None) -> Experiment:
@@ -157,12 +144,6 @@ def check_fitness_objects(name: str, world: WorldConfig) -> None:
         raise ConfigError("world.objects", f"fitness function {name!r} needs a task_scheduler object")
 
 
-def _bound(value: int, key: str, path: str) -> None:
-    if value > BOUNDS[key]:
-        raise ConfigError(path, f"{value} is above the supported maximum {BOUNDS[key]} ({key}: a bound that "
-                                f"keeps memory and time predictable)")
-
-
 def check_bounds(topology: Topology, algorithm: AlgorithmConfig, world: WorldConfig) -> None:
     """Sizes of a parsed config against :data:`BOUNDS`, its engine name against the backend registry and
     the wheel ensemble's width against the wheels.
@@ -173,21 +154,21 @@ def check_bounds(topology: Topology, algorithm: AlgorithmConfig, world: WorldCon
     from backends import ALIASES, REGISTRY
     a = "algorithm"
     for key in ("population_size", "generations", "evaluation_steps", "num_evaluations"):
-        _bound(getattr(algorithm, key), key, f"{a}.{key}")
+        bound(getattr(algorithm, key), key, f"{a}.{key}")
     objects = "world.objects"
-    _bound(world.robots.num_instances, "robots", f"{objects}.{world.robots.name}.num_instances")
+    bound(world.robots.num_instances, "robots", f"{objects}.{world.robots.name}.num_instances")
     for groups, key in ((world.cubes, "cubes"), (world.lights, "lights"), (world.grounds, "ground_areas")):
         total = 0
         for g in groups:
             total += g.num_instances
-            _bound(total, key, f"{objects}.{g.name}.num_instances")
+            bound(total, key, f"{objects}.{g.name}.num_instances")
     total = 0
     for ens in topology.ensembles:
-        _bound(ens.n, "neurons_per_ensemble", f"topology.ensembles.{ens.name}.n")
+        bound(ens.n, "neurons_per_ensemble", f"topology.ensembles.{ens.name}.n")
         total += ens.n
-        _bound(total, "neurons", f"topology.ensembles.{ens.name}.n")
+        bound(total, "neurons", f"topology.ensembles.{ens.name}.n")
     for s in topology.stimuli:
-        _bound(s.n, "stimulus_width", f"topology.stimuli.{s.name}.n")
+        bound(s.n, "stimulus_width", f"topology.stimuli.{s.name}.n")
     positions = algorithm.evaluation_steps * (world.n_robots + world.n_cubes + world.n_lights)
     if positions > BOUNDS["episode_positions"]:
         raise ConfigError(f"{a}.evaluation_steps", f"{algorithm.evaluation_steps} steps x "

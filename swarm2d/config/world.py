@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from neuro.checks import did_you_mean
 from swarm2d import checks
 from swarm2d.actuators import COOLDOWN_MODES, GraspParams, LEDParams, TransmitterParams, WheelParams
+from swarm2d.config.bounds import bound
 from swarm2d.config.placement import Initializer, parse_initializer
 from swarm2d.errors import ConfigError
 from swarm2d.scheduler import (
@@ -286,10 +287,16 @@ def _parse_orbit(d, path, preset) -> OrbitParams:
     return OrbitParams(**kw)
 
 
+#: the :data:`~swarm2d.config.bounds.BOUNDS` key of each object type's count
+_COUNT_BOUND = {"robot": "robots", "cube": "cubes", "light_source": "lights", "ground_area": "ground_areas"}
+
+
 def _parse_group(name, d, path, preset):
     d = checks.keys(d, path, _GROUP_KEYS, required=("type",))
     kind = checks.choice(d["type"], f"{path}.type", OBJECT_TYPES)
     n = checks.num(d.get("num_instances", 1), f"{path}.num_instances", lo=1, integer=True)
+    if kind in _COUNT_BOUND:  # before anything is sized by n (a total over groups: check_bounds)
+        bound(n, _COUNT_BOUND[kind], f"{path}.num_instances")
     allowed = {
         "robot": _GROUP_KEYS,
         "light_source": ("type", "num_instances", "controller", "initializers", "params"),

@@ -155,3 +155,26 @@ def test_traces_read_back_from_npz_analyse_the_same(tmp_path):
             np.testing.assert_array_equal(a[k], b[k])
     summary = rp.analyze(loaded, None, tmp_path / "out", gif_stride=50, snapshot_count=4)
     assert (tmp_path / "out" / "cube_distance.png").exists() and summary.n_trials == 3
+
+
+def test_trace_save_is_the_atomic_writer(tmp_path, monkeypatch):
+    """A trace is written like every run file: a failed fsync (a full disk) leaves the old trace whole and
+    no temporary file."""
+    import errno
+    import os
+
+    from swarm2d.trace import Trace
+
+    tr = synth.communication_trace(np.random.default_rng(5), T=20)
+    path = tr.save(tmp_path / "episode.npz")
+    before = path.read_bytes()
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", full)
+    with pytest.raises(OSError) as info:
+        synth.communication_trace(np.random.default_rng(6), T=20).save(path)
+    assert info.value.filename == str(path)
+    assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["episode.npz"]
+    np.testing.assert_array_equal(Trace.load(path).robot_pose, tr.robot_pose)

@@ -217,6 +217,8 @@ SETS = [
     ([f"{ROBOT}.num_instances=1000000", f"{ROBOT}.initializers.positions.name=\"random_uniform\"",
       f"{ROBOT}.initializers.positions.params={{\"low\": -4, \"high\": 4}}"], f"{ROBOT}.num_instances"),
     ([f"{ROBOT}.num_instances=2.5"], f"{ROBOT}.num_instances"),
+    ([f"{ROBOT}.num_instances=1e300"], f"{ROBOT}.num_instances"),  # bounded before anything is sized by it
+    (["world.objects.light_red.num_instances=1e300"], "world.objects.light_red.num_instances"),
     ([f"{ROBOT}.num_instances=\"4\""], f"{ROBOT}.num_instances"),
     ([f"{POS}.0=[20,0]"], f"{ROBOT}.initializers.positions"),
     ([f"{POS}.0=[4.99,0]"], f"{ROBOT}.initializers.positions"),
@@ -303,6 +305,21 @@ def test_bad_override(sets, path, tmp_path, capsys):
     code, err = call(capsys, [*argv, "--generations", "1", "--out", tmp_path / "out"])
     line = one_line(code, err, path)
     assert "quick_communication.json" in line  # the file is named too
+
+
+def test_huge_cube_count_is_one_line(tmp_path, capsys):
+    """A count far beyond the bound is refused where it is parsed (it once sized a tuple: OverflowError)."""
+    code, err = call(capsys, ["evolve", "quick_task_switching", *TINY, "--set",
+                              "world.objects.cube_blue.num_instances=1e300", "--out", tmp_path / "out"])
+    line = one_line(code, err, "world.objects.cube_blue.num_instances", "1.00e+300", "1000")
+    assert "quick_task_switching.json" in line
+
+
+def test_bad_set_on_a_genome_names_the_genome_file(run_dir, capsys):
+    """eval applies --set to the genome's saved config (and names the file when the value is bad)."""
+    code, err = call(capsys, ["eval", run_dir, "--trials", "1", "--set", f"{ROBOT}.sensors.task_sensor=5"])
+    line = one_line(code, err, f"{ROBOT}.sensors.task_sensor")
+    assert "best_genome.json" in line
 
 
 def test_huge_key_is_cut_in_the_message(tmp_path, capsys):
@@ -781,7 +798,7 @@ def test_nan_wheel_command_keeps_the_pose_finite():
 
 
 def test_there_are_at_least_200_distinct_bad_inputs():
-    n = (len(ARGS) + len(SETS) + 2 + len(FILES) + 1 + len(RUN_CONFIGS) + 4 + len(CKPTS) + 6 + len(GENOMES)
+    n = (len(ARGS) + len(SETS) + 4 + len(FILES) + 1 + len(RUN_CONFIGS) + 4 + len(CKPTS) + 6 + len(GENOMES)
          + 6 * 3 + 5 + len(ES_GENOMES) + 1 + 6 + 1)
     assert n >= 200, n
 

@@ -103,6 +103,34 @@ def test_eval_prints_statistics_and_writes_csv(tiny_run, tmp_path, capsys):
     assert again.read_text() == out.read_text()  # same seeds, same scores, whatever the executor
 
 
+def test_post_evaluation_commands_apply_set(tiny_run, tmp_path, capsys):
+    """``--set`` changes the genome's saved config in eval and render (it used to be ignored)."""
+    still = ["--set", "world.objects.robotA.actuators.joint_velocity_actuator.max_velocity=1e-12"]
+    out, moved = tmp_path / "still.csv", tmp_path / "moved.csv"
+    assert main(["eval", str(tiny_run), "--trials", "3", "--csv", str(moved)]) == 0
+    assert main(["eval", str(tiny_run), "--trials", "3", "--csv", str(out), *still]) == 0
+    assert out.read_text() != moved.read_text()
+    # the same numbers as the fitness of the config changed by hand, on eval's trial seeds
+    from swarm2d.commands.common import EVAL_GENERATION
+    from swarm2d.episode import EpisodeFitness
+    from swarm2d.runfiles import load_genome
+    from swarm2d.seeding import SeedTree
+    experiment, genome, _ = load_genome(str(tiny_run))
+    fitness = EpisodeFitness(experiment.with_overrides(
+        **{"world.objects.robotA.actuators.joint_velocity_actuator.max_velocity": 1e-12}))
+    rows = np.array([[float(v) for v in row[1:]] for row in list(csv.reader(out.open()))[1:]])
+    seeds = SeedTree(0).trial_seeds(EVAL_GENERATION, 3)
+    expected = np.vstack([fitness.scores(genome, [s]) for s in seeds])
+    np.testing.assert_allclose(rows, expected, rtol=1e-5)  # the CSV keeps 6 significant digits
+    render = tmp_path / "render"
+    short = ["--set", "algorithm.evaluation_steps=40", "--set",
+             "world.objects.task_scheduler.params.total_timesteps=40"]
+    assert main(["render", str(tiny_run), "--out", str(render), "--stride", "20", *still, *short]) == 0
+    trace = Trace.load(render / "episode.npz")
+    assert trace.robot_pose.shape == (40, 4, 3)
+    assert np.abs(trace.robot_pose[:, :, :2] - trace.robot_pose[0, :, :2]).max() < 1e-9  # nobody moves
+
+
 def test_thesis_style_flags_evaluate_the_run(tiny_run, capsys):
     assert main(["-f", "quick_communication", "-e", "--out", str(tiny_run)]) == 0
     assert "combined" in capsys.readouterr().out
