@@ -40,8 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
+from swarm2d.atomic import write_bytes_atomic
 from swarm2d.errors import Swarm2DError
-from swarm2d.runfiles import write_bytes_atomic
 
 TRACE_VERSION = 1
 
@@ -92,7 +92,7 @@ class Trace:
         return self.light_xy[:, idx[0], :]
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write to ``path`` (``.npz``) atomically (:func:`swarm2d.runfiles.write_bytes_atomic`: temporary
+        """Write to ``path`` (``.npz``) atomically (:func:`swarm2d.atomic.write_bytes_atomic`: temporary
         file, fsync, rename)."""
         path = Path(path)
         arrays = {}
