@@ -144,11 +144,6 @@ class _Run:
     experiment: Any
 
 
-def _base_sets(args) -> list[str]:
-    """``--set`` overrides, then ``--backend`` as ``world.engine`` (before the variant's own)."""
-    return cli_overrides(args)
-
-
 def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
     """Validate everything before any work: the config, every variant's config, the run directories."""
     from swarm2d.config import load_experiment, read_json
@@ -158,7 +153,7 @@ def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
         raise CLIError(f"--post-trials must be >= 1, got {args.post_trials}")
     if args.generations is not None and args.generations < 1:
         raise CLIError(f"--generations must be >= 1, got {args.generations}")
-    base_sets = _base_sets(args)
+    base_sets = cli_overrides(args)  # before the variant's own
     base = load_experiment(args.config, base_sets)
     vary = parse_vary(args.vary)
     variants = make_variants(vary)
@@ -210,7 +205,7 @@ def _evolve(args, run: _Run, generations: int) -> int:
     """One run through ``swarm2d evolve`` itself (fresh, or ``-r`` when its directory holds one)."""
     from swarm2d.commands.evolve import cmd_evolve
     resume = RunDir(run.dir).config.is_file()
-    sets = _base_sets(args) + run.variant.overrides  # the order _plan validated (a --vary beats --backend)
+    sets = cli_overrides(args) + run.variant.overrides  # the order _plan validated (a --vary beats --backend)
     ev = argparse.Namespace(
         config=args.config, set=None if resume else sets, backend=None, out=str(run.dir), resume=resume,
         seed=run.seed, generations=generations, verbose=args.verbose, executor=args.executor, ncpu=args.ncpu)
