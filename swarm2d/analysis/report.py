@@ -15,6 +15,7 @@ from swarm2d.analysis.summary import (
     collected_summary,
     cube_summary,
     fitness_summary,
+    following_summary,
     history_summary,
     light_summary,
     message_summary,
@@ -147,6 +148,8 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
             save_fig(plots.plot_bands(tab, spec, switches, ylabel=f"distance to {what}",
                                       title=f"Distance robot to {what}"), stem)
             summary.rows.extend(light_summary(traces, spec, light, stem))
+            if light == "task":
+                summary.rows.extend(following_summary(traces, spec))
             split = " Informed and uninformed robots apart." if robot_groups(traces)[0][0] != "all" else ""
             figures.append(_Figure(stem, f"Distance of the robots to {what} per task order: median and Q1-Q3 "
                                    "band over trials x robots per tick; vertical lines at the task switches "

@@ -111,6 +111,46 @@ def light_summary(traces: Sequence[Trace], spec: ExperimentSpec, light: str, fig
     return rows
 
 
+#: Eq. 4.3's reach: a robot within this distance of a light counts as at it (``H(0.5 - d)``), units.
+NEAR_LIGHT = 0.5
+
+
+def following_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[SummaryRow]:
+    """Which light each robot group follows (experiment 2: the task's light, or any light?).
+
+    Per trial and robot group, over the steady-state ticks (slot ticks after the first
+    :data:`TRANSIT_TICKS`) of the slots whose task pursues a light: the share of robot-ticks within
+    :data:`NEAR_LIGHT` of the light of the task in force (Eq. 4.3's ``H(0.5 - d)``), and, where the other
+    tasks pursue other lights, the share within :data:`NEAR_LIGHT` of one of those. A group that follows the
+    task scores high on the first and low on the second; one that follows any light, similar on both."""
+    tasks = [k for k, c in enumerate(spec.task_lights) if c is not None]
+    rows = []
+    for gname, masks in robot_groups(traces):
+        own, other = [], []
+        for i, tr in enumerate(traces):
+            colours = set(map(str, tr.light_colors))
+            task = np.asarray(tr.task)
+            sel = _steady_mask(tr, tasks)
+            d_own = task_light_distances(tr, spec.task_lights)
+            d_other = np.full_like(d_own, np.inf)
+            for k in tasks:
+                for c in {spec.task_lights[j] for j in tasks if j != k} & colours:
+                    rows_k = task == k
+                    d_other[rows_k] = np.minimum(d_other[rows_k], light_distances(tr, c)[rows_k])
+            block = sel & np.isfinite(d_own).any(axis=1)
+            if not block.any() or not masks[i].any():
+                continue
+            own.append(float((d_own[block][:, masks[i]] < NEAR_LIGHT).mean()))
+            other.append(float((d_other[block][:, masks[i]] < NEAR_LIGHT).mean()))
+        suffix = "" if gname == "all" else f", {gname}"
+        rows.append(_row("light_distance_task", f"share of steady-state ticks within {NEAR_LIGHT} of the "
+                         f"light of the task in force{suffix}", own))
+        if len(tasks) > 1:
+            rows.append(_row("light_distance_task", f"share of steady-state ticks within {NEAR_LIGHT} of the "
+                             f"other task's light{suffix}", other))
+    return rows
+
+
 def cube_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[SummaryRow]:
     """Per cube: its distance to the nest at the end of the episode's last cube-transport slot."""
     rows = []

@@ -304,3 +304,19 @@ def test_snapshot_times_include_every_slot_start():
     assert {0, 2000, 4000, 6000, 7999} <= set(times) and len(times) >= 8
     assert times == sorted(set(times))
     assert tb.snapshot_times(make_trace(np.zeros((3, 1, 2))), 8) == [0, 1, 2]
+
+
+def test_following_summary_tells_the_task_light_from_any_light():
+    # experiment 2's lights: red at the origin, yellow at (3, 0); slot A2 (red) ticks 0-300, B2 (yellow)
+    # 300-600. Robot 0 (informed) follows the task: at red, then at yellow. Robot 1 sits at red throughout
+    # (any light). Steady state = each slot's ticks from 100 on: 200 + 200 ticks.
+    T = 600
+    xy = np.zeros((T, 2, 2))
+    xy[300:, 0] = [3.0, 0.0]
+    xy[:, 1] = [0.2, 0.0]
+    tr = make_trace(xy, slots=[[0, 0, 300], [1, 300, 600]], informed=[True, False])
+    rows = {r.quantity: r.median for r in sm.following_summary([tr], SPEC2)}
+    own = "share of steady-state ticks within 0.5 of the light of the task in force"
+    other = "share of steady-state ticks within 0.5 of the other task's light"
+    assert rows[f"{own}, informed"] == 1.0 and rows[f"{other}, informed"] == 0.0
+    assert rows[f"{own}, uninformed"] == 0.5 and rows[f"{other}, uninformed"] == 0.5

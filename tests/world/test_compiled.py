@@ -24,7 +24,10 @@ from swarm2d.episode import EpisodeRunner
 
 COMM_RANDOM = {"world.objects.robotA.sensors.IR_receiver.selection_scheme": "random",
                "world.objects.robotA.actuators.wireless_transmitter.quantize": True}
-CASES = {"exp1": ("quick_task_switching", None), "exp2": ("quick_communication", None),
+#: experiment 1 with the thesis's Hebbian rule (the quick config evolves without lifetime learning), so
+#: that the compiled path's plasticity is bound to the per-tick one on both experiments
+THESIS_RULE = {"topology.learning_rule.rule": "generalized_hebbian"}
+CASES = {"exp1": ("quick_task_switching", THESIS_RULE), "exp2": ("quick_communication", None),
          "exp2-random-quantized": ("quick_communication", COMM_RANDOM)}
 B, T = 6, 400
 
