@@ -1,10 +1,11 @@
 """The statistics of ``swarm2d transfer`` (the command: :mod:`swarm2d.commands.transfer`): the same genome,
 the same trial seeds, two physics worlds, side by side.
 
-For every task and for the combined fitness, the distribution on each backend (median and quartiles,
-:func:`summarize`) and a two-sided Mann-Whitney U test of "same distribution" (:func:`mann_whitney_u`:
-normal approximation with tie correction; the exact test is not needed at the 50-trial sizes this is used
-with); :func:`boxplot` draws them.
+For every task and for the combined fitness, the distribution on each backend (median, quartiles, mean:
+:func:`summarize`), and for every backend after the first (the reference) the fraction of the reference's
+median it keeps and a two-sided Mann-Whitney U test of "same distribution" against the reference
+(:func:`mann_whitney_u`: normal approximation with tie correction; the exact test is not needed at the
+50-trial sizes this is used with); :func:`format_summary` prints them, :func:`boxplot` draws them.
 """
 
 from __future__ import annotations
@@ -48,20 +49,55 @@ def mann_whitney_u(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     return float(u), float(math.erfc(abs(z) / math.sqrt(2.0)))
 
 
+def kept(value: float, reference: float) -> float:
+    """``value / reference``: the share of the reference backend's score another backend keeps (NaN where
+    the reference is not positive, so that a ratio to 0 is never reported as a number)."""
+    return float(value / reference) if reference > 0 else math.nan
+
+
 def summarize(scores: dict[str, np.ndarray], names: list[str]) -> list[dict]:
-    """One row per (task, backend pair): medians, quartiles and the U test of the first two backends."""
+    """One row per task (columns of the ``(trials, tasks)`` arrays in ``scores``, named ``names``).
+
+    Per backend: median, quartiles and mean. Per backend after the first (the reference, the world the
+    genome was evolved on): ``{b}_kept`` and ``{b}_mean_kept``, the fraction of the reference's median and
+    mean it keeps (:func:`kept`; issue 13's criterion reads the median), and ``{b}_U``, ``{b}_p``, the
+    two-sided U test of the two per-trial distributions (:func:`mann_whitney_u`).
+    """
     backends = list(scores)
+    ref = backends[0]
     rows = []
     for k, name in enumerate(names):
         row: dict = {"task": name}
         for b in backends:
             q1, med, q3 = np.percentile(scores[b][:, k], [25, 50, 75])
             row[f"{b}_median"], row[f"{b}_q1"], row[f"{b}_q3"] = float(med), float(q1), float(q3)
-        if len(backends) >= 2:
-            u, p = mann_whitney_u(scores[backends[0]][:, k], scores[backends[1]][:, k])
-            row["U"], row["p_value"] = u, p
+            row[f"{b}_mean"] = float(np.mean(scores[b][:, k]))
+        for b in backends[1:]:
+            row[f"{b}_kept"] = kept(row[f"{b}_median"], row[f"{ref}_median"])
+            row[f"{b}_mean_kept"] = kept(row[f"{b}_mean"], row[f"{ref}_mean"])
+            row[f"{b}_U"], row[f"{b}_p"] = mann_whitney_u(scores[ref][:, k], scores[b][:, k])
         rows.append(row)
     return rows
+
+
+def format_summary(rows: list[dict], backends: list[str]) -> list[str]:
+    """The printed table of :func:`summarize`'s rows: the reference's median [q1, q3], then per other
+    backend its median [q1, q3], the median kept (%) and the U test's p against the reference."""
+    ref, others = backends[0], backends[1:]
+
+    def cell(r: dict, b: str) -> str:
+        return f"{r[f'{b}_median']:.3f} [{r[f'{b}_q1']:.3f}, {r[f'{b}_q3']:.3f}]"
+
+    head = f"{'task':<12}{ref + ' median [q1, q3]':>30}"
+    head += "".join(f"{b + ' median [q1, q3]':>30}{'kept':>7}{'p':>9}" for b in others)
+    lines = [head]
+    for r in rows:
+        line = f"{r['task']:<12}{cell(r, ref):>30}"
+        for b in others:
+            pct = r[f"{b}_kept"]
+            line += f"{cell(r, b):>30}{'n/a' if math.isnan(pct) else f'{100 * pct:.0f}%':>7}{r[f'{b}_p']:9.3g}"
+        lines.append(line)
+    return lines
 
 
 def boxplot(scores: dict[str, np.ndarray], names: list[str], path: Path) -> Path:

@@ -5,7 +5,6 @@ boxplot to ``transfer.png`` (statistics: :mod:`swarm2d.transfer`).
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -20,7 +19,7 @@ from swarm2d.commands.common import (
     task_names,
 )
 from swarm2d.runfiles import write_csv_atomic
-from swarm2d.transfer import boxplot, summarize
+from swarm2d.transfer import boxplot, format_summary, summarize
 
 
 class _quiet_native_output:
@@ -94,12 +93,7 @@ def cmd_transfer(args) -> int:
     boxplot(scores, names, out / "transfer.png")
     print(f"{args.run}: {info.get('strategy')} genome, {args.trials} trials with the same seeds on "
           f"{' and '.join(backends)}")
-    b0, b1 = backends[0], backends[1]
-    print(f"{'task':<12}{b0 + ' median [q1, q3]':>34}{b1 + ' median [q1, q3]':>34}{'p (U test)':>12}")
-    for r in rows:
-        a = f"{r[f'{b0}_median']:.3f} [{r[f'{b0}_q1']:.3f}, {r[f'{b0}_q3']:.3f}]"
-        c = f"{r[f'{b1}_median']:.3f} [{r[f'{b1}_q1']:.3f}, {r[f'{b1}_q3']:.3f}]"
-        print(f"{r['task']:<12}{a:>34}{c:>34}{r.get('p_value', math.nan):12.3g}")
+    print("\n".join(format_summary(rows, backends)))
     print("time: " + ", ".join(f"{b} {timing[b]:.1f} s" for b in backends))
     print(f"wrote {out / 'transfer.csv'}, {out / 'transfer_summary.csv'}, {out / 'transfer.png'}")
     return 0

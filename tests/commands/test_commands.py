@@ -14,6 +14,7 @@ import pytest
 from swarm2d.cli import main
 from swarm2d.evolution import WALL_CLOCK_KEYS
 from swarm2d.runfiles import read_history_csv
+from swarm2d.transfer import mann_whitney_u
 from swarm2d.trace import Trace
 
 REPO = Path(__file__).resolve().parents[2]
@@ -155,10 +156,25 @@ def test_analyze_writes_the_figures(tiny_run, tmp_path):
 
 def test_transfer_compares_backends(tiny_run, tmp_path, capsys):
     out = tmp_path / "transfer"
-    assert main(["transfer", str(tiny_run), "--trials", "3", "--backends", "kinematic,pymunk2d",
+    assert main(["transfer", str(tiny_run), "--trials", "4", "--backends", "kinematic,numba2d,pymunk2d",
                  "--out", str(out)]) == 0
+    printed = capsys.readouterr().out.splitlines()
     rows = list(csv.DictReader((out / "transfer_summary.csv").open()))
     assert [r["task"] for r in rows] == ["A2_red", "B2_yellow", "combined"]
+    # every backend after the first is compared with the first (kinematic), none dropped
+    per_trial = list(csv.DictReader((out / "transfer.csv").open()))
+    for r in rows:
+        got = {b: np.array([float(t[r["task"]]) for t in per_trial if t["backend"] == b])
+               for b in ("kinematic", "numba2d", "pymunk2d")}
+        assert all(len(v) == 4 for v in got.values())
+        for b in ("numba2d", "pymunk2d"):
+            ref, med = np.median(got["kinematic"]), np.median(got[b])
+            assert float(r[f"{b}_median"]) == pytest.approx(med, abs=1e-5)
+            want = med / ref if ref > 0 else float("nan")
+            assert float(r[f"{b}_kept"]) == pytest.approx(want, abs=1e-4, nan_ok=True)
+            assert float(r[f"{b}_p"]) == pytest.approx(mann_whitney_u(got["kinematic"], got[b])[1], abs=1e-4)
+    assert "numba2d median [q1, q3]" in printed[1] and "pymunk2d median [q1, q3]" in printed[1]
+    assert [line.split()[0] for line in printed[2:5]] == ["A2_red", "B2_yellow", "combined"]
     assert (out / "transfer.png").is_file()
     assert main(["transfer", str(tiny_run), "--backends", "kinematic,nope"]) == 2
     assert "unknown backend 'nope'" in capsys.readouterr().err
