@@ -446,6 +446,8 @@ def check_capabilities(factory: Factory, steps: int = 60) -> dict:
 
     * every name is one of :data:`backends.base.CAPABILITIES`; ``wall_radius`` is a finite float >= 0;
     * ``set_poses``: the same state as ``set_robot_poses`` then ``set_cube_poses``, also ``steps`` steps on;
+      and on every backend (declared or not) it starts an episode afresh: a world that has run (a grasp
+      included) gives after ``set_poses`` and ``steps`` steps the numbers of a fresh world;
     * ``step_with``: the same numbers, every step, as ``set_wheel_speeds``, ``step`` and the three reads;
     * ``ray_footprints``: undeclared, always None; declared and not None, ``(spec.radius, side / 2, (W, 5)
       segments)`` with :meth:`cast_rays` equal, bit for bit, to the ray kernel on those footprints (a
@@ -502,6 +504,27 @@ def check_capabilities(factory: Factory, steps: int = 60) -> dict:
             drive(pair, t)
             if not all(np.array_equal(x, y) for x, y in zip(_state(pair[0]), _state(pair[1]), strict=True)):
                 _fail(name, f"set_poses() then {t + 1} steps differs from set_robot_poses + set_cube_poses")
+    # any backend: set_poses starts an episode afresh (World.reset calls it), so that an episode's numbers
+    # do not depend on the episodes run before it in the same world
+    used, fresh = _world(factory, robots, cubes), _world(factory, robots, cubes)
+    worlds += [used, fresh]
+    for t in range(steps):
+        if t == steps // 3:
+            gap = used.cube_poses()[:, :2] - used.robot_poses()[0, :2]
+            used.grasp(0, int(np.argmin(np.hypot(gap[:, 0], gap[:, 1]))))
+        used.set_wheel_speeds(commands[t // 20])
+        used.step()
+    new_r = robots + np.array([-0.1, 0.15, -0.4])
+    for b in (used, fresh):
+        b.set_poses(new_r, cubes)
+    for t in range(steps):
+        for b in (used, fresh):
+            b.set_wheel_speeds(commands[t // 20])
+            b.step()
+        if not all(np.array_equal(x, y) for x, y in zip(_state(used), _state(fresh), strict=True)):
+            _fail(name, f"set_poses() on a world that has run (a grasp included), then {t + 1} steps, "
+                        "differs from a fresh world's set_poses() and steps: an episode would depend on "
+                        "the episodes before it")
     fp = b0.ray_footprints()
     if "ray_footprints" not in caps and fp is not None:
         _fail(name, "ray_footprints() returned footprints but the class does not declare the capability")

@@ -359,10 +359,10 @@ class World:
         """
         self.rngs = WorldRngs.from_seed(seed)
         pl = place(self.config, self.spec.radius, self.rngs.init)
-        if len(pl.cubes):  # both at once (the set_poses capability; pymunk2d: one rebuild)
-            self.backend.set_poses(pl.robots, pl.cubes)
-        else:
-            self.backend.set_robot_poses(pl.robots)
+        # both at once, with or without cubes: the set_poses capability starts an episode afresh
+        # (pymunk2d: one rebuild; pybullet3d: the world as built restored), so that an episode's score
+        # does not depend on the episodes that ran before it in the same world
+        self.backend.set_poses(pl.robots, pl.cubes)
         self._lights = pl.lights.copy()
         self._ground = freeze(pl.ground)
         for sl, orbit in self._orbits:

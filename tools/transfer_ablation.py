@@ -1,10 +1,11 @@
-"""Which pymunk2d setting makes it score like numba2d? The same genome and trial seeds as ``swarm2d
-transfer`` (``SeedTree(0).trial_seeds(EVAL_GENERATION, n)``) on numba2d, pymunk2d and pymunk2d with
-chosen constructor arguments (default ``contact_friction=0``, numba2d's frictionless contacts).
+"""Which setting of a backend makes it score like numba2d? The same genome and trial seeds as ``swarm2d
+transfer`` (``SeedTree(0).trial_seeds(EVAL_GENERATION, n)``) on numba2d, on ``--backend`` (default
+pymunk2d) and on ``--backend`` with chosen constructor arguments (default ``contact_friction=0``,
+pymunk2d without contact friction; e.g. ``--backend pybullet3d --set wheel_friction=6.0``).
 
 Prints per task and combined the median and mean on each variant and the kept fraction of the numba2d
 median / mean. Usage: ``PYTHONPATH=$PWD python tools/transfer_ablation.py RUN [--trials 50]
-[--set contact_friction=0.0]``.
+[--backend pymunk2d] [--set contact_friction=0.0]``.
 """
 
 from __future__ import annotations
@@ -25,15 +26,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("run")
     ap.add_argument("--trials", type=int, default=50)
+    ap.add_argument("--backend", default="pymunk2d", help="the backend whose settings are varied")
     ap.add_argument("--set", action="append", default=None, metavar="KEY=VALUE",
-                    help="pymunk2d constructor argument (JSON value); default contact_friction=0.0")
+                    help="constructor argument of --backend (JSON value); default contact_friction=0.0")
     args = ap.parse_args()
     pairs = [s.split("=", 1) for s in (args.set or ["contact_friction=0.0"])]
     kw = {k: json.loads(v) for k, v in pairs}
     experiment, genome, _ = load_genome(args.run)
     seeds = SeedTree(0).trial_seeds(EVAL_GENERATION, args.trials)
-    variants = {"numba2d": ("numba2d", {}), "pymunk2d": ("pymunk2d", {}),
-                "pymunk2d " + ",".join(f"{k}={v}" for k, v in kw.items()): ("pymunk2d", kw)}
+    b = args.backend
+    variants = {"numba2d": ("numba2d", {}), b: (b, {}), b + " " + ",".join(f"{k}={v}" for k, v in kw.items()): (b, kw)}
     names = task_names(experiment) + ["combined"]
     scores = {}
     for label, (b, k) in variants.items():

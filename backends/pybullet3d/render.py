@@ -58,6 +58,7 @@ class PyBulletVisuals(Backend):
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if len(colors) != len(xy):
             raise ValueError(f"{len(xy)} lights but {len(colors)} colours")
+        self._build_log.append(("add_lights", (xy.copy(), list(colors), height, radius)))
         self._light_height = float(height)
         for (x, y), c in zip(xy.tolist(), colors, strict=True):
             vis = p.createVisualShape(p.GEOM_SPHERE, radius=float(radius), rgbaColor=rgba(c, alpha=0.7),
@@ -78,6 +79,7 @@ class PyBulletVisuals(Backend):
         xyr = np.asarray(xyr, dtype=np.float64).reshape(-1, 3)
         if len(colors) != len(xyr):
             raise ValueError(f"{len(xyr)} ground areas but {len(colors)} colours")
+        self._build_log.append(("add_ground_areas", (xyr.copy(), list(colors))))
         for (x, y, r), c in zip(xyr.tolist(), colors, strict=True):
             vis = p.createVisualShape(p.GEOM_CYLINDER, radius=float(r), length=0.002, rgbaColor=rgba(c),
                                       physicsClientId=self._cid)

@@ -76,7 +76,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
         cube_color: cube colour (name or RGB).
     """
 
-    capabilities = frozenset({"ray_footprints", "close", "visuals"})
+    capabilities = frozenset({"set_poses", "ray_footprints", "close", "visuals"})
     episode_kwargs = {"rays": "numba"}
     """Episodes cast the sensor rays with the numba kernel on the same footprints (about 100x cheaper than
     ``rayTestBatch`` and equal to 1e-9, docs/pybullet.md)."""
@@ -121,13 +121,21 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
         if self._cid < 0:
             raise RuntimeError("pybullet could not open a DIRECT physics client")
         self._tmp = tempfile.TemporaryDirectory(prefix="swarm2d_pybullet_")
+        self._solver_iterations = int(solver_iterations)
+        self._contact_threshold = float(contact_threshold)
+        self._build_log: list[tuple[str, tuple]] = []  # the add_* calls, replayed by set_poses
+        self._setup_world()
+
+    def _setup_world(self) -> None:
+        """An empty world in this client: engine settings, the floor, no bodies (constructor and
+        :meth:`set_poses`)."""
         cid = self._cid
         p.resetSimulation(physicsClientId=cid)
         p.setGravity(0.0, 0.0, -self.gravity, physicsClientId=cid)
         p.setTimeStep(self.dt, physicsClientId=cid)
-        p.setPhysicsEngineParameter(numSolverIterations=int(solver_iterations), numSubSteps=0,
+        p.setPhysicsEngineParameter(numSolverIterations=self._solver_iterations, numSubSteps=0,
                                     deterministicOverlappingPairs=1,
-                                    contactBreakingThreshold=float(contact_threshold), physicsClientId=cid)
+                                    contactBreakingThreshold=self._contact_threshold, physicsClientId=cid)
         plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
         floor_vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[30.0, 30.0, 0.005],
                                         visualFramePosition=[0.0, 0.0, -0.005],
@@ -162,6 +170,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
         self._light_height = 0.8
         self._lights_dirty = False
         self._grounds: list[int] = []
+        self._stepped = False  # stepped since the bodies were built (set_poses rebuilds only then)
 
     # -- lifecycle ------------------------------------------------------------------------------
     def close(self) -> None:
@@ -197,6 +206,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
     # -- building -------------------------------------------------------------------------------
     def add_robots(self, spec: RobotSpec, poses: FloatArray) -> None:
         poses = as_poses(poses)
+        self._build_log.append(("add_robots", (spec, poses.copy())))
         if self._robots and spec != self.spec:
             raise ValueError("all robots of a backend share one RobotSpec")
         self.spec = spec
@@ -240,6 +250,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
 
     def add_cubes(self, side: float, mass: float, poses: FloatArray) -> None:
         poses = as_poses(poses)
+        self._build_log.append(("add_cubes", (side, mass, poses.copy())))
         if not (side > 0 and mass > 0):
             raise ValueError(f"cube side and mass must be > 0, got {side!r}, {mass!r}")
         if self._cubes and float(side) != self._cube_side:
@@ -273,6 +284,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
 
     def add_walls(self, segments: FloatArray) -> None:
         seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+        self._build_log.append(("add_walls", (seg.copy(),)))
         cid = self._cid
         w, hz = self.wall_radius, 0.5 * self.wall_height
         rects = []
@@ -312,6 +324,31 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
         self._sync_carried()
         self._cube_cache = None
 
+    def set_poses(self, robot_poses: FloatArray, cube_poses: FloatArray) -> None:
+        """Start an episode: the bodies built anew in an empty world (if the world has been stepped since
+        they were built), then ``set_robot_poses`` and ``set_cube_poses``.
+
+        Teleporting alone leaves Bullet's history in the world (persistent contact manifolds with their
+        warm-starting impulses, sleep states, the pair cache), so an episode's score depended on the
+        episodes run before it in the same world: trial 3 of ``quick_task_switching``'s
+        post-evaluation scored 0.229 after trials 0-2 and 0.182 in a fresh world, and ``eval -n 1``
+        and ``-n 2`` disagreed. ``saveState``/``restoreState`` does not cure it (Bullet's restore is
+        not exact with sleeping bodies and compound shapes, measured here too); rebuilding is what
+        Bullet's author names as deterministic, and costs a few ms per episode.
+        """
+        if self._stepped:
+            log, lights = self._build_log, self._light_xy.copy()
+            leds = self._leds.copy()
+            self._build_log = []
+            self._setup_world()
+            for name, args in log:
+                getattr(self, name)(*args)
+            if len(lights):
+                self.set_light_positions(lights)
+            self._leds = leds
+        self.set_robot_poses(robot_poses)
+        self.set_cube_poses(cube_poses)
+
     def set_cube_poses(self, poses: FloatArray) -> None:
         poses = as_poses(poses).reshape(len(self._cubes), 3)
         for robot in np.flatnonzero(self._carried >= 0).tolist():
@@ -326,6 +363,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
         self._cmd = np.minimum(np.maximum(speeds, -limit), limit)  # np.clip costs ~2 us more per call
 
     def step(self) -> None:
+        self._stepped = True
         self._push_motors()
         p.stepSimulation(physicsClientId=self._cid)
         self._robot_cache = None

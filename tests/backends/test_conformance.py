@@ -154,6 +154,22 @@ class UnknownCapability(KinematicBackend):
     capabilities = frozenset({"ray_footprints", "teleport"})
 
 
+class RemembersEpisodes(KinematicBackend):
+    """Its wheels wear: every step slows the next ones, and teleporting does not undo it (as Bullet's
+    contact caches outlived a teleport), so an episode depends on the episodes before it."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self._wear = 1.0
+
+    def set_wheel_speeds(self, speeds):
+        super().set_wheel_speeds(np.asarray(speeds) * self._wear)
+
+    def step(self):
+        super().step()
+        self._wear *= 0.999
+
+
 BROKEN = [
     (SwappedWheels, "check_spin_in_place"),
     (FastWheels, "check_drive_straight"),
@@ -174,6 +190,7 @@ BROKEN = [
     (WideFootprints, "check_capabilities"),
     (UnknownCapability, "check_capabilities"),
     (ThroughWalls, "check_capabilities"),
+    (RemembersEpisodes, "check_capabilities"),
 ]
 
 
@@ -184,7 +201,7 @@ def test_capabilities_are_declared_by_the_classes():
     assert caps == {"kinematic": {"ray_footprints"},
                     "pymunk2d": {"set_poses", "step_with", "ray_footprints"},
                     "numba2d": {"set_poses", "step_with", "ray_footprints", "join_batch"},
-                    "pybullet3d": {"ray_footprints", "close", "visuals"}}
+                    "pybullet3d": {"set_poses", "ray_footprints", "close", "visuals"}}
     with pytest.raises(NotImplementedError, match="'visuals' capability"):
         KinematicBackend().render_frame()
     with pytest.raises(NotImplementedError, match="'join_batch' capability"):
