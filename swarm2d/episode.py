@@ -113,11 +113,6 @@ class EpisodeRunner:
         world = self.world
         self.light_colors = np.array([world.palette[c] for c in world.light_colors])
         self.ground_colors = np.array([world.palette[c] for c in world.ground_colors])
-        be = world.backend
-        if "visuals" in be.capabilities and len(self.light_colors):  # 3D visuals (rendering only)
-            be.add_lights(np.asarray(world.view.lights), list(self.light_colors))
-        if "visuals" in be.capabilities and len(self.ground_colors):
-            be.add_ground_areas(np.asarray(world.view.ground), list(self.ground_colors))
 
     def close(self) -> None:
         """Release the backends (pybullet holds a physics client per world)."""
@@ -135,8 +130,24 @@ class EpisodeRunner:
         the topology's stimulus order (the runner's own is :attr:`world`; :class:`swarm2d.batch.WorldBatch`
         takes several)."""
         stimuli, noise, kwargs = self._world_args
-        return World(self.experiment.world, stimuli, backend=self.backend_name, noise=noise,
-                     backend_kwargs=kwargs)
+        world = World(self.experiment.world, stimuli, backend=self.backend_name, noise=noise,
+                      backend_kwargs=kwargs)
+        self._add_visuals(world)
+        return world
+
+    @staticmethod
+    def _add_visuals(world: World) -> None:
+        """The 3D visuals (lights, ground areas) in a backend that draws them, in every world alike: in
+        pybullet3d even collision-free visual bodies change the solver's results (measured: a
+        post-evaluation trial scored 0.284 with them and 0.325 without), so a recorded or rendered
+        episode must run in the same world as an evaluated one."""
+        be = world.backend
+        if "visuals" not in be.capabilities:
+            return
+        if len(world.light_colors):
+            be.add_lights(np.asarray(world.view.lights), [world.palette[c] for c in world.light_colors])
+        if len(world.ground_colors):
+            be.add_ground_areas(np.asarray(world.view.ground), [world.palette[c] for c in world.ground_colors])
 
     def run(self, genome: Any = None, seed: Any = 0, *, params: NetworkParams | None = None,
             record: bool = False, record_activity: bool = True) -> EpisodeResult:

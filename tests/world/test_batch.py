@@ -136,10 +136,15 @@ def test_batch_without_ray_footprints_casts_per_world(monkeypatch):
     assert lazy < eager
 
 
+@pytest.mark.parametrize("backend", ["pymunk2d", "pybullet3d"])
 @pytest.mark.parametrize("name", ["quick_task_switching", "quick_communication"])
-def test_run_batch_scores_equal_run_whatever_the_batch(name):
+def test_run_batch_scores_equal_run_whatever_the_batch(name, backend):
+    # pybullet3d: run() (the recorded, rendered episode) in the same world as run_batch (the evaluated
+    # one): its 3D visuals change Bullet's numbers, so every world has them; and no episode depends on
+    # the ones before it in the same world (the runner's worlds are reused here)
+    pytest.importorskip("pybullet") if backend == "pybullet3d" else None
     ex = load_experiment(name).with_schedule(steps=300)
-    runner = EpisodeRunner(ex, "pymunk2d")
+    runner = EpisodeRunner(ex, backend)
     params = [init_params(ex.topology, np.random.default_rng(k)) for k in range(4)]
     seeds = [(3, k) for k in range(4)]
     alone = [runner.run(params=p, seed=s).scores for p, s in zip(params, seeds, strict=True)]
@@ -151,6 +156,10 @@ def test_run_batch_scores_equal_run_whatever_the_batch(name):
         np.testing.assert_array_equal(a.per_task, c.per_task)
         assert a.total == b.total == c.total or (np.isnan(a.total) and np.isnan(b.total))
     np.testing.assert_array_equal(first[0].per_task, alone[0].per_task)
+    if backend == "pybullet3d":  # the same bodies (visual ones included) in every world of the runner
+        import pybullet as p
+        bodies = {p.getNumBodies(physicsClientId=w.backend.client) for w in [runner.world, *runner._batch_worlds]}
+        assert len(bodies) == 1
 
 
 def test_evaluator_batches_equal_genome_by_genome_and_isolate_failures():
