@@ -20,7 +20,7 @@ every step). Wheel collision shapes are spheres (one clean rolling contact each)
 floor only; the body collides with robots, cubes and walls; the casters with the floor only.
 
 Drive: :meth:`set_wheel_speeds` sets the two joint motors' target velocities (``VELOCITY_CONTROL``,
-force limit ``motor_force``); the body moves through wheel-floor friction, so it spins up in ~0.1 s and
+force limit ``motor_force``); the body moves through wheel-floor friction, so it spins up in ~0.05 s and
 then rolls at ``v = r (w_r + w_l) / 2``, ``omega = r (w_r - w_l) / b`` (docs/pybullet.md gives the
 calibration figures).
 

@@ -88,7 +88,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
 
     def __init__(self, dt: float = 0.02, gravity: float = 9.8, *, wall_radius: float = 0.05,
                  wall_height: float = 0.5, sensor_height: float | None = None, body_clearance: float = 0.01,
-                 motor_force: float = 5.0, wheel_friction: float = 2.0, caster_friction: float = 0.0,
+                 motor_force: float = 5.0, wheel_friction: float = 3.0, caster_friction: float = 0.0,
                  body_friction: float = 0.3, cube_friction: float = 0.5, solver_iterations: int = 20,
                  contact_threshold: float = 0.02, damping: float = 0.0, rays: str = "bullet",
                  led_palette: Sequence = DEFAULT_LED_PALETTE, cube_color="blue"):
