@@ -95,8 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"swarm2d {_version()}")
     st = sub.add_parser("study", help="evolve every variant x seed, post-evaluate, compare (U tests)")
     st.add_argument("config", help="config file or bundled name")
-    st.add_argument("--vary", action="append", required=True, metavar="KEY=V1,V2,...",
-                    help="a config key and its values (JSON); several --vary: their cross product")
+    st.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
+                    help="a config key and its values (JSON); several --vary: their cross product; "
+                         "none: the config's seeds alone")
     st.add_argument("--seeds", type=int, default=3, help="runs per variant, run seeds SEED..SEED+K-1")
     st.add_argument("--post-trials", type=int, default=50, help="fresh trials of each run's best genome")
     st.add_argument("--post-seed", type=int, default=0, help="seed of the post-evaluation trials (as eval)")

@@ -72,7 +72,10 @@ def format_value(v: Any) -> str:
 
 
 def make_variants(vary: Sequence[tuple[str, list[Any]]]) -> list[Variant]:
-    """The cross product of the ``--vary`` values, the first key varying slowest."""
+    """The cross product of the ``--vary`` values, the first key varying slowest; no ``--vary``: one
+    variant, the config as it is (label ``config``: a study of seeds)."""
+    if not vary:
+        return [Variant(label="config", assignments=())]
     keys = [k for k, _ in vary]
     short = _short_keys(keys)
     out = []

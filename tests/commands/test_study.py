@@ -103,6 +103,21 @@ def test_study_layout_contents_resume_and_skip(tmp_path, capsys):
     assert len(_rows(out / "generations.csv")) == 2 * 2 * 3
 
 
+def test_a_study_without_vary_is_the_config_on_several_seeds(tmp_path):
+    out = tmp_path / "seeds"
+    assert main(["study", "quick_communication", "--seeds", "2", "--post-trials", "2", "--generations", "1",
+                 *TINY, "--out", str(out)]) == 0
+    post = _rows(out / "post_eval.csv")
+    assert {r["variant"] for r in post} == {"config"} and {r["seed"] for r in post} == {"0", "1"}
+    # each run is the plain evolve run of its seed: the same history as `swarm2d evolve --seed S`
+    solo = tmp_path / "solo"
+    assert main(["evolve", "quick_communication", "--seed", "1", "--generations", "1", *TINY,
+                 "--out", str(solo)]) == 0
+    a = read_history_csv(out / "runs" / "config" / "seed1" / "history.csv")
+    b = read_history_csv(solo / "history.csv")
+    assert [r["best"] for r in a] == [r["best"] for r in b]
+
+
 def test_vary_values_and_variants():
     """--vary: values split at the commas outside brackets and quotes, parsed as JSON (else strings), the
     variants their cross product with labels from the keys' shortest distinct suffixes."""
@@ -114,6 +129,8 @@ def test_vary_values_and_variants():
                     ("algorithm.evaluation.seeds", ["common", "independent"])]
     vs = study.make_variants(parse_vary(["a.x.mode=1,2", "b.y.mode=3"]))
     assert [v.label for v in vs] == ["x.mode=1,y.mode=3", "x.mode=2,y.mode=3"]
+    (only,) = study.make_variants(parse_vary([]))  # no --vary: the config itself, a study of seeds
+    assert (only.label, only.assignments) == ("config", ())
 
 
 @pytest.mark.parametrize("vary,needle", [
