@@ -14,6 +14,8 @@ Only the world calls these, and only through the backend contract (``set_wheel_s
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,10 +34,20 @@ COOLDOWN_MODES = ("cycles", "attempts")
 
 @dataclass(frozen=True)
 class WheelParams:
-    """``joint_velocity_actuator``: ``joint_ids`` (a permutation of [0, 1]) and ``max_velocity`` rad/s."""
+    """``joint_velocity_actuator``.
+
+    Attributes:
+        joint_ids: a permutation of [0, 1] (which action column drives which wheel).
+        max_velocity: wheel speed limit ``omega_max``, rad/s.
+        max_acceleration: wheel acceleration limit, rad/s^2 (not in the thesis, whose wheels take each
+            command at once: the default ``inf``). Finite, each tick's wheel speed moves from the last
+            tick's toward the command by at most ``max_acceleration * dt`` (a motor controller's ramp;
+            docs/world.md, "Wheel acceleration").
+    """
 
     joint_ids: tuple[int, ...] = (0, 1)
     max_velocity: float = 15.0
+    max_acceleration: float = math.inf
 
 
 @dataclass(frozen=True)

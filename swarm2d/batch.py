@@ -34,6 +34,8 @@ in a batch: reset one before using it alone again.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -175,6 +177,9 @@ class WorldBatch:
         self._orders = np.zeros((B, sp.num_slots if sp else 1), dtype=np.int64)
         self._num_tasks = w0.num_tasks
         self.speeds = np.zeros((B, N, 2))
+        #: the largest change of a wheel speed in one tick, rad/s (``max_acceleration * dt``; inf: none)
+        self.wheel_step = (float(w0.wheels.params.max_acceleration) * float(w0.backend.dt)
+                           if w0.wheels is not None else math.inf)
         self.messages: np.ndarray | None = None
         self.grasped = np.full((B, N), -1, dtype=np.int64)
         self._wheel_cols = (np.asarray(w0.wheels.params.joint_ids, dtype=np.int64) if w0.wheels is not None
@@ -245,6 +250,7 @@ class WorldBatch:
         self.selected[...] = 0
         self._cycle = 0
         self.cooldown[...] = 0
+        self.speeds = np.zeros_like(self.speeds)  # the wheels start at rest
         self.leds[...] = 0
         self.grasped[...] = -1
         self.dropped[...] = -1
@@ -310,12 +316,17 @@ class WorldBatch:
         actions = dict(controller.step(obs.reshape(R, -1)))  # 3
         check_action_keys(actions, w0.actuator_of)  # 4
         a = actions.get("joint_velocity_actuator")
-        self.speeds = speeds = np.zeros((B, N, 2))
-        if a is not None:
+        # a new array each tick (a TickRecord keeps the last one), starting from the last tick's speeds (the
+        # wheel acceleration limit ramps from them; zero at the episode's start)
+        self.speeds = speeds = self.speeds.copy()
+        if a is None:
+            speeds[...] = 0.0
+        else:
             a = np.ascontiguousarray(a, dtype=np.float64)
             if a.shape != (R, w0.wheels.width):
                 raise ValueError(f"joint_velocity_actuator actions must be ({R}, 2), got {a.shape}")
-            K.wheel_commands(a, w0.wheels.params.max_velocity, self._wheel_cols, speeds.reshape(R, 2))
+            K.wheel_commands(a, w0.wheels.params.max_velocity, self.wheel_step, self._wheel_cols,
+                             speeds.reshape(R, 2))
         if "led_actuator" in actions:
             self.leds[...] = w0.led.decode(actions["led_actuator"]).reshape(B, N)
         else:

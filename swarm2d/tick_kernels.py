@@ -327,22 +327,39 @@ def scripted_batch_ref(t, orbit_of, oparams, angle, r, lights, sched, orders, ta
 
 
 @nb.njit(cache=True)
-def wheel_commands(a, max_velocity, cols, out):
-    """Wheel speeds ``out`` ``(R, 2)`` rad/s from actions ``a`` ``(R, k)``: ``omega_max clip(a, -1, 1)``
-    in column ``cols[j]`` for action column ``j``, 0 in a column no action drives (thesis 3.3.1). A NaN
-    action is a wheel at rest (docs/world.md, "NaN commands"): a NaN network cannot make a pose NaN."""
+def wheel_commands(a, max_velocity, max_step, cols, out):
+    """Wheel speeds ``out`` ``(R, 2)`` rad/s from actions ``a`` ``(R, k)``.
+
+    The command is ``omega_max clip(a, -1, 1)`` in column ``cols[j]`` for action column ``j``, 0 in a
+    column no action drives (thesis 3.3.1); a NaN action is a wheel at rest (docs/world.md, "NaN
+    commands"): a NaN network cannot make a pose NaN. On entry ``out`` holds the last tick's speeds; each
+    wheel moves to its command, or by ``max_step`` rad/s toward it when the command is farther
+    (``max_step = max_acceleration dt``; ``inf``: the command itself, bit for bit).
+    """
     for i in range(a.shape[0]):
+        w0 = out[i, 0]
+        w1 = out[i, 1]
         out[i, 0] = 0.0
         out[i, 1] = 0.0
         for j in range(cols.shape[0]):
             v = a[i, j]
             out[i, cols[j]] = 0.0 if v != v else max_velocity * min(max(v, -1.0), 1.0)
+        if out[i, 0] - w0 > max_step:
+            out[i, 0] = w0 + max_step
+        elif w0 - out[i, 0] > max_step:
+            out[i, 0] = w0 - max_step
+        if out[i, 1] - w1 > max_step:
+            out[i, 1] = w1 + max_step
+        elif w1 - out[i, 1] > max_step:
+            out[i, 1] = w1 - max_step
 
 
-def wheel_commands_ref(a, max_velocity, cols, out):
+def wheel_commands_ref(a, max_velocity, max_step, cols, out):
     """Numpy twin of :func:`wheel_commands`."""
+    last = out.copy()
     out[...] = 0.0
     out[:, cols] = np.where(np.isnan(a), 0.0, max_velocity * np.clip(a, -1.0, 1.0))
+    out[...] = np.where(out - last > max_step, last + max_step, np.where(last - out > max_step, last - max_step, out))
 
 
 @nb.njit(cache=True)

@@ -45,8 +45,8 @@ def profile(config: str, batch: int, ticks: int, seed: int = 1) -> dict[str, flo
         kargs, u_lo, u_hi = net
         state, opts = kargs[5], kargs[8]
         out_i, out_f, dec_blk, dec_u, uni, cat = dec
-        (max_v, wheel_cols, wheel_a, speeds, grasp_a, tx_a, tx_scratch, messages, tx_blk, tx_u, levels,
-         temperature) = act
+        (max_v, wheel_step, wheel_cols, wheel_a, speeds, grasp_a, tx_a, tx_scratch, messages, tx_blk, tx_u,
+         levels, temperature) = act
         med_blk, med_u, selected, cycle = med
         (cooldown, blocked, gflags, reach, drop_distance, cooldown_value, g_act, g_poses, g_cubes, g_carried,
          g_scratch, g_drop, g_dist, g_held) = gr
@@ -83,7 +83,7 @@ def profile(config: str, batch: int, ticks: int, seed: int = 1) -> dict[str, flo
             t0 = lap("decode", t0)
             sp = speeds.reshape(R, 2)
             if flags[CM.F_WHEELS]:
-                K.wheel_commands(wheel_a, max_v, wheel_cols, sp)
+                K.wheel_commands(wheel_a, max_v, wheel_step, wheel_cols, sp)
             msg = messages.reshape(R, messages.shape[2])
             if flags[CM.F_TX]:
                 if flags[CM.F_QUANTIZE]:

@@ -50,7 +50,7 @@ def parse_actuator(key: str, d, path: str, preset: str):
     """Parse one entry of a robot group's ``actuators`` block into its params dataclass."""
     d = checks.obj(d, path)
     if key == "joint_velocity_actuator":
-        checks.keys(d, path, ("joint_ids", "max_velocity"))
+        checks.keys(d, path, ("joint_ids", "max_velocity", "max_acceleration"))
         kw = {}
         if "joint_ids" in d:
             ids = d["joint_ids"]
@@ -60,6 +60,9 @@ def parse_actuator(key: str, d, path: str, preset: str):
             kw["joint_ids"] = tuple(int(i) for i in ids)
         if "max_velocity" in d:
             kw["max_velocity"] = checks.num(d["max_velocity"], f"{path}.max_velocity", lo=0.0, lo_open=True)
+        if d.get("max_acceleration") is not None:  # null: the thesis's instantaneous wheels
+            kw["max_acceleration"] = checks.num(d["max_acceleration"], f"{path}.max_acceleration", lo=0.0,
+                                                lo_open=True)
         return WheelParams(**kw)
     if key == "grasp_actuator":
         checks.keys(d, path, ("reach", "drop_distance", "cooldown", "cooldown_mode", "preset"))

@@ -243,6 +243,8 @@ SETS = [
     ([f"{ROBOT}.sensors.task_sensor.x=1"], f"{ROBOT}.sensors.task_sensor.x"),
     ([f"{ROBOT}.actuators.joint_velocity_actuator.max_velocity=0"],
      f"{ROBOT}.actuators.joint_velocity_actuator.max_velocity"),
+    ([f"{ROBOT}.actuators.joint_velocity_actuator.max_acceleration=-5"],
+     f"{ROBOT}.actuators.joint_velocity_actuator.max_acceleration"),
     ([f"{ROBOT}.actuators.joint_velocity_actuator.joint_ids=[0,0]"],
      f"{ROBOT}.actuators.joint_velocity_actuator.joint_ids"),
     ([f"{ROBOT}.actuators.wireless_transmitter.msg_length=0"],

@@ -38,6 +38,24 @@ def test_wheels_drive_the_backend():
     np.testing.assert_allclose(w.view.poses[0], [0.385, 0.0, 0.0], atol=1e-12)
 
 
+def test_wheel_acceleration_limit_ramps_from_rest_and_between_commands():
+    # 100 rad/s^2 at dt = 0.02 s: at most 2 rad/s per tick. From rest to 10 rad/s: 2, 4, ..., 10 rad/s in
+    # ticks 1-5, then 10; reversing to -10 takes 10 ticks (10 -> -10 in steps of 2)
+    w = world([(0, 0, 0)], [], actuators={"joint_velocity_actuator": {"max_velocity": 10,
+                                                                      "max_acceleration": 100.0}})
+    w.reset(0)
+    fwd = ConstantController({"joint_velocity_actuator": [1.0, 1.0]}, 1)
+    got = [w.tick(fwd).wheel_speeds[0, 0] for _ in range(8)]
+    assert got == [2.0, 4.0, 6.0, 8.0, 10.0, 10.0, 10.0, 10.0]
+    # straight line: x = r dt sum(speeds) (kinematic arcs of the ramped speeds)
+    np.testing.assert_allclose(w.view.poses[0], [0.077 * 0.02 * sum(got), 0.0, 0.0], atol=1e-12)
+    back = ConstantController({"joint_velocity_actuator": [-1.0, -1.0]}, 1)
+    rev = [w.tick(back).wheel_speeds[0, 1] for _ in range(11)]
+    assert rev == [8.0, 6.0, 4.0, 2.0, 0.0, -2.0, -4.0, -6.0, -8.0, -10.0, -10.0]
+    w.reset(1)  # a new episode starts at rest
+    assert w.tick(fwd).wheel_speeds[0].tolist() == [2.0, 2.0]
+
+
 @pytest.mark.parametrize("backend", ["kinematic", "pymunk2d"])
 def test_grasp_within_reach_only(backend):
     w = world([(0, 0, 0), (0, 2, 0)], [(0.45, 0.0), (0.6, 2.0)], backend)

@@ -27,7 +27,10 @@ COMM_RANDOM = {"world.objects.robotA.sensors.IR_receiver.selection_scheme": "ran
 #: experiment 1 with the thesis's Hebbian rule (the quick config evolves without lifetime learning), so
 #: that the compiled path's plasticity is bound to the per-tick one on both experiments
 THESIS_RULE = {"topology.learning_rule.rule": "generalized_hebbian"}
+#: wheels with an acceleration limit (a ramp from the last tick's speeds: state carried across ticks)
+RAMP = {"world.objects.robotA.actuators.joint_velocity_actuator.max_acceleration": 200.0}
 CASES = {"exp1": ("quick_task_switching", THESIS_RULE), "exp2": ("quick_communication", None),
+         "exp1-ramped-wheels": ("quick_task_switching", RAMP), "exp2-ramped-wheels": ("quick_communication", RAMP),
          "exp2-random-quantized": ("quick_communication", COMM_RANDOM)}
 B, T = 6, 400
 

@@ -97,10 +97,17 @@ def test_command_twins(seed):
     a[2, 1] = np.nan                       # a NaN action is a wheel at rest; +-inf clip
     a[4, 0], a[5, 1] = np.inf, -np.inf
     for cols in ([0, 1], [1, 0]):
-        (_, x), (_, y) = _both("wheel_commands", a, 15.0, np.array(cols, dtype=np.int64), np.zeros((7, 2)))
-        np.testing.assert_array_equal(x[3], y[3])
-        np.testing.assert_array_equal(x[3][:, cols[0]], 15.0 * np.clip(a[:, 0], -1, 1))
-        assert x[3][2, cols[1]] == 0.0 and x[3][4, cols[0]] == 15.0 and x[3][5, cols[1]] == -15.0
+        (_, x), (_, y) = _both("wheel_commands", a, 15.0, np.inf, np.array(cols, dtype=np.int64),
+                               np.full((7, 2), 3.3))  # no acceleration limit: the last speeds do not count
+        np.testing.assert_array_equal(x[4], y[4])
+        np.testing.assert_array_equal(x[4][:, cols[0]], 15.0 * np.clip(a[:, 0], -1, 1))
+        assert x[4][2, cols[1]] == 0.0 and x[4][4, cols[0]] == 15.0 and x[4][5, cols[1]] == -15.0
+        # a limit of 2 rad/s per tick from last speeds of 1: commands within [-1, 3] are met, others ramp
+        last = np.ones((7, 2))
+        (_, x), (_, y) = _both("wheel_commands", a, 15.0, 2.0, np.array(cols, dtype=np.int64), last.copy())
+        np.testing.assert_array_equal(x[4], y[4])
+        want = np.clip(np.where(np.isnan(a), 0.0, 15.0 * np.clip(a, -1, 1)), -1.0, 3.0)
+        np.testing.assert_array_equal(x[4][:, cols], want)
     m = rng.uniform(-0.5, 1.5, (7, 2))
     u = rng.random(7)
     for quantize in (False, True):
