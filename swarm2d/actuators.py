@@ -15,7 +15,6 @@ Only the world calls these, and only through the backend contract (``set_wheel_s
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 
 import numpy as np

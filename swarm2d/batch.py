@@ -35,7 +35,6 @@ in a batch: reset one before using it alone again.
 from __future__ import annotations
 
 import math
-
 from collections.abc import Mapping, Sequence
 
 import numpy as np

@@ -183,8 +183,8 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
     state = kargs[5]
     opts = kargs[8]
     out_i, out_f, dec_blk, dec_u, uni, cat = dec
-    (max_v, wheel_step, wheel_cols, wheel_a, speeds, grasp_a, tx_a, tx_scratch, messages, tx_blk, tx_u, levels,
-     temperature) = act
+    (max_v, wheel_step, wheel_cols, wheel_a, speeds, grasp_a, tx_a, tx_scratch, messages, tx_blk, tx_u,
+     levels, temperature) = act
     med_blk, med_u, selected, cycle = med
     (cooldown, blocked, gflags, reach, drop_distance, cooldown_value, g_act, g_poses, g_cubes, g_carried,
      g_scratch, g_drop, g_dist, g_held) = gr
@@ -395,7 +395,8 @@ class CompiledEpisode:
         wheels = w0.wheels
         self.messages = np.zeros((B, N, Mm))
         act = (float(wheels.params.max_velocity) if wheels is not None else 0.0, batch.wheel_step,
-               batch._wheel_cols, np.zeros((R, wheels.width if wheels is not None else 2)), batch.speeds, np.zeros(R, dtype=np.int64), np.zeros((R, Mm)),
+               batch._wheel_cols, np.zeros((R, wheels.width if wheels is not None else 2)), batch.speeds,
+               np.zeros(R, dtype=np.int64), np.zeros((R, Mm)),
                np.zeros((R, Mm)), self.messages, self._blocks["tx"], np.zeros(R),
                int(tx.params.levels) if tx is not None else 2,
                float(tx.params.temperature) if tx is not None else 1.0)

@@ -147,7 +147,8 @@ class EpisodeRunner:
         if len(world.light_colors):
             be.add_lights(np.asarray(world.view.lights), [world.palette[c] for c in world.light_colors])
         if len(world.ground_colors):
-            be.add_ground_areas(np.asarray(world.view.ground), [world.palette[c] for c in world.ground_colors])
+            be.add_ground_areas(np.asarray(world.view.ground),
+                                [world.palette[c] for c in world.ground_colors])
 
     def run(self, genome: Any = None, seed: Any = 0, *, params: NetworkParams | None = None,
             record: bool = False, record_activity: bool = True) -> EpisodeResult:

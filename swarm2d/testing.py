@@ -308,8 +308,7 @@ def check_determinism(factory: Factory, steps: int = 500, seed: int = 7) -> dict
             if t % 25 == 0:
                 wld.set_wheel_speeds(commands[t // 25])
             if t == steps // 2:
-                gap = wld.cube_poses()[:, :2] - wld.robot_poses()[0, :2]
-                wld.grasp(0, int(np.argmin(np.hypot(gap[:, 0], gap[:, 1]))))
+                _grasp_nearest(wld)
             wld.step()
         a, b = (_poses(wld, name) for wld in worlds)
         ca, cb = (np.asarray(wld.cube_poses()) for wld in worlds)
@@ -435,6 +434,12 @@ def _capability_scene(factory: Factory):
     return robots, cubes, rng
 
 
+def _grasp_nearest(backend: Backend) -> None:
+    """Robot 0 grasps the cube nearest to it (if within reach)."""
+    gap = backend.cube_poses()[:, :2] - backend.robot_poses()[0, :2]
+    backend.grasp(0, int(np.argmin(np.hypot(gap[:, 0], gap[:, 1]))))
+
+
 def _state(backend: Backend) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return (np.asarray(backend.robot_poses()), np.asarray(backend.cube_poses()),
             np.asarray(backend.carried()))
@@ -504,27 +509,21 @@ def check_capabilities(factory: Factory, steps: int = 60) -> dict:
             drive(pair, t)
             if not all(np.array_equal(x, y) for x, y in zip(_state(pair[0]), _state(pair[1]), strict=True)):
                 _fail(name, f"set_poses() then {t + 1} steps differs from set_robot_poses + set_cube_poses")
-    # any backend: set_poses starts an episode afresh (World.reset calls it), so that an episode's numbers
-    # do not depend on the episodes run before it in the same world
+    # any backend: set_poses starts an episode afresh (World.reset calls it): a world that has run (a grasp
+    # included) then gives a fresh world's numbers, so no episode depends on the episodes before it
     used, fresh = _world(factory, robots, cubes), _world(factory, robots, cubes)
     worlds += [used, fresh]
-    for t in range(steps):
+    for t in range(2 * steps):
         if t == steps // 3:
-            gap = used.cube_poses()[:, :2] - used.robot_poses()[0, :2]
-            used.grasp(0, int(np.argmin(np.hypot(gap[:, 0], gap[:, 1]))))
-        used.set_wheel_speeds(commands[t // 20])
-        used.step()
-    new_r = robots + np.array([-0.1, 0.15, -0.4])
-    for b in (used, fresh):
-        b.set_poses(new_r, cubes)
-    for t in range(steps):
-        for b in (used, fresh):
-            b.set_wheel_speeds(commands[t // 20])
+            _grasp_nearest(used)
+        for b in (used, fresh) if t >= steps else (used,):
+            if t == steps:
+                b.set_poses(robots + np.array([-0.1, 0.15, -0.4]), cubes)
+            b.set_wheel_speeds(commands[(t % steps) // 20])
             b.step()
-        if not all(np.array_equal(x, y) for x, y in zip(_state(used), _state(fresh), strict=True)):
-            _fail(name, f"set_poses() on a world that has run (a grasp included), then {t + 1} steps, "
-                        "differs from a fresh world's set_poses() and steps: an episode would depend on "
-                        "the episodes before it")
+        if t >= steps and not all(map(np.array_equal, _state(used), _state(fresh))):
+            _fail(name, f"set_poses() on a world that has run, then {t + 1 - steps} steps, differs from a "
+                        "fresh world's: an episode would depend on the episodes before it")
     fp = b0.ray_footprints()
     if "ray_footprints" not in caps and fp is not None:
         _fail(name, "ray_footprints() returned footprints but the class does not declare the capability")
@@ -534,8 +533,7 @@ def check_capabilities(factory: Factory, steps: int = 60) -> dict:
         if r != b0.spec.radius or half != 0.5 * CUBE_SIDE or seg.ndim != 2 or seg.shape[1] != 5:
             _fail(name, f"ray_footprints() = ({r}, {half}, segments {seg.shape}): expected "
                         f"({b0.spec.radius}, {0.5 * CUBE_SIDE}, (W, 5))")
-        gap = b0.cube_poses()[:, :2] - b0.robot_poses()[0, :2]
-        b0.grasp(0, int(np.argmin(np.hypot(gap[:, 0], gap[:, 1]))))
+        _grasp_nearest(b0)
         start, end = rng.uniform(-5.5, 5.5, (256, 2)), rng.uniform(-5.5, 5.5, (256, 2))
         ignore = rng.integers(-1, len(robots), 256)
         poses, cube_poses, carried = _state(b0)

@@ -359,7 +359,8 @@ def wheel_commands_ref(a, max_velocity, max_step, cols, out):
     last = out.copy()
     out[...] = 0.0
     out[:, cols] = np.where(np.isnan(a), 0.0, max_velocity * np.clip(a, -1.0, 1.0))
-    out[...] = np.where(out - last > max_step, last + max_step, np.where(last - out > max_step, last - max_step, out))
+    out[...] = np.where(out - last > max_step, last + max_step,
+                        np.where(last - out > max_step, last - max_step, out))
 
 
 @nb.njit(cache=True)

@@ -95,7 +95,8 @@ def format_summary(rows: list[dict], backends: list[str]) -> list[str]:
         line = f"{r['task']:<12}{cell(r, ref):>30}"
         for b in others:
             pct = r[f"{b}_kept"]
-            line += f"{cell(r, b):>30}{'n/a' if math.isnan(pct) else f'{100 * pct:.0f}%':>7}{r[f'{b}_p']:9.3g}"
+            kept_pct = "n/a" if math.isnan(pct) else f"{100 * pct:.0f}%"
+            line += f"{cell(r, b):>30}{kept_pct:>7}{r[f'{b}_p']:9.3g}"
         lines.append(line)
     return lines
 

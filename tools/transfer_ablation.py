@@ -35,7 +35,8 @@ def main() -> None:
     experiment, genome, _ = load_genome(args.run)
     seeds = SeedTree(0).trial_seeds(EVAL_GENERATION, args.trials)
     b = args.backend
-    variants = {"numba2d": ("numba2d", {}), b: (b, {}), b + " " + ",".join(f"{k}={v}" for k, v in kw.items()): (b, kw)}
+    label = b + " " + ",".join(f"{k}={v}" for k, v in kw.items())
+    variants = {"numba2d": ("numba2d", {}), b: (b, {}), label: (b, kw)}
     names = task_names(experiment) + ["combined"]
     scores = {}
     for label, (b, k) in variants.items():

@@ -14,8 +14,8 @@ import pytest
 from swarm2d.cli import main
 from swarm2d.evolution import WALL_CLOCK_KEYS
 from swarm2d.runfiles import read_history_csv
-from swarm2d.transfer import mann_whitney_u
 from swarm2d.trace import Trace
+from swarm2d.transfer import mann_whitney_u
 
 REPO = Path(__file__).resolve().parents[2]
 TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_steps=60",

@@ -158,7 +158,8 @@ def test_run_batch_scores_equal_run_whatever_the_batch(name, backend):
     np.testing.assert_array_equal(first[0].per_task, alone[0].per_task)
     if backend == "pybullet3d":  # the same bodies (visual ones included) in every world of the runner
         import pybullet as p
-        bodies = {p.getNumBodies(physicsClientId=w.backend.client) for w in [runner.world, *runner._batch_worlds]}
+        worlds = [runner.world, *runner._batch_worlds]
+        bodies = {p.getNumBodies(physicsClientId=w.backend.client) for w in worlds}
         assert len(bodies) == 1
 
 

@@ -30,7 +30,8 @@ THESIS_RULE = {"topology.learning_rule.rule": "generalized_hebbian"}
 #: wheels with an acceleration limit (a ramp from the last tick's speeds: state carried across ticks)
 RAMP = {"world.objects.robotA.actuators.joint_velocity_actuator.max_acceleration": 200.0}
 CASES = {"exp1": ("quick_task_switching", THESIS_RULE), "exp2": ("quick_communication", None),
-         "exp1-ramped-wheels": ("quick_task_switching", RAMP), "exp2-ramped-wheels": ("quick_communication", RAMP),
+         "exp1-ramped-wheels": ("quick_task_switching", RAMP),
+         "exp2-ramped-wheels": ("quick_communication", RAMP),
          "exp2-random-quantized": ("quick_communication", COMM_RANDOM)}
 B, T = 6, 400
 
