@@ -334,7 +334,7 @@ class PyBullet3DBackend(PyBulletVisuals, PyBulletRays):
         post-evaluation scored 0.229 after trials 0-2 and 0.182 in a fresh world, and ``eval -n 1``
         and ``-n 2`` disagreed. ``saveState``/``restoreState`` does not cure it (Bullet's restore is
         not exact with sleeping bodies and compound shapes, measured here too); rebuilding is what
-        Bullet's author names as deterministic, and costs a few ms per episode.
+        Bullet's author names as deterministic (~47 ms per episode start, docs/pybullet.md).
         """
         if self._stepped:
             log, lights = self._build_log, self._light_xy.copy()

@@ -133,10 +133,10 @@ def following_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[Sum
             sel = _steady_mask(tr, tasks)
             d_own = task_light_distances(tr, spec.task_lights)
             d_other = np.full_like(d_own, np.inf)
-            for k in tasks:
+            for k in tasks:  # during task k: the nearest of the lights the other tasks pursue
+                now = task == k
                 for c in {spec.task_lights[j] for j in tasks if j != k} & colours:
-                    rows_k = task == k
-                    d_other[rows_k] = np.minimum(d_other[rows_k], light_distances(tr, c)[rows_k])
+                    d_other[now] = np.minimum(d_other[now], light_distances(tr, c)[now])
             block = sel & np.isfinite(d_own).any(axis=1)
             if not block.any() or not masks[i].any():
                 continue
