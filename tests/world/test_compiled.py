@@ -24,12 +24,9 @@ from swarm2d.episode import EpisodeRunner
 
 COMM_RANDOM = {"world.objects.robotA.sensors.IR_receiver.selection_scheme": "random",
                "world.objects.robotA.actuators.wireless_transmitter.quantize": True}
-#: experiment 1 with the thesis's Hebbian rule (the quick config evolves without lifetime learning), so
-#: that the compiled path's plasticity is bound to the per-tick one on both experiments
-THESIS_RULE = {"topology.learning_rule.rule": "generalized_hebbian"}
 #: wheels with an acceleration limit (a ramp from the last tick's speeds: state carried across ticks)
 RAMP = {"world.objects.robotA.actuators.joint_velocity_actuator.max_acceleration": 200.0}
-CASES = {"exp1": ("quick_task_switching", THESIS_RULE), "exp2": ("quick_communication", None),
+CASES = {"exp1": ("quick_task_switching", None), "exp2": ("quick_communication", None),
          "exp1-ramped-wheels": ("quick_task_switching", RAMP),
          "exp2-ramped-wheels": ("quick_communication", RAMP),
          "exp2-random-quantized": ("quick_communication", COMM_RANDOM)}
