@@ -111,8 +111,7 @@ class EpisodeRunner:
         self.informed = experiment.informed
         self._compile = None
         world = self.world
-        self.light_colors = np.array([world.palette[c] for c in world.light_colors])
-        self.ground_colors = np.array([world.palette[c] for c in world.ground_colors])
+        self.light_colors, self.ground_colors = (np.array(c) for c in _colors(world))
 
     def close(self) -> None:
         """Release the backends (pybullet holds a physics client per world)."""
@@ -144,11 +143,11 @@ class EpisodeRunner:
         be = world.backend
         if "visuals" not in be.capabilities:
             return
-        if len(world.light_colors):
-            be.add_lights(np.asarray(world.view.lights), [world.palette[c] for c in world.light_colors])
-        if len(world.ground_colors):
-            be.add_ground_areas(np.asarray(world.view.ground),
-                                [world.palette[c] for c in world.ground_colors])
+        lights, grounds = _colors(world)
+        if lights:
+            be.add_lights(np.asarray(world.view.lights), lights)
+        if grounds:
+            be.add_ground_areas(np.asarray(world.view.ground), grounds)
 
     def run(self, genome: Any = None, seed: Any = 0, *, params: NetworkParams | None = None,
             record: bool = False, record_activity: bool = True) -> EpisodeResult:
@@ -301,6 +300,11 @@ class EpisodeRunner:
             store(t, batch.poses, batch.cubes, batch.lights, robot_xy, cube_xy, light_xy)
             task[t] = batch.task
         return robot_xy, cube_xy, light_xy, task.T, batch.ground.copy(), cube_start
+
+
+def _colors(world: World) -> tuple[list, list]:
+    """The world's light and ground-area colours as palette values (what traces and 3D visuals show)."""
+    return ([world.palette[c] for c in world.light_colors], [world.palette[c] for c in world.ground_colors])
 
 
 def world_rngs(seed: Any) -> WorldRngs:

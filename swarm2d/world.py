@@ -360,7 +360,7 @@ class World:
         self.rngs = WorldRngs.from_seed(seed)
         pl = place(self.config, self.spec.radius, self.rngs.init)
         # both at once, with or without cubes: the set_poses capability starts an episode afresh
-        # (pymunk2d: one rebuild; pybullet3d: the world as built restored), so that an episode's score
+        # (pymunk2d and pybullet3d rebuild their bodies), so that an episode's score
         # does not depend on the episodes that ran before it in the same world
         self.backend.set_poses(pl.robots, pl.cubes)
         self._lights = pl.lights.copy()
