@@ -33,7 +33,7 @@ from swarm2d.commands.transfer import cmd_transfer
 from swarm2d.config import BOUNDS
 from swarm2d.errors import run_command
 from swarm2d.runfiles import default_run_dir
-from swarm2d.validation import MAX_SEED, backend_arg, int_arg
+from swarm2d.validation import MAX_SEED, backend_arg, duration_arg, int_arg
 
 
 class _Parser(argparse.ArgumentParser):
@@ -61,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
     _common(e)
     e.add_argument("--generations", type=int_arg(1, BOUNDS["generations"]),
                    help="override algorithm.generations")
+    e.add_argument("--max-time", type=duration_arg, metavar="DURATION",
+                   help="also stop (checkpointed, resumable) once the generations took this long in all, "
+                        "resumed ones included: 5400, 90m, 2h, 1h30m")
     e.set_defaults(func=cmd_evolve)
 
     v = _post(sub, "eval", "post-evaluate a run's best genome (or a genome file)", cmd_eval)
@@ -102,6 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--post-trials", type=int, default=50, help="fresh trials of each run's best genome")
     st.add_argument("--post-seed", type=int, default=0, help="seed of the post-evaluation trials (as eval)")
     st.add_argument("--generations", type=int, help="override algorithm.generations")
+    st.add_argument("--max-time", type=duration_arg, metavar="DURATION",
+                    help="each run's budget of generation time (as evolve --max-time): compare at equal time")
     _common(st)
     st.set_defaults(func=cmd_study)
     return p
@@ -160,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.episode, args.steps, args.slots, args.camera = 0, None, None, "oblique"
             args.func = cmd_eval if args.eval else cmd_render
         else:
-            args.generations = None
+            args.generations = args.max_time = None
             args.func = cmd_evolve
     for key, default in (("seed", None), ("out", None), ("backend", None), ("executor", None), ("set", None),
                          ("ncpu", 1), ("resume", False), ("verbose", False)):

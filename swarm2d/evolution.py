@@ -76,6 +76,7 @@ class RunResult:
         best_fitness: ``strategy.best()[1]`` (``-inf`` if every genome ever failed).
         checkpoint: the last checkpoint written or loaded (``None`` without a checkpoint directory).
         resumed_from: generation the run resumed from (``None`` for a fresh run).
+        out_of_time: the run ended at its ``max_time`` budget before ``n_generations``.
     """
 
     strategy: Strategy
@@ -85,6 +86,7 @@ class RunResult:
     best_fitness: float = -math.inf
     checkpoint: Path | None = None
     resumed_from: int | None = None
+    out_of_time: bool = False
 
 
 def strip_wall_clock(history: list[dict]) -> list[dict]:
@@ -193,6 +195,7 @@ def run(
     reevaluate_trials: int | None = None,
     batch_timeout: float | None = None,
     on_resume: Callable[[list[dict], Strategy], None] | None = None,
+    max_time: float | None = None,
 ) -> RunResult:
     """Evolve for ``n_generations`` generations (in total, counting those before a resume).
 
@@ -221,6 +224,9 @@ def run(
             :class:`~swarm2d.evaluation.Evaluator`).
         on_resume: called with ``(history, strategy)`` restored from the checkpoint, before the first new
             generation (the CLI rewrites history.csv and best_genome.json from them).
+        max_time: a budget of generation time, seconds: the run also ends (checkpoint written, as after
+            its last generation) after the first generation at which the history's ``wall_time_s`` sum,
+            before a resume included, reaches it; ``RunResult.out_of_time`` tells. ``None``: no budget.
 
     History record per generation: ``generation``, ``best`` / ``mean`` / ``median`` fitness of the
     generation (mean and median over non-failed genomes, ``best`` is ``-inf`` if all failed), ``best_ever``,
@@ -240,6 +246,8 @@ def run(
         raise ValueError(f"unknown seeds mode {seeds!r}; valid: {', '.join(SEED_MODES)}")
     if reevaluate < 0:
         raise ValueError(f"reevaluate must be >= 0, got {reevaluate}")
+    if max_time is not None and not max_time > 0:
+        raise ValueError(f"max_time must be > 0 seconds, got {max_time}")
     extra_trials = trials if reevaluate_trials is None else int(reevaluate_trials)
     if extra_trials < 1:
         raise ValueError(f"reevaluate_trials must be >= 1, got {reevaluate_trials}")
@@ -297,8 +305,12 @@ def run(
     last_saved = start if result.checkpoint is not None else None
     done = start
     last_state: dict | None = None
+    def spent() -> bool:  # the max_time budget is spent
+        return max_time is not None and sum(r["wall_time_s"] for r in history) >= max_time
+
+    result.out_of_time = start < n_generations and spent()  # resumed with a budget already spent
     try:
-        for g in range(start, n_generations):
+        for g in range(start if not result.out_of_time else n_generations, n_generations):
             t0 = time.perf_counter()
             genomes = strategy.ask(rng)
             if seeds == "common":
@@ -315,12 +327,16 @@ def run(
             history.append(_record(g, fitness, strategy, n_evals, time.perf_counter() - t0))
             done = g + 1
             last_state = snapshot(done)
-            if manager is not None and (manager.due(done) or done == n_generations):
+            out_of_time = done < n_generations and spent()
+            if manager is not None and (manager.due(done) or done == n_generations or out_of_time):
                 with _signals_deferred():  # a signal blocked meanwhile is raised on exit: after last_saved
                     result.checkpoint = manager.save(done, last_state)
                     last_saved = done
             if progress is not None:
                 progress(history[-1])
+            if out_of_time:
+                result.out_of_time = True
+                break
     except KeyboardInterrupt:
         # the checkpoint of the last completed generation, unless it is on disk: a signal that reached the
         # process on another thread (an executor's) interrupts the main thread even while it is blocked

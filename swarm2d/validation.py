@@ -54,6 +54,25 @@ def int_arg(lo: int | None = None, hi: int | None = None, what: str = "an intege
     return parse
 
 
+_DURATION_UNITS = {"h": 3600.0, "m": 60.0, "s": 1.0}
+
+
+def duration_arg(text: str) -> float:
+    """An argparse ``type=`` for a positive duration: seconds (``5400``) or ``2h``, ``45m``, ``90s``,
+    ``1h30m`` (units h, m, s, each at most once, in that order); returns seconds."""
+    import re
+    t = text.strip().lower()
+    m = re.fullmatch(r"(?:(\d+(?:\.\d+)?)h)?(?:(\d+(?:\.\d+)?)m)?(?:(\d+(?:\.\d+)?)s?)?", t)
+    value = None
+    if t and m is not None:
+        parts = zip(m.groups(), _DURATION_UNITS.values(), strict=True)
+        value = sum(float(x) * u for x, u in parts if x is not None)
+    if value is None or not 0 < value < 1e9:
+        raise argparse.ArgumentTypeError(f"expected a positive duration such as 5400, 90m, 2h or 1h30m, "
+                                         f"got {shorten(repr(text))}")
+    return value
+
+
 def backend_arg(text: str) -> str:
     """An argparse ``type=`` for a backend name (a registered name or an alias; checked, not imported)."""
     from backends import ALIASES, REGISTRY

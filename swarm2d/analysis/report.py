@@ -20,6 +20,7 @@ from swarm2d.analysis.summary import (
     light_summary,
     message_summary,
     pca_summary,
+    transit_summary,
 )
 from swarm2d.analysis.tables import (
     ExperimentSpec,
@@ -150,6 +151,8 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
             summary.rows.extend(light_summary(traces, spec, light, stem))
             if light == "task":
                 summary.rows.extend(following_summary(traces, spec))
+            if light == lights[-1]:  # the task's light (experiment 2), else the one light (experiment 1)
+                summary.rows.extend(transit_summary(traces, spec, stem))
             split = " Informed and uninformed robots apart." if robot_groups(traces)[0][0] != "all" else ""
             figures.append(_Figure(stem, f"Distance of the robots to {what} per task order: median and Q1-Q3 "
                                    "band over trials x robots per tick; vertical lines at the task switches "

@@ -151,6 +151,51 @@ def following_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[Sum
     return rows
 
 
+#: the thesis's following distance (~0.2 m, section 5.1), units: a group has reached the task's light when
+#: its median robot is this close.
+REACH_DISTANCE = 0.66
+#: the transit the thesis reports after a switch (Fig. 5.3, 5.10-5.11: 300-500 ticks), ticks.
+REACH_WITHIN = 500
+
+
+def transit_summary(traces: Sequence[Trace], spec: ExperimentSpec, figure: str = "light_distance_task",
+                    reach: float = REACH_DISTANCE, within: int = REACH_WITHIN) -> list[SummaryRow]:
+    """How long each robot group takes to reach the light of the new task after a switch.
+
+    For every slot after the first (a switch at its start ``t0``) whose task pursues a light, per trial and
+    robot group: the ticks from ``t0`` to the first tick at which the group's median distance to that
+    light is ``<= reach`` units (the slot's length when it never is: censored), and whether that took at
+    most ``within`` ticks. Rows: the distribution of the transit time (one sample per trial and such
+    slot), and of the per-trial share of such slots reached within ``within`` ticks (its mean over
+    trials is the share of trials reaching it when there is one switch)."""
+    rows = []
+    for gname, masks in robot_groups(traces):
+        ticks, reached = [], []
+        for i, tr in enumerate(traces):
+            if not masks[i].any():
+                continue
+            d = task_light_distances(tr, spec.task_lights)[:, masks[i]]
+            hits = []
+            for k, t0, t1 in np.asarray(tr.slots).reshape(-1, 3)[1:]:
+                t0, t1 = int(t0), min(int(t1), tr.n_ticks)
+                if spec.task_lights[int(k)] is None or t1 <= t0 or not np.isfinite(d[t0:t1]).any():
+                    continue
+                near = np.flatnonzero(np.median(d[t0:t1], axis=1) <= reach)
+                dt = int(near[0]) if near.size else t1 - t0
+                ticks.append(dt)
+                hits.append(near.size > 0 and dt <= within)
+            if hits:
+                reached.append(float(np.mean(hits)))
+        if not ticks:
+            continue
+        suffix = "" if gname == "all" else f", {gname}"
+        rows.append(_row(figure, f"ticks from a switch until the median robot is within "
+                         f"{reach} of the new task's light (slot length if never){suffix}", ticks))
+        rows.append(_row(figure, f"share of switches reached within {within} ticks{suffix}",
+                         reached))
+    return rows
+
+
 def cube_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[SummaryRow]:
     """Per cube: its distance to the nest at the end of the episode's last cube-transport slot."""
     rows = []

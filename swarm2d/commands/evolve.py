@@ -133,6 +133,8 @@ def cmd_evolve(args) -> int:
         g = int(rec["generation"]) + 1
         per_gen = (time.perf_counter() - t_start) / max(1, len(rows) - n_resumed[0])
         eta = max(per_gen, 0.0) * (generations - g)
+        if getattr(args, "max_time", None) is not None:  # or the rest of the budget, if that ends it first
+            eta = min(eta, max(0.0, args.max_time - sum(r["wall_time_s"] for r in rows)))
         species = f"  species {rec['species']:3d}" if "species" in rec else ""
         print(f"gen {g:4d}/{generations}  best {rec['best']:.4f}  mean {rec['mean']:.4f}  "
               f"best-ever {rec['best_ever']:.4f}{species}  {rec['evals_per_s'] * alg.num_evaluations:7.1f} "
@@ -149,7 +151,8 @@ def cmd_evolve(args) -> int:
                          config=experiment.raw, batch_size=alg.extra.get("batch_size"),
                          seeds=alg.evaluation.seeds, reevaluate=alg.evaluation.reevaluate_elites,
                          reevaluate_trials=alg.evaluation.reevaluate_trials,
-                         batch_timeout=alg.extra.get("batch_timeout_s"), on_resume=resumed)
+                         batch_timeout=alg.extra.get("batch_timeout_s"), on_resume=resumed,
+                         max_time=getattr(args, "max_time", None))
     except KeyboardInterrupt:
         args._interrupt_reported = True  # a further Ctrl-C ends quietly (errors.run_command)
         with contextlib.suppress(KeyboardInterrupt):
@@ -159,7 +162,9 @@ def cmd_evolve(args) -> int:
     if result.best_genome is not None:
         save_genome(files.best_genome, experiment, result.strategy.name, result.best_genome,
                     float(result.best_fitness), result.generations)
-    print(f"done: {result.generations} generations, best fitness {result.best_fitness:.4f}; "
+    budget = (f" (its --max-time of {fmt_time(args.max_time)} is spent; a larger one resumes it with -r)"
+              if result.out_of_time else "")
+    print(f"done: {result.generations} generations{budget}, best fitness {result.best_fitness:.4f}; "
           f"run directory {out}")
     return 0
 

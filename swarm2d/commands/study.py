@@ -190,13 +190,17 @@ def _generations(args, run: _Run) -> int:
     return int(args.generations or run.experiment.algorithm.generations)
 
 
-def _finished(run: _Run, generations: int) -> bool:
+def _finished(run: _Run, generations: int, max_time: float | None = None) -> bool:
+    """The run has its generations, or has spent a ``max_time`` budget at least as large."""
     from swarm2d.config import read_json
     p = run.dir / DONE_FILE
     if not p.is_file():
         return False
     try:
-        return int(read_json(p).get("generations", 0)) >= generations
+        done = read_json(p)
+        spent = done.get("max_time_s")
+        return (int(done.get("generations", 0)) >= generations
+                or (max_time is not None and spent is not None and float(spent) >= max_time))
     except (ConfigError, AttributeError, TypeError, ValueError):
         return False
 
@@ -208,7 +212,8 @@ def _evolve(args, run: _Run, generations: int) -> int:
     sets = cli_overrides(args) + run.variant.overrides  # the order _plan validated (a --vary beats --backend)
     ev = argparse.Namespace(
         config=args.config, set=None if resume else sets, backend=None, out=str(run.dir), resume=resume,
-        seed=run.seed, generations=generations, verbose=args.verbose, executor=args.executor, ncpu=args.ncpu)
+        seed=run.seed, generations=generations, verbose=args.verbose, executor=args.executor, ncpu=args.ncpu,
+        max_time=args.max_time)
     root = logging.getLogger()
     handlers = list(root.handlers)
     try:
@@ -283,7 +288,8 @@ def _main(args) -> int:
     write_json_atomic(out / "study.json", {
         "format": STUDY_FORMAT, "version": 1, "config": str(args.config), "set": list(args.set or []),
         "backend": args.backend, "vary": list(args.vary), "seeds": [r.seed for r in runs[:: len(variants)]],
-        "generations": args.generations, "post_trials": args.post_trials, "post_seed": args.post_seed,
+        "generations": args.generations, "max_time_s": args.max_time, "post_trials": args.post_trials,
+        "post_seed": args.post_seed,
         "variants": [{"label": v.label, "set": v.overrides, "dir": f"runs/{v.dir_name}"}
                      for v in variants]})
     print(f"study {out}: {len(variants)} variant(s) x {args.seeds} seed(s) = {len(runs)} runs of "
@@ -295,10 +301,10 @@ def _main(args) -> int:
     for k, run in enumerate(runs):
         gens = _generations(args, run)
         tag = f"[run {k + 1}/{len(runs)}] {run.variant.label} seed {run.seed}"
-        if _finished(run, gens):
+        if _finished(run, gens, args.max_time):
             print(f"{tag}: finished ({gens} generations), skipped", flush=True)
             continue
-        remaining = sum(1 for r in runs[k:] if not _finished(r, _generations(args, r)))
+        remaining = sum(1 for r in runs[k:] if not _finished(r, _generations(args, r), args.max_time))
         eta = f", study ETA {fmt_time(spent / executed * remaining)}" if executed else ""
         action = "resuming" if RunDir(run.dir).config.is_file() else "starting"
         print(f"{tag}: {action} ({gens} generations){eta}", flush=True)
@@ -309,7 +315,9 @@ def _main(args) -> int:
             return rc
         spent += time.perf_counter() - t0
         executed += 1
-        write_json_atomic(run.dir / DONE_FILE, {"generations": gens})
+        newest = RunDir(run.dir).newest_checkpoint()  # fewer than gens when the --max-time budget ended it
+        write_json_atomic(run.dir / DONE_FILE, {"generations": newest[0] if newest else gens,
+                                                "max_time_s": args.max_time})
 
     # 2. post-evaluation on the same fresh trials for every run
     names_of = lambda e: task_names(e) + ["combined"]  # noqa: E731

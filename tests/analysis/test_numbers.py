@@ -320,3 +320,30 @@ def test_following_summary_tells_the_task_light_from_any_light():
     other = "share of steady-state ticks within 0.5 of the other task's light"
     assert rows[f"{own}, informed"] == 1.0 and rows[f"{other}, informed"] == 0.0
     assert rows[f"{own}, uninformed"] == 0.5 and rows[f"{other}, uninformed"] == 0.5
+
+
+def test_transit_summary_counts_ticks_from_the_switch_to_the_new_light():
+    # experiment 2: red at the origin, yellow at (3, 0). Slot A2 0-300, B2 300-900. The informed robot is
+    # at yellow from tick 300 + 120 on; the two uninformed robots stay at red until 300 + 700 (never
+    # within the slot: censored at its length 600). Their median is then at red: never reached.
+    T = 900
+    xy = np.zeros((T, 3, 2))
+    xy[420:, 0] = [3.0, 0.0]
+    tr = make_trace(xy, slots=[[0, 0, 300], [1, 300, 900]], informed=[True, False, False])
+    rows = {r.quantity: r for r in sm.transit_summary([tr, tr], SPEC2)}
+    t_inf = rows["ticks from a switch until the median robot is within 0.66 of the new task's light "
+                 "(slot length if never), informed"]
+    assert (t_inf.n, t_inf.median) == (2, 120.0)
+    assert rows["share of switches reached within 500 ticks, informed"].median == 1.0
+    t_un = rows["ticks from a switch until the median robot is within 0.66 of the new task's light "
+                "(slot length if never), uninformed"]
+    assert t_un.median == 600.0
+    assert rows["share of switches reached within 500 ticks, uninformed"].median == 0.0
+    # both uninformed robots at yellow from tick 300 + 450: reached after 450 ticks, later than 400
+    xy[750:, 1] = [3.0, 0.0]
+    xy[750:, 2] = [2.9, 0.0]
+    tr2 = make_trace(xy, slots=[[0, 0, 300], [1, 300, 900]], informed=[True, False, False])
+    rows = {r.quantity: r for r in sm.transit_summary([tr2], SPEC2, reach=0.5, within=400)}
+    assert rows["ticks from a switch until the median robot is within 0.5 of the new task's light "
+                "(slot length if never), uninformed"].median == 450.0
+    assert rows["share of switches reached within 400 ticks, uninformed"].median == 0.0

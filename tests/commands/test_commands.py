@@ -208,3 +208,23 @@ def test_render_3d_frames(tiny_run, tmp_path):
     assert [f.name for f in frames] == ["frame_000000.png", "frame_000030.png"]
     img = np.asarray(Image.open(frames[0]).convert("RGB"))
     assert img.shape == (360, 480, 3) and img.std() > 5  # not blank
+
+
+def test_duration_arg_reads_seconds_and_units():
+    from swarm2d.validation import duration_arg
+    assert [duration_arg(t) for t in ("5400", "90m", "2h", "1h30m", "1.5h", "45s", "1h0m30s")] == [
+        5400.0, 5400.0, 7200.0, 5400.0, 5400.0, 45.0, 3630.0]
+
+
+def test_evolve_max_time_stops_checkpointed_and_says_so(tmp_path, capsys):
+    run = tmp_path / "run"
+    # 1 ms of budget: the first generation spends it; the run ends there with its checkpoint and genome
+    assert main(["evolve", "quick_communication", *TINY, "--generations", "50", "--max-time", "0.001s",
+                 "--out", str(run)]) == 0
+    out = capsys.readouterr().out
+    assert "done: 1 generations (its --max-time of 0m00s is spent" in out
+    assert sorted(p.name for p in (run / "checkpoints").glob("ckpt_*.json")) == ["ckpt_g000001.json"]
+    assert len(read_history_csv(run / "history.csv")) == 1 and (run / "best_genome.json").is_file()
+    # resumed with a larger budget it goes on where it stopped
+    assert main(["evolve", "quick_communication", "-r", "--generations", "3", "--out", str(run)]) == 0
+    assert len(read_history_csv(run / "history.csv")) == 3

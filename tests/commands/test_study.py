@@ -147,3 +147,18 @@ def test_bad_vary_is_one_error_line_naming_the_key(tmp_path, capsys, vary, needl
     assert rc == 2
     assert err.count("\n") == 1 and err.startswith("swarm2d: error: ") and needle in err, err
     assert not (tmp_path / "x").exists()                              # validated before any work
+
+
+def test_a_run_is_finished_by_its_generations_or_by_a_spent_budget(tmp_path):
+    import json
+    from types import SimpleNamespace
+
+    from swarm2d.commands.study import DONE_FILE, _finished
+    run = SimpleNamespace(dir=tmp_path)
+    assert not _finished(run, 10)
+    (tmp_path / DONE_FILE).write_text(json.dumps({"generations": 4, "max_time_s": 60.0}))
+    assert not _finished(run, 10)                 # no budget asked: 4 of 10 generations
+    assert _finished(run, 10, max_time=60.0)      # the same budget, spent
+    assert _finished(run, 10, max_time=30.0)      # a smaller one
+    assert not _finished(run, 10, max_time=120.0)  # a larger one resumes it
+    assert _finished(run, 4)

@@ -209,3 +209,25 @@ def test_manager_keeps_last_n_and_never_overwrites(tmp_path):
     with pytest.raises(CheckpointError, match="invalid JSON"):
         load_checkpoint(tmp_path / "garbage.json")
     assert [g for g, _ in m.list()] == [4, 6]
+
+
+def test_max_time_ends_the_run_checkpointed_and_a_larger_budget_resumes_it(tmp_path, monkeypatch):
+    # a clock that advances 1 s per reading: every generation takes exactly 1 s of wall time
+    import swarm2d.evolution as ev
+    ticks = iter(range(10**6))
+    monkeypatch.setattr(ev.time, "perf_counter", lambda: float(next(ticks)))
+
+    def go(n, **kw):
+        return run(make_strategy("SNES", dim=4), sphere_episode, n, seed_tree=3, checkpoint_dir=tmp_path,
+                   every=100, **kw)
+    first = go(20, max_time=4.0)  # 4 generations reach the 4 s budget
+    assert first.out_of_time and first.generations == 4
+    assert [p.name for p in _ckpts(tmp_path)] == ["ckpt_g000004.json"]
+    again = go(20, max_time=4.0, resume=True)  # the budget is spent: no generation
+    assert again.generations == 4 and again.out_of_time and again.best_genome is not None
+    rest = go(20, max_time=100.0, resume=True)  # a larger budget: to the end
+    assert rest.generations == 20 and not rest.out_of_time
+    fresh = run(make_strategy("SNES", dim=4), sphere_episode, 20, seed_tree=3)
+    assert strip_wall_clock(rest.history) == strip_wall_clock(fresh.history)
+    with pytest.raises(ValueError, match="max_time must be > 0"):
+        go(20, max_time=0.0, resume=True)
