@@ -9,6 +9,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from swarm2d.analysis.pca import activity_pca, pca_trajectory_table, pca_variance_table
 from swarm2d.analysis.summary import (
     Summary,
@@ -41,6 +43,7 @@ from swarm2d.analysis.tables import (
     task_order,
     write_csv,
 )
+from swarm2d.analysis.thesis import checks_markdown, thesis_checks
 from swarm2d.runfiles import write_text_atomic
 from swarm2d.trace import Trace
 
@@ -239,6 +242,13 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
     step("animation", do_anim)
 
     save_table("summary", summary.table())
+    best = fitness_history_table(history)["best_ever"] if history else None
+    summary.checks = thesis_checks(spec.name, summary.rows, best)
+    if summary.checks:
+        cols = ("claim", "thesis", "target", "ours", "met", "source")
+        save_table("thesis", {c: np.array([("" if getattr(k, c) is None else getattr(k, c))
+                                            if c == "met" else getattr(k, c) for k in summary.checks])
+                              for c in cols})
     summary.timings_s["total"] = time.perf_counter() - t_all
     summary.index = _write_index(out, spec, traces, figures, summary, ep)
     summary.files.append(summary.index)
@@ -259,6 +269,10 @@ def _write_index(out: Path, spec: ExperimentSpec, traces: Sequence[Trace], figur
              f"config {tr.meta.get('config_name', '?')}.", "",
              "Quartiles are per tick over trials x robots (see docs/analysis.md).", "",
              "## Summary", "", summary.markdown(), "", "Numbers: [summary.csv](summary.csv).", ""]
+    if summary.checks:
+        lines += ["## Against the thesis", "", f"The claims of the thesis's chapter 5 on {spec.name} with a "
+                  "number, and ours (swarm2d.analysis.thesis; docs/analysis.md).", "",
+                  checks_markdown(summary.checks), "", "Numbers: [thesis.csv](thesis.csv).", ""]
     for f in figures:
         lines += [f"## {f.stem}", ""]
         main = "gif" if "gif" in f.images else f.images[0]

@@ -267,6 +267,7 @@ class Summary:
         experiment: the experiment analysed.
         n_trials: the number of episodes.
         timings_s: wall time of each step (figure stem -> seconds).
+        checks: the thesis's claims against these numbers (:func:`swarm2d.analysis.thesis.thesis_checks`).
     """
 
     rows: list[SummaryRow]
@@ -275,6 +276,7 @@ class Summary:
     experiment: str = ""
     n_trials: int = 0
     timings_s: dict[str, float] = field(default_factory=dict)
+    checks: list = field(default_factory=list)
 
     def table(self) -> Table:
         """The rows as a table (``figure, quantity, n, q1, median, q3``)."""
@@ -296,6 +298,11 @@ class Summary:
         fmt = "  ".join(f"{{:{'<' if j < 2 else '>'}{w}}}" for j, w in enumerate(widths))
         lines = [f"{self.experiment}: {self.n_trials} trials", fmt.format(*head)]
         lines += [fmt.format(*x) for x in body]
+        if self.checks:
+            lines += ["", "against the thesis:"]
+            for c in self.checks:
+                met = "" if c.met is None or c.target == "-" else ("  met" if c.met else "  NOT met")
+                lines.append(f"  {c.claim}: {_fmt(c.ours)} (target {c.target}; thesis {c.thesis}){met}")
         return "\n".join(lines)
 
 

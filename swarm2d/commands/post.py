@@ -124,8 +124,8 @@ def cmd_analyze(args) -> int:
     history = read_history_csv(RunDir(run_dir).history) if run_dir.is_dir() else []
     out = out_dir(args, "analysis")
     summary = analyze(traces, history, out, experiment=experiment.algorithm.fitness_function,
-                               task_names=task_names(experiment))
-    print(summary.format() if hasattr(summary, "format") else summary)
+                      task_names=task_names(experiment))
+    print(summary)
     print(f"post-evaluation of {args.trials} trials: {t_eval:.1f} s; figures in {out} "
           f"(total {time.perf_counter() - t0:.1f} s)")
     return 0

@@ -62,6 +62,9 @@ def test_experiment_2_outputs(exp2):
         assert gif.n_frames == math.ceil(400 / 40)
     assert (out / "episode.mp4").exists() == ("episode.mp4" in {p.name for p in summary.files})
     assert {"informed", "uninformed"} <= {r["group"] for r in tb.read_csv(out / "light_distance_red.csv")}
+    checks = tb.read_csv(out / "thesis.csv")
+    assert [r["claim"] for r in checks] == [c.claim for c in summary.checks] and len(checks) == 5
+    assert "## Against the thesis" in (out / "index.md").read_text()
 
 
 def test_history_csv_equals_the_history(exp2):
