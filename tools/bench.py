@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-SECTIONS = ("physics", "numba2d", "pybullet", "neuro", "world", "episode", "compiled", "evolution")
+SECTIONS = ("physics", "numba2d", "pybullet", "neuro", "world", "episode", "compiled", "evolution", "workers")
 
 
 def main(argv: list[str] | None = None) -> int:
