@@ -242,7 +242,7 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
     step("animation", do_anim)
 
     save_table("summary", summary.table())
-    best = fitness_history_table(history)["best_ever"] if history else None
+    best = fitness_history_table(history)["best"] if history else None
     summary.checks = thesis_checks(spec.name, summary.rows, best)
     if summary.checks:
         cols = ("claim", "thesis", "target", "ours", "met", "source")

@@ -4,8 +4,9 @@
 and the run's fitness history, and returns one :class:`Check` per claim of section 5.1 (experiment 1) or
 5.2 (experiment 2) that has a number. :func:`fitness_rises` finds the rises of a best-ever fitness curve
 (the thesis: a first abrupt rise, then "the second fitness score rise, approximately at generation 300",
-Fig. 5.8a). ``analyze`` writes them to ``thesis.csv`` and the "Against the thesis" table of ``index.md``
-(docs/analysis.md).
+Fig. 5.8a, a plot of each generation's best), taken on the per-generation best smoothed by a running
+median (:func:`smoothed_best`). ``analyze`` writes them to ``thesis.csv`` and the "Against the thesis"
+table of ``index.md`` (docs/analysis.md).
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ RISE_MIN_GAIN = 0.15
 #: ... within this share of the generations (at least :data:`RISE_MIN_WINDOW` generations).
 RISE_WINDOW = 0.025
 RISE_MIN_WINDOW = 10
+#: the fewest generations :func:`smoothed_best` takes the median over.
+SMOOTH_MIN = 5
 
 
 @dataclass(frozen=True)
@@ -88,6 +91,22 @@ def fitness_rises(best_ever: Sequence[float], window: int | None = None, min_gai
     return out
 
 
+def smoothed_best(best: Sequence[float], k: int | None = None) -> np.ndarray:
+    """The per-generation best fitness, each generation the median of it and the ``k - 1`` before it
+    (default ``k`` = 1 % of the generations, at least :data:`SMOOTH_MIN`): a generation whose trial seeds
+    were easy (one lucky genome) does not make a rise of its own, as it would in the best-ever curve.
+    NaN and ``-inf`` generations are left out of the medians (NaN where a window has none)."""
+    b = np.asarray(best, dtype=np.float64)
+    b = np.where(np.isfinite(b), b, np.nan)
+    k = k if k is not None else max(SMOOTH_MIN, int(round(0.01 * b.size)))
+    out = np.full(b.size, np.nan)
+    for g in range(b.size):
+        w = b[max(0, g - k + 1): g + 1]
+        if np.isfinite(w).any():
+            out[g] = np.nanmedian(w)
+    return out
+
+
 def _row(rows: Sequence[SummaryRow], figure: str, starts: str, ends: str = "") -> SummaryRow | None:
     for r in rows:
         if r.figure == figure and r.quantity.startswith(starts) and r.quantity.endswith(ends):
@@ -104,7 +123,7 @@ def _check(claim: str, thesis: str, target: str, row: SummaryRow | None, ok, sou
 
 
 def _rise_check(history_best: Sequence[float] | None) -> Check:
-    rises = fitness_rises(history_best) if history_best is not None else []
+    rises = fitness_rises(smoothed_best(history_best)) if history_best is not None else []
     second = rises[1][0] if len(rises) > 1 else math.nan
     src = ("history: " + ", ".join(f"{a}-{b} (+{g:.3f})" for a, b, g in rises)) if rises else "history: -"
     if history_best is None:
@@ -119,7 +138,8 @@ def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
                   history_best: Sequence[float] | None = None) -> list[Check]:
     """The claims of the thesis's section 5.1 (``experiment="task_switching"``) or 5.2
     (``"communication"``) against the post-evaluation ``rows`` (:class:`~swarm2d.analysis.report.Summary`
-    rows) and the run's best-ever fitness per generation ``history_best``.
+    rows) and the run's per-generation best fitness ``history_best`` (the curve of Fig. 5.8a; its rises
+    are those of :func:`fitness_rises` on :func:`smoothed_best`).
 
     Experiment 1: task B1's median fitness ``>= 0.66`` (2 of 3 cubes, Fig. 5.1b); the red light followed
     at a steady-state distance ``<= 0.66`` units (the thesis's ~0.2 m, Fig. 5.3); the light reached within
@@ -184,4 +204,4 @@ def checks_markdown(checks: Sequence[Check]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Check", "checks_markdown", "fitness_rises", "thesis_checks"]
+__all__ = ["Check", "checks_markdown", "fitness_rises", "smoothed_best", "thesis_checks"]

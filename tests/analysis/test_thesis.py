@@ -83,7 +83,20 @@ def test_experiment_2_checks_message_difference_following_and_second_rise():
     assert math.isclose(c[0].ours, 0.85) and c[0].met
     assert c[1].ours == 0.5 and c[1].met
     assert math.isclose(c[2].ours, -0.05) and c[2].met is False
-    assert c[4].ours == 300 and c[4].met and "300-320" in c[4].source
+    # the per-generation best smoothed by a trailing median of 6: the climb 300-320 shows as 302-323
+    assert c[4].ours == 302 and c[4].met and "302-323" in c[4].source
     none = th.thesis_checks("communication", rows[:1])
     assert math.isnan(none[0].ours) and none[0].met is None and none[4].met is None
     assert th.thesis_checks("foraging", rows) == []
+
+
+def test_smoothing_removes_a_lucky_generation_but_keeps_a_lasting_rise():
+    best = np.full(200, 0.1)
+    best[50] = 0.9          # one generation on easy seeds
+    best[120:] = 0.4        # a lasting rise
+    best[130] = np.nan      # every genome failed
+    s = th.smoothed_best(best, k=5)
+    assert s[50] == 0.1 and s[119] == 0.1 and s[121] == 0.1 and s[122] == 0.4 and s[130] == 0.4
+    assert [(a, e) for a, e, _ in th.fitness_rises(th.smoothed_best(best))] == [(121, 122)]
+    assert [(a, e) for a, e, _ in th.fitness_rises(best)] == [(49, 50)]  # the best-ever curve: the spike
+    assert np.isnan(th.smoothed_best([np.nan, np.nan, 0.2])[:2]).all()
