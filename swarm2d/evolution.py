@@ -305,6 +305,7 @@ def run(
     last_saved = start if result.checkpoint is not None else None
     done = start
     last_state: dict | None = None
+
     def spent() -> bool:  # the max_time budget is spent
         return max_time is not None and sum(r["wall_time_s"] for r in history) >= max_time
 

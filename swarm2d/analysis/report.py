@@ -9,8 +9,6 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from swarm2d.analysis.pca import activity_pca, pca_trajectory_table, pca_variance_table
 from swarm2d.analysis.summary import (
     Summary,
@@ -43,7 +41,7 @@ from swarm2d.analysis.tables import (
     task_order,
     write_csv,
 )
-from swarm2d.analysis.thesis import checks_markdown, thesis_checks
+from swarm2d.analysis.thesis import checks_markdown, checks_table, thesis_checks
 from swarm2d.runfiles import write_text_atomic
 from swarm2d.trace import Trace
 
@@ -245,10 +243,7 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
     best = fitness_history_table(history)["best"] if history else None
     summary.checks = thesis_checks(spec.name, summary.rows, best)
     if summary.checks:
-        cols = ("claim", "thesis", "target", "ours", "met", "source")
-        save_table("thesis", {c: np.array([("" if getattr(k, c) is None else getattr(k, c))
-                                            if c == "met" else getattr(k, c) for k in summary.checks])
-                              for c in cols})
+        save_table("thesis", checks_table(summary.checks))
     summary.timings_s["total"] = time.perf_counter() - t_all
     summary.index = _write_index(out, spec, traces, figures, summary, ep)
     summary.files.append(summary.index)

@@ -195,6 +195,14 @@ def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
     return []
 
 
+def checks_table(checks: Sequence[Check]) -> dict[str, np.ndarray]:
+    """The checks as a table (``claim, thesis, target, ours, met, source``; ``met`` empty where ``None``),
+    for :func:`swarm2d.analysis.tables.write_csv`."""
+    cols = ("claim", "thesis", "target", "ours", "met", "source")
+    return {name: np.array(["" if getattr(c, name) is None else getattr(c, name) for c in checks])
+            for name in cols}
+
+
 def checks_markdown(checks: Sequence[Check]) -> str:
     """The checks as a Markdown table."""
     lines = ["| claim | thesis | target | ours | met | from |", "|---|---|---|---:|---|---|"]
@@ -204,4 +212,4 @@ def checks_markdown(checks: Sequence[Check]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Check", "checks_markdown", "fitness_rises", "smoothed_best", "thesis_checks"]
+__all__ = ["Check", "checks_markdown", "checks_table", "fitness_rises", "smoothed_best", "thesis_checks"]
