@@ -21,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Variant", "make_variants", "format_value", "best_so_far", "band_over_time", "summarize",
-           "pairwise_tests", "format_table", "format_markdown", "plot_curves", "plot_post_boxplots"]
+__all__ = ["Variant", "make_variants", "linked_keys", "format_value", "best_so_far", "band_over_time",
+           "summarize", "pairwise_tests", "format_table", "format_markdown", "plot_curves",
+           "plot_post_boxplots"]
 
 
 # -- variants ----------------------------------------------------------------------------------------------
@@ -42,8 +43,8 @@ class Variant:
 
     @property
     def overrides(self) -> list[str]:
-        """The ``--set`` strings of this variant."""
-        return [f"{k}={json.dumps(v)}" for k, v in self.assignments]
+        """The ``--set`` strings of this variant (a linked key ``K1+K2`` sets each of its keys)."""
+        return [f"{k}={json.dumps(v)}" for key, v in self.assignments for k in linked_keys(key)]
 
     @property
     def dir_name(self) -> str:
@@ -51,8 +52,20 @@ class Variant:
         return re.sub(r"[^A-Za-z0-9._=,+-]", "_", self.label)
 
 
+def linked_keys(key: str) -> list[str]:
+    """The config paths of a ``--vary`` key: ``K1+K2+...`` links several paths that take the same value
+    (e.g. ``algorithm.evaluation_steps+world.objects.task_scheduler.params.total_timesteps``, which the
+    config requires equal); a plain key is itself."""
+    return [k.strip() for k in key.split("+")]
+
+
 def _short_keys(keys: Sequence[str]) -> list[str]:
-    """The shortest dotted suffix of each key that no other key ends with."""
+    """The shortest dotted suffix of each key that no other key ends with (of each path of a linked key,
+    joined with ``+``)."""
+    paths = [p for k in keys for p in linked_keys(k)]
+    if len(paths) != len(keys):
+        short = iter(_short_keys(paths))
+        return ["+".join(next(short) for _ in linked_keys(k)) for k in keys]
     parts = [k.split(".") for k in keys]
     out = []
     for p in parts:

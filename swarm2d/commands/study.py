@@ -60,6 +60,7 @@ from swarm2d.study import (
     format_markdown,
     format_table,
     format_value,
+    linked_keys,
     make_variants,
     pairwise_tests,
     plot_curves,
@@ -122,8 +123,11 @@ def parse_vary(items: Sequence[str]) -> list[tuple[str, list[Any]]]:
         parsed = [_parse_value(v) for v in values]
         if len({json.dumps(v, sort_keys=True) for v in parsed}) != len(parsed):
             raise CLIError(f"--vary {key}: a value is given twice in {raw!r}")
-        if key in (k for k, _ in out):
-            raise CLIError(f"--vary {key}: the key is given twice (put all values in one --vary)")
+        paths = linked_keys(key)
+        if any(not p for p in paths):
+            raise CLIError(f"--vary {key}: an empty path in a linked key (expected K1+K2=V1,V2,...)")
+        if len(set(paths)) != len(paths) or set(paths) & {p for k, _ in out for p in linked_keys(k)}:
+            raise CLIError(f"--vary {key}: a key is given twice (put all values in one --vary)")
         out.append((key, parsed))
     return out
 
@@ -159,9 +163,10 @@ def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
     variants = make_variants(vary)
     experiments = {}
     for v in variants:
-        for key, value in v.assignments:  # each key alone first: the error names the --vary key
+        for key, value in v.assignments:  # each key (with its linked paths) alone first: the error names it
             try:
-                load_experiment(args.config, base_sets + [f"{key}={json.dumps(value)}"])
+                sets = [f"{k}={json.dumps(value)}" for k in linked_keys(key)]
+                load_experiment(args.config, base_sets + sets)
             except ConfigError as exc:
                 raise CLIError(f"--vary {key}={format_value(value)}: {exc.path}: {exc.message}") from None
         try:

@@ -162,3 +162,23 @@ def test_a_run_is_finished_by_its_generations_or_by_a_spent_budget(tmp_path):
     assert _finished(run, 10, max_time=30.0)      # a smaller one
     assert not _finished(run, 10, max_time=120.0)  # a larger one resumes it
     assert _finished(run, 4)
+
+
+def test_a_linked_key_sets_several_paths_to_one_value():
+    from swarm2d.config import load_experiment
+    key = "algorithm.evaluation_steps+world.objects.task_scheduler.params.total_timesteps"
+    vs = study.make_variants(parse_vary([f"{key}=400,600", "topology.learning_rule.decay=0"]))
+    assert [v.label for v in vs] == ["evaluation_steps+total_timesteps=400,decay=0",
+                                     "evaluation_steps+total_timesteps=600,decay=0"]
+    assert vs[1].overrides == ["algorithm.evaluation_steps=600",
+                               "world.objects.task_scheduler.params.total_timesteps=600",
+                               "topology.learning_rule.decay=0"]
+    ex = load_experiment("quick_communication", vs[1].overrides)  # the config requires them equal
+    assert ex.algorithm.evaluation_steps == 600
+    assert study.linked_keys("a.b") == ["a.b"]
+
+
+@pytest.mark.parametrize("items", [["a.b+a.b=1"], ["a.b+=1"], ["a.b+c.d=1", "c.d=2"]])
+def test_bad_linked_keys_are_refused(items):
+    with pytest.raises(Exception, match="--vary"):
+        parse_vary(items)
