@@ -26,7 +26,7 @@ from pathlib import Path
 
 from swarm2d.commands.common import close_log
 from swarm2d.commands.evolve import cmd_evolve
-from swarm2d.commands.post import cmd_analyze, cmd_eval, cmd_render
+from swarm2d.commands.post import cmd_analyze, cmd_eval, cmd_render, cmd_select
 from swarm2d.commands.study import cmd_study
 from swarm2d.commands.tools import cmd_config_convert, cmd_experiments
 from swarm2d.commands.transfer import cmd_transfer
@@ -81,6 +81,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     _post(sub, "analyze", "post-evaluate a run and write the thesis's analysis figures", cmd_analyze,
           schedule=True)
+
+    sl = _post(sub, "select", "pick the genome to report: the best-ever and the newest population's best "
+               "on validation trials", cmd_select)
+    sl.add_argument("--candidates", type=int_arg(0, 10_000), default=10,
+                    help="best genomes of the newest checkpoint's population to try besides the best-ever")
 
     t = _post(sub, "transfer", "evaluate a genome on pymunk2d and pybullet3d side by side", cmd_transfer)
     t.add_argument("--backends", default="pymunk2d,pybullet3d")

@@ -17,6 +17,10 @@ from swarm2d.errors import Swarm2DError
 
 EVAL_GENERATION = 10**6
 """Generation index of the post-evaluation seeds: far from any training generation's shared seeds."""
+VALIDATION_GENERATION = EVAL_GENERATION + 1
+"""Generation index of ``swarm2d select``'s validation trials: seeds of their own, apart from every
+training generation's and from ``eval``'s (:data:`EVAL_GENERATION`), so that the genome it picks is then
+post-evaluated on trials it was not picked on."""
 
 
 class CLIError(Swarm2DError):

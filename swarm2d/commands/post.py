@@ -11,6 +11,8 @@ import numpy as np
 
 from swarm2d.commands.common import (
     EVAL_GENERATION,
+    VALIDATION_GENERATION,
+    CLIError,
     eval_scores,
     executor_from_args,
     load_genome_args,
@@ -20,6 +22,10 @@ from swarm2d.commands.common import (
     task_names,
 )
 from swarm2d.runfiles import RunDir, read_history_csv, write_csv_atomic
+
+SELECTED_GENOME = "selected_genome.json"
+"""What ``swarm2d select`` writes into the run directory (a genome file: ``eval``, ``analyze``, ``render``
+and ``transfer`` take it)."""
 
 
 def cmd_eval(args) -> int:
@@ -44,6 +50,69 @@ def cmd_eval(args) -> int:
         write_csv_atomic(Path(args.csv), ["trial", *names],
                          ([t, *[f"{v:.6g}" for v in row]] for t, row in enumerate(scores)))
         print(f"wrote {args.csv}")
+    return 0
+
+
+def cmd_select(args) -> int:
+    """``swarm2d select RUN``: the run's best-ever genome and the ``--candidates`` best of its newest
+    checkpoint's population (by their last training fitness), each on ``--trials`` validation trials
+    (``SeedTree(--seed).trial_seeds(VALIDATION_GENERATION, n)``: neither training's nor ``eval``'s seeds);
+    the one with the highest mean combined fitness goes to ``RUN/selected_genome.json``, the table to
+    ``RUN/selection.csv``. The best-ever genome is the one whose training evaluation (a few trials on the
+    generation's shared seeds) was luckiest; this picks the one that does best on trials of its own."""
+    from swarm2d.episode import EpisodeFitness
+    from swarm2d.evolution import make_experiment_strategy
+    from swarm2d.runfiles import load_checkpoint, save_genome
+    from swarm2d.seeding import SeedTree
+    from swarm2d.validation import check_runnable
+    run_dir = Path(args.run)
+    if not run_dir.is_dir():
+        raise CLIError(f"{run_dir}: select needs a run directory (with checkpoints), not a genome file")
+    experiment, best, info = load_genome_args(args)
+    check_runnable(experiment, genome=best, backend_from="--backend" if args.backend else "world.engine")
+    candidates = [("best-ever", best, info.get("fitness"))]
+    newest = RunDir(run_dir).newest_checkpoint()
+    generation = info.get("generation") or 0
+    if newest is not None:
+        generation, path = newest
+        strategy = make_experiment_strategy(experiment)
+        state = load_checkpoint(path)["payload"]["strategy"]
+        strategy = type(strategy).from_state(state)
+        pop, fit = getattr(strategy, "population", None), getattr(strategy, "fitness", None)
+        if pop and fit is not None:
+            seen = {repr(best)}
+            order = np.argsort(-np.nan_to_num(np.asarray(fit, dtype=np.float64), nan=-np.inf), kind="stable")
+            for rank, i in enumerate(order[: args.candidates]):
+                genome = pop[int(i)].to_dict() if hasattr(pop[int(i)], "to_dict") else pop[int(i)]
+                if repr(genome) not in seen:
+                    seen.add(repr(genome))
+                    candidates.append((f"generation {generation} #{rank + 1}", genome, float(fit[int(i)])))
+    fitness = EpisodeFitness(experiment)
+    seeds = SeedTree(args.seed).trial_seeds(VALIDATION_GENERATION, args.trials)
+    names = task_names(experiment) + ["combined"]
+    rows = []
+    with executor_from_args(args) as ex:
+        for label, genome, train in candidates:
+            scores = eval_scores(fitness, genome, seeds, ex)
+            comb = scores[:, -1]
+            rows.append((label, genome, train, float(np.nanmean(comb)), float(np.nanmedian(comb)),
+                         [float(np.nanmedian(scores[:, k])) for k in range(len(names) - 1)]))
+    pick = max(range(len(rows)), key=lambda k: (rows[k][3], -k))
+    label, genome, train, mean, med, _ = rows[pick]
+    save_genome(run_dir / SELECTED_GENOME, experiment, info.get("strategy") or "?", genome,
+                float(train) if train is not None else float("nan"), int(generation))
+    head = ["candidate", "training_fitness", "validation_mean", "validation_median",
+            *[f"median_{n}" for n in names[:-1]], "selected"]
+    write_csv_atomic(run_dir / "selection.csv", head,
+                     ([r[0], f"{r[2]:.6g}" if r[2] is not None else "", f"{r[3]:.6g}", f"{r[4]:.6g}",
+                       *[f"{v:.6g}" for v in r[5]], int(k == pick)] for k, r in enumerate(rows)))
+    print(f"{run_dir}: {len(rows)} candidates on {args.trials} validation trials (combined fitness)")
+    print(f"{'candidate':24s} {'training':>9s} {'val. mean':>9s} {'val. median':>11s}")
+    for k, r in enumerate(rows):
+        train_s = f"{r[2]:9.4f}" if r[2] is not None else f"{'?':>9s}"
+        print(f"{r[0]:24s} {train_s} {r[3]:9.4f} {r[4]:11.4f}{'  <- selected' if k == pick else ''}")
+    print(f"wrote {run_dir / SELECTED_GENOME} ({label}) and {run_dir / 'selection.csv'}; post-evaluate it "
+          f"with swarm2d eval/analyze/transfer {run_dir / SELECTED_GENOME}")
     return 0
 
 
@@ -121,7 +190,8 @@ def cmd_analyze(args) -> int:
         futures = [ex.submit(fitness.record, genome, s) for s in seeds]
         traces = [f.result() for f in futures]
     t_eval = time.perf_counter() - t0
-    history = read_history_csv(RunDir(run_dir).history) if run_dir.is_dir() else []
+    hist = RunDir(run_dir if run_dir.is_dir() else run_dir.parent).history  # a genome file in a run dir too
+    history = read_history_csv(hist) if hist.is_file() else []
     out = out_dir(args, "analysis")
     summary = analyze(traces, history, out, experiment=experiment.algorithm.fitness_function,
                       task_names=task_names(experiment))

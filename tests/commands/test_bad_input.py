@@ -78,6 +78,8 @@ ARGS = [
     (EVOLVE + ["--generations", "x"], ["--generations"]),
     (EVOLVE + ["--generations", str(10**9)], ["--generations", "1000000"]),
     (EVOLVE + ["--max-time", "0"], ["--max-time", "duration"]),
+    (["select", "{run}", "--candidates", "-1"], ["--candidates", "-1"]),
+    (["select", "{run}/best_genome.json"], ["select needs a run directory"]),
     (EVOLVE + ["--max-time", "2x"], ["--max-time", "2x"]),
     (EVOLVE + ["--max-time", "m30h"], ["--max-time"]),
     (EVOLVE + ["-n", "0"], ["--ncpu"]),

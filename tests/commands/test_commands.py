@@ -228,3 +228,31 @@ def test_evolve_max_time_stops_checkpointed_and_says_so(tmp_path, capsys):
     # resumed with a larger budget it goes on where it stopped
     assert main(["evolve", "quick_communication", "-r", "--generations", "3", "--out", str(run)]) == 0
     assert len(read_history_csv(run / "history.csv")) == 3
+
+
+def test_select_picks_the_candidate_with_the_best_validation_mean(tiny_run, tmp_path, capsys):
+    import shutil
+
+    from swarm2d.commands.common import VALIDATION_GENERATION
+    from swarm2d.episode import EpisodeFitness
+    from swarm2d.runfiles import load_genome
+    from swarm2d.seeding import SeedTree
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    assert main(["select", str(run), "--trials", "3", "--candidates", "4"]) == 0
+    assert "<- selected" in capsys.readouterr().out
+    with open(run / "selection.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert rows[0]["candidate"] == "best-ever" and 2 <= len(rows) <= 5
+    means = [float(r["validation_mean"]) for r in rows]
+    (pick,) = [k for k, r in enumerate(rows) if r["selected"] == "1"]
+    assert means[pick] == max(means) and pick == means.index(max(means))  # ties: the first
+    # the file holds that genome: its combined fitness on the validation seeds is the table's mean
+    experiment, genome, _ = load_genome(str(run / "selected_genome.json"))
+    seeds = SeedTree(0).trial_seeds(VALIDATION_GENERATION, 3)
+    combined = [EpisodeFitness(experiment).scores(genome, [s])[0, -1] for s in seeds]
+    assert abs(float(np.mean(combined)) - means[pick]) < 1e-5 * max(1.0, abs(means[pick]))
+    # a genome file is no run directory
+    capsys.readouterr()
+    assert main(["select", str(run / "selected_genome.json")]) == 2
+    assert "select needs a run directory" in capsys.readouterr().err
