@@ -3,9 +3,11 @@
 #   1. swarm2d evolve CONFIG on numba2d with a budget of generation time (--max-time) into OUT/run;
 #      resumable: the same command again goes on from the newest checkpoint (its --set and --backend are
 #      then dropped: the run's config.json holds them), and a larger budget continues a run that spent its;
-#   2. swarm2d analyze on 50 fresh trials (the chapter 5 figures, summary.csv, thesis.csv: the thesis's
-#      claims beside ours), then the 4-slot, 8000-tick generalisation (Fig. 5.6 / 5.12) into analysis4/;
-#   3. swarm2d transfer of the best genome to pymunk2d and pybullet3d (same seeds, kept fractions).
+#   2. swarm2d select: the genome to report (the best-ever and the newest population's best, on
+#      validation trials of their own) into OUT/run/selected_genome.json;
+#   3. swarm2d analyze of it on 50 fresh trials (the chapter 5 figures, summary.csv, thesis.csv: the
+#      thesis's claims beside ours), then the 4-slot, 8000-tick generalisation (Fig. 5.6 / 5.12);
+#   4. swarm2d transfer of it to pymunk2d and pybullet3d (same seeds, kept fractions).
 # Every step's output goes to OUT/<step>.log; wall and CPU times (GNU time) to OUT/<step>.time.
 #
 # Usage: tools/reproduce.sh CONFIG OUT [BUDGET] [-- extra evolve arguments, e.g. --set K=V -n 2]
@@ -54,7 +56,9 @@ else
   step evolve swarm2d evolve "$CONFIG" --backend numba2d --out "$RUN" --max-time "$BUDGET" "$@"
 fi
 tail -n 1 "$OUT/evolve.log" | tee -a "$OUT/reproduce.log"
-step analyze swarm2d analyze "$RUN" --trials "$TRIALS" -n "$NCPU" --out "$OUT/analysis"
-step analyze4 swarm2d analyze "$RUN" --trials "$TRIALS" -n "$NCPU" --slots 4 --steps 8000 --out "$OUT/analysis4"
-step transfer swarm2d transfer "$RUN" --trials "$TRIALS" -n "$NCPU" --backends "$BACKENDS" --out "$OUT/transfer"
+step select swarm2d select "$RUN" --trials "$TRIALS" -n "$NCPU"
+G="$RUN/selected_genome.json"
+step analyze swarm2d analyze "$G" --trials "$TRIALS" -n "$NCPU" --out "$OUT/analysis"
+step analyze4 swarm2d analyze "$G" --trials "$TRIALS" -n "$NCPU" --slots 4 --steps 8000 --out "$OUT/analysis4"
+step transfer swarm2d transfer "$G" --trials "$TRIALS" -n "$NCPU" --backends "$BACKENDS" --out "$OUT/transfer"
 log "done: $OUT/analysis/index.md, $OUT/analysis4/index.md, $OUT/transfer"
