@@ -24,6 +24,9 @@ RISE_MIN_GAIN = 0.15
 #: ... within this share of the generations (at least :data:`RISE_MIN_WINDOW` generations).
 RISE_WINDOW = 0.025
 RISE_MIN_WINDOW = 10
+#: the uninformed robots follow the task's light when their share of steady-state ticks near it beats
+#: their share near the other task's light by at least this much (a group following any light: ~0).
+FOLLOW_MARGIN = 0.1
 #: the fewest generations :func:`smoothed_best` takes the median over.
 SMOOTH_MIN = 5
 
@@ -187,7 +190,7 @@ def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
                         ", uninformed"), lambda v: v >= 0.5),
             _check("uninformed robots follow the task's light, not any light: share near the task's light "
                    "minus share near the other", "Fig. 5.10-5.11: both groups at the task's light",
-                   "> 0", None, lambda v: v > 0.0, src2, margin),
+                   f">= {FOLLOW_MARGIN}", None, lambda v: v >= FOLLOW_MARGIN, src2, margin),
             _check("combined fitness (geometric mean of A2 and B2), median", "Fig. 5.8b (no number in the "
                    "text)", "-", _row(rows, "fitness_boxplot", "geometric_mean"), lambda v: True),
             _rise_check(history_best),
