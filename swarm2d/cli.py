@@ -5,6 +5,8 @@ Examples::
     swarm2d evolve quick_communication -n 2            # a bundled config by name
     swarm2d evolve task_switching --set algorithm.population_size=100 --out runs/ts
     swarm2d evolve task_switching -r                   # resume runs/task_switching
+    swarm2d evolve task_switching --max-time 2h        # a budget of generation time (resumable)
+    swarm2d select runs/ts                             # the genome to report, on validation trials
     swarm2d eval runs/ts --trials 50                   # per-task fitness statistics
     swarm2d render runs/ts --gif                       # recreated 2D frames of one episode
     swarm2d -f task_switching -r -n 20 -v              # the thesis's own command line (Table 3.2)
@@ -13,7 +15,7 @@ Examples::
 Every error a user can cause (a bad config, checkpoint, trace or argument) is one line on stderr and exit
 code 2; Ctrl-C or SIGTERM during ``evolve`` writes a checkpoint first and exits with 130.
 
-The commands: ``evolve`` (:mod:`swarm2d.commands.evolve`), ``eval``, ``render``, ``analyze``
+The commands: ``evolve`` (:mod:`swarm2d.commands.evolve`), ``eval``, ``render``, ``analyze``, ``select``
 (:mod:`swarm2d.commands.post`), ``transfer`` (:mod:`swarm2d.commands.transfer`), ``study``
 (:mod:`swarm2d.commands.study`), ``experiments`` and ``config convert`` (:mod:`swarm2d.commands.tools`).
 """
