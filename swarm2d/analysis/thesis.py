@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from swarm2d.analysis.summary import REACH_DISTANCE, REACH_WITHIN, SummaryRow
+from swarm2d.study import best_so_far
 
 #: a rise of the best-ever curve gains at least this share of the curve's whole range ...
 RISE_MIN_GAIN = 0.15
@@ -63,12 +64,8 @@ def fitness_rises(best_ever: Sequence[float], window: int | None = None, min_gai
     least :data:`RISE_MIN_WINDOW`), ``min_gain`` to :data:`RISE_MIN_GAIN` of ``max - min`` of the curve.
     NaN and ``-inf`` entries (generations where every genome failed) count as the previous value.
     """
-    b = np.asarray(best_ever, dtype=np.float64)
-    if b.size < 2:
-        return []
-    b = np.where(np.isfinite(b), b, -np.inf)
-    b = np.maximum.accumulate(b)
-    if not np.isfinite(b[-1]):
+    b = best_so_far(np.where(np.isfinite(np.asarray(best_ever, dtype=np.float64)), best_ever, np.nan))
+    if b.size < 2 or not np.isfinite(b[-1]):
         return []
     b = np.where(np.isfinite(b), b, b[np.isfinite(b)][0])
     G = b.size
@@ -129,12 +126,9 @@ def _rise_check(history_best: Sequence[float] | None) -> Check:
     rises = fitness_rises(smoothed_best(history_best)) if history_best is not None else []
     second = rises[1][0] if len(rises) > 1 else math.nan
     src = ("history: " + ", ".join(f"{a}-{b} (+{g:.3f})" for a, b, g in rises)) if rises else "history: -"
-    if history_best is None:
-        return Check("a second rise of the best fitness curve (communication emerging)",
-                     "Fig. 5.8a: second rise at about generation 300", "a second rise", math.nan, None, src)
     return Check("a second rise of the best fitness curve (communication emerging)",
                  "Fig. 5.8a: second rise at about generation 300", "a second rise", float(second),
-                 len(rises) > 1, src)
+                 None if history_best is None else len(rises) > 1, src)
 
 
 def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
