@@ -11,12 +11,14 @@ Examples::
     swarm2d render runs/ts --gif                       # recreated 2D frames of one episode
     swarm2d -f task_switching -r -n 20 -v              # the thesis's own command line (Table 3.2)
     swarm2d study quick_task_switching --vary topology.learning_rule.decay=0,0.01 --seeds 3 -n 2
+    swarm2d ablate runs/comm --clamp IR_receiver=0     # does the swarm need its messages?
 
 Every error a user can cause (a bad config, checkpoint, trace or argument) is one line on stderr and exit
 code 2; Ctrl-C or SIGTERM during ``evolve`` writes a checkpoint first and exits with 130.
 
 The commands: ``evolve`` (:mod:`swarm2d.commands.evolve`), ``eval``, ``render``, ``analyze``, ``select``
-(:mod:`swarm2d.commands.post`), ``transfer`` (:mod:`swarm2d.commands.transfer`), ``study``
+(:mod:`swarm2d.commands.post`), ``transfer`` and
+``ablate`` (:mod:`swarm2d.commands.transfer`), ``study``
 (:mod:`swarm2d.commands.study`), ``experiments`` and ``config convert`` (:mod:`swarm2d.commands.tools`).
 """
 
@@ -31,11 +33,13 @@ from swarm2d.commands.evolve import cmd_evolve
 from swarm2d.commands.post import cmd_analyze, cmd_eval, cmd_render, cmd_select
 from swarm2d.commands.study import cmd_study
 from swarm2d.commands.tools import cmd_config_convert, cmd_experiments
-from swarm2d.commands.transfer import cmd_transfer
+from swarm2d.commands.transfer import cmd_ablate, cmd_transfer
 from swarm2d.config import BOUNDS
 from swarm2d.errors import run_command
 from swarm2d.runfiles import default_run_dir
-from swarm2d.validation import MAX_SEED, backend_arg, duration_arg, int_arg
+from swarm2d.validation import MAX_SEED, backend_arg, clamp_arg, duration_arg, int_arg
+
+CLAMP_METAVAR = "STIMULUS=VALUE[@ROBOTS]"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -81,16 +85,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="which post-evaluation trial to record")
     r.add_argument("--camera", default="oblique", choices=("oblique", "top"), help="3D backends: camera")
 
-    _post(sub, "analyze", "post-evaluate a run and write the thesis's analysis figures", cmd_analyze,
-          schedule=True)
+    an = _post(sub, "analyze", "post-evaluate a run and write the thesis's analysis figures", cmd_analyze,
+               schedule=True)
+    an.add_argument("--no-lesion", action="store_true",
+                    help="skip the lesion test (the trials again with the IR receivers clamped at 0)")
 
     sl = _post(sub, "select", "pick the genome to report: the best-ever and the newest population's best "
-               "on validation trials", cmd_select)
+               "on validation trials", cmd_select, clamp=False)
     sl.add_argument("--candidates", type=int_arg(0, 10_000), default=10,
                     help="best genomes of the newest checkpoint's population to try besides the best-ever")
 
     t = _post(sub, "transfer", "evaluate a genome on pymunk2d and pybullet3d side by side", cmd_transfer)
     t.add_argument("--backends", default="pymunk2d,pybullet3d")
+
+    a = _post(sub, "ablate", "lesion test: the genome with and without clamped stimuli, on the same seeds",
+              cmd_ablate, clamp=False)
+    a.add_argument("--clamp", type=clamp_arg, action="append", required=True, metavar=CLAMP_METAVAR,
+                   help="e.g. IR_receiver=0 (every robot), task_sensor=-1@0; several: all at once")
 
     x = sub.add_parser("experiments", help="list the bundled experiment configs")
     _common(x)
@@ -124,10 +135,15 @@ def _version() -> str:
     return __version__
 
 
-def _post(sub, name: str, help_text: str, func, *, trials: bool = True, schedule: bool = False):
-    """A post-evaluation subcommand: a run directory or genome file, trials, episode schedule."""
+def _post(sub, name: str, help_text: str, func, *, trials: bool = True, schedule: bool = False,
+          clamp: bool = True):
+    """A post-evaluation subcommand: a run directory or genome file, trials, episode schedule, clamps."""
     p = sub.add_parser(name, help=help_text)
     p.add_argument("run", help="run directory or genome JSON file")
+    if clamp:
+        p.add_argument("--clamp", type=clamp_arg, action="append", default=[], metavar=CLAMP_METAVAR,
+                       help="a lesion: the stimulus reads VALUE (on the listed robots, default all), e.g. "
+                            "IR_receiver=0")
     if trials:
         p.add_argument("--trials", type=int_arg(1, BOUNDS["trials"]), default=50)
     if schedule:

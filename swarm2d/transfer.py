@@ -101,8 +101,9 @@ def format_summary(rows: list[dict], backends: list[str]) -> list[str]:
     return lines
 
 
-def boxplot(scores: dict[str, np.ndarray], names: list[str], path: Path) -> Path:
-    """Side-by-side boxplots per task and backend."""
+def boxplot(scores: dict[str, np.ndarray], names: list[str], path: Path,
+            title: str = "same genome, same seeds: fitness per backend") -> Path:
+    """Side-by-side boxplots per task and backend (or condition: the keys of ``scores``)."""
     from matplotlib.figure import Figure
 
     backends = list(scores)
@@ -121,7 +122,7 @@ def boxplot(scores: dict[str, np.ndarray], names: list[str], path: Path) -> Path
     ax.set_xticks(np.arange(len(names)))
     ax.set_xticklabels(names)
     ax.set_ylabel("fitness")
-    ax.set_title("same genome, same seeds: fitness per backend")
+    ax.set_title(title)
     ax.legend(loc="best", fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()

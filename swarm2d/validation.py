@@ -73,6 +73,16 @@ def duration_arg(text: str) -> float:
     return value
 
 
+def clamp_arg(text: str):
+    """An argparse ``type=`` for ``--clamp STIMULUS=VALUE[@R1,R2,...]``: a
+    :class:`~swarm2d.config.world.Clamp` (the sensor's name is checked against the run's robots later)."""
+    from swarm2d.config.world import Clamp
+    try:
+        return Clamp.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(shorten(str(exc))) from None
+
+
 def backend_arg(text: str) -> str:
     """An argparse ``type=`` for a backend name (a registered name or an alias; checked, not imported)."""
     from backends import ALIASES, REGISTRY

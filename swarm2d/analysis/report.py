@@ -9,6 +9,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from swarm2d.analysis.pca import activity_pca, pca_trajectory_table, pca_variance_table
 from swarm2d.analysis.summary import (
     Summary,
@@ -17,6 +19,7 @@ from swarm2d.analysis.summary import (
     fitness_summary,
     following_summary,
     history_summary,
+    lesion_summary,
     light_summary,
     message_summary,
     pca_summary,
@@ -59,7 +62,8 @@ class _Figure:
 def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir: str | Path, *,
             experiment: str | None = "auto", task_names: Sequence[str] | None = None,
             episode: int | None = None, snapshot_count: int = 8, trail: int = 200,
-            gif_stride: int | None = None, gif_fps: int = 10, echo: bool = False) -> Summary:
+            gif_stride: int | None = None, gif_fps: int = 10, echo: bool = False,
+            lesioned: Sequence[Trace] | None = None) -> Summary:
     """Write every chapter 5 figure of a post-evaluation into ``out_dir`` and return the headline numbers.
 
     For each figure ``<stem>.png`` and ``<stem>.svg`` are written with ``<stem>.csv`` (the plotted numbers),
@@ -83,6 +87,10 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
         gif_stride: ticks between animation frames (default ``max(1, T // 150)``).
         gif_fps: animation frames per second.
         echo: print the summary table.
+        lesioned: the same trials again with the IR receivers clamped at 0
+            (:data:`~swarm2d.analysis.summary.LESION`), or None: the ``lesion`` figure (fitness intact and
+            clamped), its summary rows and, for experiment 2, the thesis check that the swarm needs its
+            messages (:func:`~swarm2d.analysis.summary.lesion_summary`).
 
     Returns:
         the :class:`Summary` (rows, files, index path, timings).
@@ -196,6 +204,28 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
                                    "shaded by the task in force (Fig. 5.13).", ["messages"]))
         step("messages", do_messages)
 
+    lesion = None
+    if lesioned:
+        def do_lesion() -> None:
+            nonlocal lesion
+            from swarm2d.analysis.summary import LESION_LABEL
+            from swarm2d.transfer import boxplot
+            rows, lesion = lesion_summary(traces, lesioned, spec)
+            tab = fitness_table(lesioned, spec)
+            save_table("lesion", tab)
+            cols = [c for c in tab if c not in ("trial", "order", "fitness")]
+            scores = {c: np.column_stack([t[k] for k in cols]) for c, t in
+                      (("intact", fitness_table(traces, spec)), (LESION_LABEL, tab))}
+            title = f"same genome, same seeds: intact and with the {LESION_LABEL}"
+            summary.files.append(boxplot(scores, cols, out / "lesion.png", title=title))
+            summary.rows.extend(rows)
+            figures.append(_Figure("lesion", f"Fitness of the same {len(traces)} trials intact and with the "
+                                   f"{LESION_LABEL} (a lesion test: a swarm that uses its messages loses "
+                                   f"fitness without them; combined medians {lesion.intact:.3f} and "
+                                   f"{lesion.lesioned:.3f}, U test p = {lesion.p:.3g}).", ["lesion"],
+                                   ["png"]))
+        step("lesion", do_lesion)
+
     ep = representative_trial(traces, next(iter(group_by_order(traces)))) if episode is None else int(episode)
     if not 0 <= ep < len(traces):
         raise ValueError(f"episode {ep} out of range for {len(traces)} traces")
@@ -241,7 +271,7 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
 
     save_table("summary", summary.table())
     best = fitness_history_table(history)["best"] if history else None
-    summary.checks = thesis_checks(spec.name, summary.rows, best)
+    summary.checks = thesis_checks(spec.name, summary.rows, best, lesion)
     if summary.checks:
         save_table("thesis", checks_table(summary.checks))
     summary.timings_s["total"] = time.perf_counter() - t_all

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +15,7 @@ from swarm2d.analysis.tables import (
     TRANSIT_TICKS,
     ExperimentSpec,
     Table,
+    fitness_table,
     light_distances,
     nest_distances,
     robot_groups,
@@ -194,6 +195,49 @@ def transit_summary(traces: Sequence[Trace], spec: ExperimentSpec, figure: str =
         rows.append(_row(figure, f"share of switches reached within {within} ticks{suffix}",
                          reached))
     return rows
+
+
+#: the lesion ``swarm2d analyze`` makes where the robots have an IR receiver: every receiver reads 0 (what
+#: it reads with no sender in range), so the messages carry nothing (``--clamp`` spelling).
+LESION = "IR_receiver=0"
+LESION_LABEL = "IR receivers clamped at 0"
+
+
+@dataclass(frozen=True)
+class Lesion:
+    """The combined fitness of the swarm intact and with :data:`LESION`, on the same trial seeds.
+
+    Attributes:
+        intact, lesioned: the two medians of the per-trial geometric mean (Eq. 4.8).
+        kept: ``lesioned / intact`` (NaN where intact is not positive).
+        p: two-sided Mann-Whitney U test of the two per-trial distributions.
+    """
+
+    intact: float
+    lesioned: float
+    kept: float
+    p: float
+
+
+def lesion_summary(traces: Sequence[Trace], lesioned: Sequence[Trace], spec: ExperimentSpec
+                   ) -> tuple[list[SummaryRow], Lesion]:
+    """The post-evaluation again with the IR receivers clamped (``lesioned``: the same trial seeds as
+    ``traces``): its per-task fitness and geometric mean, and which light each robot group follows
+    (:func:`following_summary`), as rows of the ``lesion`` figure; and the :class:`Lesion` comparison. A
+    swarm whose uninformed robots learn the task from the messages loses fitness and its uninformed
+    robots' preference for the task's light; one that does not use them keeps both."""
+    from swarm2d.transfer import kept, mann_whitney_u
+    intact, cut = fitness_table(traces, spec), fitness_table(lesioned, spec)
+    keys = [c for c in cut if c not in ("trial", "order", "fitness")]
+    rows = [_row("lesion", (k if k == "geometric_mean" else f"fitness {k}") + f", {LESION_LABEL}", cut[k])
+            for k in keys]
+    rows += [replace(r, figure="lesion", quantity=f"{r.quantity}, {LESION_LABEL}")
+             for r in following_summary(lesioned, spec)]
+    a, b = intact["geometric_mean"], cut["geometric_mean"]
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    med_a = float(np.median(a)) if a.size else math.nan
+    med_b = float(np.median(b)) if b.size else math.nan
+    return rows, Lesion(med_a, med_b, kept(med_b, med_a), mann_whitney_u(a, b)[1])
 
 
 def cube_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[SummaryRow]:

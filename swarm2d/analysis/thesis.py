@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarm2d.analysis.summary import REACH_DISTANCE, REACH_WITHIN, SummaryRow
+from swarm2d.analysis.summary import LESION_LABEL, REACH_DISTANCE, REACH_WITHIN, Lesion, SummaryRow
 from swarm2d.study import best_so_far
 
 #: a rise of the best-ever curve gains at least this share of the curve's whole range ...
@@ -28,6 +28,8 @@ RISE_MIN_WINDOW = 10
 #: the uninformed robots follow the task's light when their share of steady-state ticks near it beats
 #: their share near the other task's light by at least this much (a group following any light: ~0).
 FOLLOW_MARGIN = 0.1
+#: the lesion's loss counts when the two-sided U test of intact against lesioned is below this.
+LESION_P = 0.05
 #: the fewest generations :func:`smoothed_best` takes the median over.
 SMOOTH_MIN = 5
 
@@ -132,7 +134,7 @@ def _rise_check(history_best: Sequence[float] | None) -> Check:
 
 
 def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
-                  history_best: Sequence[float] | None = None) -> list[Check]:
+                  history_best: Sequence[float] | None = None, lesion: Lesion | None = None) -> list[Check]:
     """The claims of the thesis's section 5.1 (``experiment="task_switching"``) or 5.2
     (``"communication"``) against the post-evaluation ``rows`` (:class:`~swarm2d.analysis.report.Summary`
     rows) and the run's per-generation best fitness ``history_best`` (the curve of Fig. 5.8a; its rises
@@ -144,7 +146,10 @@ def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
     instantaneously"). Experiment 2: the informed robots' mean message differs between the tasks by
     ``>= 0.5`` (Fig. 5.13: ~0 for A2, ~1 for B2); the uninformed robots reach the new task's light within
     500 ticks of the switch in at least half of the trials (Fig. 5.10-5.11); they follow the task's light
-    more than the other one (steady-state shares near each); the second rise of Fig. 5.8a.
+    more than the other one (steady-state shares near each); the second rise of Fig. 5.8a; and, where
+    ``lesion`` is given (:func:`~swarm2d.analysis.summary.lesion_summary`), that the swarm needs its messages
+    for it: with the IR receivers clamped its combined median is lower, U test ``p <`` :data:`LESION_P`
+    (not in the thesis, which shows the messages but never silences them: the causal half of its claim).
     """
     if experiment == "task_switching":
         return [
@@ -188,8 +193,20 @@ def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
             _check("combined fitness (geometric mean of A2 and B2), median", "Fig. 5.8b (no number in the "
                    "text)", "-", _row(rows, "fitness_boxplot", "geometric_mean"), lambda v: True),
             _rise_check(history_best),
+            *([] if lesion is None else [_lesion_check(lesion)]),
         ]
     return []
+
+
+def _lesion_check(lesion: Lesion) -> Check:
+    lower = lesion.lesioned < lesion.intact and lesion.p < LESION_P
+    return Check(f"the swarm needs its messages: combined median with the {LESION_LABEL}, share of the "
+                 "intact one",
+                 "section 5.2: the uninformed robots learn the task over IR (not tested by a lesion)",
+                 f"< 1, U test p < {LESION_P}", float(lesion.kept),
+                 None if not np.isfinite(lesion.p) else bool(lower),
+                 f"lesion: combined median intact {lesion.intact:.3f}, clamped {lesion.lesioned:.3f}, "
+                 f"p = {lesion.p:.3g}")
 
 
 def checks_table(checks: Sequence[Check]) -> dict[str, np.ndarray]:

@@ -43,11 +43,12 @@ def load_experiment_args(args) -> Any:
 
 def load_genome_args(args) -> tuple[Any, Any, dict]:
     """``(experiment, genome, info)`` of ``args.run`` (a run directory or a genome file), the experiment
-    being the genome's own with ``--set`` and ``--backend`` applied (what ``eval``, ``render``,
+    being the genome's own with ``--set``, ``--backend`` and ``--clamp`` applied (what ``eval``, ``render``,
     ``analyze`` and ``transfer`` evaluate)."""
     from swarm2d.runfiles import load_genome
     experiment, genome, info = load_genome(args.run)
-    return experiment.with_assignments(cli_overrides(args)), genome, info
+    experiment = experiment.with_assignments(cli_overrides(args))
+    return experiment.with_clamps(getattr(args, "clamp", None) or ()), genome, info
 
 
 def executor_from_args(args):

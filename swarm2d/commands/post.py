@@ -174,6 +174,8 @@ def capture_3d_frames(runner, out: Path, stride: int, camera: str) -> list[Path]
 def cmd_analyze(args) -> int:
     """``swarm2d analyze RUN``: post-evaluate with recorded traces and write the chapter 5 figures."""
     from swarm2d.analysis.report import analyze
+    from swarm2d.analysis.summary import LESION
+    from swarm2d.config import Clamp
     from swarm2d.episode import EpisodeFitness
     from swarm2d.seeding import SeedTree
     run_dir = Path(args.run)
@@ -184,18 +186,22 @@ def cmd_analyze(args) -> int:
     check_runnable(experiment, genome=genome, backend_from="--backend" if args.backend else "world.engine")
     check_writable_dir(out_dir(args, "analysis"), "--out")
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
+    lesion = "IR_receiver" in experiment.world.robots.sensors and not args.no_lesion
     t0 = time.perf_counter()
     with executor_from_args(args) as ex:
-        fitness = EpisodeFitness(experiment)
-        futures = [ex.submit(fitness.record, genome, s) for s in seeds]
-        traces = [f.result() for f in futures]
+        runs = [EpisodeFitness(experiment)]
+        if lesion:  # the same trials with every IR receiver clamped at 0: does the swarm need its messages?
+            runs.append(EpisodeFitness(experiment.with_clamps([Clamp.parse(LESION)])))
+        futures = [[ex.submit(fitness.record, genome, s) for s in seeds] for fitness in runs]
+        traces, *lesioned = [[f.result() for f in fs] for fs in futures]
     t_eval = time.perf_counter() - t0
     hist = RunDir(run_dir if run_dir.is_dir() else run_dir.parent).history  # a genome file in a run dir too
     history = read_history_csv(hist) if hist.is_file() else []
     out = out_dir(args, "analysis")
     summary = analyze(traces, history, out, experiment=experiment.algorithm.fitness_function,
-                      task_names=task_names(experiment))
+                      task_names=task_names(experiment), lesioned=lesioned[0] if lesioned else None)
     print(summary)
-    print(f"post-evaluation of {args.trials} trials: {t_eval:.1f} s; figures in {out} "
+    again = f" (and again lesioned, {LESION})" if lesion else ""
+    print(f"post-evaluation of {args.trials} trials{again}: {t_eval:.1f} s; figures in {out} "
           f"(total {time.perf_counter() - t0:.1f} s)")
     return 0

@@ -1,6 +1,7 @@
 """``swarm2d transfer RUN --backends A,B``: the same genome on the same trial seeds in two (or more) physics
 worlds; writes the per-trial scores to ``transfer.csv``, the summary to ``transfer_summary.csv`` and a
-boxplot to ``transfer.png`` (statistics: :mod:`swarm2d.transfer`).
+boxplot to ``transfer.png`` (statistics: :mod:`swarm2d.transfer`). ``swarm2d ablate RUN --clamp S=V``: the
+same comparison between the genome intact and with stimuli clamped (a lesion test), into ``ablation*``.
 """
 
 from __future__ import annotations
@@ -54,10 +55,7 @@ class _quiet_native_output:
 def cmd_transfer(args) -> int:
     """``swarm2d transfer``: evaluate, compare, print the table, write the files."""
     from swarm2d.episode import EpisodeFitness
-    from swarm2d.seeding import SeedTree
 
-    if args.trials < 2:
-        raise CLIError(f"--trials must be >= 2 for a two-sample test, got {args.trials}")
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
     if len(backends) < 2:
         raise CLIError(f"--backends needs at least two names, got {args.backends!r}")
@@ -68,6 +66,7 @@ def cmd_transfer(args) -> int:
         if b not in REGISTRY and b not in ALIASES:
             raise CLIError(f"--backends: unknown backend {shorten(repr(b))}"
                            f"{did_you_mean(b, [*REGISTRY, *ALIASES])}")
+    _check_trials(args)
     experiment, genome, info = load_genome_args(args)
     for b in backends:
         try:
@@ -75,25 +74,59 @@ def cmd_transfer(args) -> int:
                 backend_class(b)
         except UnknownBackendError as exc:
             raise CLIError(f"--backends: {exc}") from None
+    conditions = {b: EpisodeFitness(experiment, b) for b in backends}
+    print(f"{args.run}: {info.get('strategy')} genome, {args.trials} trials with the same seeds on "
+          f"{' and '.join(backends)}")
+    return _compare(args, experiment, genome, conditions, "transfer", "fitness per backend")
+
+
+def cmd_ablate(args) -> int:
+    """``swarm2d ablate RUN --clamp IR_receiver=0``: the genome intact and with the clamped stimuli (a
+    lesion test: a swarm that uses its messages loses fitness when they are clamped), same seeds, same
+    backend; writes ``ablation.csv``, ``ablation_summary.csv`` and ``ablation.png``."""
+    from swarm2d.episode import EpisodeFitness
+
+    _check_trials(args)
+    clamps, args.clamp = args.clamp, []  # the reference is the genome intact (--set and --backend only)
+    experiment, genome, info = load_genome_args(args)
+    clamped = experiment.with_clamps(clamps)
+    label = ", ".join(map(str, clamps))
+    conditions = {"intact": EpisodeFitness(experiment), "clamped": EpisodeFitness(clamped)}
+    print(f"{args.run}: {info.get('strategy')} genome, {args.trials} trials with the same seeds, intact and "
+          f"with {label} (on {experiment.world.engine})")
+    return _compare(args, experiment, genome, conditions, "ablation", f"intact and with {label}")
+
+
+def _check_trials(args) -> None:
+    if args.trials < 2:
+        raise CLIError(f"--trials must be >= 2 for a two-sample test, got {args.trials}")
+
+
+def _compare(args, experiment, genome, conditions: dict, stem: str, what: str) -> int:
+    """Evaluate ``genome`` under every condition (the first is the reference) on the same
+    ``--trials`` seeds; print :func:`~swarm2d.transfer.format_summary`'s table; write ``{stem}.csv`` (per
+    trial), ``{stem}_summary.csv`` and ``{stem}.png`` into ``--out`` (default ``RUN/{stem}``)."""
+    from swarm2d.seeding import SeedTree
+
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
     names = task_names(experiment) + ["combined"]
     scores: dict[str, np.ndarray] = {}
     timing: dict[str, float] = {}
     with executor_from_args(args) as ex:
-        for b in backends:
+        for c, fitness in conditions.items():
             t0 = time.perf_counter()
-            scores[b] = eval_scores(EpisodeFitness(experiment, b), genome, seeds, ex)
-            timing[b] = time.perf_counter() - t0
-    out = out_dir(args, "transfer")
+            scores[c] = eval_scores(fitness, genome, seeds, ex)
+            timing[c] = time.perf_counter() - t0
+    out = out_dir(args, stem)
     out.mkdir(parents=True, exist_ok=True)
-    per_trial = ([t, b, *[f"{v:.6g}" for v in row]] for b in backends for t, row in enumerate(scores[b]))
-    write_csv_atomic(out / "transfer.csv", ["trial", "backend", *names], per_trial)
+    labels = list(conditions)
+    column = "backend" if stem == "transfer" else "condition"
+    per_trial = ([t, c, *[f"{v:.6g}" for v in row]] for c in labels for t, row in enumerate(scores[c]))
+    write_csv_atomic(out / f"{stem}.csv", ["trial", column, *names], per_trial)
     rows = summarize(scores, names)
-    write_csv_atomic(out / "transfer_summary.csv", list(rows[0]), rows)
-    boxplot(scores, names, out / "transfer.png")
-    print(f"{args.run}: {info.get('strategy')} genome, {args.trials} trials with the same seeds on "
-          f"{' and '.join(backends)}")
-    print("\n".join(format_summary(rows, backends)))
-    print("time: " + ", ".join(f"{b} {timing[b]:.1f} s" for b in backends))
-    print(f"wrote {out / 'transfer.csv'}, {out / 'transfer_summary.csv'}, {out / 'transfer.png'}")
+    write_csv_atomic(out / f"{stem}_summary.csv", list(rows[0]), rows)
+    boxplot(scores, names, out / f"{stem}.png", title=f"same genome, same seeds: {what}")
+    print("\n".join(format_summary(rows, labels)))
+    print("time: " + ", ".join(f"{c} {timing[c]:.1f} s" for c in labels))
+    print(f"wrote {out / f'{stem}.csv'}, {out / f'{stem}_summary.csv'}, {out / f'{stem}.png'}")
     return 0

@@ -47,6 +47,7 @@ from swarm2d.config.files import (
 )
 from swarm2d.config.placement import Initializer, Placement, parse_initializer, place
 from swarm2d.config.world import (
+    Clamp,
     CubeGroup,
     GroundGroup,
     LightGroup,
@@ -57,7 +58,7 @@ from swarm2d.config.world import (
 )
 
 __all__ = [
-    "BOUNDS", "EXPERIMENTS_DIR", "STRATEGY_NAMES", "TOP_LEVEL_KEYS", "AlgorithmConfig", "CubeGroup",
+    "BOUNDS", "EXPERIMENTS_DIR", "STRATEGY_NAMES", "TOP_LEVEL_KEYS", "AlgorithmConfig", "Clamp", "CubeGroup",
     "EvaluationConfig", "Experiment", "GroundGroup", "Initializer", "LightGroup", "Perturbation",
     "Placement", "PopulationConfig", "RobotGroup", "SchedulerGroup", "WorldConfig", "apply_override",
     "bundled_experiments", "check_bounds", "check_fitness_objects", "load_experiment", "load_raw",

@@ -25,7 +25,7 @@ from swarm2d import checks
 from swarm2d.config.algorithm import AlgorithmConfig, parse_algorithm
 from swarm2d.config.bounds import BOUNDS, bound
 from swarm2d.config.files import apply_override, load_raw
-from swarm2d.config.world import WorldConfig
+from swarm2d.config.world import Clamp, WorldConfig
 from swarm2d.errors import ConfigError
 from swarm2d.fitness import FITNESS_FUNCTIONS
 
@@ -100,6 +100,31 @@ class Experiment:
         raw = copy.deepcopy(dict(self.raw))
         for assignment in assignments:
             apply_override(raw, assignment)
+        return Experiment.from_dict(raw, self.name, self.source)
+
+    def with_clamps(self, clamps: Sequence[Clamp]) -> Experiment:
+        """A copy whose robots read the clamped stimuli at fixed values (lesions, ``--clamp``): each
+        :class:`~swarm2d.config.world.Clamp` is appended to the robot group's ``stimuli_inhibition`` list
+        (after the config's own, so a clamp wins where both replace a reading), re-validated."""
+        if not clamps:
+            return self
+        group = self.world.robots
+        for c in clamps:
+            if c.stimulus.split(":")[0] not in group.sensors:
+                raise ConfigError("--clamp", f"{c.stimulus!r} is not a sensor of {group.name}"
+                                  + did_you_mean(c.stimulus, group.sensors))
+            bad = [r for r in c.robots or () if r >= group.num_instances]
+            if bad:
+                raise ConfigError("--clamp", f"{c}: robot {bad[0]} does not exist ({group.name} has "
+                                  f"{group.num_instances} robots, 0..{group.num_instances - 1})")
+        raw = copy.deepcopy(dict(self.raw))
+        perts = raw["world"]["objects"][group.name].setdefault("perturbations", {})
+        listed = perts.get("stimuli_inhibition", [])
+        listed = list(listed) if isinstance(listed, list) else [listed]
+        for c in clamps:
+            robots = list(range(group.num_instances)) if c.robots is None else list(c.robots)
+            listed.append({"affected_robots": robots, "stimuli": c.stimulus, "replace_value": c.value})
+        perts["stimuli_inhibition"] = listed
         return Experiment.from_dict(raw, self.name, self.source)
 
     def with_schedule(self, steps: int | None = None, slots: int | None = None) -> Experiment:

@@ -119,6 +119,64 @@ class Perturbation:
 
 
 @dataclass(frozen=True)
+class Clamp:
+    """A lesion (``--clamp STIMULUS=VALUE[@ROBOTS]``): ``stimulus`` (a sensor key, e.g. ``IR_receiver``,
+    ``task_sensor``) of ``robots`` (None: every robot) reads ``value`` at every tick; applied as one more
+    ``stimuli_inhibition`` entry (:meth:`swarm2d.config.Experiment.with_clamps`)."""
+
+    stimulus: str
+    value: float
+    robots: tuple[int, ...] | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> Clamp:
+        """``IR_receiver=0``, ``task_sensor=-1@0``, ``IR_receiver=0.5@1,2,3``; ValueError (one line)."""
+        name, eq, rest = text.partition("=")
+        value_text, at, robots_text = rest.partition("@")
+        expected = ("expected STIMULUS=VALUE or STIMULUS=VALUE@R1,R2,... (e.g. IR_receiver=0, "
+                    "task_sensor=-1@0)")
+        try:
+            value = float(value_text)
+            robots = tuple(int(r) for r in robots_text.split(",")) if at else None
+        except ValueError:
+            raise ValueError(f"{expected}, got {text!r}") from None
+        if not eq or not name.strip() or not math.isfinite(value) or (robots and min(robots) < 0):
+            raise ValueError(f"{expected}, got {text!r}")
+        return cls(name.strip(), value, robots)
+
+    def __str__(self) -> str:
+        where = "" if self.robots is None else "@" + ",".join(map(str, self.robots))
+        return f"{self.stimulus}={self.value:g}{where}"
+
+
+def parse_perturbations(spec, path: str, name: str, n: int, sensors) -> tuple[Perturbation, ...]:
+    """``stimuli_inhibition``: one ``{"affected_robots", "stimuli", "replace_value"}`` object or a list of
+    them, applied in order (where two replace the same reading of the same robot, the later one wins)."""
+    items = spec if isinstance(spec, list) else [spec]
+    perts = []
+    for q, si in enumerate(items):
+        pp = f"{path}[{q}]" if isinstance(spec, list) else path
+        si = checks.keys(si, pp, ("affected_robots", "stimuli", "replace_value"),
+                         required=("affected_robots", "stimuli", "replace_value"))
+        robots = si["affected_robots"]
+        if not isinstance(robots, list):
+            raise ConfigError(f"{pp}.affected_robots", f"expected a list of robot indices, got {robots!r}")
+        idx = tuple(checks.num(r, f"{pp}.affected_robots[{i}]", lo=0, hi=n - 1, integer=True)
+                    for i, r in enumerate(robots))
+        stim = si["stimuli"]
+        stim = [stim] if isinstance(stim, str) else stim
+        if not isinstance(stim, list) or not all(isinstance(s, str) for s in stim):
+            raise ConfigError(f"{pp}.stimuli",
+                              f"expected a sensor name or a list of them, got {si['stimuli']!r}")
+        for s in stim:
+            if s.split(":")[0] not in sensors:
+                raise ConfigError(f"{pp}.stimuli",
+                                  f"{s!r} is not a sensor of {name}" + did_you_mean(s, sensors))
+        perts.append(Perturbation(idx, tuple(stim), checks.num(si["replace_value"], f"{pp}.replace_value")))
+    return tuple(perts)
+
+
+@dataclass(frozen=True)
 class RobotGroup:
     """The robot group: sensors and actuators by config key (values are params dataclasses)."""
 
@@ -215,39 +273,12 @@ def _parse_robot(name, d, path, n, preset) -> RobotGroup:
     orientations = RobotGroup.__dataclass_fields__["orientations"].default
     if "orientations" in init:
         orientations = parse_initializer(init["orientations"], f"{path}.initializers.orientations", n, 1)
-    perts = []
     pd = checks.keys(d.get("perturbations", {}), f"{path}.perturbations", ("stimuli_inhibition",))
-    if "stimuli_inhibition" in pd:
-        pp = f"{path}.perturbations.stimuli_inhibition"
-        si = checks.keys(
-            pd["stimuli_inhibition"],
-            pp,
-            ("affected_robots", "stimuli", "replace_value"),
-            required=("affected_robots", "stimuli", "replace_value"),
-        )
-        robots = si["affected_robots"]
-        if not isinstance(robots, list):
-            raise ConfigError(f"{pp}.affected_robots", f"expected a list of robot indices, got {robots!r}")
-        idx = tuple(
-            checks.num(r, f"{pp}.affected_robots[{i}]", lo=0, hi=n - 1, integer=True)
-            for i, r in enumerate(robots)
-        )
-        stim = si["stimuli"]
-        stim = [stim] if isinstance(stim, str) else stim
-        if not isinstance(stim, list) or not all(isinstance(s, str) for s in stim):
-            raise ConfigError(
-                f"{pp}.stimuli", f"expected a sensor name or a list of them, got {si['stimuli']!r}"
-            )
-        for s in stim:
-            base = s.split(":")[0]
-            if base not in sensors:
-                raise ConfigError(
-                    f"{pp}.stimuli", f"{s!r} is not a sensor of {name}" + did_you_mean(s, sensors)
-                )
-        perts.append(Perturbation(idx, tuple(stim), checks.num(si["replace_value"], f"{pp}.replace_value")))
+    perts = parse_perturbations(pd.get("stimuli_inhibition", []), f"{path}.perturbations.stimuli_inhibition",
+                                name, n, sensors)
     params = dict(checks.obj(d.get("params", {}), f"{path}.params"))
     checks.keys(params, f"{path}.params", ("trainable",))
-    return RobotGroup(name, n, controller, sensors, actuators, positions, orientations, tuple(perts), params)
+    return RobotGroup(name, n, controller, sensors, actuators, positions, orientations, perts, params)
 
 
 def _parse_orbit(d, path, preset) -> OrbitParams:
@@ -491,6 +522,8 @@ __all__ = [
     "GroundGroup",
     "SchedulerGroup",
     "Perturbation",
+    "Clamp",
+    "parse_perturbations",
     "parse_actuator",
     "OBJECT_TYPES",
 ]

@@ -108,7 +108,8 @@ class SensePlan:
         n: robots ``N``; m: cubes ``M``.
         light_colors, light_heights, light_ranges: ``(L,)`` static light data; cube_colors ``(M,)``;
         ground_colors ``(G,)``; n_walls: ``W``; palette: colour names by code.
-        perturbations: ``[(robots, cols, value), ...]`` (``stimuli_inhibition``).
+        perturbations: ``[(robots, cols, value), ...]`` (``stimuli_inhibition``), in order: where two
+            replace one cell, the later value is kept.
         radius: robot body radius; num_tasks: the scheduler's tasks (0 without one).
 
     Attributes:
@@ -131,12 +132,12 @@ class SensePlan:
             self._sender = medium.sender
         else:
             self._sender = np.zeros((n, 0), dtype=np.int64)
-        rows, cells, vals = b.sector_rows, [], []
-        for robots, pcols, value in perturbations:
+        rows, replaced = b.sector_rows, {}
+        for robots, pcols, value in perturbations:  # in order: a later perturbation of a cell wins
             for r in np.asarray(robots).tolist():
                 for c in np.asarray(pcols).tolist():
-                    cells.append((r, c))
-                    vals.append(value)
+                    replaced[(r, c)] = value
+        cells, vals = list(replaced), list(replaced.values())
         self.tables = SensorTables(
             radius=float(radius), num_tasks=int(num_tasks),
             sector_rows=np.array(rows, dtype=np.int64).reshape(-1, 9),

@@ -347,3 +347,26 @@ def test_transit_summary_counts_ticks_from_the_switch_to_the_new_light():
     assert rows["ticks from a switch until the median robot is within 0.5 of the new task's light "
                 "(slot length if never), uninformed"].median == 450.0
     assert rows["share of switches reached within 400 ticks, uninformed"].median == 0.0
+
+
+def test_lesion_summary_compares_the_same_trials_intact_and_clamped():
+    # intact: per-task (0.25, 1.0) -> geometric mean 0.5 in every trial; lesioned: (0.04, 0.25) -> 0.1.
+    # The robots of the lesioned trials sit at the red light throughout (any light, not the task's).
+    T = 600
+    slots = [[0, 0, 300], [1, 300, 600]]
+    xy = np.zeros((T, 2, 2))
+    xy[300:, 0] = [3.0, 0.0]
+    intact = [make_trace(xy, slots=slots, informed=[True, False], per_task=(0.25, 1.0)) for _ in range(6)]
+    still = np.zeros((T, 2, 2))
+    cut = [make_trace(still, slots=slots, informed=[True, False], per_task=(0.04, 0.25)) for _ in range(6)]
+    rows, lesion = sm.lesion_summary(intact, cut, SPEC2)
+    assert (lesion.intact, lesion.lesioned) == (pytest.approx(0.5), pytest.approx(0.1))
+    assert lesion.kept == pytest.approx(0.2) and lesion.p < 0.01
+    got = {r.quantity: r.median for r in rows}
+    assert got["geometric_mean, IR receivers clamped at 0"] == pytest.approx(0.1)
+    assert got["fitness A2, IR receivers clamped at 0"] == pytest.approx(0.04)
+    own = "share of steady-state ticks within 0.5 of the light of the task in force"
+    assert got[f"{own}, informed, IR receivers clamped at 0"] == 0.5  # at red in A2 only
+    assert {r.figure for r in rows} == {"lesion"}
+    same = sm.lesion_summary(intact, intact, SPEC2)[1]
+    assert same.kept == 1.0 and same.p == 1.0

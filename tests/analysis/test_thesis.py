@@ -100,3 +100,15 @@ def test_smoothing_removes_a_lucky_generation_but_keeps_a_lasting_rise():
     assert [(a, e) for a, e, _ in th.fitness_rises(th.smoothed_best(best))] == [(121, 122)]
     assert [(a, e) for a, e, _ in th.fitness_rises(best)] == [(49, 50)]  # the best-ever curve: the spike
     assert np.isnan(th.smoothed_best([np.nan, np.nan, 0.2])[:2]).all()
+
+
+def test_the_lesion_check_needs_a_significant_loss():
+    from swarm2d.analysis.summary import Lesion
+    rows = [_r("fitness_boxplot", "geometric_mean", 0.3)]
+    loss = th.thesis_checks("communication", rows, None, Lesion(0.3, 0.1, 1 / 3, 1e-6))[-1]
+    assert loss.met is True and math.isclose(loss.ours, 1 / 3) and "p = 1e-06" in loss.source
+    assert th.thesis_checks("communication", rows, None, Lesion(0.3, 0.29, 0.97, 0.2))[-1].met is False
+    assert th.thesis_checks("communication", rows, None, Lesion(0.3, 0.4, 4 / 3, 1e-6))[-1].met is False
+    assert len(th.thesis_checks("communication", rows)) == 5  # no lesion given: no row
+    assert th.thesis_checks("task_switching", rows, None, Lesion(0.3, 0.1, 1 / 3, 1e-6))[-1].claim.startswith(
+        "combined")

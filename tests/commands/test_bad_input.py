@@ -147,6 +147,16 @@ ARGS = [
     (["transfer", "{run}", "--backends", "kinematic"], ["--backends"]),
     (["transfer", "{run}", "--trials", "1"], ["--trials"]),
     (["transfer", "{tmp}/none", "--backends", "kinematic,pybullet3d"], ["none"]),
+    (["ablate", "{run}"], ["--clamp"]),
+    (["ablate", "{run}", "--clamp", "IR_receiver"], ["--clamp", "STIMULUS=VALUE"]),
+    (["ablate", "{run}", "--clamp", "IR_receiver=loud"], ["--clamp", "loud"]),
+    (["ablate", "{run}", "--clamp", "IR_receiver=0@-1"], ["--clamp", "@-1"]),
+    (["ablate", "{run}", "--clamp", "IR_reciever=0"], ["--clamp", "IR_reciever", "did you mean 'IR_receiver'"]),
+    (["ablate", "{run}", "--clamp", "task_sensor=0@9"], ["--clamp", "robot 9", "0..3"]),
+    (["ablate", "{run}", "--clamp", "IR_receiver=0", "--trials", "1"], ["--trials"]),
+    (["eval", "{run}", "--clamp", "nope=1"], ["--clamp", "nope"]),
+    (["analyze", "{run}", "--clamp", "=1"], ["--clamp"]),
+    (["select", "{run}", "--clamp", "IR_receiver=0"], ["--clamp"]),
 ]
 
 

@@ -1,4 +1,4 @@
-"""The swarm2d command end to end on tiny runs: evolve, resume, eval, render, analyze, transfer."""
+"""The swarm2d command end to end on tiny runs: evolve, resume, eval, render, analyze, transfer, ablate."""
 
 import csv
 import json
@@ -150,8 +150,20 @@ def test_analyze_writes_the_figures(tiny_run, tmp_path):
     out = tmp_path / "analysis"
     assert main(["analyze", str(tiny_run), "--trials", "3", "--out", str(out)]) == 0
     assert (out / "index.md").is_file()
-    for stem in ("fitness_history", "fitness_boxplot", "light_distance_red", "messages", "pca"):
+    for stem in ("fitness_history", "fitness_boxplot", "light_distance_red", "messages", "pca", "lesion"):
         assert (out / f"{stem}.png").is_file(), stem
+    # the lesion: the same trials with the IR receivers clamped at 0 are ablate's "clamped" column
+    lesion = [float(r["geometric_mean"]) for r in csv.DictReader((out / "lesion.csv").open())]
+    assert main(["ablate", str(tiny_run), "--trials", "3", "--clamp", "IR_receiver=0",
+                 "--out", str(tmp_path / "ablate")]) == 0
+    clamped = [float(r["combined"]) for r in csv.DictReader((tmp_path / "ablate" / "ablation.csv").open())
+               if r["condition"] == "clamped"]
+    np.testing.assert_allclose(lesion, clamped, rtol=1e-5, atol=1e-12)
+    checks = list(csv.DictReader((out / "thesis.csv").open()))
+    assert checks[-1]["claim"].startswith("the swarm needs its messages")
+    skip = tmp_path / "skip"
+    assert main(["analyze", str(tiny_run), "--trials", "3", "--out", str(skip), "--no-lesion"]) == 0
+    assert not (skip / "lesion.png").exists()
 
 
 def test_transfer_compares_backends(tiny_run, tmp_path, capsys):
@@ -178,6 +190,40 @@ def test_transfer_compares_backends(tiny_run, tmp_path, capsys):
     assert (out / "transfer.png").is_file()
     assert main(["transfer", str(tiny_run), "--backends", "kinematic,nope"]) == 2
     assert "unknown backend 'nope'" in capsys.readouterr().err
+
+
+def test_ablate_compares_the_genome_intact_and_clamped(tiny_run, tmp_path, capsys):
+    """``ablate``'s columns are ``eval``'s scores without and with ``--clamp`` (same seeds); a clamp that
+    replaces a reading by the value it already has (the uninformed robots' task input is -1) changes
+    nothing: every trial equal, kept 100 %, p = 1."""
+    out = tmp_path / "ablation"
+    assert main(["ablate", str(tiny_run), "--trials", "4", "--clamp", "red_light_sensor=0", "--clamp",
+                 "yellow_light_sensor=0", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert "intact and with red_light_sensor=0, yellow_light_sensor=0" in printed[0]
+    per_trial = list(csv.DictReader((out / "ablation.csv").open()))
+    assert [t["condition"] for t in per_trial] == ["intact"] * 4 + ["clamped"] * 4
+    names = ["A2_red", "B2_yellow", "combined"]
+    cells = {c: [t[n] for t in per_trial if t["condition"] == c for n in names] for c in ("intact", "clamped")}
+    assert cells["intact"] != cells["clamped"]  # blind to both lights, the swarm scores otherwise
+    for cond, extra in (("intact", []), ("clamped", ["--clamp", "red_light_sensor=0", "--clamp",
+                                                      "yellow_light_sensor=0"])):
+        scores = tmp_path / f"{cond}.csv"
+        assert main(["eval", str(tiny_run), "--trials", "4", "--csv", str(scores), *extra]) == 0
+        want = [[float(v) for v in row[1:]] for row in list(csv.reader(scores.open()))[1:]]
+        got = [[float(t[n]) for n in names] for t in per_trial if t["condition"] == cond]
+        np.testing.assert_allclose(got, want, rtol=1e-5)
+    rows = list(csv.DictReader((out / "ablation_summary.csv").open()))
+    assert [r["task"] for r in rows] == names and "clamped_kept" in rows[0] and "clamped_p" in rows[0]
+    assert (out / "ablation.png").is_file()
+    same = tmp_path / "same"
+    assert main(["ablate", str(tiny_run), "--trials", "4", "--clamp", "task_sensor=-1@1,2,3",
+                 "--out", str(same)]) == 0
+    per_trial = list(csv.DictReader((same / "ablation.csv").open()))
+    assert [t[n] for t in per_trial[:4] for n in names] == [t[n] for t in per_trial[4:] for n in names]
+    for r in csv.DictReader((same / "ablation_summary.csv").open()):
+        assert float(r["clamped_p"]) == 1.0
+        assert float(r["intact_median"]) <= 0 or float(r["clamped_kept"]) == 1.0
 
 
 def test_missing_run_is_one_line(capsys, tmp_path):

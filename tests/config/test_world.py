@@ -99,6 +99,23 @@ def test_original_preset(appendix_a):
             "world.objects.robotA.perturbations.stimuli_inhibition.affected_robots[1]",
             "<= 2",
         ),
+        (
+            lambda d: d["objects"]["robotA"].update(
+                perturbations={"stimuli_inhibition": [
+                    {"affected_robots": [1], "stimuli": "task_sensor", "replace_value": -1},
+                    {"affected_robots": [0], "stimuli": "IR_reciever", "replace_value": 0},
+                ]}
+            ),
+            "world.objects.robotA.perturbations.stimuli_inhibition[1].stimuli",
+            "did you mean 'IR_receiver'",
+        ),
+        (
+            lambda d: d["objects"]["robotA"].update(
+                perturbations={"stimuli_inhibition": [{"affected_robots": [1], "stimuli": "task_sensor"}]}
+            ),
+            "world.objects.robotA.perturbations.stimuli_inhibition[0].replace_value",
+            "missing",
+        ),
     ],
 )
 def test_bad_values_name_their_path(appendix_a, mutate, path, text):
@@ -108,3 +125,42 @@ def test_bad_values_name_their_path(appendix_a, mutate, path, text):
     assert err.value.path == path
     assert text in str(err.value)
     assert "\n" not in str(err.value)
+
+
+def test_perturbations_are_one_object_or_a_list_in_order(appendix_a):
+    one = {"affected_robots": [1, 2], "stimuli": "task_sensor", "replace_value": -1}
+    appendix_a["objects"]["robotA"]["perturbations"] = {"stimuli_inhibition": one}
+    (p,) = WorldConfig.from_dict(appendix_a).robots.perturbations
+    assert (p.affected_robots, p.stimuli, p.replace_value) == ((1, 2), ("task_sensor",), -1.0)
+    two = {"affected_robots": [0], "stimuli": ["IR_receiver", "task_sensor"], "replace_value": 0.5}
+    appendix_a["objects"]["robotA"]["perturbations"] = {"stimuli_inhibition": [one, two]}
+    got = WorldConfig.from_dict(appendix_a).robots.perturbations
+    assert [(q.affected_robots, q.stimuli, q.replace_value) for q in got] == [
+        ((1, 2), ("task_sensor",), -1.0), ((0,), ("IR_receiver", "task_sensor"), 0.5)]
+    appendix_a["objects"]["robotA"]["perturbations"] = {"stimuli_inhibition": []}
+    assert WorldConfig.from_dict(appendix_a).robots.perturbations == ()
+
+
+def test_clamp_parse_and_with_clamps():
+    from swarm2d.config import Clamp, load_experiment
+    assert Clamp.parse("IR_receiver=0") == Clamp("IR_receiver", 0.0, None)
+    assert Clamp.parse(" task_sensor =-1@0") == Clamp("task_sensor", -1.0, (0,))
+    assert str(Clamp.parse("IR_receiver=0.5@1,2,3")) == "IR_receiver=0.5@1,2,3"
+    for bad in ("IR_receiver", "=1", "IR_receiver=x", "IR_receiver=inf", "IR_receiver=1@", "IR_receiver=1@a",
+                "IR_receiver=1@-2"):
+        with pytest.raises(ValueError, match="STIMULUS=VALUE"):
+            Clamp.parse(bad)
+    ex = load_experiment("quick_communication")
+    assert ex.with_clamps([]) is ex
+    clamped = ex.with_clamps([Clamp.parse("IR_receiver=0"), Clamp.parse("task_sensor=-1@0")])
+    perts = clamped.world.robots.perturbations
+    assert perts[0] == ex.world.robots.perturbations[0]  # the config's own first, the clamps after it
+    assert [(p.affected_robots, p.stimuli, p.replace_value) for p in perts[1:]] == [
+        ((0, 1, 2, 3), ("IR_receiver",), 0.0), ((0,), ("task_sensor",), -1.0)]
+    assert not clamped.informed.any() and ex.informed.tolist() == [True, False, False, False]
+    assert "perturbations" in ex.raw["world"]["objects"]["robotA"]  # the original is not touched
+    assert len(ex.world.robots.perturbations) == 1
+    for bad, text in (("IR_reciever=0", "did you mean 'IR_receiver'"), ("task_sensor=0@4", "robot 4")):
+        with pytest.raises(ConfigError, match=text) as err:
+            ex.with_clamps([Clamp.parse(bad)])
+        assert err.value.path == "--clamp"

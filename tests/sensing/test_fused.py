@@ -139,6 +139,24 @@ def test_fused_pass_exp2_with_perturbation(backend, noise, eager):
     _compare_paths(exp2_world(), EXP2_LAYOUT, 4, backend, steps=50, noise=noise, msg_len=1, eager=eager)
 
 
+@pytest.mark.parametrize("backend", ["kinematic", "numba2d"])
+def test_fused_pass_with_a_list_of_overlapping_perturbations(backend):
+    """Clamps (``--clamp``) are perturbations listed after the config's own; where two replace one cell
+    the later wins, on every path."""
+    d = exp2_world()
+    first = d["objects"]["robots"]["perturbations"]["stimuli_inhibition"]
+    d["objects"]["robots"]["perturbations"]["stimuli_inhibition"] = [
+        first,
+        {"affected_robots": [2], "stimuli": "IR_receiver", "replace_value": 0.3},
+        {"affected_robots": [3], "stimuli": ["task_sensor"], "replace_value": 0.5},
+    ]
+    w = _compare_paths(d, EXP2_LAYOUT, 4, backend, steps=30, noise=True, msg_len=1, eager=False)
+    cols = {key: sl for key, _n, sl in w.layout}
+    obs = w.tick(FunctionController(lambda t, o: {}, 4)).obs
+    assert obs[:, cols["task_sensor"]].ravel()[1:].tolist() == [-1.0, -1.0, 0.5]
+    assert obs[2, cols["IR_receiver:msg"]].tolist() == [0.3] * 4
+
+
 def test_fused_pass_without_rays_and_empty_light_colour():
     """No occlusion anywhere (lights only), a light colour with no light: no cast_rays call at all."""
     d = robot_world([(0, 0, 0), (1, 1, 1)], {"red_light_sensor": {}, "green_light_sensor": {}},
