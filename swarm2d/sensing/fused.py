@@ -59,6 +59,7 @@ from swarm2d.sensing.tables import (
     TARGET_VALID,
     TWO_PI,
     closest_on_segment,
+    log_strength,
     misalignment,
     on_ground,
     strength,
@@ -85,7 +86,8 @@ def sense_worlds(mode, world, tables, rays, noise, out):
 
     1. candidates: every target ``k`` of the client that is valid (robots: not ``i``; cubes: not carried),
        within range, within the half-aperture of sector ``j`` and in front of its IR device (Eq. 3.1-3.5),
-       with its strength ``exp(-lambda_rho rho - lambda_phi phi^p)``;
+       with its strength ``exp(-lambda_rho rho - lambda_phi phi^p)`` (a ranked reading keeps the exponent
+       and ranks by it: the same order, since ``exp`` is monotone, and one ``exp`` per sector at most);
     2. the sector's reading from its visible candidates: the sum (lights, Eq. 3.5, then clipped), the
        maximum (distance, Eq. 3.3), 1 if any (colour), or the strongest sender's index (IR medium,
        section 3.4); then ``noise[b, offset + i * S + j] * sigma * scale`` and the clip;
@@ -224,7 +226,12 @@ def sense_worlds(mode, world, tables, rays, noise, out):
                         if self_occ and (dx - radius * ux) * ux + (dy - radius * uy) * uy <= 0.0:
                             continue
                         q = cnt[j]
-                        val[j, q] = 1.0 if red == REDUCE_ANY else strength(rho, phi, lam_rho, lam_phi, p_exp)
+                        if red == REDUCE_ANY:
+                            val[j, q] = 1.0
+                        elif ranked:  # ranked by the exponent; exp only of the reading (below)
+                            val[j, q] = log_strength(rho, phi, lam_rho, lam_phi, p_exp)
+                        else:
+                            val[j, q] = strength(rho, phi, lam_rho, lam_phi, p_exp)
                         slot_k[j, q] = k
                         if occl and mode != SENSE_CAST:
                             if mode == SENSE_COLLECT:
@@ -342,7 +349,7 @@ def sense_worlds(mode, world, tables, rays, noise, out):
                         if red == REDUCE_SUM:
                             acc += val[j, pos]
                         elif red == REDUCE_MAX:
-                            acc = val[j, pos]
+                            acc = math.exp(val[j, pos])
                             break
                         elif red == REDUCE_ANY:
                             acc = 1.0

@@ -146,15 +146,23 @@ def misalignment(tj, ang):
 
 
 @nb.njit(cache=True, inline="always")
-def strength(rho, phi, lam_rho, lam_phi, p_exp):
-    """Eq. 3.3 / 3.5: ``exp(-lambda_rho rho - lambda_phi phi ** p)`` (``p`` 2 thesis, 1 original)."""
+def log_strength(rho, phi, lam_rho, lam_phi, p_exp):
+    """The exponent of Eq. 3.3 / 3.5, ``-lambda_rho rho - lambda_phi phi ** p`` (``p`` 2 thesis, 1
+    original): what the ranked readings (the distance sensor's maximum, the IR medium's strongest sender)
+    compare, so that only the reading itself costs an ``exp``."""
     if p_exp == 2.0:
         mis = phi * phi
     elif p_exp == 1.0:
         mis = phi
     else:
         mis = phi ** p_exp
-    return math.exp(-lam_rho * rho - lam_phi * mis)
+    return -lam_rho * rho - lam_phi * mis
+
+
+@nb.njit(cache=True, inline="always")
+def strength(rho, phi, lam_rho, lam_phi, p_exp):
+    """Eq. 3.3 / 3.5: ``exp(-lambda_rho rho - lambda_phi phi ** p)``, ``exp`` of :func:`log_strength`."""
+    return math.exp(log_strength(rho, phi, lam_rho, lam_phi, p_exp))
 
 
 @nb.njit(cache=True, inline="always")

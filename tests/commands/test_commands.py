@@ -204,7 +204,8 @@ def test_ablate_compares_the_genome_intact_and_clamped(tiny_run, tmp_path, capsy
     per_trial = list(csv.DictReader((out / "ablation.csv").open()))
     assert [t["condition"] for t in per_trial] == ["intact"] * 4 + ["clamped"] * 4
     names = ["A2_red", "B2_yellow", "combined"]
-    cells = {c: [t[n] for t in per_trial if t["condition"] == c for n in names] for c in ("intact", "clamped")}
+    cells = {c: [t[n] for t in per_trial if t["condition"] == c for n in names]
+             for c in ("intact", "clamped")}
     assert cells["intact"] != cells["clamped"]  # blind to both lights, the swarm scores otherwise
     for cond, extra in (("intact", []), ("clamped", ["--clamp", "red_light_sensor=0", "--clamp",
                                                       "yellow_light_sensor=0"])):
