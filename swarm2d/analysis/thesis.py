@@ -147,9 +147,10 @@ def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
     ``>= 0.5`` (Fig. 5.13: ~0 for A2, ~1 for B2); the uninformed robots reach the new task's light within
     500 ticks of the switch in at least half of the trials (Fig. 5.10-5.11); they follow the task's light
     more than the other one (steady-state shares near each); the second rise of Fig. 5.8a; and, where
-    ``lesion`` is given (:func:`~swarm2d.analysis.summary.lesion_summary`), that the swarm needs its messages
-    for it: with the IR receivers clamped its combined median is lower, U test ``p <`` :data:`LESION_P`
-    (not in the thesis, which shows the messages but never silences them: the causal half of its claim).
+    ``lesion`` is given (:func:`~swarm2d.analysis.summary.lesion_summary`), the causal half of the claim,
+    which the thesis shows but never tests: with the IR receivers clamped the swarm's combined median is
+    lower (U test ``p <`` :data:`LESION_P`), and the uninformed robots' margin for the task's light falls
+    by at least :data:`FOLLOW_MARGIN` (the messages carry the task, not only where the others are).
     """
     if experiment == "task_switching":
         return [
@@ -193,20 +194,32 @@ def thesis_checks(experiment: str, rows: Sequence[SummaryRow],
             _check("combined fitness (geometric mean of A2 and B2), median", "Fig. 5.8b (no number in the "
                    "text)", "-", _row(rows, "fitness_boxplot", "geometric_mean"), lambda v: True),
             _rise_check(history_best),
-            *([] if lesion is None else [_lesion_check(lesion)]),
+            *([] if lesion is None else _lesion_checks(lesion, rows, margin)),
         ]
     return []
 
 
-def _lesion_check(lesion: Lesion) -> Check:
+def _lesion_checks(lesion: Lesion, rows: Sequence[SummaryRow], margin: float) -> list[Check]:
+    """The two lesion rows: the swarm loses fitness without its messages, and the uninformed robots lose
+    their preference for the task's light (the messages carry the task, not only, e.g., where the others
+    are)."""
     lower = lesion.lesioned < lesion.intact and lesion.p < LESION_P
-    return Check(f"the swarm needs its messages: combined median with the {LESION_LABEL}, share of the "
-                 "intact one",
-                 "section 5.2: the uninformed robots learn the task over IR (not tested by a lesion)",
-                 f"< 1, U test p < {LESION_P}", float(lesion.kept),
+    uses = Check(f"the swarm uses its messages: combined median with the {LESION_LABEL}, share of the "
+                 "intact one", "section 5.2 (the thesis shows the messages, Fig. 5.13, but never silences "
+                 "them)", f"< 1, U test p < {LESION_P}", float(lesion.kept),
                  None if not np.isfinite(lesion.p) else bool(lower),
                  f"lesion: combined median intact {lesion.intact:.3f}, clamped {lesion.lesioned:.3f}, "
                  f"p = {lesion.p:.3g}")
+    near = "share of steady-state ticks"
+    own = _row(rows, "lesion", near, f"task in force, uninformed, {LESION_LABEL}")
+    other = _row(rows, "lesion", near, f"other task's light, uninformed, {LESION_LABEL}")
+    cut = own.median - other.median if own is not None and other is not None else math.nan
+    carries = _check("the messages carry the task: the uninformed robots' margin for the task's light "
+                     "(near it minus near the other) intact minus clamped",
+                     "section 5.2: the uninformed robots learn the task over IR", f">= {FOLLOW_MARGIN}", None,
+                     lambda v: v >= FOLLOW_MARGIN, f"uninformed margin intact {margin:.3f}, clamped "
+                     f"{cut:.3f} (medians)", margin - cut)
+    return [uses, carries]
 
 
 def checks_table(checks: Sequence[Check]) -> dict[str, np.ndarray]:

@@ -102,13 +102,23 @@ def test_smoothing_removes_a_lucky_generation_but_keeps_a_lasting_rise():
     assert np.isnan(th.smoothed_best([np.nan, np.nan, 0.2])[:2]).all()
 
 
-def test_the_lesion_check_needs_a_significant_loss():
-    from swarm2d.analysis.summary import Lesion
-    rows = [_r("fitness_boxplot", "geometric_mean", 0.3)]
-    loss = th.thesis_checks("communication", rows, None, Lesion(0.3, 0.1, 1 / 3, 1e-6))[-1]
-    assert loss.met is True and math.isclose(loss.ours, 1 / 3) and "p = 1e-06" in loss.source
-    assert th.thesis_checks("communication", rows, None, Lesion(0.3, 0.29, 0.97, 0.2))[-1].met is False
-    assert th.thesis_checks("communication", rows, None, Lesion(0.3, 0.4, 4 / 3, 1e-6))[-1].met is False
-    assert len(th.thesis_checks("communication", rows)) == 5  # no lesion given: no row
+def test_the_lesion_checks_need_a_significant_loss_and_a_lost_task_preference():
+    from swarm2d.analysis.summary import LESION_LABEL, Lesion
+    near = "share of steady-state ticks within 0.5 of the"
+    rows = [_r("fitness_boxplot", "geometric_mean", 0.3),
+            _r("light_distance_task", f"{near} light of the task in force, uninformed", 0.5),
+            _r("light_distance_task", f"{near} other task's light, uninformed", 0.1),
+            _r("lesion", f"{near} light of the task in force, uninformed, {LESION_LABEL}", 0.3),
+            _r("lesion", f"{near} other task's light, uninformed, {LESION_LABEL}", 0.25)]
+    uses, carries = th.thesis_checks("communication", rows, None, Lesion(0.3, 0.1, 1 / 3, 1e-6))[-2:]
+    assert uses.met is True and math.isclose(uses.ours, 1 / 3) and "p = 1e-06" in uses.source
+    assert math.isclose(carries.ours, 0.4 - 0.05) and carries.met is True
+    assert th.thesis_checks("communication", rows, None, Lesion(0.3, 0.29, 0.97, 0.2))[-2].met is False
+    assert th.thesis_checks("communication", rows, None, Lesion(0.3, 0.4, 4 / 3, 1e-6))[-2].met is False
+    # a swarm that needs its messages, but not for the task: both margins about 0
+    flat = rows[:1] + [_r(r.figure, r.quantity, 0.3) for r in rows[1:]]
+    uses, carries = th.thesis_checks("communication", flat, None, Lesion(0.3, 0.2, 2 / 3, 1e-4))[-2:]
+    assert uses.met is True and carries.ours == 0.0 and carries.met is False
+    assert len(th.thesis_checks("communication", rows)) == 5  # no lesion given: no rows
     assert th.thesis_checks("task_switching", rows, None, Lesion(0.3, 0.1, 1 / 3, 1e-6))[-1].claim.startswith(
         "combined")

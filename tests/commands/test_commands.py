@@ -160,7 +160,8 @@ def test_analyze_writes_the_figures(tiny_run, tmp_path):
                if r["condition"] == "clamped"]
     np.testing.assert_allclose(lesion, clamped, rtol=1e-5, atol=1e-12)
     checks = list(csv.DictReader((out / "thesis.csv").open()))
-    assert checks[-1]["claim"].startswith("the swarm needs its messages")
+    assert [c["claim"][:28] for c in checks[-2:]] == ["the swarm uses its messages:",
+                                                      "the messages carry the task:"]
     skip = tmp_path / "skip"
     assert main(["analyze", str(tiny_run), "--trials", "3", "--out", str(skip), "--no-lesion"]) == 0
     assert not (skip / "lesion.png").exists()
