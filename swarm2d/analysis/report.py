@@ -89,8 +89,8 @@ def analyze(traces: Sequence[Trace], history: Sequence[Mapping] | None, out_dir:
         echo: print the summary table.
         lesioned: the same trials again with the IR receivers clamped at 0
             (:data:`~swarm2d.analysis.summary.LESION`), or None: the ``lesion`` figure (fitness intact and
-            clamped), its summary rows and, for experiment 2, the thesis check that the swarm needs its
-            messages (:func:`~swarm2d.analysis.summary.lesion_summary`).
+            clamped), its summary rows (:func:`~swarm2d.analysis.summary.lesion_summary`) and, for
+            experiment 2, the checks that the swarm uses its messages and that they carry the task.
 
     Returns:
         the :class:`Summary` (rows, files, index path, timings).

@@ -77,7 +77,7 @@ def cmd_transfer(args) -> int:
     conditions = {b: EpisodeFitness(experiment, b) for b in backends}
     print(f"{args.run}: {info.get('strategy')} genome, {args.trials} trials with the same seeds on "
           f"{' and '.join(backends)}")
-    return _compare(args, experiment, genome, conditions, "transfer", "fitness per backend")
+    return _compare(args, experiment, genome, conditions, "transfer", "backend", "fitness per backend")
 
 
 def cmd_ablate(args) -> int:
@@ -94,7 +94,7 @@ def cmd_ablate(args) -> int:
     conditions = {"intact": EpisodeFitness(experiment), "clamped": EpisodeFitness(clamped)}
     print(f"{args.run}: {info.get('strategy')} genome, {args.trials} trials with the same seeds, intact and "
           f"with {label} (on {experiment.world.engine})")
-    return _compare(args, experiment, genome, conditions, "ablation", f"intact and with {label}")
+    return _compare(args, experiment, genome, conditions, "ablation", "condition", f"intact and with {label}")
 
 
 def _check_trials(args) -> None:
@@ -102,10 +102,11 @@ def _check_trials(args) -> None:
         raise CLIError(f"--trials must be >= 2 for a two-sample test, got {args.trials}")
 
 
-def _compare(args, experiment, genome, conditions: dict, stem: str, what: str) -> int:
+def _compare(args, experiment, genome, conditions: dict, stem: str, column: str, what: str) -> int:
     """Evaluate ``genome`` under every condition (the first is the reference) on the same
     ``--trials`` seeds; print :func:`~swarm2d.transfer.format_summary`'s table; write ``{stem}.csv`` (per
-    trial), ``{stem}_summary.csv`` and ``{stem}.png`` into ``--out`` (default ``RUN/{stem}``)."""
+    trial, the condition in column ``column``), ``{stem}_summary.csv`` and ``{stem}.png`` (titled
+    ``what``) into ``--out`` (default ``RUN/{stem}``)."""
     from swarm2d.seeding import SeedTree
 
     seeds = SeedTree(args.seed).trial_seeds(EVAL_GENERATION, args.trials)
@@ -120,7 +121,6 @@ def _compare(args, experiment, genome, conditions: dict, stem: str, what: str) -
     out = out_dir(args, stem)
     out.mkdir(parents=True, exist_ok=True)
     labels = list(conditions)
-    column = "backend" if stem == "transfer" else "condition"
     per_trial = ([t, c, *[f"{v:.6g}" for v in row]] for c in labels for t, row in enumerate(scores[c]))
     write_csv_atomic(out / f"{stem}.csv", ["trial", column, *names], per_trial)
     rows = summarize(scores, names)
