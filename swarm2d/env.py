@@ -542,16 +542,53 @@ def braitenberg_policy(env: SwarmParallelEnv, observations, light: str = "red_li
     wheel ``clip(gain (front + 0.3 - turn))`` in [-1, 1] (0.3 a forward bias; a light behind turns the
     robot round to the left). Only the wheels are driven.
     """
+    return {agent: {"joint_velocity_actuator": _steer(observations[agent][light], gain)}
+            for agent in env.agents}
+
+
+def _steer(sectors, gain: float) -> np.ndarray:
+    """:func:`braitenberg_policy`'s wheels ``[right, left]`` from 4 sector readings (front, left, back,
+    right)."""
+    front, left, back, right = np.asarray(sectors, dtype=np.float64)[:4]
+    turn = left + 0.5 * back - right
+    return np.clip(gain * (front + 0.3 + np.array([turn, -turn])), -1.0, 1.0)
+
+
+def messenger_policy(env: SwarmParallelEnv, observations,
+                     lights: Sequence[str] = ("red_light_sensor", "yellow_light_sensor"),
+                     levels: Sequence[float] = (0.25, 0.75), neutral: float = 0.5, margin: float = 0.15,
+                     silence: float = 0.12, gain: float = 1.0) -> dict[str, dict[str, np.ndarray]]:
+    """A hand-written communicating swarm for experiment 2 (section 4.1.2): what the IR medium can carry.
+
+    A robot that reads the task (``task_sensor >= 0``: ``task / (num_tasks - 1)``, task ``k`` pursues the
+    light of ``lights[k]``) steers to that light (:func:`braitenberg_policy`'s vehicle) and sends
+    ``levels[k]``; a robot that reads -1 (uninformed) sends ``neutral`` and takes the task from its
+    receiver: the sectors whose message is more than ``margin`` from ``neutral`` and above ``silence`` (a
+    sector with no sender reads 0 plus noise) are an informed robot's, their mean names the task (the
+    level nearest it); while it hears none it steers toward any light (the colours' sectors summed). No
+    memory: the receiver's sample-and-hold (section 3.4) is the only state. Needs the ``IR_receiver`` with
+    ``msg_length`` 1 and the ``wireless_transmitter``. Measured (docs/results.md section 3): on
+    experiment 2 it scores like the same vehicles all told the task, and without the messages its
+    uninformed robots stay at the light they start near.
+    """
+    levels = np.asarray(levels, dtype=np.float64)
+    n_tasks = len(lights)
     out = {}
     for agent in env.agents:
-        s = np.asarray(observations[agent][light], dtype=np.float64)
-        front, left, back, right = s[0], s[1], s[2], s[3]
-        turn = left + 0.5 * back - right
-        right_wheel = np.clip(gain * (front + 0.3 + turn), -1.0, 1.0)
-        left_wheel = np.clip(gain * (front + 0.3 - turn), -1.0, 1.0)
-        out[agent] = {"joint_velocity_actuator": np.array([right_wheel, left_wheel])}
+        o = observations[agent]
+        ts = float(np.asarray(o["task_sensor"]).ravel()[0])
+        if ts >= 0.0:
+            task = int(round(ts * (n_tasks - 1)))
+        else:
+            rx = np.asarray(o[IR_MSG_KEY], dtype=np.float64).ravel()
+            heard = rx[(np.abs(rx - neutral) > margin) & (rx > silence)]
+            task = int(np.argmin(np.abs(levels - heard.mean()))) if heard.size else -1
+        sectors = (sum(np.asarray(o[k], dtype=np.float64) for k in lights) if task < 0
+                   else o[lights[task]])
+        out[agent] = {"joint_velocity_actuator": _steer(sectors, gain),
+                      "wireless_transmitter": np.array([neutral if ts < 0.0 else levels[task]])}
     return out
 
 
-__all__ = ["SwarmParallelEnv", "SwarmVecEnv", "GenomePolicy", "braitenberg_policy",
+__all__ = ["SwarmParallelEnv", "SwarmVecEnv", "GenomePolicy", "braitenberg_policy", "messenger_policy",
            "world_rngs", "REWARD_MODES"]

@@ -22,6 +22,7 @@ from swarm2d.env import (  # noqa: E402
     SwarmParallelEnv,
     SwarmVecEnv,
     braitenberg_policy,
+    messenger_policy,
 )
 from swarm2d.episode import EpisodeRunner  # noqa: E402
 from swarm2d.runfiles import load_genome  # noqa: E402
@@ -198,3 +199,49 @@ def test_an_evolved_genome_through_the_env_scores_what_swarm2d_eval_reports(tmp_
         assert f"{last['score']:.6g}" == f"{expected:.6g}"  # the CSV's 6 significant digits
         ref = EpisodeRunner(experiment).run(genome, seed).scores.total
         assert last["score"] == ref and abs(rewards.sum() - ref) < 1e-12
+
+
+def test_messenger_policy_decodes_the_informed_robots_message():
+    class Env:
+        agents = ["robot_0", "robot_1", "robot_2"]
+    red, yellow = np.array([0.9, 0.0, 0.0, 0.0]), np.array([0.0, 0.8, 0.0, 0.0])
+    obs = {  # robot 0 reads task 1 (yellow); robot 1 hears it in sector 1 (and a neutral robot, and
+        # silence); robot 2 hears only neutral robots and silence
+        "robot_0": {"task_sensor": [1.0], "IR_receiver:msg": [0.0, 0.5, 0.0, 0.0],
+                    "red_light_sensor": red, "yellow_light_sensor": yellow},
+        "robot_1": {"task_sensor": [-1.0], "IR_receiver:msg": [0.03, 0.74, 0.52, 0.0],
+                    "red_light_sensor": red, "yellow_light_sensor": yellow},
+        "robot_2": {"task_sensor": [-1.0], "IR_receiver:msg": [0.05, 0.0, 0.47, 0.55],
+                    "red_light_sensor": red, "yellow_light_sensor": yellow},
+    }
+    act = messenger_policy(Env(), obs)
+    assert [float(act[a]["wireless_transmitter"][0]) for a in Env.agents] == [0.75, 0.5, 0.5]
+    to_yellow = np.clip(0.0 + 0.3 + np.array([0.8, -0.8]), -1, 1)      # left sector lit: turn left
+    to_both = np.clip(0.9 + 0.3 + np.array([0.8, -0.8]), -1, 1)        # the two colours summed
+    np.testing.assert_allclose(act["robot_0"]["joint_velocity_actuator"], to_yellow)
+    np.testing.assert_allclose(act["robot_1"]["joint_velocity_actuator"], to_yellow)
+    np.testing.assert_allclose(act["robot_2"]["joint_velocity_actuator"], to_both)
+    obs["robot_0"]["task_sensor"] = [0.0]
+    obs["robot_1"]["IR_receiver:msg"] = [0.27, 0.0, 0.5, 0.0]
+    act = messenger_policy(Env(), obs)
+    assert float(act["robot_0"]["wireless_transmitter"][0]) == 0.25
+    np.testing.assert_allclose(act["robot_1"]["joint_velocity_actuator"],
+                               np.clip(0.9 + 0.3 + np.array([0.0, 0.0]), -1, 1))  # red ahead: straight
+
+
+def test_the_messenger_swarm_reaches_the_task_light_that_only_robot_0_knows():
+    """On experiment 2 (robots start near the yellow light) the uninformed robots find the red light in
+    A2 only with the messages: muting the receivers leaves them at yellow."""
+    ex = load_experiment("communication").with_schedule(steps=1200)
+    env = SwarmParallelEnv(ex, "numba2d")
+
+    def muted(e, obs):
+        for a in obs:
+            obs[a]["IR_receiver:msg"] = np.zeros(4)
+        return messenger_policy(e, obs)
+
+    got = {}
+    for name, pol in (("messenger", messenger_policy), ("muted", muted)):
+        per = [_play(env, pol, seed=(7, s))[1]["per_task"] for s in range(3)]
+        got[name] = np.array(per)[:, 0]  # A2, the red light: where the uninformed robots must go
+    assert np.all(got["messenger"] > 1.4 * got["muted"]), got  # measured: 1.9-2.8x
