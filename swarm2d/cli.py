@@ -67,6 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(e)
     e.add_argument("--generations", type=int_arg(1, BOUNDS["generations"]),
                    help="override algorithm.generations")
+    e.add_argument("--clamp", type=clamp_arg, action="append", default=[], metavar=CLAMP_METAVAR,
+                   help="evolve with a stimulus clamped (a control, e.g. IR_receiver=0: no messages)")
     e.add_argument("--max-time", type=duration_arg, metavar="DURATION",
                    help="also stop (checkpointed, resumable) once the generations took this long in all, "
                         "resumed ones included: 5400, 90m, 2h, 1h30m")
@@ -125,6 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--generations", type=int, help="override algorithm.generations")
     st.add_argument("--max-time", type=duration_arg, metavar="DURATION",
                     help="each run's budget of generation time (as evolve --max-time): compare at equal time")
+    st.add_argument("--clamp", type=clamp_arg, action="append", default=[], metavar=CLAMP_METAVAR,
+                    help="every run with a stimulus clamped (as evolve --clamp)")
     _common(st)
     st.set_defaults(func=cmd_study)
     return p

@@ -36,9 +36,10 @@ def cli_overrides(args) -> list[str]:
 
 
 def load_experiment_args(args) -> Any:
-    """The experiment of ``args.config`` with ``--set`` and ``--backend`` (as ``world.engine``) applied."""
+    """The experiment of ``args.config`` with ``--set`` and ``--backend`` (as ``world.engine``) applied,
+    then ``--clamp`` (:meth:`~swarm2d.config.Experiment.with_clamps`)."""
     from swarm2d.config import load_experiment
-    return load_experiment(args.config, cli_overrides(args))
+    return load_experiment(args.config, cli_overrides(args)).with_clamps(getattr(args, "clamp", None) or ())
 
 
 def load_genome_args(args) -> tuple[Any, Any, dict]:

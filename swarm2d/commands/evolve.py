@@ -75,9 +75,9 @@ def cmd_evolve(args) -> int:
     files = RunDir(out)
     cfg_path = files.config
     if args.resume:
-        if args.set or args.backend:
-            raise CLIError("-r resumes the run's saved config (config.json); --set and --backend cannot "
-                           "change it (start a new run with --out instead)")
+        if args.set or args.backend or getattr(args, "clamp", None):
+            raise CLIError("-r resumes the run's saved config (config.json); --set, --backend and --clamp "
+                           "cannot change it (start a new run with --out instead)")
         if not cfg_path.is_file():
             raise CLIError(f"{out}: nothing to resume (no config.json); run without -r to start")
         seed, saved = check_run_config(read_json(cfg_path), str(cfg_path))

@@ -158,7 +158,12 @@ def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
     if args.generations is not None and args.generations < 1:
         raise CLIError(f"--generations must be >= 1, got {args.generations}")
     base_sets = cli_overrides(args)  # before the variant's own
-    base = load_experiment(args.config, base_sets)
+    clamps = getattr(args, "clamp", None) or ()
+
+    def load(sets):  # --set and --backend, the variant's keys, then --clamp (as evolve applies them)
+        return load_experiment(args.config, sets).with_clamps(clamps)
+
+    base = load(base_sets)
     vary = parse_vary(args.vary)
     variants = make_variants(vary)
     experiments = {}
@@ -166,11 +171,11 @@ def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
         for key, value in v.assignments:  # each key (with its linked paths) alone first: the error names it
             try:
                 sets = [f"{k}={json.dumps(value)}" for k in linked_keys(key)]
-                load_experiment(args.config, base_sets + sets)
+                load(base_sets + sets)
             except ConfigError as exc:
                 raise CLIError(f"--vary {key}={format_value(value)}: {exc.path}: {exc.message}") from None
         try:
-            experiments[v.label] = load_experiment(args.config, base_sets + v.overrides)
+            experiments[v.label] = load(base_sets + v.overrides)
         except ConfigError as exc:
             raise CLIError(f"--vary {v.label}: {exc.path}: {exc.message}") from None
     out = Path(args.out) if args.out else Path("runs") / f"study_{base.name}"
@@ -217,6 +222,7 @@ def _evolve(args, run: _Run, generations: int) -> int:
     sets = cli_overrides(args) + run.variant.overrides  # the order _plan validated (a --vary beats --backend)
     ev = argparse.Namespace(
         config=args.config, set=None if resume else sets, backend=None, out=str(run.dir), resume=resume,
+        clamp=None if resume else getattr(args, "clamp", None),
         seed=run.seed, generations=generations, verbose=args.verbose, executor=args.executor, ncpu=args.ncpu,
         max_time=args.max_time)
     root = logging.getLogger()

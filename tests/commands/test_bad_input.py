@@ -158,6 +158,11 @@ ARGS = [
     (["eval", "{run}", "--clamp", "nope=1"], ["--clamp", "nope"]),
     (["analyze", "{run}", "--clamp", "=1"], ["--clamp"]),
     (["select", "{run}", "--clamp", "IR_receiver=0"], ["--clamp"]),
+    (["evolve", "quick_communication", "--clamp", "IR_receiver=x"], ["--clamp", "x"]),
+    (["evolve", "quick_communication", "--clamp", "IR_reciever=0", "--out", "{tmp}/e"],
+     ["--clamp", "IR_reciever"]),
+    (["study", "quick_communication", "--clamp", "task_sensor=0@4", "--out", "{tmp}/s"],
+     ["--clamp", "robot 4"]),
 ]
 
 

@@ -118,6 +118,29 @@ def test_a_study_without_vary_is_the_config_on_several_seeds(tmp_path):
     assert [r["best"] for r in a] == [r["best"] for r in b]
 
 
+def test_evolve_and_study_with_a_clamp_save_it_in_the_run_config(tmp_path, capsys):
+    """``--clamp`` (a control: evolve without messages) is one more stimuli_inhibition entry of the saved
+    config, so resume, eval and analyze see it; a study's runs are the evolve runs with it."""
+    import json
+    mute = {"affected_robots": [0, 1, 2, 3], "stimuli": "IR_receiver", "replace_value": 0.0}
+    solo = tmp_path / "solo"
+    assert main(["evolve", "quick_communication", "--seed", "1", "--generations", "1", *TINY,
+                 "--clamp", "IR_receiver=0", "--out", str(solo)]) == 0
+    saved = json.loads((solo / "config.json").read_text())["experiment"]
+    perts = saved["world"]["objects"]["robotA"]["perturbations"]["stimuli_inhibition"]
+    assert perts[-1] == mute and perts[0]["stimuli"] == "task_sensor"
+    assert main(["evolve", "quick_communication", "-r", "--clamp", "IR_receiver=0", "--out", str(solo)]) == 2
+    assert "--clamp" in capsys.readouterr().err
+    out = tmp_path / "study"
+    assert main(["study", "quick_communication", "--seeds", "1", "--seed", "1", "--post-trials", "2",
+                 "--generations", "1", *TINY, "--clamp", "IR_receiver=0", "--out", str(out)]) == 0
+    run = out / "runs" / "config" / "seed1"
+    assert json.loads((run / "config.json").read_text())["experiment"] == saved
+    a = read_history_csv(run / "history.csv")
+    b = read_history_csv(solo / "history.csv")
+    assert [r["best"] for r in a] == [r["best"] for r in b]
+
+
 def test_vary_values_and_variants():
     """--vary: values split at the commas outside brackets and quotes, parsed as JSON (else strings), the
     variants their cross product with labels from the keys' shortest distinct suffixes."""
