@@ -39,8 +39,6 @@ from swarm2d.errors import run_command
 from swarm2d.runfiles import default_run_dir
 from swarm2d.validation import MAX_SEED, backend_arg, clamp_arg, duration_arg, int_arg
 
-CLAMP_METAVAR = "STIMULUS=VALUE[@ROBOTS]"
-
 
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (exit 2) instead of usage + error."""
@@ -67,8 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(e)
     e.add_argument("--generations", type=int_arg(1, BOUNDS["generations"]),
                    help="override algorithm.generations")
-    e.add_argument("--clamp", type=clamp_arg, action="append", default=[], metavar=CLAMP_METAVAR,
-                   help="evolve with a stimulus clamped (a control, e.g. IR_receiver=0: no messages)")
+    _clamp(e, "evolve with a stimulus clamped (a control, e.g. IR_receiver=0: no messages)")
     e.add_argument("--max-time", type=duration_arg, metavar="DURATION",
                    help="also stop (checkpointed, resumable) once the generations took this long in all, "
                         "resumed ones included: 5400, 90m, 2h, 1h30m")
@@ -102,8 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     a = _post(sub, "ablate", "lesion test: the genome with and without clamped stimuli, on the same seeds",
               cmd_ablate, clamp=False)
-    a.add_argument("--clamp", type=clamp_arg, action="append", required=True, metavar=CLAMP_METAVAR,
-                   help="e.g. IR_receiver=0 (every robot), task_sensor=-1@0; several: all at once")
+    _clamp(a, "e.g. IR_receiver=0 (every robot), task_sensor=-1@0; several: all at once", required=True)
 
     x = sub.add_parser("experiments", help="list the bundled experiment configs")
     _common(x)
@@ -127,8 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--generations", type=int, help="override algorithm.generations")
     st.add_argument("--max-time", type=duration_arg, metavar="DURATION",
                     help="each run's budget of generation time (as evolve --max-time): compare at equal time")
-    st.add_argument("--clamp", type=clamp_arg, action="append", default=[], metavar=CLAMP_METAVAR,
-                    help="every run with a stimulus clamped (as evolve --clamp)")
+    _clamp(st, "every run with a stimulus clamped (as evolve --clamp)")
     _common(st)
     st.set_defaults(func=cmd_study)
     return p
@@ -145,9 +140,8 @@ def _post(sub, name: str, help_text: str, func, *, trials: bool = True, schedule
     p = sub.add_parser(name, help=help_text)
     p.add_argument("run", help="run directory or genome JSON file")
     if clamp:
-        p.add_argument("--clamp", type=clamp_arg, action="append", default=[], metavar=CLAMP_METAVAR,
-                       help="a lesion: the stimulus reads VALUE (on the listed robots, default all), e.g. "
-                            "IR_receiver=0")
+        _clamp(p, "a lesion: the stimulus reads VALUE (on the listed robots, default all), e.g. "
+                  "IR_receiver=0")
     if trials:
         p.add_argument("--trials", type=int_arg(1, BOUNDS["trials"]), default=50)
     if schedule:
@@ -157,6 +151,12 @@ def _post(sub, name: str, help_text: str, func, *, trials: bool = True, schedule
     _common(p)
     p.set_defaults(func=func)
     return p
+
+
+def _clamp(p: argparse.ArgumentParser, help_text: str, required: bool = False) -> None:
+    """``--clamp STIMULUS=VALUE[@ROBOTS]``, repeatable (:class:`swarm2d.config.Clamp`)."""
+    p.add_argument("--clamp", type=clamp_arg, action="append", default=None if required else [],
+                   required=required, metavar="STIMULUS=VALUE[@ROBOTS]", help=help_text)
 
 
 def _common(p: argparse.ArgumentParser, top: bool = False) -> None:

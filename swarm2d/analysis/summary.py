@@ -226,7 +226,7 @@ def lesion_summary(traces: Sequence[Trace], lesioned: Sequence[Trace], spec: Exp
     (:func:`following_summary`), as rows of the ``lesion`` figure; and the :class:`Lesion` comparison. A
     swarm whose uninformed robots learn the task from the messages loses fitness and its uninformed
     robots' preference for the task's light; one that does not use them keeps both."""
-    from swarm2d.transfer import kept, mann_whitney_u
+    from swarm2d.transfer import summarize
     intact, cut = fitness_table(traces, spec), fitness_table(lesioned, spec)
     keys = [c for c in cut if c not in ("trial", "order", "fitness")]
     rows = [_row("lesion", (k if k == "geometric_mean" else f"fitness {k}") + f", {LESION_LABEL}", cut[k])
@@ -234,10 +234,10 @@ def lesion_summary(traces: Sequence[Trace], lesioned: Sequence[Trace], spec: Exp
     rows += [replace(r, figure="lesion", quantity=f"{r.quantity}, {LESION_LABEL}")
              for r in following_summary(lesioned, spec)]
     a, b = intact["geometric_mean"], cut["geometric_mean"]
-    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
-    med_a = float(np.median(a)) if a.size else math.nan
-    med_b = float(np.median(b)) if b.size else math.nan
-    return rows, Lesion(med_a, med_b, kept(med_b, med_a), mann_whitney_u(a, b)[1])
+    if not (np.isfinite(a).any() and np.isfinite(b).any()):
+        return rows, Lesion(math.nan, math.nan, math.nan, math.nan)
+    c = summarize({"intact": a[np.isfinite(a), None], "cut": b[np.isfinite(b), None]}, ["combined"])[0]
+    return rows, Lesion(c["intact_median"], c["cut_median"], c["cut_kept"], c["cut_p"])
 
 
 def cube_summary(traces: Sequence[Trace], spec: ExperimentSpec) -> list[SummaryRow]:
