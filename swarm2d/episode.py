@@ -89,7 +89,8 @@ class EpisodeRunner:
         experiment: the validated experiment.
         backend: backend name (default: the config's ``engine``).
         noise: False turns the sensors' noise off.
-        backend_kwargs: keyword arguments of the backend.
+        backend_kwargs: keyword arguments of the backend (over the config's ``world.physics`` options for it,
+            which are over the backend's :attr:`~backends.base.Backend.episode_kwargs`).
     """
 
     def __init__(self, experiment: Experiment, backend: str | None = None, noise: bool = True,
@@ -98,7 +99,8 @@ class EpisodeRunner:
         self.backend_name = backend or experiment.world.engine
         stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in experiment.topology.stimuli}
         cls = backend_class(self.backend_name)
-        kwargs = {**cls.episode_kwargs, **dict(backend_kwargs or {})}
+        kwargs = {**cls.episode_kwargs, **experiment.world.backend_options(self.backend_name),
+                  **dict(backend_kwargs or {})}
         self._world_args = (stimuli, noise, kwargs)
         self.world = self.make_world()
         self._batch_worlds: list[World] = []  # the worlds of run_batch (built on first use, then reused)

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from backends import make_backend
+from backends import ALIASES, make_backend
 from backends.base import Backend, RobotSpec, arena_walls
 from neuro.checks import did_you_mean
 from swarm2d import tick_kernels as K
@@ -48,6 +48,19 @@ from swarm2d.sensing.registry import kind_of, stimuli_of
 from swarm2d.sensing.view import WorldView, freeze
 
 RNG_STREAMS = ("init", "sensors", "medium", "actuators")
+
+
+def make_configured_backend(cfg: WorldConfig, name: str, backend_kwargs: Mapping | None = None) -> Backend:
+    """Backend ``name`` built with the world's ``physics`` options for it (``cfg.backend_options``)
+    under the explicit ``backend_kwargs``; a value the backend refuses is reported at
+    ``world.physics.<backend>``."""
+    options = cfg.backend_options(name)
+    try:
+        return make_backend(name, **{**options, **dict(backend_kwargs or {})})
+    except (TypeError, ValueError) as exc:
+        if not options:
+            raise
+        raise ConfigError(f"world.physics.{ALIASES.get(name, name)}", str(exc)) from exc
 
 
 @dataclass(frozen=True)
@@ -269,9 +282,10 @@ class World:
         first = place(cfg, spec.radius, np.random.default_rng(0))
         if backend is None:
             backend = cfg.engine
-        self.backend: Backend = (
-            make_backend(backend, **dict(backend_kwargs or {})) if isinstance(backend, str) else backend
-        )
+        if isinstance(backend, str):
+            self.backend: Backend = make_configured_backend(cfg, backend, backend_kwargs)
+        else:
+            self.backend = backend
         self.backend.add_robots(spec, first.robots)
         start = 0
         for c in cfg.cubes:

@@ -87,6 +87,7 @@ from backends.numba2d.params import (
     P_MAX_WHEEL,
     P_MU,
     P_REACH,
+    P_ROBOT_HOLD,
     P_ROBOT_MASS,
     P_ROBOT_RADIUS,
     P_SLOP,
@@ -104,4 +105,5 @@ __all__ = ["Numba2DBackend", "Numba2DWorlds", "step_worlds", "step_worlds_ref", 
            "disc_capsule", "box_capsule", "NUM_PARAMS", "P_DT", "P_WHEEL_RADIUS", "P_WHEEL_SEP",
            "P_MAX_WHEEL",
            "P_ROBOT_RADIUS", "P_ROBOT_MASS", "P_CUBE_HALF", "P_CUBE_MASS", "P_MU", "P_GRAVITY", "P_SUBSTEPS",
-           "P_ITERATIONS", "P_MARGIN", "P_REACH", "P_SPIN_CAP", "P_CONTACT_MU", "P_COLLISION_BIAS", "P_SLOP"]
+           "P_ITERATIONS", "P_MARGIN", "P_REACH", "P_SPIN_CAP", "P_CONTACT_MU", "P_COLLISION_BIAS", "P_SLOP",
+           "P_ROBOT_HOLD"]

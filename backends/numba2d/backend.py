@@ -29,6 +29,9 @@ class Numba2DBackend(Backend):
         collision_bias: fraction of an overlap found at a sub-step's start left uncorrected after 1 s (as
             pymunk2d's; that correction is position, never velocity).
         collision_slop: overlap left uncorrected, units (pymunk2d's ``collision_slop``).
+        robot_hold: in ``[0, 1)``, motors that hold against a push (pybullet3d's, not pymunk2d's): a robot
+            not driving into a robot-robot contact takes ``(1 - robot_hold) / (2 - robot_hold)`` of its
+            correction (0: half; docs/numba2d.md, "Motors that hold").
         use_numba: False steps with the numpy twin :func:`step_worlds_ref` (tests).
     """
 
@@ -40,7 +43,7 @@ class Numba2DBackend(Backend):
     def __init__(self, dt: float = 0.02, *, wall_radius: float = 0.05, cube_friction: float = 0.5,
                  gravity: float = 9.81, substeps: int = 1, iterations: int = 4, margin: float = 0.02,
                  contact_friction: float = 0.2, collision_bias: float = 1e-30, collision_slop: float = 1e-3,
-                 use_numba: bool = True):
+                 robot_hold: float = 0.0, use_numba: bool = True):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if int(substeps) < 1 or int(substeps) != substeps:
@@ -54,13 +57,15 @@ class Numba2DBackend(Backend):
         if not (0 <= collision_bias <= 1 and collision_slop >= 0):
             raise ValueError("collision_bias must be in [0, 1] and collision_slop >= 0, got "
                              f"{collision_bias!r}, {collision_slop!r}")
+        if not 0 <= robot_hold < 1:
+            raise ValueError(f"robot_hold must be in [0, 1), got {robot_hold!r}")
         self.dt = float(dt)
         self.wall_radius = float(wall_radius)
         self.spec = RobotSpec()
         self._settings = dict(cube_friction=float(cube_friction), gravity=float(gravity),
                               substeps=int(substeps), iterations=int(iterations), margin=float(margin),
                               contact_friction=float(contact_friction), collision_bias=float(collision_bias),
-                              collision_slop=float(collision_slop))
+                              collision_slop=float(collision_slop), robot_hold=float(robot_hold))
         self._cube_side = 0.2
         self._cube_mass = 0.1
         self._has_cubes = False

@@ -28,7 +28,8 @@ P_SPIN_CAP = 14      #: largest cube turn rate a sub-step's contacts leave, rad/
 P_CONTACT_MU = 15    #: Coulomb friction between touching shapes (all contacts)
 P_COLLISION_BIAS = 16  #: fraction of an overlap found at a sub-step's start left after 1 s (Chipmunk's)
 P_SLOP = 17          #: overlap (units) an overlap found at a sub-step's start is corrected down to
-NUM_PARAMS = 18
+P_ROBOT_HOLD = 18    #: share of a robot-robot correction a robot's motors hold back when it is not driving in
+NUM_PARAMS = 19
 
 #: wall candidates take bodies within this many broad-phase margins: a body pushed through a crowd
 #: during the sweeps must not reach a wall it was not paired with (1 margin let a robot 0.016 in)
@@ -43,7 +44,7 @@ def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: floa
                 cube_mass: float = 0.1, cube_friction: float = 0.5, gravity: float = 9.81,
                 substeps: int = 1, iterations: int = 4, margin: float = 0.02,
                 spin_cap: float = 1.0, contact_friction: float = 0.2, collision_bias: float = 1e-30,
-                collision_slop: float = 1e-3) -> FloatArray:
+                collision_slop: float = 1e-3, robot_hold: float = 0.0) -> FloatArray:
     """The ``(NUM_PARAMS,)`` parameter array of :func:`step_worlds` (indices ``P_*``).
 
     ``spin_cap``: the cube turn-rate cap in units of ``v_max / half_side`` (a cube's edge moving at the
@@ -51,7 +52,10 @@ def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: floa
     had at a sub-step's start (a drop onto a body, a teleport) is position error, not momentum: each
     sub-step of ``h`` corrects the fraction ``1 - collision_bias^h`` of its depth beyond
     ``collision_slop``, and that correction is kept out of the velocities (Chipmunk's bias velocity; the
-    defaults are pymunk2d's settings); see docs/numba2d.md.
+    defaults are pymunk2d's settings); see docs/numba2d.md. ``robot_hold`` in ``[0, 1)``: motors that
+    hold against a push (docs/numba2d.md section 1, "Motors that hold"): in a robot-robot contact a robot
+    whose own motion of the sub-step is not into the contact weighs ``1 - robot_hold`` against the other's
+    1 in the split of the correction; 0 (the default) is the equal split of two free discs.
     """
     spec = spec or RobotSpec()
     p = np.zeros(NUM_PARAMS)
@@ -73,4 +77,5 @@ def make_params(dt: float = 0.02, spec: RobotSpec | None = None, cube_side: floa
     p[P_CONTACT_MU] = contact_friction
     p[P_COLLISION_BIAS] = collision_bias
     p[P_SLOP] = collision_slop
+    p[P_ROBOT_HOLD] = robot_hold
     return p

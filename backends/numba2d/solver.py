@@ -136,13 +136,26 @@ def contact_friction(a, b, n, rob, r0, cub, old, px, py, nx, ny, depth, mu, inv_
 
 
 @nb.njit(cache=True, inline="always")
+def hold_share(da, db, hold):
+    """Robot ``a``'s share of a robot-robot correction along ``n`` (from ``a`` to ``b``) when motors hold
+    (``P_ROBOT_HOLD``), from the robots' motions along ``n`` since the sub-step's start, ``da = (x_a -
+    rs_a) . n`` and ``db = (x_b - rs_b) . n``: a robot whose motion runs into the contact (``da > 0``, ``db
+    < 0``) weighs 1, any other ``1 - hold``, and ``a`` takes ``w_a / (w_a + w_b)``. A robot driving into an
+    idle one therefore moves the pair at ``(1 - hold) / (2 - hold)`` of its speed (1/2 without holding);
+    two robots driving into each other share equally."""
+    wa = 1.0 if da > 0.0 else 1.0 - hold
+    wb = 1.0 if db < 0.0 else 1.0 - hold
+    return wa / (wa + wb)
+
+
+@nb.njit(cache=True, inline="always")
 def solve_pair(a, b, n, rob, r0, cub, old, rs, cs, q, tgt, bud, r, h, inv_mr, inv_ir, inv_mc, inv_ic, mu,
-                slop, beta):
+                slop, beta, hold):
     """Project bodies ``a < b`` (robots ``0..n-1``, cubes ``n + k``; candidate ``q``) down to their target
     depth (:func:`target_depth`, from the sub-step's start poses ``rs`` / ``cs`` at the pair's first overlap;
     ``tgt[q]`` NaN until then, ``bud[q]`` the bias left), the bias part also moving the reference poses
-    ``r0`` / ``old``; then contact friction (:func:`contact_friction`) on the rest. True if they were
-    corrected."""
+    ``r0`` / ``old``; then contact friction (:func:`contact_friction`) on the rest. Two robots share the
+    correction equally, or by :func:`hold_share` when ``hold > 0``. True if they were corrected."""
     if b < n:  # robot - robot
         depth, nx, ny = disc_disc(rob[a, 0], rob[a, 1], rob[b, 0], rob[b, 1], r, r)
         if depth <= 0.0:
@@ -155,17 +168,23 @@ def solve_pair(a, b, n, rob, r0, cub, old, rs, cs, q, tgt, bud, r, h, inv_mr, in
             return False
         bias = min(corr, bud[q])
         bud[q] -= bias
-        half = 0.5 * corr
-        rob[a, 0] -= half * nx
-        rob[a, 1] -= half * ny
-        rob[b, 0] += half * nx
-        rob[b, 1] += half * ny
+        fa = 0.5
+        if hold > 0.0:
+            fa = hold_share((rob[a, 0] - rs[a, 0]) * nx + (rob[a, 1] - rs[a, 1]) * ny,
+                            (rob[b, 0] - rs[b, 0]) * nx + (rob[b, 1] - rs[b, 1]) * ny, hold)
+        ca = fa * corr
+        cb_ = corr - ca
+        rob[a, 0] -= ca * nx
+        rob[a, 1] -= ca * ny
+        rob[b, 0] += cb_ * nx
+        rob[b, 1] += cb_ * ny
         if bias > 0.0:
-            hb = 0.5 * bias
-            r0[a, 0] -= hb * nx
-            r0[a, 1] -= hb * ny
-            r0[b, 0] += hb * nx
-            r0[b, 1] += hb * ny
+            ba = fa * bias
+            bb = bias - ba
+            r0[a, 0] -= ba * nx
+            r0[a, 1] -= ba * ny
+            r0[b, 0] += bb * nx
+            r0[b, 1] += bb * ny
         if mu > 0.0:
             contact_friction(a, b, n, rob, r0, cub, old, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny, corr
                              - bias, mu, inv_mr, inv_ir, inv_mc, inv_ic)

@@ -33,6 +33,7 @@ from backends.numba2d.params import (
     P_MAX_WHEEL,
     P_MU,
     P_REACH,
+    P_ROBOT_HOLD,
     P_ROBOT_MASS,
     P_ROBOT_RADIUS,
     P_SLOP,
@@ -73,6 +74,7 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, beta, arc
     margin = params[P_MARGIN]
     w_cap = params[P_SPIN_CAP]
     slop = params[P_SLOP]
+    hold = params[P_ROBOT_HOLD]
     total = n + m
     for i in range(n):  # the arc of each sub-step: chord length and the rotations (4 trig per robot)
         s0 = min(max(wheels[i, 0], -lim), lim)
@@ -146,7 +148,7 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, beta, arc
                 a = keys[q] // total
                 b = keys[q] - a * total
                 if solve_pair(a, b, n, rob, r0, cub, old, rs, cs, q, tgt, bud, r, h, inv_mr, inv_ir, inv_mc,
-                               inv_ic, mu, slop, beta):
+                               inv_ic, mu, slop, beta, hold):
                     moved = True
             if solve_walls(wkeys, nwc, n, rob, r0, cub, old, rs, cs, wtgt, wbud, walls, r, h, inv_mr, inv_ir,
                             inv_mc, inv_ic, mu, slop, beta):

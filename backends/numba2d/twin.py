@@ -19,6 +19,7 @@ from backends.numba2d.params import (
     P_MARGIN,
     P_MAX_WHEEL,
     P_MU,
+    P_ROBOT_HOLD,
     P_ROBOT_MASS,
     P_ROBOT_RADIUS,
     P_SLOP,
@@ -66,6 +67,7 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
     hr = h * math.sqrt(2.0)
     margin = params[P_MARGIN]
     slop = float(params[P_SLOP])
+    robot_hold = float(params[P_ROBOT_HOLD])
     beta = 1.0 - float(params[P_COLLISION_BIAS]) ** h_t
     n = robots.shape[1]
     m = cubes.shape[1]
@@ -174,17 +176,21 @@ def step_worlds_ref(robots, cubes, cube_vel, carried, holder, wheels, walls, par
                             rs[a, 0], rs[a, 1], rs[c, 0], rs[c, 1], r, r)[0])
                         corr, bias = split(pair, depth)
                         if corr > 0.0:
-                            half = 0.5 * corr
-                            rob[a, 0] -= half * nx
-                            rob[a, 1] -= half * ny
-                            rob[c, 0] += half * nx
-                            rob[c, 1] += half * ny
+                            # motors that hold: who drove into the contact weighs 1, the other 1 - hold
+                            into_a = np.dot(rob[a, :2] - rs[a, :2], (nx, ny)) > 0.0
+                            into_c = np.dot(rob[c, :2] - rs[c, :2], (nx, ny)) < 0.0
+                            wa = 1.0 if into_a or robot_hold == 0.0 else 1.0 - robot_hold
+                            wc = 1.0 if into_c or robot_hold == 0.0 else 1.0 - robot_hold
+                            fa = wa / (wa + wc)
+                            rob[a, 0] -= fa * corr * nx
+                            rob[a, 1] -= fa * corr * ny
+                            rob[c, 0] += (corr - fa * corr) * nx
+                            rob[c, 1] += (corr - fa * corr) * ny
                             if bias > 0.0:
-                                hb = 0.5 * bias
-                                r0[a, 0] -= hb * nx
-                                r0[a, 1] -= hb * ny
-                                r0[c, 0] += hb * nx
-                                r0[c, 1] += hb * ny
+                                r0[a, 0] -= fa * bias * nx
+                                r0[a, 1] -= fa * bias * ny
+                                r0[c, 0] += (bias - fa * bias) * nx
+                                r0[c, 1] += (bias - fa * bias) * ny
                             moved = True
                             fric(rob, r0, cub, old, a, c, rob[a, 0] + r * nx, rob[a, 1] + r * ny, nx, ny,
                                  corr - bias)

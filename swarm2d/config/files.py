@@ -81,7 +81,9 @@ def read_json(path: str | os.PathLike) -> Any:
 def apply_override(cfg: dict, assignment: str) -> None:
     """Apply one ``path=value`` override in place; ``value`` is parsed as JSON, else taken as a string.
 
-    ``path`` is dot-separated (``algorithm.population_size=50``); list items by index (``a.b.0=1``).
+    ``path`` is dot-separated (``algorithm.population_size=50``); list items by index (``a.b.0=1``). A
+    missing section is an error (a misspelt path), except under ``world.physics``, which is made on demand
+    (``world.physics.numba2d.robot_hold=0.68``).
     """
     if "=" not in assignment:
         raise ConfigError("--set", f"expected path=value, got {assignment!r}")
@@ -100,7 +102,9 @@ def apply_override(cfg: dict, assignment: str) -> None:
             node = node[_list_index(key, node, where)]
         elif isinstance(node, dict):
             if key not in node:
-                raise ConfigError(where, f"--set names a missing section{did_you_mean(key, node)}")
+                if not (where == "world.physics" or where.startswith("world.physics.")):
+                    raise ConfigError(where, f"--set names a missing section{did_you_mean(key, node)}")
+                node[key] = {}  # the per-backend physics options are made on demand
             node = node[key]
         else:
             raise ConfigError(where, f"--set cannot descend into {type_name(node)}")

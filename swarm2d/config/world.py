@@ -19,7 +19,9 @@ sensor, actuator, orbit and scheduler constant (docs/world.md); each of those bl
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from neuro.checks import did_you_mean
 from swarm2d import checks
@@ -420,6 +422,9 @@ class WorldConfig:
         robots: the robot group.
         lights, cubes, grounds: groups in config order.
         scheduler: the task scheduler or None.
+        physics: per-backend constructor options, canonical backend name -> ``{keyword: value}`` (the
+            ``physics`` block, e.g. ``{"numba2d": {"robot_hold": 0.68}}``): each applies only when the
+            world runs on that backend; explicit ``backend_kwargs`` win.
     """
 
     engine: str
@@ -432,13 +437,15 @@ class WorldConfig:
     cubes: tuple[CubeGroup, ...] = ()
     grounds: tuple[GroundGroup, ...] = ()
     scheduler: SchedulerGroup | None = None
+    physics: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     @classmethod
     def from_dict(cls, d, path: str = "world") -> WorldConfig:
         """Parse the thesis ``world`` block (Appendix A); strict about unknown keys and bad values."""
         d = checks.obj(d, path)
         checks.keys(
-            d, path, ("engine", "world_delay", "height", "width", "objects", "preset"), required=("objects",)
+            d, path, ("engine", "world_delay", "height", "width", "objects", "preset", "physics"),
+            required=("objects",)
         )
         preset = checks.preset(d, path, "thesis")
         engine = d.get("engine", "2D")
@@ -485,7 +492,14 @@ class WorldConfig:
             tuple(cubes),
             tuple(grounds),
             scheduler,
+            _parse_physics(d.get("physics", {}), f"{path}.physics"),
         )
+
+    def backend_options(self, backend: str) -> dict[str, Any]:
+        """The ``physics`` options of ``backend`` (a name or alias), ``{}`` if it has none."""
+        from backends import ALIASES
+
+        return dict(self.physics.get(ALIASES.get(backend, backend), {}))
 
     @property
     def n_robots(self) -> int:
@@ -512,6 +526,40 @@ class WorldConfig:
             if isinstance(c, str):
                 names.add(c)
         return tuple(sorted(names))
+
+
+def _parse_physics(d, path: str) -> dict[str, dict[str, Any]]:
+    """The ``physics`` block: backend names (or aliases) to objects of that backend's constructor keywords
+    with JSON scalar values; the keywords are checked against the constructor where the backend imports
+    (its values are checked when a world is built: :func:`swarm2d.world.World`)."""
+    import inspect
+
+    from backends import ALIASES, REGISTRY, UnknownBackendError, backend_class
+
+    d = checks.obj(d, path)
+    out: dict[str, dict[str, Any]] = {}
+    for name, opts in d.items():
+        key = ALIASES.get(name, name)
+        if key not in REGISTRY:
+            raise ConfigError(f"{path}.{name}", f"unknown backend; expected one of "
+                              f"{', '.join(sorted(REGISTRY) + sorted(ALIASES))}")
+        if key in out:
+            raise ConfigError(f"{path}.{name}", f"{key} is given twice (as a name and as an alias)")
+        opts = checks.obj(opts, f"{path}.{name}")
+        try:
+            params = inspect.signature(backend_class(key).__init__).parameters
+        except UnknownBackendError:  # not installed here: its options are checked where it runs
+            params = None
+        for k, v in opts.items():
+            if params is not None and (k not in params or k in ("self", "use_numba")):
+                known = sorted(p for p in params if p not in ("self", "use_numba"))
+                hint = did_you_mean(k, known, fallback=False)
+                raise ConfigError(f"{path}.{name}.{k}", f"not an option of {key}{hint}; its options: "
+                                  f"{', '.join(known)}")
+            if isinstance(v, (dict, list)) or v is None:
+                raise ConfigError(f"{path}.{name}.{k}", f"expected a number, string or boolean, got {v!r}")
+        out[key] = dict(opts)
+    return out
 
 
 __all__ = [

@@ -132,6 +132,41 @@ def test_head_on_robots_stop_without_passing():
     np.testing.assert_allclose(b.robot_poses()[:, 1], 0.0, atol=1e-6)
 
 
+@pytest.mark.parametrize(("hold", "substeps"), [(0.0, 1), (0.5, 1), (0.68, 2), (0.9, 1)])
+def test_a_robot_pushing_an_idle_one_moves_the_pair_at_the_held_share_of_its_speed(hold, substeps):
+    """Motors that hold (``robot_hold``): a robot driving head-on into an idle one takes ``1 / (2 - hold)``
+    of each correction, so the touching pair moves at ``(1 - hold) / (2 - hold)`` of its free speed ``r w``
+    (1/2 at hold 0: two free discs); they stay in contact, on the axis, unturned."""
+    w = 15.0
+    v = RobotSpec().wheel_radius * w
+    b = _world([[-2.0, 0.0, 0.0], [-1.6, 0.0, 0.0]], robot_hold=hold, substeps=substeps)
+    b.set_wheel_speeds(np.array([[w, w], [0.0, 0.0]]))
+    for _ in range(20):  # 0.4 s: contact made (the gap 0.08 closes in 0.07 s)
+        b.step()
+    p0 = b.robot_poses().copy()
+    for _ in range(50):
+        b.step()
+    p1 = b.robot_poses()
+    speed = (p1[:, 0] - p0[:, 0]) / (50 * 0.02)
+    np.testing.assert_allclose(speed, (1 - hold) / (2 - hold) * v, rtol=1e-9)
+    np.testing.assert_allclose(p1[1, 0] - p1[0, 0], 2 * R, atol=1e-9)
+    np.testing.assert_allclose(p1[:, 1:], 0.0, atol=1e-12)
+
+
+def test_holding_changes_nothing_between_robots_driving_into_each_other():
+    """Both drive into the contact (each weighs 1): the equal split, to the last bit of hold 0's run."""
+    runs = []
+    for hold in (0.0, 0.68):
+        b = _world([[-1.0, 0.05, 0.0], [1.0, 0.0, math.pi]], robot_hold=hold)
+        b.set_wheel_speeds(np.full((2, 2), 15.0))
+        for _ in range(100):
+            b.step()
+        runs.append(b.robot_poses().copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
+    with pytest.raises(ValueError, match="robot_hold"):
+        Numba2DBackend(robot_hold=1.0)
+
+
 @pytest.mark.parametrize("angle", [math.pi / 4, math.pi / 6])
 def test_robot_against_a_wall_at_an_angle_slides_along_it(angle):
     """Driving into the bottom wall at ``angle`` without contact friction: pinned at the wall's face,
@@ -211,14 +246,14 @@ def _random_state(rng, nw, n, m, side=3.0):
     return rob, cub, vel, np.full((nw, n), -1, dtype=np.int64), np.full((nw, m), -1, dtype=np.int64)
 
 
-@pytest.mark.parametrize(("seed", "substeps"), [(0, 2), (1, 1), (2, 3)])
-def test_step_worlds_equals_its_numpy_twin(seed, substeps):
+@pytest.mark.parametrize(("seed", "substeps", "hold"), [(0, 2, 0.0), (1, 1, 0.0), (2, 3, 0.0), (3, 2, 0.68)])
+def test_step_worlds_equals_its_numpy_twin(seed, substeps, hold):
     """Crowded worlds (12 robots, 8 cubes in 3 x 3, one cube carried, one released mid-run): every step
-    of the kernel equals the twin's from the same state, to the last bit."""
+    of the kernel equals the twin's from the same state, to the last bit (also with motors that hold)."""
     rng = np.random.default_rng(seed)
     state = list(_random_state(rng, 3, 12, 8))
     walls = np.vstack([np.column_stack([arena_walls(3, 3), np.full(4, 0.05)]), [0.0, -0.5, 0.3, 0.4, 0.02]])
-    p = make_params(substeps=substeps, iterations=4)
+    p = make_params(substeps=substeps, iterations=4, robot_hold=hold)
     p[nb2.P_REACH] = 10.0
     assert grasp_world(*state, p, 0, 0, 0)
     assert grasp_world(*state, p, 2, 3, 5)
