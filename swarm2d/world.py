@@ -238,9 +238,15 @@ class World:
                 )
 
         # actuators
-        self.wheels = (
-            WheelActuator(acts["joint_velocity_actuator"]) if "joint_velocity_actuator" in acts else None
-        )
+        self.wheels = None
+        if "joint_velocity_actuator" in acts:
+            wheel = acts["joint_velocity_actuator"]
+            on = cfg.engine if backend is None else backend if isinstance(backend, str) else getattr(
+                backend, "name", None)
+            ramp = cfg.wheel_acceleration(on)
+            if ramp is not None:  # this backend's own spin-up (world.physics.<backend>.wheel_acceleration)
+                wheel = dataclasses.replace(wheel, max_acceleration=float(ramp))
+            self.wheels = WheelActuator(wheel)
         self.grasp = GraspActuator(acts["grasp_actuator"], self.n) if "grasp_actuator" in acts else None
         self.led = LEDActuator(acts["led_actuator"]) if "led_actuator" in acts else None
         self.transmitter = (

@@ -9,6 +9,7 @@ figures that decide whether a controller evolved on one backend behaves the same
   after the robot stops, and the same with the cube 0.1 off the robot's axis (how far it slips aside);
 * ``wall``: a robot driving into a wall at 45 degrees: its speed along the wall, its distance from it;
 * ``robot``: a robot pushing an idle robot head-on: the pair's speed;
+* ``spinup``: the speed per step from rest, and how long a full reversal takes;
 * ``grasp``: the largest centre distance at which ``grasp`` succeeds.
 
 Usage: ``PYTHONPATH=$PWD python tools/contact_probe.py [--backends numba2d,pymunk2d,pybullet3d]
@@ -181,6 +182,25 @@ def robot(name, w):
             "gap": p1[1, 0] - p1[0, 0] - 0.32}
 
 
+def spinup(name, w):
+    """Forward speed per 0.02 s step from rest at wheel speed ``w`` (steps 1-6), and the time from full
+    speed forward to 90 % of it backward (docs/world.md, "Wheel acceleration")."""
+    b, spec = _world(name, [[0.0, 0.0, 0.0]])
+    out, prev = {}, b.robot_poses()[0].copy()
+    for t in range(40):
+        b.set_wheel_speeds(np.array([[w, w] if t < 15 else [-w, -w]], dtype=float))
+        b.step()
+        p = b.robot_poses()[0].copy()
+        v = ((p[0] - prev[0]) * math.cos(prev[2]) + (p[1] - prev[1]) * math.sin(prev[2])) / DT
+        prev = p
+        if t < 6:
+            out[f"v_step{t + 1}"] = v
+        elif t >= 15 and "reverse_s" not in out and v <= -0.9 * spec.wheel_radius * w:
+            out["reverse_s"] = (t - 14) * DT
+    out.setdefault("reverse_s", math.nan)
+    return out
+
+
 def grasp(name, _w):
     lo, hi = 0.2, 1.0
     for _ in range(20):
@@ -195,7 +215,7 @@ def grasp(name, _w):
 
 PROBES_ALL = {"free": free, "push": push, "push_off": lambda n, w: push(n, w, 0.1), "wall": wall,
           "wall_angles": wall_angles, "glance": glance, "headon": headon, "drop": drop,
-          "robot": robot, "grasp": grasp}
+          "robot": robot, "spinup": spinup, "grasp": grasp}
 
 
 def main() -> None:

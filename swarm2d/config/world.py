@@ -496,10 +496,20 @@ class WorldConfig:
         )
 
     def backend_options(self, backend: str) -> dict[str, Any]:
-        """The ``physics`` options of ``backend`` (a name or alias), ``{}`` if it has none."""
+        """The constructor keywords of ``backend`` (a name or alias) in ``physics``, ``{}`` if none (the
+        world-level options, :data:`WORLD_PHYSICS`, are not among them)."""
         from backends import ALIASES
 
-        return dict(self.physics.get(ALIASES.get(backend, backend), {}))
+        opts = self.physics.get(ALIASES.get(backend, backend), {})
+        return {k: v for k, v in opts.items() if k not in WORLD_PHYSICS}
+
+    def wheel_acceleration(self, backend: str | None) -> float | None:
+        """``physics.<backend>.wheel_acceleration`` (rad/s^2), None where not given."""
+        from backends import ALIASES
+
+        if backend is None:
+            return None
+        return self.physics.get(ALIASES.get(backend, backend), {}).get("wheel_acceleration")
 
     @property
     def n_robots(self) -> int:
@@ -528,10 +538,17 @@ class WorldConfig:
         return tuple(sorted(names))
 
 
+#: ``physics`` options the world applies itself on that backend (not constructor keywords):
+#: ``wheel_acceleration`` (rad/s^2) replaces the wheel actuator's ``max_acceleration`` there, e.g. a 2D
+#: world given the 3D robots' spin-up (docs/world.md, "Wheel acceleration").
+WORLD_PHYSICS = ("wheel_acceleration",)
+
+
 def _parse_physics(d, path: str) -> dict[str, dict[str, Any]]:
     """The ``physics`` block: backend names (or aliases) to objects of that backend's constructor keywords
-    with JSON scalar values; the keywords are checked against the constructor where the backend imports
-    (its values are checked when a world is built: :func:`swarm2d.world.World`)."""
+    with JSON scalar values, and the world-level :data:`WORLD_PHYSICS`; the keywords are checked against
+    the constructor where the backend imports (their values when a world is built:
+    :func:`swarm2d.world.make_configured_backend`)."""
     import inspect
 
     from backends import ALIASES, REGISTRY, UnknownBackendError, backend_class
@@ -545,14 +562,17 @@ def _parse_physics(d, path: str) -> dict[str, dict[str, Any]]:
                               f"{', '.join(sorted(REGISTRY) + sorted(ALIASES))}")
         if key in out:
             raise ConfigError(f"{path}.{name}", f"{key} is given twice (as a name and as an alias)")
-        opts = checks.obj(opts, f"{path}.{name}")
+        opts = dict(checks.obj(opts, f"{path}.{name}"))
         try:
             params = inspect.signature(backend_class(key).__init__).parameters
         except UnknownBackendError:  # not installed here: its options are checked where it runs
             params = None
         for k, v in opts.items():
+            if k in WORLD_PHYSICS:
+                opts[k] = checks.num(v, f"{path}.{name}.{k}", lo=0.0, lo_open=True)
+                continue
             if params is not None and (k not in params or k in ("self", "use_numba")):
-                known = sorted(p for p in params if p not in ("self", "use_numba"))
+                known = sorted({p for p in params if p not in ("self", "use_numba")} | set(WORLD_PHYSICS))
                 hint = did_you_mean(k, known, fallback=False)
                 raise ConfigError(f"{path}.{name}.{k}", f"not an option of {key}{hint}; its options: "
                                   f"{', '.join(known)}")

@@ -68,3 +68,26 @@ def test_episodes_run_with_the_options_of_their_backend_only_and_explicit_kwargs
     seeds = [(5, 0, b) for b in range(4)]
     scores = {k: repr(r.run_batch(params=genomes, seeds=seeds)) for k, r in runners.items()}
     assert scores["explicit"] == scores["plain"] != scores["held"]
+
+
+def test_wheel_acceleration_is_the_world_s_own_ramp_on_that_backend_only():
+    """``physics.<backend>.wheel_acceleration`` replaces the wheel actuator's ``max_acceleration`` on that
+    backend: from rest at a full command, 180 rad/s^2 over the 0.02 s tick gives 3.6, 7.2, 10.8, 13 rad/s
+    (the limit 13), while the other backends take the command at once."""
+    from swarm2d.controller import FunctionController
+    from swarm2d.world import World
+
+    ex = _with("world.physics.numba2d.wheel_acceleration=180")
+    stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in ex.topology.stimuli}
+    speeds = {}
+    for backend in ("numba2d", "kinematic"):
+        world = World(ex.world, stimuli, backend=backend)
+        world.reset(3)
+        n = world.n
+        actions = {"joint_velocity_actuator": np.ones((n, 2)), "wireless_transmitter": np.zeros((n, 1))}
+        ctl = FunctionController(lambda t, obs, a=actions: a, n)
+        speeds[backend] = [world.tick(ctl).wheel_speeds[0, 0] for _ in range(5)]
+        world.backend.close()
+    np.testing.assert_allclose(speeds["numba2d"], [3.6, 7.2, 10.8, 13.0, 13.0], rtol=1e-12)
+    assert speeds["kinematic"] == [13.0] * 5
+    assert ex.world.backend_options("numba2d") == {}  # not a constructor keyword
