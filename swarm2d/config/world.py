@@ -422,9 +422,10 @@ class WorldConfig:
         robots: the robot group.
         lights, cubes, grounds: groups in config order.
         scheduler: the task scheduler or None.
-        physics: per-backend constructor options, canonical backend name -> ``{keyword: value}`` (the
-            ``physics`` block, e.g. ``{"numba2d": {"robot_hold": 0.68}}``): each applies only when the
-            world runs on that backend; explicit ``backend_kwargs`` win.
+        physics: per-backend options, canonical backend name -> ``{keyword: value}`` (the ``physics``
+            block, e.g. ``{"numba2d": {"robot_hold": 0.68, "wheel_acceleration": 180}}``): constructor
+            keywords (:meth:`backend_options`; explicit ``backend_kwargs`` win) and the world's own
+            :data:`WORLD_PHYSICS`, each applied only when the world runs on that backend.
     """
 
     engine: str
