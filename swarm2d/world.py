@@ -238,11 +238,12 @@ class World:
                 )
 
         # actuators
+        if backend is None:
+            backend = cfg.engine
         self.wheels = None
         if "joint_velocity_actuator" in acts:
             wheel = acts["joint_velocity_actuator"]
-            on = cfg.engine if backend is None else backend if isinstance(backend, str) else getattr(
-                backend, "name", None)
+            on = backend if isinstance(backend, str) else getattr(backend, "name", None)
             ramp = cfg.wheel_acceleration(on)
             if ramp is not None:  # this backend's own spin-up (world.physics.<backend>.wheel_acceleration)
                 wheel = dataclasses.replace(wheel, max_acceleration=float(ramp))
@@ -286,8 +287,6 @@ class World:
 
         # backend: bodies are added once, on a valid layout; reset() teleports them
         first = place(cfg, spec.radius, np.random.default_rng(0))
-        if backend is None:
-            backend = cfg.engine
         if isinstance(backend, str):
             self.backend: Backend = make_configured_backend(cfg, backend, backend_kwargs)
         else:

@@ -496,21 +496,20 @@ class WorldConfig:
             _parse_physics(d.get("physics", {}), f"{path}.physics"),
         )
 
-    def backend_options(self, backend: str) -> dict[str, Any]:
-        """The constructor keywords of ``backend`` (a name or alias) in ``physics``, ``{}`` if none (the
-        world-level options, :data:`WORLD_PHYSICS`, are not among them)."""
+    def _physics_of(self, backend: str | None) -> Mapping[str, Any]:
+        """The ``physics`` block of ``backend`` (a name or alias), ``{}`` if none."""
         from backends import ALIASES
 
-        opts = self.physics.get(ALIASES.get(backend, backend), {})
-        return {k: v for k, v in opts.items() if k not in WORLD_PHYSICS}
+        return self.physics.get(ALIASES.get(backend, backend), {}) if backend is not None else {}
+
+    def backend_options(self, backend: str) -> dict[str, Any]:
+        """The constructor keywords of ``backend`` in ``physics`` (the world-level options,
+        :data:`WORLD_PHYSICS`, are not among them)."""
+        return {k: v for k, v in self._physics_of(backend).items() if k not in WORLD_PHYSICS}
 
     def wheel_acceleration(self, backend: str | None) -> float | None:
         """``physics.<backend>.wheel_acceleration`` (rad/s^2), None where not given."""
-        from backends import ALIASES
-
-        if backend is None:
-            return None
-        return self.physics.get(ALIASES.get(backend, backend), {}).get("wheel_acceleration")
+        return self._physics_of(backend).get("wheel_acceleration")
 
     @property
     def n_robots(self) -> int:
