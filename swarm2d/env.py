@@ -179,7 +179,7 @@ class _Core:
         name = experiment.algorithm.fitness_function
         sched = experiment.world.scheduler
         self.running = (RunningScore(name, num_envs, sched.params.num_slots if sched else 1,
-                                     list(self.runner.light_colors))
+                                     list(self.runner.light_colors), experiment.algorithm.fitness_params)
                         if name in TASK_KINDS and reward == "increment" else None)
         self.informed = self.runner.informed
         self.light_colors = list(self.runner.light_colors)

@@ -107,7 +107,8 @@ class EpisodeRunner:
         self.max_batch = cls.max_batch
         """Episodes per :meth:`run_batch` call of :meth:`EpisodeFitness.batch` (the backend's
         :attr:`~backends.base.Backend.max_batch`: pybullet3d 1, 64 otherwise)."""
-        self.fitness = make_fitness(experiment.algorithm.fitness_function)
+        self.fitness = make_fitness(experiment.algorithm.fitness_function,
+                                    params=experiment.algorithm.fitness_params)
         self.steps = experiment.algorithm.evaluation_steps
         self.n = experiment.world.n_robots
         self.informed = experiment.informed

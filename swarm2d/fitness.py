@@ -11,11 +11,13 @@ the role of the thesis's ``T_E / 2``.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
 from neuro.checks import did_you_mean
+from swarm2d import checks
 from swarm2d.errors import ConfigError
 
 
@@ -31,6 +33,11 @@ class LightPursuitParams:
         normalize: halve the sum of the two terms so that ``F_1`` lies in [0, 1] (each term alone reaches
             1). The thesis's chapter 5 speaks of "the maximum fitness of 1" for this task, which Eq. 4.3 as
             printed (a sum of two unit terms) would put at 2; see docs/model.md.
+        steady: the steady-state term per robot and tick: ``"step"`` (Eq. 4.3: ``H(rho_min - d)``, 1 within
+            ``rho_min`` of the light, else 0) or ``"linear"`` (not in the thesis, opt-in: ``max(1 - d /
+            steady_radius, 0)``, the transit term's cone held at ``steady_radius``; it pays every step
+            closer, where the step term pays nothing outside ``rho_min``; docs/experiments.md).
+        steady_radius: the cone's radius of ``steady="linear"``, units (default: ``rho_start``).
     """
 
     transit_steps: int = 100
@@ -38,6 +45,8 @@ class LightPursuitParams:
     rho_min: float = 0.5
     rho_slope: float = 0.01
     normalize: bool = True
+    steady: str = "step"
+    steady_radius: float = 1.5
 
 
 @dataclass(frozen=True)
@@ -88,9 +97,17 @@ def light_pursuit(robot_xy: np.ndarray, light_xy: np.ndarray,
     if T <= params.transit_steps:
         transit = transit * params.transit_steps / n_tr
         return float(transit / 2.0 if params.normalize else transit)
-    steady = (dist[params.transit_steps:] < params.rho_min).sum() / ((T - params.transit_steps) * R)
+    steady = steady_term(dist[params.transit_steps:], params).sum() / ((T - params.transit_steps) * R)
     total = transit + steady
     return float(total / 2.0 if params.normalize else total)
+
+
+def steady_term(dist: np.ndarray, params: LightPursuitParams) -> np.ndarray:
+    """The steady-state term of each robot-tick of the distances ``dist`` (any shape, units), as float:
+    ``H(rho_min - d)`` (Eq. 4.3), or ``max(1 - d / steady_radius, 0)`` with ``steady="linear"``."""
+    if params.steady == "linear":
+        return np.maximum(1.0 - dist / params.steady_radius, 0.0)
+    return (dist < params.rho_min).astype(np.float64)
 
 
 def cube_transport(cube_start: np.ndarray, cube_end: np.ndarray, nest_xy: np.ndarray, nest_radius: float,
@@ -250,14 +267,54 @@ class TaskSwitchingFitness:
         return TaskScores(per_task=per_task, total=geometric_mean(scheduled) if scheduled.size else 0.0)
 
 
-def _task_switching(light=LightPursuitParams(), cubes=CubeTransportParams()) -> TaskSwitchingFitness:
+@dataclass(frozen=True)
+class FitnessParams:
+    """``algorithm.fitness_params``: the constants of the light-pursuit and cube-transport terms (absent:
+    the thesis's). ``light``: :class:`LightPursuitParams`; ``cubes``: :class:`CubeTransportParams`."""
+
+    light: LightPursuitParams = LightPursuitParams()
+    cubes: CubeTransportParams = CubeTransportParams()
+
+
+#: the choices of the string fields of the params blocks (every other field is a number or a bool).
+_FIELD_CHOICES = {"steady": ("step", "linear")}
+
+
+def parse_fitness_params(d: Any, path: str = "algorithm.fitness_params") -> FitnessParams:
+    """Validate ``algorithm.fitness_params`` (``{"light": {...}, "cubes": {...}}``, each key a field of
+    :class:`LightPursuitParams` / :class:`CubeTransportParams` of the same type); None: the defaults."""
+    if d is None:
+        return FitnessParams()
+    checks.keys(d, path, ("light", "cubes"))
+    blocks = {}
+    for name, cls in (("light", LightPursuitParams), ("cubes", CubeTransportParams)):
+        block = checks.obj(d.get(name, {}), f"{path}.{name}")
+        defaults = cls()
+        checks.keys(block, f"{path}.{name}", tuple(f.name for f in fields(cls)))
+        values = {}
+        for key, value in block.items():
+            where = f"{path}.{name}.{key}"
+            default = getattr(defaults, key)
+            if key in _FIELD_CHOICES:
+                values[key] = checks.choice(value, where, _FIELD_CHOICES[key])
+            elif isinstance(default, bool):
+                values[key] = checks.boolean(value, where)
+            elif isinstance(default, int):
+                values[key] = checks.num(value, where, lo=1, integer=True)
+            else:
+                values[key] = float(checks.num(value, where, lo=0.0, lo_open=key != "rho_slope"))
+        blocks[name] = cls(**values)
+    return FitnessParams(**blocks)
+
+
+def _task_switching(params: FitnessParams = FitnessParams()) -> TaskSwitchingFitness:
     """Experiment 1: task 0 = pursue the red light (A1), task 1 = cubes to the yellow-lit nest (B1)."""
-    return TaskSwitchingFitness((_light_slot("red", light), _cube_slot("yellow", cubes)))
+    return TaskSwitchingFitness((_light_slot("red", params.light), _cube_slot("yellow", params.cubes)))
 
 
-def _communication(light=LightPursuitParams()) -> TaskSwitchingFitness:
+def _communication(params: FitnessParams = FitnessParams()) -> TaskSwitchingFitness:
     """Experiment 2: task 0 = pursue the red light (A2), task 1 = pursue the yellow light (B2)."""
-    return TaskSwitchingFitness((_light_slot("red", light), _light_slot("yellow", light)))
+    return TaskSwitchingFitness((_light_slot("red", params.light), _light_slot("yellow", params.light)))
 
 
 @dataclass(frozen=True)
@@ -267,13 +324,14 @@ class FitnessEntry:
     generation 1).
 
     Attributes:
-        make: builds the fitness function (no arguments: the thesis constants).
+        make: builds the fitness function from a :class:`FitnessParams` (no argument: the thesis
+            constants).
         light_colors: colours of the ``light_source`` objects its tasks pursue or use as a beacon.
         object_types: other object types it reads (``cube``, ``ground_area``), all needed together.
         scheduler: whether it needs a ``task_scheduler`` (the task slots it scores).
     """
 
-    make: Callable[[], TaskSwitchingFitness]
+    make: Callable[..., TaskSwitchingFitness]
     light_colors: tuple[str, ...] = ()
     object_types: tuple[str, ...] = ()
     scheduler: bool = True
@@ -287,8 +345,10 @@ FITNESS_FUNCTIONS: dict[str, FitnessEntry] = {
 }
 
 
-def make_fitness(name: str, path: str = "algorithm.fitness_function") -> TaskSwitchingFitness:
-    """The fitness function registered under ``name``; a ``ConfigError`` naming the valid ones otherwise."""
+def make_fitness(name: str, path: str = "algorithm.fitness_function",
+                 params: FitnessParams = FitnessParams()) -> TaskSwitchingFitness:
+    """The fitness function registered under ``name`` with the constants ``params``; a ``ConfigError``
+    naming the valid ones otherwise."""
     if name not in FITNESS_FUNCTIONS:
         raise ConfigError(path, f"unknown fitness function {name!r}{did_you_mean(name, FITNESS_FUNCTIONS)}")
-    return FITNESS_FUNCTIONS[name].make()
+    return FITNESS_FUNCTIONS[name].make(params)

@@ -8,6 +8,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from swarm2d.fitness import FitnessParams, steady_term
+
 __all__ = ["TASK_KINDS", "RunningScore"]
 
 #: the task kinds of the thesis's fitness functions (swarm2d.fitness): light pursuit of a colour (Eq.
@@ -21,18 +23,20 @@ class RunningScore:
     """``S(t)`` of ``B`` episodes after every tick in O(B (N + M) S) numpy work per tick: the fitness of the
     episode so far, without re-reading the episode.
 
-    Keeps, per world and task slot, the Eq. 4.3 transit sum and steady-state count of the ticks so far and
+    Keeps, per world and task slot, the Eq. 4.3 transit sum and steady-state sum of the ticks so far and
     the slot's start and latest cube positions; ``S(t)`` is then Eq. 4.3-4.8 of those (the formulas of
     :func:`swarm2d.fitness.light_pursuit`, :func:`~swarm2d.fitness.cube_transport` and
-    :func:`~swarm2d.fitness.geometric_mean` with their default constants), equal to the fitness function
-    evaluated on the truncated episode to rounding (tests/test_reward.py). For the fitness
-    names of :data:`TASK_KINDS`; other fitness functions are re-evaluated on the episode every tick.
+    :func:`~swarm2d.fitness.geometric_mean` with the experiment's ``algorithm.fitness_params``), equal to
+    the fitness function evaluated on the truncated episode to rounding (tests/test_reward.py). For the
+    fitness names of :data:`TASK_KINDS`; other fitness functions are re-evaluated on the episode every
+    tick.
     """
 
-    def __init__(self, name: str, B: int, n_slots: int, light_colors: Sequence[str]):
-        from swarm2d.fitness import CubeTransportParams, LightPursuitParams
+    def __init__(self, name: str, B: int, n_slots: int, light_colors: Sequence[str],
+                 params: FitnessParams | None = None):
         kinds = TASK_KINDS[name]
-        self.lp, self.cp = LightPursuitParams(), CubeTransportParams()
+        params = params or FitnessParams()
+        self.lp, self.cp = params.light, params.cubes
         self.is_light = np.array([k == "light" for k, _c in kinds])
         self.light_of_task = np.array([light_colors.index(c) if k == "light" else 0 for k, c in kinds])
         self.yellow = light_colors.index("yellow") if "yellow" in light_colors else -1
@@ -75,7 +79,7 @@ class RunningScore:
                 rho = max(lp.rho_start - lp.rho_slope * t, lp.rho_min)
                 self.transit[:, slot] += np.where(light, np.maximum(1.0 - d / rho, 0.0).sum(axis=1), 0.0)
             else:
-                self.steady[:, slot] += np.where(light, (d < lp.rho_min).sum(axis=1), 0)
+                self.steady[:, slot] += np.where(light, steady_term(d, lp).sum(axis=1), 0.0)
         self.cube_end[:, slot] = cube_xy
         self.cube_prev = cube_xy.copy()
         return self.score(robot_xy.shape[1])

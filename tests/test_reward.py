@@ -5,14 +5,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarm2d.fitness import EpisodeArrays, make_fitness
+from swarm2d.fitness import EpisodeArrays, make_fitness, parse_fitness_params
 from swarm2d.reward import RunningScore
 
+LINEAR = {"light": {"steady": "linear", "steady_radius": 1.2, "rho_min": 0.4},
+          "cubes": {"displacement_norm": 2}}
 
+
+@pytest.mark.parametrize("fitness_params", [None, LINEAR], ids=["thesis", "linear"])
 @pytest.mark.parametrize("name", ["task_switching", "communication"])
-def test_the_running_score_is_the_fitness_of_the_episode_so_far(name):
+def test_the_running_score_is_the_fitness_of_the_episode_so_far(name, fitness_params):
     """RunningScore tick by tick against the fitness function on the truncated episode, on random walks of
-    robots, lights and cubes around the nest (so every Eq. 4.3-4.7 term is non-zero), four slots."""
+    robots, lights and cubes around the nest (so every Eq. 4.3-4.7 term is non-zero), four slots; with the
+    thesis's constants and with ``algorithm.fitness_params`` changing every term."""
+    params = parse_fitness_params(fitness_params)
     rng = np.random.default_rng(1)
     B, T, N, M, S = 3, 400, 3, 3, 4
     ground = np.tile(np.array([[0.0, 3.5, 1.5], [3.5, 0.0, 1.5], [-3.5, 0.0, 1.5]]), (B, 1, 1))
@@ -24,9 +30,9 @@ def test_the_running_score_is_the_fitness_of_the_episode_so_far(name):
     slot_of_tick = (np.arange(T) * S) // T
     order = np.array([[0, 1, 0, 1], [1, 0, 1, 0], [1, 1, 0, 0]])
     task = order[:, slot_of_tick]
-    rs = RunningScore(name, B, S, colors)
+    rs = RunningScore(name, B, S, colors, params)
     rs.reset(cube0, ground)
-    fit = make_fitness(name)
+    fit = make_fitness(name, params=params)
     checked = 0
     for t in range(T):
         got = rs.update(int(slot_of_tick[t]), task[:, t], robots[:, t], lights[:, t], cubes[:, t])

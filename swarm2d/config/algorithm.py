@@ -16,7 +16,7 @@ from typing import Any
 from neuro.checks import CheckError, did_you_mean
 from swarm2d import checks
 from swarm2d.errors import ConfigError
-from swarm2d.fitness import FITNESS_FUNCTIONS
+from swarm2d.fitness import FITNESS_FUNCTIONS, FitnessParams, parse_fitness_params
 
 STRATEGY_NAMES = ("NEAT", "GA", "CMAES", "XNES", "SNES")
 ES_PARAM_KEYS = ("encoding", "sigma", "elites")
@@ -59,6 +59,7 @@ class AlgorithmConfig:
     checkpoint_keep: int = 3
     extra: Mapping[str, Any] = field(default_factory=dict)
     evaluation: EvaluationConfig = field(default_factory=lambda: EvaluationConfig())
+    fitness_params: FitnessParams = FitnessParams()
 
 
 @dataclass(frozen=True)
@@ -95,7 +96,7 @@ def parse_evaluation(d: Any, path: str, population_size: int) -> EvaluationConfi
 
 ALGORITHM_KEYS = ("name", "evolvable_object", "population_size", "generations", "evaluation_steps",
                   "num_evaluations", "fitness_function", "populations", "checkpoint_every", "checkpoint_keep",
-                  "seed", "batch_size", "batch_timeout_s", "evaluation")
+                  "seed", "batch_size", "batch_timeout_s", "evaluation", "fitness_params")
 ALGORITHM_REQUIRED = ("evaluation_steps", "fitness_function", "generations", "name", "num_evaluations",
                       "population_size")
 
@@ -166,4 +167,6 @@ def parse_algorithm(d: Any, path: str = "algorithm") -> AlgorithmConfig:
     return AlgorithmConfig(name=name, evolvable_object=evolvable, **sizes, fitness_function=fitness,
                            populations=pops, checkpoint_every=every, checkpoint_keep=keep, extra=extra,
                            evaluation=parse_evaluation(d.get("evaluation"), f"{path}.evaluation",
-                                                       sizes["population_size"]))
+                                                       sizes["population_size"]),
+                           fitness_params=parse_fitness_params(d.get("fitness_params"),
+                                                               f"{path}.fitness_params"))

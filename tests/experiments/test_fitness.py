@@ -15,6 +15,7 @@ from swarm2d.fitness import (
     geometric_mean,
     light_pursuit,
     make_fitness,
+    parse_fitness_params,
 )
 
 RAW = LightPursuitParams(normalize=False)
@@ -46,6 +47,54 @@ def test_transit_term_by_hand():
     expected = np.maximum(1 - 0.75 / rho, 0).sum() / 100
     assert light_pursuit(robots, light, RAW) == pytest.approx(expected, rel=1e-12)
     assert light_pursuit(robots, light) == pytest.approx(expected / 2, rel=1e-12)
+
+
+def test_linear_steady_term_by_hand():
+    # steady="linear": robots 0.75 from the light score 1 - 0.75 / 1.5 = 0.5 per steady-state tick (the step
+    # term gives them 0); the transit term is the thesis's, as in test_transit_term_by_hand
+    robots, light = parked(400, 2, offset=(0.75, 0.0))
+    t = np.arange(100)
+    transit = np.maximum(1 - 0.75 / np.maximum(1.5 - t / 100, 0.5), 0).sum() / 100
+    linear = parse_fitness_params({"light": {"steady": "linear", "normalize": False}}).light
+    assert light_pursuit(robots, light, linear) == pytest.approx(transit + 0.5, rel=1e-12)
+    wide = LightPursuitParams(normalize=False, steady="linear", steady_radius=3.0)
+    assert light_pursuit(robots, light, wide) == pytest.approx(transit + 0.75, rel=1e-12)
+    far, light = parked(400, 2, offset=(2.0, 0.0))
+    assert light_pursuit(far, light, linear) == 0.0  # outside the cone: nothing, as the step term
+    on, light = parked(400, 2)
+    assert light_pursuit(on, light, linear) == pytest.approx(2.0, abs=1e-15)  # parked: both terms 1
+
+
+def test_fitness_params_reach_the_fitness_function():
+    # one robot 0.75 from the red light all episode (both slots red): the combined score is F_1's
+    robots, light = parked(400, 1, offset=(0.75, 0.0))
+    ep = EpisodeArrays(robot_xy=robots, light_xy=np.stack([light, light + 9.0], axis=1),
+                       light_colors=["red", "yellow"], cube_xy=np.zeros((400, 0, 2)),
+                       ground_xy=np.zeros((0, 2)), ground_radius=np.zeros(0), ground_colors=[],
+                       slots=[(0, 0, 200), (0, 200, 400)])
+    t = np.arange(100)
+    transit = np.maximum(1 - 0.75 / np.maximum(1.5 - t / 100, 0.5), 0).sum() / 100
+    assert make_fitness("communication")(ep).per_task[0] == pytest.approx(transit / 2, rel=1e-12)
+    params = parse_fitness_params({"light": {"steady": "linear"}})
+    assert make_fitness("communication", params=params)(ep).per_task[0] == pytest.approx((transit + 0.5) / 2,
+                                                                                          rel=1e-12)
+
+
+P = "algorithm.fitness_params"
+
+
+@pytest.mark.parametrize("block, message", [
+    ({"light": {"stedy": "linear"}}, f"{P}.light.stedy: unknown key (did you mean 'steady'?)"),
+    ({"light": {"steady": "cone"}}, f"{P}.light.steady: expected one of ['step', 'linear'], got 'cone'"),
+    ({"light": {"transit_steps": 0}}, f"{P}.light.transit_steps: expected an integer >= 1, got 0"),
+    ({"cubes": {"normalize": 1}}, f"{P}.cubes.normalize: expected true or false, got 1"),
+    ({"lights": {}}, f"{P}.lights: unknown key (did you mean 'light'?)"),
+    ({"light": {"steady_radius": -1}}, f"{P}.light.steady_radius: expected a number > 0.0, got -1"),
+])
+def test_fitness_params_errors_name_the_path(block, message):
+    with pytest.raises(ConfigError) as err:
+        parse_fitness_params(block)
+    assert str(err.value).startswith(message)
 
 
 def test_steady_term_counts_robots_within_half_a_unit():
