@@ -83,9 +83,18 @@ def history_summary(table: Table) -> list[SummaryRow]:
 
 
 def fitness_summary(table: Table, spec: ExperimentSpec) -> list[SummaryRow]:
-    """Per-task fitness and geometric mean over the trials."""
+    """Per-task fitness and geometric mean over the trials, then over the trials of each task order when
+    there are several (a genome that scores by the lights' timing rather than by pursuing them is bimodal
+    by order: docs/results.md section 3)."""
     keys = [c for c in table if c not in ("trial", "order", "fitness")]
-    return [_row("fitness_boxplot", k if k == "geometric_mean" else f"fitness {k}", table[k]) for k in keys]
+    label = {k: k if k == "geometric_mean" else f"fitness {k}" for k in keys}
+    rows = [_row("fitness_boxplot", label[k], table[k]) for k in keys]
+    orders = list(dict.fromkeys(table["order"].tolist())) if "order" in table else []
+    if len(orders) > 1:
+        for order in orders:
+            sel = table["order"] == order
+            rows += [_row("fitness_boxplot", f"{label[k]}, order {order}", table[k][sel]) for k in keys]
+    return rows
 
 
 def light_summary(traces: Sequence[Trace], spec: ExperimentSpec, light: str, figure: str

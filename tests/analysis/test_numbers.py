@@ -213,6 +213,23 @@ def test_fitness_table_geometric_mean():
     np.testing.assert_array_equal(tab["fitness"], [-1.0, -1.0])
 
 
+def test_fitness_summary_splits_the_trials_by_task_order():
+    # three A2 -> B2 trials scoring (0.04, 0.09) and two B2 -> A2 trials scoring (0.36, 0.25): the pooled
+    # median hides the two modes, the per-order rows give each
+    ab = [[0, 0, 10], [1, 10, 20]]
+    ba = [[1, 0, 10], [0, 10, 20]]
+    traces = ([make_trace(np.zeros((20, 1, 2)), slots=ab, per_task=(0.04, 0.09)) for _ in range(3)]
+              + [make_trace(np.zeros((20, 1, 2)), slots=ba, per_task=(0.36, 0.25)) for _ in range(2)])
+    rows = {r.quantity: r for r in sm.fitness_summary(tb.fitness_table(traces, SPEC2), SPEC2)}
+    assert rows["geometric_mean"].n == 5 and rows["geometric_mean"].median == pytest.approx(0.06)
+    ab_row = rows["geometric_mean, order A2->B2"]
+    assert (ab_row.n, ab_row.median) == (3, pytest.approx(0.06))
+    assert rows["geometric_mean, order B2->A2"].median == pytest.approx(0.3)
+    assert rows["fitness A2, order B2->A2"].median == pytest.approx(0.36)
+    one = sm.fitness_summary(tb.fitness_table(traces[:3], SPEC2), SPEC2)
+    assert [r.quantity for r in one] == ["fitness A2", "fitness B2", "geometric_mean"]  # one order: no split
+
+
 def test_fitness_history_table_accepts_numbers_and_strings():
     hist = [{"generation": 0, "best": 0.1, "mean": 0.05, "median": 0.04, "best_ever": -math.inf},
             {"generation": "1", "best": "0.3", "mean": "0.2", "median": "0.1", "best_ever": "0.3", "x": 2}]
