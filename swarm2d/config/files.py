@@ -78,12 +78,18 @@ def read_json(path: str | os.PathLike) -> Any:
                           source=str(path)) from None
 
 
+#: the config blocks whose sections ``--set`` makes when missing: the per-backend physics options and the
+#: fitness constants (every key below them optional, and checked when the config is parsed).
+ON_DEMAND = ("world.physics", "algorithm.fitness_params")
+
+
 def apply_override(cfg: dict, assignment: str) -> None:
     """Apply one ``path=value`` override in place; ``value`` is parsed as JSON, else taken as a string.
 
     ``path`` is dot-separated (``algorithm.population_size=50``); list items by index (``a.b.0=1``). A
-    missing section is an error (a misspelt path), except under ``world.physics``, which is made on demand
-    (``world.physics.numba2d.robot_hold=0.68``).
+    missing section is an error (a misspelt path), except under the optional blocks of
+    :data:`ON_DEMAND`, which are made on demand (``world.physics.numba2d.robot_hold=0.68``,
+    ``algorithm.fitness_params.light.steady=linear``).
     """
     if "=" not in assignment:
         raise ConfigError("--set", f"expected path=value, got {assignment!r}")
@@ -102,9 +108,9 @@ def apply_override(cfg: dict, assignment: str) -> None:
             node = node[_list_index(key, node, where)]
         elif isinstance(node, dict):
             if key not in node:
-                if not (where == "world.physics" or where.startswith("world.physics.")):
+                if not any(where == o or where.startswith(o + ".") for o in ON_DEMAND):
                     raise ConfigError(where, f"--set names a missing section{did_you_mean(key, node)}")
-                node[key] = {}  # the per-backend physics options are made on demand
+                node[key] = {}  # an optional block of optional sections: made on demand
             node = node[key]
         else:
             raise ConfigError(where, f"--set cannot descend into {type_name(node)}")

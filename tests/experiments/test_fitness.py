@@ -97,6 +97,19 @@ def test_fitness_params_errors_name_the_path(block, message):
     assert str(err.value).startswith(message)
 
 
+def test_set_makes_the_fitness_params_sections_and_the_run_scores_with_them():
+    from swarm2d.config import apply_override, load_experiment
+    raw = {"algorithm": {}}
+    apply_override(raw, "algorithm.fitness_params.light.steady=linear")
+    assert raw == {"algorithm": {"fitness_params": {"light": {"steady": "linear"}}}}
+    with pytest.raises(ConfigError, match="missing section"):
+        apply_override(raw, "algorithm.fitnes_params.light.steady=linear")
+    ex = load_experiment("quick_communication").with_assignments(
+        ["algorithm.fitness_params.light.steady=linear", "algorithm.fitness_params.light.rho_min=0.4"])
+    assert ex.algorithm.fitness_params.light == LightPursuitParams(steady="linear", rho_min=0.4)
+    assert load_experiment("quick_communication").algorithm.fitness_params.light == LightPursuitParams()
+
+
 def test_steady_term_counts_robots_within_half_a_unit():
     # one robot of two parked within 0.4 from t = 100 on, the other 3 units away all the time
     T = 600
