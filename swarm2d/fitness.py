@@ -37,7 +37,8 @@ class LightPursuitParams:
             ``rho_min`` of the light, else 0) or ``"linear"`` (not in the thesis, opt-in: ``max(1 - d /
             steady_radius, 0)``, the transit term's cone held at ``steady_radius``; it pays every step
             closer, where the step term pays nothing outside ``rho_min``; docs/experiments.md).
-        steady_radius: the cone's radius of ``steady="linear"``, units (default: ``rho_start``).
+        steady_radius: the cone's radius of ``steady="linear"``, units (default 1.5, the thesis's
+            ``rho_start``).
     """
 
     transit_steps: int = 100
