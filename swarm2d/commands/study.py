@@ -6,7 +6,9 @@ same code path, :func:`swarm2d.commands.evolve.cmd_evolve`, the same executors, 
 its own directory; rerunning the same command skips the finished runs and resumes the unfinished ones from
 their checkpoints. Then each run's best genome is post-evaluated on the same ``--post-trials`` fresh trials
 (``SeedTree(post_seed).trial_seeds(EVAL_GENERATION, n)``, exactly what ``swarm2d eval RUN --trials n``
-uses), and the study writes, into ``--out``::
+uses; ``--post-set PATH=VALUE`` changes the config of this post-evaluation only, e.g. ``--post-set
+'algorithm.fitness_params={}'`` scores variants of the fitness constants on one scale, the thesis's), and
+the study writes, into ``--out``::
 
     study.json              what was run (config, --set, --vary, seeds, generations, post-evaluation)
     runs/LABEL/seedS/       the evolve run directories (config.json, history.csv, checkpoints/, ...)
@@ -178,6 +180,10 @@ def _plan(args) -> tuple[Any, list[Variant], list[_Run], Path]:
             experiments[v.label] = load(base_sets + v.overrides)
         except ConfigError as exc:
             raise CLIError(f"--vary {v.label}: {exc.path}: {exc.message}") from None
+        try:  # the post-evaluation's config, checked before any run
+            experiments[v.label].with_assignments(list(args.post_set))
+        except ConfigError as exc:
+            raise CLIError(f"--post-set (variant {v.label}): {exc.path}: {exc.message}") from None
     out = Path(args.out) if args.out else Path("runs") / f"study_{base.name}"
     seed0 = int(args.seed or 0)
     runs = []
@@ -249,7 +255,7 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
     for i, run in enumerate(runs):
         genome_file = RunDir(run.dir).best_genome
         g = read_json(genome_file)
-        key = {"trials": args.post_trials, "post_seed": args.post_seed,
+        key = {"trials": args.post_trials, "post_seed": args.post_seed, "post_set": list(args.post_set),
                "genome_generation": g.get("generation"), "genome_fitness": g.get("fitness")}
         cache = run.dir / POST_FILE
         if cache.is_file():
@@ -266,6 +272,8 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
         for n, (i, run, key) in enumerate(todo):
             t0 = time.perf_counter()
             experiment, genome, _info = load_genome(str(run.dir))
+            if args.post_set:
+                experiment = experiment.with_assignments(list(args.post_set))
             fitness = EpisodeFitness(experiment)
             futures = [ex.submit(fitness.scores, genome, seeds[k:k + size])
                        for k in range(0, len(seeds), size)]
@@ -300,7 +308,7 @@ def _main(args) -> int:
         "format": STUDY_FORMAT, "version": 1, "config": str(args.config), "set": list(args.set or []),
         "backend": args.backend, "vary": list(args.vary), "seeds": [r.seed for r in runs[:: len(variants)]],
         "generations": args.generations, "max_time_s": args.max_time, "post_trials": args.post_trials,
-        "post_seed": args.post_seed,
+        "post_seed": args.post_seed, "post_set": list(args.post_set),
         "variants": [{"label": v.label, "set": v.overrides, "dir": f"runs/{v.dir_name}"}
                      for v in variants]})
     print(f"study {out}: {len(variants)} variant(s) x {args.seeds} seed(s) = {len(runs)} runs of "

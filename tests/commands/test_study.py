@@ -141,6 +141,36 @@ def test_evolve_and_study_with_a_clamp_save_it_in_the_run_config(tmp_path, capsy
     assert [r["best"] for r in a] == [r["best"] for r in b]
 
 
+def test_post_set_scores_every_variant_of_the_fitness_on_one_scale(tmp_path, capsys):
+    # two variants of the steady-state term, post-evaluated with the thesis's fitness (--post-set): the
+    # post_eval.csv scores are the run's genome under the thesis constants, not under its own
+    out = tmp_path / "fit"
+    argv = ["study", "quick_communication", "--vary", "algorithm.fitness_params.light.steady=step,linear",
+            "--seeds", "1", "--post-trials", "2", "--generations", "1", *TINY,
+            # slots longer than the transit phase, and a wide cone
+            "--set", "algorithm.evaluation_steps=300",
+            "--set", "world.objects.task_scheduler.params.total_timesteps=300",
+            "--set", "algorithm.fitness_params.light.steady_radius=5",
+            "--out", str(out), "--post-set", "algorithm.fitness_params={}"]
+    assert main(argv) == 0
+    post = _rows(out / "post_eval.csv")
+    experiment, genome, _ = load_genome(str(out / "runs" / "steady=linear" / "seed0"))
+    assert experiment.algorithm.fitness_params.light.steady == "linear"
+    seeds = SeedTree(0).trial_seeds(EVAL_GENERATION, 2)
+    thesis_fitness = EpisodeFitness(experiment.with_assignments(["algorithm.fitness_params={}"]))
+    thesis = thesis_fitness.scores(genome, seeds)
+    own = EpisodeFitness(experiment).scores(genome, seeds)
+    got = [[float(r[k]) for k in ("A2_red", "B2_yellow", "combined")] for r in post
+           if r["variant"] == "steady=linear"]
+    np.testing.assert_array_equal(got, thesis)
+    assert not np.array_equal(thesis, own)  # the cone pays robots the step term does not
+    capsys.readouterr()
+    assert main([*argv[:-1], "algorithm.fitness_params.light.stedy=1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["swarm2d: error: --post-set (variant steady=step): algorithm.fitness_params.light.stedy: "
+                   "unknown key (did you mean 'steady'?)"]
+
+
 def test_vary_values_and_variants():
     """--vary: values split at the commas outside brackets and quotes, parsed as JSON (else strings), the
     variants their cross product with labels from the keys' shortest distinct suffixes."""
