@@ -350,7 +350,8 @@ def test_huge_key_is_cut_in_the_message(tmp_path, capsys):
     code, err = call(capsys, ["evolve", "quick_communication", "--set", f"algorithm.{key}=1",
                               "--out", tmp_path])
     line = one_line(code, err, "algorithm.kkk", "...")
-    assert len(line) < 400
+    message = line.partition("quick_communication.json: ")[2]  # what follows the config's path
+    assert message.startswith("algorithm.kkk") and len(message) < 400
 
 
 def test_huge_value_is_cut_in_the_message(tmp_path, capsys):
