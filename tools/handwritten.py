@@ -68,7 +68,7 @@ def score(config: str, assignments: Sequence[str] = (), trials: int = 30, backen
     swarms = {"messenger": (base, messenger_policy), "muted": (base, _muted(messenger_policy)),
               "oracle": (told, messenger_policy), "still": (base, _still(messenger_policy))}
     seeds = [(1000, s) for s in range(trials)]
-    return {name: play_trials(*swarms[name][:1], swarms[name][1], seeds, backend) for name in policies}
+    return {name: play_trials(*swarms[name], seeds, backend) for name in policies}
 
 
 def report(args) -> None:
