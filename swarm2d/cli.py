@@ -6,6 +6,7 @@ Examples::
     swarm2d evolve task_switching --set algorithm.population_size=100 --out runs/ts
     swarm2d evolve task_switching -r                   # resume runs/task_switching
     swarm2d evolve task_switching --max-time 2h        # a budget of generation time (resumable)
+    swarm2d evolve communication --init-from runs/told # go on from another run's population
     swarm2d select runs/ts                             # the genome to report, on validation trials
     swarm2d eval runs/ts --trials 50                   # per-task fitness statistics
     swarm2d render runs/ts --gif                       # recreated 2D frames of one episode
@@ -69,6 +70,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--max-time", type=duration_arg, metavar="DURATION",
                    help="also stop (checkpointed, resumable) once the generations took this long in all, "
                         "resumed ones included: 5400, 90m, 2h, 1h30m")
+    e.add_argument("--init-from", metavar="RUN",
+                   help="start from another run's newest checkpoint (a run directory or a checkpoint file): "
+                        "its population, bred on under this config (incremental evolution)")
     e.set_defaults(func=cmd_evolve)
 
     v = _post(sub, "eval", "post-evaluate a run's best genome (or a genome file)", cmd_eval)

@@ -47,7 +47,7 @@ from swarm2d.runfiles import CheckpointManager
 from swarm2d.seeding import SeedTree, generator_from_state, generator_state
 
 __all__ = ["run", "RunResult", "WALL_CLOCK_KEYS", "AGGREGATES", "SEED_MODES", "run_config",
-           "strip_wall_clock", "reevaluate_elites", "make_experiment_strategy"]
+           "strip_wall_clock", "reevaluate_elites", "make_experiment_strategy", "strategy_from_run"]
 
 log = logging.getLogger("swarm2d.evolution")
 
@@ -381,6 +381,67 @@ def _restore(payload: dict, cls: type, path: Path, generation: int) -> tuple[Str
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
         raise bad("rng_states", f"not a generator state ({type(exc).__name__}: {str(exc)[:80]})") from None
     return strategy, rng, list(history), start
+
+
+def strategy_from_run(strategy: Strategy, source: str | os.PathLike) -> tuple[Strategy, Path, int]:
+    """``strategy`` replaced by the population of another run's checkpoint: incremental evolution.
+
+    The new run starts where ``source`` stopped (a run directory: its newest checkpoint; or a checkpoint
+    file): its population, species and innovation history (NEAT) or its search distribution (ES), with
+    the best-so-far forgotten, so that the new run's best genome is one scored by its own fitness. Its
+    first generation is bred from the source's last population as ranked by the source's fitness (as a
+    resume would), every later one by this run's. The source's config may differ in the world, the
+    fitness and the evaluation (a shaping schedule: evolve experiment 2 with every robot told the task,
+    then go on with only one told); the strategy's configuration (network spec and hyperparameters, or
+    dimension and population size) must be the same.
+
+    Returns:
+        ``(strategy, checkpoint file, generations the source had completed)``.
+
+    Raises:
+        CheckpointError: the source holds no checkpoint, is invalid, or is of another strategy or
+            strategy configuration (one line naming the file and the first differing key).
+    """
+    from neuro.strategy import BestTracker, decode_state, encode_state
+    from swarm2d.runfiles import RunDir, load_checkpoint
+
+    src = Path(source)
+    if src.is_dir():
+        newest = RunDir(src).newest_checkpoint()
+        if newest is None:
+            raise CheckpointError(f"{src}: no checkpoint to start from (a run directory of swarm2d evolve, "
+                                  f"or one of its checkpoints/*.json)")
+        src = newest[1]
+    ckpt = load_checkpoint(src)
+    payload = ckpt["payload"]
+    if payload.get("kind") != PAYLOAD_KIND or payload.get("strategy_name") != strategy.name:
+        raise CheckpointError(f"checkpoint {src}: not a {strategy.name} evolution checkpoint "
+                              f"(it holds {payload.get('strategy_name')!r})")
+    seeded, _rng, _history, done = _restore(payload, type(strategy), src, ckpt["generation"])
+    want, got = strategy.state_dict()["config"], seeded.state_dict()["config"]  # JSON-safe: == compares
+    if want != got:
+        key = _first_difference(want, got, "config")
+        raise CheckpointError(f"checkpoint {src}: its {strategy.name} configuration differs from this run's "
+                              f"at {key} (the genomes would not fit; start from a run of the same network "
+                              f"and strategy settings)")
+    raw = decode_state(seeded.state_dict())
+    raw["best"] = BestTracker().state()
+    return type(strategy).from_state(encode_state(raw)), src, done
+
+
+def _first_difference(a: Any, b: Any, path: str) -> str:
+    """The JSON path of the first place two JSON-safe states differ."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b), key=str):
+            if k not in a or k not in b:
+                return f"{path}.{k}"
+            if a[k] != b[k]:
+                return _first_difference(a[k], b[k], f"{path}.{k}")
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            if x != y:
+                return _first_difference(x, y, f"{path}[{i}]")
+    return path
 
 
 def make_experiment_strategy(experiment):

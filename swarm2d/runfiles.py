@@ -2,7 +2,8 @@
 
 A run directory (``swarm2d evolve --out DIR``, default ``runs/<config name>``) holds::
 
-    config.json         {"seed": ..., "experiment": <the config as run>}: what ``-r`` resumes
+    config.json         {"seed": ..., "experiment": <the config as run>[, "init_from": {...}]}: what ``-r``
+                        resumes
     history.csv         one row per completed generation (columns: :data:`HISTORY_FIELDS`, then others)
     best_genome.json    the best genome so far, self-contained (format :data:`GENOME_FORMAT`)
     log.txt             the run's log
@@ -131,9 +132,13 @@ class RunDir:
         for stale in [*self.path.glob(".*.tmp"), *self.checkpoints.glob(".*.tmp")]:
             stale.unlink(missing_ok=True)
 
-    def write_config(self, seed: int, experiment_raw: Mapping) -> Path:
-        """``config.json``: the run's seed and the experiment config as run."""
-        return write_json_atomic(self.config, {"seed": seed, "experiment": experiment_raw})
+    def write_config(self, seed: int, experiment_raw: Mapping, init_from: Mapping | None = None) -> Path:
+        """``config.json``: the run's seed and the experiment config as run (and, for a run started with
+        ``--init-from``, ``init_from``: ``{"checkpoint": file, "generation": the source's}``)."""
+        doc = {"seed": seed, "experiment": experiment_raw}
+        if init_from is not None:
+            doc["init_from"] = dict(init_from)
+        return write_json_atomic(self.config, doc)
 
 
 # -- genome files ----------------------------------------------------------------------------------------

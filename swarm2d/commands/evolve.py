@@ -67,20 +67,26 @@ def cmd_evolve(args) -> int:
     (:mod:`swarm2d.runfiles`) after every generation; 0, or 130 when interrupted."""
     from swarm2d.config import read_json
     from swarm2d.episode import EpisodeFitness, Experiment
-    from swarm2d.evolution import make_experiment_strategy, run
+    from swarm2d.evolution import make_experiment_strategy, run, strategy_from_run
     from swarm2d.validation import check_run_config, check_runnable, check_writable_dir
 
     experiment = load_experiment_args(args)
     out = Path(args.out) if args.out else default_run_dir(experiment.name)
     files = RunDir(out)
     cfg_path = files.config
+    init_from = getattr(args, "init_from", None)
     if args.resume:
+        if init_from:
+            raise CLIError("--init-from starts a run and -r resumes one (a run started with --init-from "
+                           "resumes from its own checkpoints)")
         if args.set or args.backend or getattr(args, "clamp", None):
             raise CLIError("-r resumes the run's saved config (config.json); --set, --backend and --clamp "
                            "cannot change it (start a new run with --out instead)")
         if not cfg_path.is_file():
             raise CLIError(f"{out}: nothing to resume (no config.json); run without -r to start")
-        seed, saved = check_run_config(read_json(cfg_path), str(cfg_path))
+        saved_doc = read_json(cfg_path)
+        seed, saved = check_run_config(saved_doc, str(cfg_path))
+        init_from = _saved_init_from(saved_doc, cfg_path)  # re-applied only while no checkpoint exists
         try:
             experiment = Experiment.from_dict(saved, name=experiment.name, source=str(cfg_path))
         except ConfigError as exc:
@@ -96,10 +102,15 @@ def cmd_evolve(args) -> int:
     check_runnable(experiment)  # one world, one genome, one tick: config errors now, not in generation 1
     check_writable_dir(out, "--out")
     files.remove_stale_temporaries()  # left by a write that was killed
-    if not args.resume:
-        files.write_config(seed, experiment.raw)
     start_log(files.log, args.verbose)
     strategy = make_experiment_strategy(experiment)
+    origin = None
+    if init_from and not files.holds_checkpoints():
+        strategy, source, done = strategy_from_run(strategy, init_from)
+        origin = {"checkpoint": str(Path(source).resolve()), "generation": done}
+        print(f"starting from {source} ({done} generations of its run)", flush=True)
+    if not args.resume:
+        files.write_config(seed, experiment.raw, origin)
     fitness = EpisodeFitness(experiment)
     t_start = time.perf_counter()
     history_path = files.history
@@ -167,6 +178,17 @@ def cmd_evolve(args) -> int:
     print(f"done: {result.generations} generations{budget}, best fitness {result.best_fitness:.4f}; "
           f"run directory {out}")
     return 0
+
+
+def _saved_init_from(doc, cfg_path: Path) -> str | None:
+    """The checkpoint a resumed run was started from (``config.json``'s ``init_from``), or None."""
+    origin = doc.get("init_from")
+    if origin is None:
+        return None
+    if not isinstance(origin, dict) or not isinstance(origin.get("checkpoint"), str):
+        raise CLIError(f"{cfg_path}: init_from: expected {{\"checkpoint\": file, \"generation\": n}}, got "
+                       f"{str(origin)[:60]}")
+    return origin["checkpoint"]
 
 
 def interrupted_message(args, out: Path) -> str:

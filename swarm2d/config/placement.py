@@ -131,7 +131,9 @@ def place(
     in config order; (2) ``random_uniform`` positions of tangible objects (robots, then cubes, each
     instance in turn) by rejection sampling: a draw is rejected if its disc (robots: ``robot_radius``;
     cubes: the half-diagonal ``side / sqrt 2``) plus ``margin`` overlaps an already placed tangible object
-    or crosses a wall; (3) random positions of intangible objects; (4) orientations (robots, then cubes).
+    or crosses a wall; (3) random positions of intangible objects; (4) orientations (robots, then cubes);
+    (5) with ``light_rotation``, one angle ``phi`` rotating every light about the origin,
+    ``x_l <- R(phi) x_l`` (last, so that a config without it draws the same stream).
 
     Args:
         config: the parsed world (:class:`swarm2d.config.world.WorldConfig`).
@@ -209,6 +211,10 @@ def place(
         cube_rows.append(np.column_stack([pos[c.name], _wrap(th)]))
     cubes = np.vstack(cube_rows) if cube_rows else np.zeros((0, 3))
     lights = np.vstack([pos[g.name] for g in config.lights]) if config.lights else np.zeros((0, 2))
+    if config.light_rotation is not None:
+        phi = float(config.light_rotation.draw(1, rng)[0, 0])
+        c, s = math.cos(phi), math.sin(phi)
+        lights = np.column_stack([c * lights[:, 0] - s * lights[:, 1], s * lights[:, 0] + c * lights[:, 1]])
     ground = (
         np.vstack(
             [np.column_stack([pos[g.name], np.full(g.num_instances, g.radius)]) for g in config.grounds]

@@ -422,6 +422,11 @@ class WorldConfig:
         robots: the robot group.
         lights, cubes, grounds: groups in config order.
         scheduler: the task scheduler or None.
+        light_rotation: ``light_rotation`` (opt-in, not the thesis): an orientation initializer whose one
+            draw per episode rotates every light's initial position about the origin (rad), so that the
+            lights' phase on their orbits differs between trials while their relative layout (experiment
+            2's counterphase) is kept; None (the thesis): the lights start where their initializers put
+            them.
         physics: per-backend options, canonical backend name -> ``{keyword: value}`` (the ``physics``
             block, e.g. ``{"numba2d": {"robot_hold": 0.68, "wheel_acceleration": 180}}``): constructor
             keywords (:meth:`backend_options`; explicit ``backend_kwargs`` win) and the world's own
@@ -439,13 +444,15 @@ class WorldConfig:
     grounds: tuple[GroundGroup, ...] = ()
     scheduler: SchedulerGroup | None = None
     physics: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    light_rotation: Initializer | None = None
 
     @classmethod
     def from_dict(cls, d, path: str = "world") -> WorldConfig:
         """Parse the thesis ``world`` block (Appendix A); strict about unknown keys and bad values."""
         d = checks.obj(d, path)
         checks.keys(
-            d, path, ("engine", "world_delay", "height", "width", "objects", "preset", "physics"),
+            d, path, ("engine", "world_delay", "height", "width", "objects", "preset", "physics",
+                     "light_rotation"),
             required=("objects",)
         )
         preset = checks.preset(d, path, "thesis")
@@ -494,6 +501,8 @@ class WorldConfig:
             tuple(grounds),
             scheduler,
             _parse_physics(d.get("physics", {}), f"{path}.physics"),
+            parse_initializer(d["light_rotation"], f"{path}.light_rotation", 1, 1)
+            if "light_rotation" in d else None,
         )
 
     def _physics_of(self, backend: str | None) -> Mapping[str, Any]:

@@ -304,3 +304,54 @@ def test_select_picks_the_candidate_with_the_best_validation_mean(tiny_run, tmp_
     capsys.readouterr()
     assert main(["select", str(run / "selected_genome.json")]) == 2
     assert "select needs a run directory" in capsys.readouterr().err
+
+
+def test_init_from_breeds_on_from_another_runs_population(tiny_run, tmp_path, capsys):
+    """Incremental evolution: run B starts from run A's newest checkpoint under another world (no robot
+    told the task here), its first population bred from A's, its best-so-far its own."""
+    from swarm2d.config import load_experiment
+    from swarm2d.evolution import make_experiment_strategy, strategy_from_run
+    from swarm2d.runfiles import RunDir, load_checkpoint
+    from swarm2d.seeding import SeedTree
+
+    run = tmp_path / "shaped"
+    told = ["--set", "world.objects.robotA.perturbations={}"]
+    assert main(["evolve", "quick_communication", *TINY, *told, "--generations", "1", "--out", str(run),
+                 "--init-from", str(tiny_run)]) == 0
+    assert "starting from" in capsys.readouterr().out
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["init_from"]["generation"] == 3
+    assert saved["init_from"]["checkpoint"] == str(RunDir(tiny_run).newest_checkpoint()[1].resolve())
+    # what it evaluated is A's state bred once with B's own strategy stream
+    ex = load_experiment("quick_communication", [a for a in TINY + told if a != "--set"])
+    seeded, _, done = strategy_from_run(make_experiment_strategy(ex), tiny_run)
+    assert done == 3
+    want = seeded.ask(SeedTree(0).run_rng("strategy"))
+    got = load_checkpoint(RunDir(run).newest_checkpoint()[1])["payload"]["strategy"]
+    from neuro.strategy import decode_state
+    assert decode_state(got)["state"]["population"] == want
+    hist = read_history_csv(run / "history.csv")
+    assert [int(r["generation"]) for r in hist] == [0]
+    genome = json.loads((run / "best_genome.json").read_text())
+    assert genome["fitness"] == pytest.approx(hist[0]["best"])  # not A's best-ever
+    # -r of B goes on from B's own checkpoint
+    assert main(["evolve", "quick_communication", "-r", "--generations", "2", "--out", str(run)]) == 0
+    assert [int(r["generation"]) for r in read_history_csv(run / "history.csv")] == [0, 1]
+
+
+def test_init_from_errors_are_one_line(tiny_run, tmp_path, capsys):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    cases = [
+        (["--init-from", str(empty)], "no checkpoint to start from"),
+        (["--init-from", str(tiny_run), "--set", "algorithm.population_size=8"],
+         "differs from this run's at config.params.population_size"),
+    ]
+    for k, (extra, msg) in enumerate(cases):
+        out = tmp_path / f"r{k}"
+        assert main(["evolve", "quick_communication", *TINY, *extra, "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert msg in err and len(err.splitlines()) == 1, err
+    assert main(["evolve", "quick_communication", "-r", "--init-from", str(tiny_run), "--out",
+                 str(tiny_run)]) == 2
+    assert "--init-from starts a run" in capsys.readouterr().err

@@ -44,3 +44,40 @@ def test_impossible_placement_is_a_clear_error():
     d = robot_world([(0, 0, 0), (0.2, 0, 0)], {"ground_sensor": {}})
     with pytest.raises(ConfigError, match="overlaps"):
         place(WorldConfig.from_dict(d), 0.16, np.random.default_rng(0))
+
+
+def _exp2_world():
+    from swarm2d.config import load_raw
+
+    return load_raw("communication")[0]["world"]
+
+
+def test_light_rotation_turns_the_lights_and_keeps_the_rest_of_the_stream():
+    d = _exp2_world()
+    base = WorldConfig.from_dict(d)
+    d["light_rotation"] = {"name": "fixed", "params": {"fixed_values": [math.pi / 2]}}
+    quarter = WorldConfig.from_dict(d)
+    p0, p1 = place(base, 0.16, np.random.default_rng(3)), place(quarter, 0.16, np.random.default_rng(3))
+    np.testing.assert_array_equal(p0.lights, [[0.0, 1.5], [0.0, -1.5]])
+    np.testing.assert_allclose(p1.lights, [[-1.5, 0.0], [1.5, 0.0]], atol=1e-15)
+    np.testing.assert_array_equal(p0.robots, p1.robots)  # drawn before the rotation
+    d["light_rotation"] = {"name": "random_uniform", "params": {"low": 0, "high": 2 * math.pi}}
+    spun = WorldConfig.from_dict(d)
+    angles = []
+    for seed in range(40):
+        p = place(spun, 0.16, np.random.default_rng(seed))
+        np.testing.assert_array_equal(p.robots, place(base, 0.16, np.random.default_rng(seed)).robots)
+        np.testing.assert_allclose(np.hypot(*p.lights.T), 1.5)
+        np.testing.assert_allclose(p.lights[0], -p.lights[1], atol=1e-12)  # counterphase kept
+        angles.append(math.atan2(p.lights[0, 1], p.lights[0, 0]))
+    assert np.ptp(angles) > 5.0  # the phase covers the circle
+
+
+def test_light_rotation_errors_name_the_path():
+    d = _exp2_world()
+    d["light_rotation"] = {"name": "random_uniform", "params": {"low": 1}}
+    with pytest.raises(ConfigError, match=r"world\.light_rotation\.params"):
+        WorldConfig.from_dict(d)
+    d["light_rotation"] = {"name": "spin"}
+    with pytest.raises(ConfigError, match=r"world\.light_rotation\.name"):
+        WorldConfig.from_dict(d)
