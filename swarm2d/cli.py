@@ -130,6 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--generations", type=int, help="override algorithm.generations")
     st.add_argument("--max-time", type=duration_arg, metavar="DURATION",
                     help="each run's budget of generation time (as evolve --max-time): compare at equal time")
+    st.add_argument("--init-from", metavar="RUN",
+                    help="every run starts from this run's newest checkpoint (as evolve --init-from)")
     _clamp(st, "every run with a stimulus clamped (as evolve --clamp)")
     _common(st)
     st.set_defaults(func=cmd_study)

@@ -10,7 +10,8 @@ uses; ``--post-set PATH=VALUE`` changes the config of this post-evaluation only,
 'algorithm.fitness_params={}'`` scores variants of the fitness constants on one scale, the thesis's), and
 the study writes, into ``--out``::
 
-    study.json              what was run (config, --set, --vary, seeds, generations, post-evaluation)
+    study.json              what was run (config, --set, --vary, seeds, generations, post-evaluation,
+                            --init-from)
     runs/LABEL/seedS/       the evolve run directories (config.json, history.csv, checkpoints/, ...)
     generations.csv         long format: variant, seed, generation, best, mean, best_so_far,
                             wall_time_s (cumulative), evaluations (cumulative)
@@ -230,7 +231,7 @@ def _evolve(args, run: _Run, generations: int) -> int:
         config=args.config, set=None if resume else sets, backend=None, out=str(run.dir), resume=resume,
         clamp=None if resume else getattr(args, "clamp", None),
         seed=run.seed, generations=generations, verbose=args.verbose, executor=args.executor, ncpu=args.ncpu,
-        max_time=args.max_time)
+        max_time=args.max_time, init_from=None if resume else getattr(args, "init_from", None))
     root = logging.getLogger()
     handlers = list(root.handlers)
     try:
@@ -309,6 +310,7 @@ def _main(args) -> int:
         "backend": args.backend, "vary": list(args.vary), "seeds": [r.seed for r in runs[:: len(variants)]],
         "generations": args.generations, "max_time_s": args.max_time, "post_trials": args.post_trials,
         "post_seed": args.post_seed, "post_set": list(args.post_set),
+        "init_from": getattr(args, "init_from", None),
         "variants": [{"label": v.label, "set": v.overrides, "dir": f"runs/{v.dir_name}"}
                      for v in variants]})
     print(f"study {out}: {len(variants)} variant(s) x {args.seeds} seed(s) = {len(runs)} runs of "

@@ -141,6 +141,25 @@ def test_evolve_and_study_with_a_clamp_save_it_in_the_run_config(tmp_path, capsy
     assert [r["best"] for r in a] == [r["best"] for r in b]
 
 
+def test_study_init_from_starts_every_run_from_one_source(tmp_path):
+    """``--init-from``: each variant x seed run is ``evolve --init-from`` of the same source run."""
+    import json
+    src = tmp_path / "src"
+    assert main(["evolve", "quick_communication", "--generations", "2", *TINY, "--out", str(src)]) == 0
+    out = tmp_path / "shaped"
+    assert main(["study", "quick_communication", "--seeds", "1", "--seed", "1", "--post-trials", "2",
+                 "--generations", "1", *TINY, "--init-from", str(src), "--out", str(out)]) == 0
+    run = out / "runs" / "config" / "seed1"
+    assert json.loads((run / "config.json").read_text())["init_from"]["generation"] == 2
+    assert json.loads((out / "study.json").read_text())["init_from"] == str(src)
+    solo = tmp_path / "solo"
+    assert main(["evolve", "quick_communication", "--seed", "1", "--generations", "1", *TINY,
+                 "--init-from", str(src), "--out", str(solo)]) == 0
+    a = read_history_csv(run / "history.csv")
+    b = read_history_csv(solo / "history.csv")
+    assert [r["best"] for r in a] == [r["best"] for r in b]
+
+
 def test_post_set_scores_every_variant_of_the_fitness_on_one_scale(tmp_path, capsys):
     # two variants of the steady-state term, post-evaluated with the thesis's fitness (--post-set): the
     # post_eval.csv scores are the run's genome under the thesis constants, not under its own
