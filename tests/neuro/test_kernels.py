@@ -69,6 +69,20 @@ def test_batched_equals_one_by_one_small():
             np.testing.assert_array_equal(batched.weights(r), single.weights(0))
 
 
+def test_a_repeated_network_is_stacked_as_its_copies():
+    """One object repeated (a genome's trials in one batch) stacks as distinct equal copies would."""
+    import copy
+
+    from neuro.controller import stack_params
+    rng = np.random.default_rng(3)
+    a, b = random_network(rng, 4, 3), random_network(rng, 4, 5)
+    shared = stack_params([a, b, a, a, b], 0.1, 4.0)
+    copies = stack_params([a, b, copy.deepcopy(a), copy.deepcopy(a), copy.deepcopy(b)], 0.1, 4.0)
+    for x, y in zip(shared, copies, strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert shared[0][2, 0] == 3 and shared[0][4, 0] == 5
+
+
 def test_softmax_sample_twin_small():
     rng = np.random.default_rng(3)
     u = rng.random((200, 6))
