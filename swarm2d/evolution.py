@@ -47,7 +47,8 @@ from swarm2d.runfiles import CheckpointManager
 from swarm2d.seeding import SeedTree, generator_from_state, generator_state
 
 __all__ = ["run", "RunResult", "WALL_CLOCK_KEYS", "AGGREGATES", "SEED_MODES", "run_config",
-           "strip_wall_clock", "reevaluate_elites", "make_experiment_strategy", "strategy_from_run"]
+           "strip_wall_clock", "reevaluate_elites", "make_experiment_strategy", "strategy_from_run",
+           "differences"]
 
 log = logging.getLogger("swarm2d.evolution")
 
@@ -420,7 +421,7 @@ def strategy_from_run(strategy: Strategy, source: str | os.PathLike) -> tuple[St
     seeded, _rng, _history, done = _restore(payload, type(strategy), src, ckpt["generation"])
     want, got = strategy.state_dict()["config"], seeded.state_dict()["config"]  # JSON-safe: == compares
     if want != got:
-        key = _first_difference(want, got, "config")
+        key = differences(want, got, "config")[0]
         raise CheckpointError(f"checkpoint {src}: its {strategy.name} configuration differs from this run's "
                               f"at {key} (the genomes would not fit; start from a run of the same network "
                               f"and strategy settings)")
@@ -429,19 +430,22 @@ def strategy_from_run(strategy: Strategy, source: str | os.PathLike) -> tuple[St
     return type(strategy).from_state(encode_state(raw)), src, done
 
 
-def _first_difference(a: Any, b: Any, path: str) -> str:
-    """The JSON path of the first place two JSON-safe states differ."""
+def differences(a: Any, b: Any, path: str = "") -> list[str]:
+    """The JSON paths at which two JSON-like values differ, in key order (a key on one side only is a
+    difference at that key; lists of different lengths differ as a whole)."""
     if isinstance(a, dict) and isinstance(b, dict):
+        out = []
         for k in sorted(set(a) | set(b), key=str):
+            sub = f"{path}.{k}" if path else str(k)
             if k not in a or k not in b:
-                return f"{path}.{k}"
-            if a[k] != b[k]:
-                return _first_difference(a[k], b[k], f"{path}.{k}")
+                out.append(sub)
+            elif a[k] != b[k]:
+                out.extend(differences(a[k], b[k], sub))
+        return out
     if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            if x != y:
-                return _first_difference(x, y, f"{path}[{i}]")
-    return path
+        return [d for i, (x, y) in enumerate(zip(a, b, strict=True)) if x != y
+                for d in differences(x, y, f"{path}[{i}]")]
+    return [path] if a != b else []
 
 
 def make_experiment_strategy(experiment):

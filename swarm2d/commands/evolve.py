@@ -108,7 +108,9 @@ def cmd_evolve(args) -> int:
     if init_from and not files.holds_checkpoints():
         strategy, source, done = strategy_from_run(strategy, init_from)
         origin = {"checkpoint": str(Path(source).resolve()), "generation": done}
-        print(f"starting from {source} ({done} generations of its run)", flush=True)
+        plural = "" if done == 1 else "s"
+        print(f"starting from {source} ({done} generation{plural} of its run)"
+              f"{_changes(source, experiment.raw)}", flush=True)
     if not args.resume:
         files.write_config(seed, experiment.raw, origin)
     fitness = EpisodeFitness(experiment)
@@ -178,6 +180,23 @@ def cmd_evolve(args) -> int:
     print(f"done: {result.generations} generations{budget}, best fitness {result.best_fitness:.4f}; "
           f"run directory {out}")
     return 0
+
+
+def _changes(checkpoint: Path, raw) -> str:
+    """``"; this run's config differs at a, b"`` from the config of the run that wrote ``checkpoint``
+    (its run directory's config.json), or ``""`` when that is not found."""
+    from swarm2d.evolution import differences
+    from swarm2d.runfiles import RunDir
+    cfg = RunDir(Path(checkpoint).resolve().parent.parent).config
+    try:
+        source = json.loads(cfg.read_text(encoding="utf-8"))["experiment"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return ""
+    diff = differences(source, raw)
+    if not diff:
+        return "; the same config"
+    more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
+    return f"; this run's config differs at {', '.join(diff[:5])}{more}"
 
 
 def _saved_init_from(doc, cfg_path: Path) -> str | None:

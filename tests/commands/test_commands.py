@@ -318,7 +318,8 @@ def test_init_from_breeds_on_from_another_runs_population(tiny_run, tmp_path, ca
     told = ["--set", "world.objects.robotA.perturbations={}"]
     assert main(["evolve", "quick_communication", *TINY, *told, "--generations", "1", "--out", str(run),
                  "--init-from", str(tiny_run)]) == 0
-    assert "starting from" in capsys.readouterr().out
+    said = capsys.readouterr().out
+    assert "starting from" in said and "differs at world.objects.robotA.perturbations" in said
     saved = json.loads((run / "config.json").read_text())
     assert saved["init_from"]["generation"] == 3
     assert saved["init_from"]["checkpoint"] == str(RunDir(tiny_run).newest_checkpoint()[1].resolve())
@@ -355,3 +356,11 @@ def test_init_from_errors_are_one_line(tiny_run, tmp_path, capsys):
     assert main(["evolve", "quick_communication", "-r", "--init-from", str(tiny_run), "--out",
                  str(tiny_run)]) == 2
     assert "--init-from starts a run" in capsys.readouterr().err
+
+
+def test_differences_lists_every_differing_json_path():
+    from swarm2d.evolution import differences
+    a = {"a": 1, "b": {"c": [1, 2], "e": {"f": 0}}, "g": [1]}
+    b = {"a": 1, "b": {"c": [1, 3], "e": {"f": 1}}, "d": 0, "g": [1, 2]}
+    assert differences(a, b) == ["b.c[1]", "b.e.f", "d", "g"]
+    assert differences(a, a) == []
