@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Reproduce one of the thesis's experiments (chapter 5) end to end on a budget:
 #   1. swarm2d evolve CONFIG on numba2d with a budget of generation time (--max-time) into OUT/run;
-#      resumable: the same command again goes on from the newest checkpoint (its --set and --backend are
-#      then dropped: the run's config.json holds them), and a larger budget continues a run that spent its;
+#      resumable: the same command again goes on from the newest checkpoint (its --set, --backend and
+#      --init-from are then dropped: the run's config.json holds them), and a larger budget continues a run
+#      that spent its;
 #   2. swarm2d select: the genome to report (the best-ever and the newest population's best, on
 #      validation trials of their own) into OUT/run/selected_genome.json;
 #   3. swarm2d analyze of it on 50 fresh trials (the chapter 5 figures, summary.csv, thesis.csv: the
@@ -51,8 +52,8 @@ if [ -f "$RUN/config.json" ]; then  # resume: the saved config holds the backend
   keep=()
   while [ $# -gt 0 ]; do
     case $1 in
-      --set|--backend) shift 2 ;;
-      --set=*|--backend=*) shift ;;
+      --set|--backend|--init-from) shift 2 ;;
+      --set=*|--backend=*|--init-from=*) shift ;;
       *) keep+=("$1"); shift ;;
     esac
   done
