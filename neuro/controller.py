@@ -44,23 +44,31 @@ def stack_params(params_list: Sequence[NetworkParams], dt: float, weight_bound: 
     """
     if len(params_list) == 0:
         raise ValueError("params_list is empty")
+    # the same network object repeated (a genome's trials in one batch) is stacked once, its rows indexed
+    slot: dict[int, int] = {}
+    unique: list[NetworkParams] = []
+    for p in params_list:
+        if id(p) not in slot:
+            slot[id(p)] = len(unique)
+            unique.append(p)
+    rows = np.array([slot[id(p)] for p in params_list], dtype=np.int64)
+    stacked = _stack_unique(unique, dt, weight_bound)
+    if len(unique) == len(params_list):
+        return stacked
+    return tuple(a[rows] for a in stacked)
+
+
+def _stack_unique(params_list: Sequence[NetworkParams], dt: float, weight_bound: float):
+    """:func:`stack_params` of distinct networks."""
     n_in = params_list[0].n_inputs
-    # the same network object repeated (a genome's trials in one batch) is stacked once and its rows copied
-    first: dict[int, int] = {}
-    source = [first.setdefault(id(p), g) for g, p in enumerate(params_list)]
-    for g, p in enumerate(params_list):
-        if source[g] != g:
-            continue
+    for p in params_list:
         p.validate()
         if p.n_inputs != n_in:
             raise ValueError(f"all genomes must have the same n_inputs, got {p.n_inputs} and {n_in}")
     G = len(params_list)
     Hm = max(p.n_neurons for p in params_list)
     spans = []
-    for g, p in enumerate(params_list):
-        if source[g] != g:
-            spans.append(spans[source[g]])
-            continue
+    for p in params_list:
         any_in = p.mask.any(axis=1)
         lo = np.where(any_in, np.argmax(p.mask, axis=1), 0)
         hi = np.where(any_in, p.mask.shape[1] - np.argmax(p.mask[:, ::-1], axis=1), 0)
@@ -73,10 +81,6 @@ def stack_params(params_list: Sequence[NetworkParams], dt: float, weight_bound: 
     syn_f[:, 4] = np.inf
     w0 = np.zeros((G, Lm))
     for g, (p, (lo, hi)) in enumerate(zip(params_list, spans, strict=True)):
-        g0 = source[g]
-        if g0 != g:
-            net_i[g], pre[g], neu_f[g], syn_f[g], w0[g] = net_i[g0], pre[g0], neu_f[g0], syn_f[g0], w0[g0]
-            continue
         H = p.n_neurons
         counts = hi - lo
         rowptr = np.concatenate([[0], np.cumsum(counts)])
