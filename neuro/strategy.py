@@ -227,7 +227,10 @@ def encode_state(obj: Any) -> Any:
             out[k] = encode_state(v)
         return out
     if isinstance(obj, (list, tuple)):
-        return [encode_state(v) for v in obj]
+        # plain ints, strings, bools, None and finite floats are their own encoding: no call per element
+        # (a checkpoint's genomes are columns of ~10^5 floats)
+        return [v if (t := type(v)) is int or t is str or t is bool or v is None
+                or (t is float and v - v == 0.0) else encode_state(v) for v in obj]
     if isinstance(obj, (bool, np.bool_)):
         return bool(obj)
     if isinstance(obj, (int, np.integer)):

@@ -68,18 +68,19 @@ def config_hash(config: Any) -> str:
 
 def dump_checkpoint(payload: dict, *, generation: int, config_hash: str) -> str:
     """The text of a checkpoint file holding ``payload`` (see the module docstring for the format)."""
-    encoded = encode_state(payload)
-    body = canonical_json(encoded)
-    doc = {
-        "format": FORMAT,
-        "version": VERSION,
-        "generation": int(generation),
+    body = canonical_json(encode_state(payload))
+    head = {
         "config_hash": config_hash,
+        "format": FORMAT,
+        "generation": int(generation),
         "payload_sha256": hashlib.sha256(body.encode("utf-8")).hexdigest(),
+        "version": VERSION,
         "written_unix": time.time(),
-        "payload": encoded,
     }
-    return json.dumps(doc, sort_keys=True, allow_nan=False, indent=1)
+    # The header one key per line, then the canonical payload text itself, spliced in: one C-encoded
+    # dump of the payload (an indented dump runs json's pure-Python encoder, 3x the canonical one).
+    lines = [f" {json.dumps(k)}: {json.dumps(v, allow_nan=False)}," for k, v in head.items()]
+    return "{\n" + "\n".join(lines) + '\n "payload": ' + body + "\n}"
 
 
 def parse_checkpoint(text: str, path: str | os.PathLike, *, config_hash: str | None = None) -> dict:

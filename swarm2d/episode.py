@@ -33,6 +33,7 @@ from neuro.network import NetworkParams
 from swarm2d import tick_kernels
 from swarm2d.batch import BlockDraws, WorldBatch
 from swarm2d.config import Experiment, param_space, population_config
+from swarm2d.config.placement import PlacementCache
 from swarm2d.fitness import EpisodeArrays, TaskScores, make_fitness
 from swarm2d.seeding import rng_from_seed
 from swarm2d.trace import Trace
@@ -102,6 +103,7 @@ class EpisodeRunner:
         kwargs = {**cls.episode_kwargs, **experiment.world.backend_options(self.backend_name),
                   **dict(backend_kwargs or {})}
         self._world_args = (stimuli, noise, kwargs)
+        self._placements: PlacementCache | None = None  # shared by every world of the runner
         self.world = self.make_world()
         self._batch_worlds: list[World] = []  # the worlds of run_batch (built on first use, then reused)
         self.max_batch = cls.max_batch
@@ -134,6 +136,9 @@ class EpisodeRunner:
         stimuli, noise, kwargs = self._world_args
         world = World(self.experiment.world, stimuli, backend=self.backend_name, noise=noise,
                       backend_kwargs=kwargs)
+        if self._placements is None:
+            self._placements = PlacementCache(world.config, world.spec.radius)
+        world.placements = self._placements
         self._add_visuals(world)
         return world
 

@@ -197,6 +197,20 @@ def generator_state(rng: np.random.Generator) -> dict:
     return rng.bit_generator.state
 
 
+def _frozen(x):
+    if isinstance(x, dict):
+        return tuple((k, _frozen(v)) for k, v in sorted(x.items()))
+    if isinstance(x, np.ndarray):
+        return (x.dtype.str, x.shape, x.tobytes())
+    return x
+
+
+def generator_key(rng: np.random.Generator):
+    """A hashable value equal for two Generators exactly when their whole states are (bit generator,
+    counter, increment and the buffered bits): equal keys draw equal numbers from here on."""
+    return _frozen(rng.bit_generator.state)
+
+
 def generator_from_state(state: dict) -> np.random.Generator:
     """Rebuild a Generator from :func:`generator_state` output (any numpy bit generator by name)."""
     name = state["bit_generator"]

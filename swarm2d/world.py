@@ -37,7 +37,7 @@ from neuro.checks import did_you_mean
 from swarm2d import tick_kernels as K
 from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
 from swarm2d.batch import WorldBatch, check_action_keys
-from swarm2d.config.placement import place
+from swarm2d.config.placement import PlacementCache, place
 from swarm2d.config.world import WorldConfig
 from swarm2d.controller import Controller
 from swarm2d.errors import ConfigError
@@ -198,6 +198,9 @@ class World:
         noise: bool = True,
     ):
         self.config = config if isinstance(config, WorldConfig) else WorldConfig.from_dict(config)
+        #: a :class:`~swarm2d.config.placement.PlacementCache` of this config shared with other worlds
+        #: (EpisodeRunner gives its worlds one), or None: every reset draws its placement
+        self.placements: PlacementCache | None = None
         cfg = self.config
         group = cfg.robots
         self.n = cfg.n_robots
@@ -377,7 +380,11 @@ class World:
             the initial view (tick 0, before its scripted step).
         """
         self.rngs = WorldRngs.from_seed(seed)
-        pl = place(self.config, self.spec.radius, self.rngs.init)
+        cache = self.placements
+        if cache is not None and cache.config is self.config and cache.robot_radius == self.spec.radius:
+            pl = cache.place(self.rngs.init)
+        else:
+            pl = place(self.config, self.spec.radius, self.rngs.init)
         # both at once, with or without cubes: the set_poses capability starts an episode afresh
         # (pymunk2d and pybullet3d rebuild their bodies), so that an episode's score
         # does not depend on the episodes that ran before it in the same world

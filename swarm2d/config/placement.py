@@ -10,12 +10,14 @@ are drawn by rejection sampling (:func:`place`).
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
 from swarm2d import checks
 from swarm2d.errors import ConfigError
+from swarm2d.seeding import generator_key
 
 INITIALIZERS = ("fixed", "fixed_random", "random_uniform")
 
@@ -47,7 +49,22 @@ class Initializer:
         if self.name == "fixed_random":
             pick = rng.choice(len(self.values), size=n, replace=False)
             return np.array(self.values, dtype=np.float64)[pick].reshape(n, self.dims)
-        return rng.uniform(self.low, self.high, size=(n, self.dims))
+        return uniform_rows(rng, self.low, self.high, n)
+
+
+def uniform_rows(rng: np.random.Generator, low: tuple[float, ...], high: tuple[float, ...],
+                 n: int) -> np.ndarray:
+    """``rng.uniform(low, high, size=(n, len(low)))``, the same numbers from the same stream, drawn with
+    scalar bounds: numpy checks array bounds at ~16 us a call, scalar ones cost ~2 us (an episode's
+    placement made ~7 such draws). Each element is numpy's ``low_k + (high_k - low_k) U``, in C order."""
+    d = len(low)
+    if min(low) == max(low) and min(high) == max(high):
+        return rng.uniform(low[0], high[0], size=(n, d)) if d else np.empty((n, 0))
+    out = np.empty((n, d))
+    for i in range(n):
+        for k in range(d):
+            out[i, k] = rng.uniform(low[k], high[k])
+    return out
 
 
 def parse_initializer(d, path: str, n: int, dims: int) -> Initializer:
@@ -187,7 +204,7 @@ def place(
         out = np.empty((n, 2))
         for k in range(n):
             for _ in range(max_tries):
-                xy = rng.uniform(init.low, init.high)
+                xy = uniform_rows(rng, init.low, init.high, 1)[0]
                 if fits(xy, r):
                     break
             else:
@@ -225,9 +242,40 @@ def place(
     return Placement(robots, cubes, lights, ground)
 
 
+class PlacementCache:
+    """The :func:`place` results of one world config, by the state of the ``init`` generator they were
+    drawn from: an episode whose generator is in a state seen before (the same trial seed: under common
+    seeds every genome of a generation runs the same trials) gets that placement again, and its generator
+    the state the draws left it in, without drawing. Least recently used entries go beyond ``size``.
+
+    The placements handed out are shared: their arrays are read-only.
+    """
+
+    def __init__(self, config, robot_radius: float, size: int = 256):
+        self.config, self.robot_radius, self.size = config, float(robot_radius), int(size)
+        self._entries: OrderedDict = OrderedDict()
+
+    def place(self, rng: np.random.Generator) -> Placement:
+        """``place(config, robot_radius, rng)``, from the cache when ``rng``'s state was seen before."""
+        key = generator_key(rng)
+        hit = self._entries.get(key)
+        if hit is not None:
+            self._entries.move_to_end(key)
+            pl, after = hit
+            rng.bit_generator.state = after
+            return pl
+        pl = place(self.config, self.robot_radius, rng)
+        for a in (pl.robots, pl.cubes, pl.lights, pl.ground):
+            a.setflags(write=False)
+        self._entries[key] = (pl, rng.bit_generator.state)
+        if len(self._entries) > self.size:
+            self._entries.popitem(last=False)
+        return pl
+
+
 def _wrap(theta: np.ndarray) -> np.ndarray:
     wrapped = np.mod(theta + np.pi, 2.0 * np.pi) - np.pi
     return np.where(wrapped <= -np.pi, wrapped + 2.0 * np.pi, wrapped)
 
 
-__all__ = ["Initializer", "Placement", "place", "parse_initializer", "INITIALIZERS"]
+__all__ = ["Initializer", "Placement", "PlacementCache", "place", "parse_initializer", "uniform_rows", "INITIALIZERS"]

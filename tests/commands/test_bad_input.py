@@ -828,13 +828,13 @@ def test_there_are_at_least_200_distinct_bad_inputs():
 
 
 def test_disk_full_on_a_real_tiny_tmpfs(tmp_path, capsys):
-    """The same on a real full disk: a 300 kB tmpfs holds config.json and the first checkpoint (~230 kB)
-    but not the second (needs root to mount; skipped otherwise)."""
+    """The same on a real full disk: a 200 kB tmpfs holds config.json, best_genome.json and the first
+    checkpoint (~120 kB) but not the second (needs root to mount; skipped otherwise)."""
     import os
     import subprocess
     mnt = tmp_path / "tiny"
     mnt.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=300k", "tmpfs", str(mnt)],
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(mnt)],
                                            capture_output=True).returncode != 0:
         pytest.skip("cannot mount a tmpfs here")
     try:

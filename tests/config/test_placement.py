@@ -81,3 +81,40 @@ def test_light_rotation_errors_name_the_path():
     d["light_rotation"] = {"name": "spin"}
     with pytest.raises(ConfigError, match=r"world\.light_rotation\.name"):
         WorldConfig.from_dict(d)
+
+
+def test_uniform_rows_draws_what_numpy_uniform_draws():
+    """The scalar-bound draws give rng.uniform(low, high, size=(n, d)) bit for bit, equal or per-dimension
+    bounds, and leave the generator in the same state."""
+    from swarm2d.config.placement import uniform_rows
+    bounds = [((-4.5, -3.25), (4.5, 2.75)), ((-1.0, -1.0), (1.0, 1.0)), ((0.0,), (6.28,)),
+              ((0.1, -1e-3, 2.0), (0.7, 1e5, 2.5))]
+    for (low, high), n in [(lh, n) for lh in bounds for n in (1, 5)]:
+        a, b = np.random.default_rng(11), np.random.default_rng(11)
+        got = uniform_rows(a, low, high, n)
+        want = b.uniform(low, high, size=(n, len(low)))
+        assert got.tobytes() == want.tobytes()
+        assert a.bit_generator.state == b.bit_generator.state
+
+
+def test_placement_cache_returns_the_placement_of_the_same_generator_state(appendix_a):
+    """A generator in a state seen before gets that placement (read-only) and the state its draws left;
+    another state draws afresh; the oldest entry goes beyond the size."""
+    from swarm2d.config.placement import PlacementCache
+    cfg = WorldConfig.from_dict(appendix_a)
+    cache = PlacementCache(cfg, 0.16, size=2)
+    fresh = np.random.default_rng(5)
+    want = place(cfg, 0.16, fresh)
+    first = cache.place(np.random.default_rng(5))
+    again = np.random.default_rng(5)
+    got = cache.place(again)
+    assert got is first                                    # from the cache
+    assert again.bit_generator.state == fresh.bit_generator.state
+    for a, b in zip((got.robots, got.cubes, got.lights, got.ground),
+                    (want.robots, want.cubes, want.lights, want.ground), strict=True):
+        np.testing.assert_array_equal(a, b)
+        assert not a.flags.writeable
+    other = cache.place(np.random.default_rng(6))
+    assert not np.array_equal(other.robots, got.robots)
+    cache.place(np.random.default_rng(7))                  # evicts seed 5's entry (size 2)
+    assert cache.place(np.random.default_rng(5)) is not first

@@ -224,6 +224,30 @@ def test_codec_round_trip_exact(a):
     assert back["t"][:2] == [1, 2.5] and math.isnan(back["t"][2])
 
 
+_SCALARS = st.one_of(st.integers(-2**70, 2**70), st.floats(allow_nan=True, allow_infinity=True, width=64),
+                    st.booleans(), st.none(), st.text(max_size=3),
+                    st.integers(-100, 100).map(np.int32), st.floats(-1e3, 1e3).map(np.float32),
+                    st.booleans().map(np.bool_))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.one_of(_SCALARS, st.lists(_SCALARS, max_size=3)), max_size=8))
+def test_codec_lists_of_scalars_as_the_element_by_element_rule(items):
+    """The list fast path (plain scalars pass through) equals encoding every element on its own, and a
+    non-finite float or a numpy scalar is still converted."""
+    text = json.dumps(encode_state(items), allow_nan=False)   # strict JSON: no NaN or Infinity got through
+    assert text == json.dumps([encode_state(v) for v in items], allow_nan=False)
+    back = decode_state(json.loads(text))
+    assert len(back) == len(items)
+    for b, v in zip(back, items):
+        if isinstance(v, list):
+            continue
+        if isinstance(v, (float, np.floating)) and math.isnan(v):
+            assert math.isnan(b)
+        else:
+            assert b == v and type(b) in (int, float, bool, str, type(None))
+
+
 def test_xnes_update_matches_the_paper_by_hand():
     s = XNES(dim=2, pop_size=4, sigma0=0.1, x0=[0.5, 0.5])
     S = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])

@@ -88,6 +88,29 @@ def test_compiled_batch_equals_world_alone():
         np.testing.assert_array_equal(res.trace.cube_pose[:, :, :2], fast[1][b])
 
 
+@pytest.mark.parametrize("case", ["exp1", "exp2-random-quantized"])
+def test_repeated_seeds_in_a_batch_equal_each_episode_alone(case):
+    """Common seeds put one trial seed on many worlds of a batch: those worlds' streams are drawn once
+    and copied (CompiledEpisode._fill), their placements drawn once (PlacementCache). Every episode
+    still equals the per-tick path of the same batch, and each genome's episode equals the one it gets
+    with that seed alone in a batch of a new runner."""
+    ex, runner = _runner(case)
+    params, _ = _genomes(ex, 3)
+    trials = [(7, 0), (7, 1)]
+    jobs = [(p, s) for p in params for s in trials]        # genome-major, as run_batched lays them out
+    ps, ss = [p for p, _ in jobs], [s for _, s in jobs]
+    fast = runner.batch_arrays(ps, ss, compiled=True)
+    slow = runner.batch_arrays(ps, ss, compiled=False)
+    for a, b in zip(slow, fast, strict=True):
+        np.testing.assert_array_equal(a, b)
+    _, fresh = _runner(case)   # its own placement cache: the episode alone draws its placement itself
+    for b in (1, 4):
+        alone = fresh.batch_arrays([ps[b]], [ss[b]], compiled=True)
+        for a, x in zip(alone, fast, strict=True):
+            np.testing.assert_array_equal(a[0], x[b])
+    assert not np.array_equal(fast[0][0], fast[0][2])  # same seed, another genome: another episode
+
+
 def test_compiled_needs_numba2d():
     ex, runner = _runner("exp2", backend="kinematic", steps=20)
     params, seeds = _genomes(ex, 2)
