@@ -278,4 +278,5 @@ def _wrap(theta: np.ndarray) -> np.ndarray:
     return np.where(wrapped <= -np.pi, wrapped + 2.0 * np.pi, wrapped)
 
 
-__all__ = ["Initializer", "Placement", "PlacementCache", "place", "parse_initializer", "uniform_rows", "INITIALIZERS"]
+__all__ = ["Initializer", "Placement", "PlacementCache", "place", "parse_initializer", "uniform_rows",
+           "INITIALIZERS"]

@@ -239,7 +239,7 @@ def test_codec_lists_of_scalars_as_the_element_by_element_rule(items):
     assert text == json.dumps([encode_state(v) for v in items], allow_nan=False)
     back = decode_state(json.loads(text))
     assert len(back) == len(items)
-    for b, v in zip(back, items):
+    for b, v in zip(back, items, strict=True):
         if isinstance(v, list):
             continue
         if isinstance(v, (float, np.floating)) and math.isnan(v):
