@@ -3,14 +3,16 @@
 A checkpoint file (``ckpt_g000012.json``: the state after 12 completed generations) is strict JSON::
 
     {
-      "format": "swarm2d-checkpoint",
-      "version": 1,
-      "generation": 12,                 # completed generations; the next one to run
-      "config_hash": "9f2c...",         # sha256 of the canonical JSON of the run configuration
-      "payload_sha256": "41ab...",      # sha256 of the canonical JSON of "payload"
-      "written_unix": 1734080000.1,     # metadata only
-      "payload": {...}                  # strategy state, RNG states, history (see swarm2d.evolution)
+     "config_hash": "9f2c...",         # sha256 of the canonical JSON of the run configuration
+     "format": "swarm2d-checkpoint",
+     "generation": 12,                 # completed generations; the next one to run
+     "payload_sha256": "41ab...",      # sha256 of the canonical JSON of "payload"
+     "version": 1,
+     "written_unix": 1734080000.1,     # metadata only
+     "payload": {...}                  # strategy state, RNG states, history (see swarm2d.evolution)
     }
+
+(the header one key per line, the payload its canonical JSON text itself, on one line.)
 
 The payload goes through :func:`neuro.strategy.encode_state`: numpy arrays as ``{"__ndarray__": ...,
 "dtype": ..., "shape": ...}`` with floats as shortest round-trip numbers, non-finite floats as strings,
