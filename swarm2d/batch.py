@@ -42,6 +42,7 @@ import numpy as np
 from neuro.checks import did_you_mean
 from swarm2d import tick_kernels as K
 from swarm2d.controller import ACTUATOR_KEYS
+from swarm2d.seeding import draw_streams
 from swarm2d.sensing.fused import sense_worlds
 from swarm2d.sensing.ir import deliver_batch
 from swarm2d.sensing.tables import SENSE_CAST, SenseOutputs, WorldArrays
@@ -55,7 +56,7 @@ class BlockDraws:
     values ``B`` separate ``gen.<kind>(k)`` calls would give (numpy Generators fill arrays sequentially,
     so one draw of ``64 k`` values equals 64 draws of ``k``), for ``B`` calls per 64 ticks instead of per
     tick. Values drawn ahead and not taken are discarded with the object (an episode's streams end with
-    it).
+    it). Worlds whose generators are in the same state draw once (:func:`swarm2d.seeding.draw_streams`).
 
     Args:
         gens: ``B`` Generators.
@@ -79,8 +80,7 @@ class BlockDraws:
             else:
                 new = np.empty((len(self.gens), size))
                 new[:, :rest] = self.buf[:, self.pos:]
-            for b, g in enumerate(self.gens):
-                getattr(g, self.kind)(out=new[b, rest:])
+            draw_streams(self.gens, self.kind, new[:, rest:])
             self.buf, self.pos = new, 0
         out = self.buf[:, self.pos:self.pos + k]
         self.pos += k

@@ -45,7 +45,7 @@ from backends.numba2d import Numba2DWorlds, grasp_world, release_world, step_wor
 from backends.numba_cache import refresh_cache
 from neuro import _kernels as NK
 from swarm2d import tick_kernels as K
-from swarm2d.seeding import generator_key
+from swarm2d.seeding import draw_streams
 from swarm2d.sensing.fused import sense_worlds
 from swarm2d.sensing.ir import deliver_batch
 from swarm2d.sensing.tables import SENSE_CAST, SenseOutputs, WorldArrays
@@ -413,25 +413,11 @@ class CompiledEpisode:
         self._args = (sc, se, net, dec, act, medium, gr, ph, out)
 
     def _fill(self, c: int) -> None:
-        """Draw the next ``c`` ticks of every stream into the blocks (each world's generator in turn).
-
-        Worlds whose generators are in the same state (the trials of one seed: under common seeds every
-        genome of a batch runs them) draw the same numbers: the first draws, the others copy its block
-        and take its state after the draw, so every world ends where its own draws would have left it.
-        """
+        """Draw the next ``c`` ticks of every stream into the blocks (each world's generator in turn; the
+        worlds of one trial seed draw once: :func:`swarm2d.seeding.draw_streams`)."""
         for name, blk in self._blocks.items():
-            if blk.shape[2] == 0:
-                continue
-            first: dict = {}
-            for b, g in enumerate(self._gens[name]):
-                key = generator_key(g)
-                if key in first:
-                    f = first[key]
-                    blk[b, :c] = blk[f, :c]
-                    g.bit_generator.state = self._gens[name][f].bit_generator.state
-                    continue
-                first[key] = b
-                getattr(g, self._kind[name])(out=blk[b, :c].reshape(-1))
+            if blk.shape[2] != 0:
+                draw_streams(self._gens[name], self._kind[name], blk[:, :c])
 
     def run(self) -> None:
         """All ``T`` ticks: one :func:`run_ticks` call per chunk of :data:`CHUNK` ticks."""

@@ -211,6 +211,24 @@ def generator_key(rng: np.random.Generator):
     return _frozen(rng.bit_generator.state)
 
 
+def draw_streams(gens, kind: str, rows) -> None:
+    """``gens[b].<kind>(out=rows[b])`` for every ``b`` (``kind``: ``"random"`` or ``"standard_normal"``;
+    ``rows[b]`` C-contiguous), each generator drawing in turn; generators in the same state (one trial
+    seed on several worlds: under common seeds every genome of a batch runs the same trials) draw once:
+    the others copy those numbers and take the state the draw left, which is what their own draws would
+    have given."""
+    first: dict = {}
+    for b, g in enumerate(gens):
+        key = generator_key(g)
+        f = first.get(key)
+        if f is None:
+            first[key] = b
+            getattr(g, kind)(out=rows[b])
+        else:
+            rows[b][...] = rows[f]
+            g.bit_generator.state = gens[f].bit_generator.state
+
+
 def generator_from_state(state: dict) -> np.random.Generator:
     """Rebuild a Generator from :func:`generator_state` output (any numpy bit generator by name)."""
     name = state["bit_generator"]

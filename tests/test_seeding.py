@@ -102,3 +102,23 @@ def test_generator_state_round_trip():
     state = json.loads(json.dumps(generator_state(rng)))
     rng2 = generator_from_state(state)
     np.testing.assert_array_equal(rng.random(10), rng2.random(10))
+
+
+@pytest.mark.parametrize("kind", ["random", "standard_normal"])
+def test_draw_streams_equals_each_generator_drawing_itself(kind):
+    """Generators in the same state (repeated trial seeds, and one already advanced) draw once and copy;
+    every row and every final state is what the generator's own draw gives."""
+    from swarm2d.seeding import draw_streams, generator_key
+    seeds = [(3, 0), (3, 1), (3, 0), (3, 0), (3, 2), (3, 1)]
+    gens = [rng_from_seed(s, "sensor_noise") for s in seeds]
+    own = [rng_from_seed(s, "sensor_noise") for s in seeds]
+    gens[3].random(5), own[3].random(5)                    # same seed as 0 and 2, another state
+    for _ in range(2):
+        rows = np.zeros((len(gens), 7, 3))
+        draw_streams(gens, kind, rows)
+        for b, g in enumerate(own):
+            np.testing.assert_array_equal(rows[b], getattr(g, kind)((7, 3)))
+            assert generator_key(gens[b]) == generator_key(g)
+    assert np.array_equal(rows[0], rows[2]) and not np.array_equal(rows[0], rows[3])
+    same = rng_from_seed((3, 0), "sensor_noise")
+    assert generator_key(same) != generator_key(gens[0])   # the shared draws advanced every copy
