@@ -590,5 +590,35 @@ def messenger_policy(env: SwarmParallelEnv, observations,
     return out
 
 
+def follower_policy(env: SwarmParallelEnv, observations,
+                    lights: Sequence[str] = ("red_light_sensor", "yellow_light_sensor"), beacon: float = 1.0,
+                    heard: float = 0.5, gain: float = 1.0) -> dict[str, dict[str, np.ndarray]]:
+    """A hand-written swarm for experiment 2 whose messages say who knows, not what: follow the informed.
+
+    The informed robot (``task_sensor >= 0``) steers to its task's light (:func:`braitenberg_policy`'s
+    vehicle) and sends ``beacon``; an uninformed robot sends 0 and steers toward the receiver sectors
+    that hear more than ``heard`` (the direction of the informed robot, section 3.4: each sector holds
+    its selected sender's message), or toward any light (the colours' sectors summed) while no sector
+    does. The message carries no task: only the IR link's direction is used, which the thesis's
+    topology (``RX -> HB -> motors``, Fig. 4.5) can map to the wheels without any gating by the lights.
+    Needs the ``IR_receiver`` with ``msg_length`` 1 and the ``wireless_transmitter``.
+    """
+    n_tasks = len(lights)
+    out = {}
+    for agent in env.agents:
+        o = observations[agent]
+        ts = float(np.asarray(o["task_sensor"]).ravel()[0])
+        if ts >= 0.0:
+            sectors, send = o[lights[int(round(ts * (n_tasks - 1)))]], beacon
+        else:
+            rx = np.asarray(o[IR_MSG_KEY], dtype=np.float64).ravel()[:4]
+            near = (rx > heard).astype(np.float64)
+            sectors = near if near.any() else sum(np.asarray(o[k], dtype=np.float64) for k in lights)
+            send = 0.0
+        out[agent] = {"joint_velocity_actuator": _steer(sectors, gain),
+                      "wireless_transmitter": np.array([send])}
+    return out
+
+
 __all__ = ["SwarmParallelEnv", "SwarmVecEnv", "GenomePolicy", "braitenberg_policy", "messenger_policy",
-           "world_rngs", "REWARD_MODES"]
+           "follower_policy", "world_rngs", "REWARD_MODES"]

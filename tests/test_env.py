@@ -22,6 +22,7 @@ from swarm2d.env import (  # noqa: E402
     SwarmParallelEnv,
     SwarmVecEnv,
     braitenberg_policy,
+    follower_policy,
     messenger_policy,
 )
 from swarm2d.episode import EpisodeRunner  # noqa: E402
@@ -227,6 +228,28 @@ def test_messenger_policy_decodes_the_informed_robots_message():
     assert float(act["robot_0"]["wireless_transmitter"][0]) == 0.25
     np.testing.assert_allclose(act["robot_1"]["joint_velocity_actuator"],
                                np.clip(0.9 + 0.3 + np.array([0.0, 0.0]), -1, 1))  # red ahead: straight
+
+
+def test_follower_policy_steers_toward_the_sector_that_hears_the_beacon():
+    class Env:
+        agents = ["robot_0", "robot_1", "robot_2"]
+    red, yellow = np.array([0.9, 0.0, 0.0, 0.0]), np.array([0.0, 0.8, 0.0, 0.0])
+    obs = {  # robot 1 hears the informed robot's beacon on its right (sector 3), robot 2 hears nobody
+        "robot_0": {"task_sensor": [1.0], "IR_receiver:msg": [0.0, 0.0, 0.0, 0.0],
+                    "red_light_sensor": red, "yellow_light_sensor": yellow},
+        "robot_1": {"task_sensor": [-1.0], "IR_receiver:msg": [0.02, 0.1, 0.0, 0.93],
+                    "red_light_sensor": red, "yellow_light_sensor": yellow},
+        "robot_2": {"task_sensor": [-1.0], "IR_receiver:msg": [0.05, 0.0, 0.03, 0.0],
+                    "red_light_sensor": red, "yellow_light_sensor": yellow},
+    }
+    act = follower_policy(Env(), obs)
+    assert [float(act[a]["wireless_transmitter"][0]) for a in Env.agents] == [1.0, 0.0, 0.0]
+    np.testing.assert_allclose(act["robot_0"]["joint_velocity_actuator"],
+                               np.clip(0.3 + np.array([0.8, -0.8]), -1, 1))      # its task: yellow, left
+    np.testing.assert_allclose(act["robot_1"]["joint_velocity_actuator"],
+                               np.clip(0.3 + np.array([-1.0, 1.0]), -1, 1))      # the beacon: right
+    np.testing.assert_allclose(act["robot_2"]["joint_velocity_actuator"],
+                               np.clip(0.9 + 0.3 + np.array([0.8, -0.8]), -1, 1))  # any light
 
 
 def test_the_messenger_swarm_reaches_the_task_light_that_only_robot_0_knows():

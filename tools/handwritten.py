@@ -8,7 +8,9 @@ each task's fitness and of the per-trial geometric mean (Eq. 4.8):
 * ``messenger``: the informed robot steers to its task's light and sends the task, the others decode it;
 * ``muted``: the same with every receiver reading 0 (the uninformed robots then steer to any light);
 * ``oracle``: every robot told the task (the config's ``stimuli_inhibition`` removed);
-* ``still``: no robot moves (what the lights' passing alone scores).
+* ``still``: no robot moves (what the lights' passing alone scores);
+* ``follower``: :func:`swarm2d.env.follower_policy`: the informed robot sends a beacon, the others steer
+  toward the sectors that hear it (messages that say who knows, not the task).
 
 ``messenger - muted`` is what communication can earn there, ``oracle`` what the vehicles reach when it
 is perfect. The figures of docs/results.md section 3 and docs/experiments.md section 3 come from it.
@@ -23,7 +25,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-POLICIES = ("messenger", "muted", "oracle", "still")
+POLICIES = ("messenger", "muted", "oracle", "still", "follower")
 
 
 def _muted(policy: Callable) -> Callable:
@@ -62,11 +64,12 @@ def score(config: str, assignments: Sequence[str] = (), trials: int = 30, backen
           policies: Sequence[str] = POLICIES) -> dict[str, np.ndarray]:
     """Per-trial scores ``(trials, tasks + 1)`` of each hand-written swarm on the seeds ``(1000, s)``."""
     from swarm2d.config import load_experiment
-    from swarm2d.env import messenger_policy
+    from swarm2d.env import follower_policy, messenger_policy
     base = load_experiment(config).with_assignments(list(assignments))
     told = base.with_assignments(["world.objects.robotA.perturbations={}"])
     swarms = {"messenger": (base, messenger_policy), "muted": (base, _muted(messenger_policy)),
-              "oracle": (told, messenger_policy), "still": (base, _still(messenger_policy))}
+              "oracle": (told, messenger_policy), "still": (base, _still(messenger_policy)),
+              "follower": (base, follower_policy)}
     seeds = [(1000, s) for s in range(trials)]
     return {name: play_trials(*swarms[name], seeds, backend) for name in policies}
 
