@@ -572,22 +572,29 @@ def messenger_policy(env: SwarmParallelEnv, observations,
     uninformed robots stay at the light they start near.
     """
     levels = np.asarray(levels, dtype=np.float64)
-    n_tasks = len(lights)
     out = {}
     for agent in env.agents:
         o = observations[agent]
-        ts = float(np.asarray(o["task_sensor"]).ravel()[0])
-        if ts >= 0.0:
-            task = int(round(ts * (n_tasks - 1)))
-        else:
+        told = task = _told_task(o, len(lights))
+        if told < 0:
             rx = np.asarray(o[IR_MSG_KEY], dtype=np.float64).ravel()
             heard = rx[(np.abs(rx - neutral) > margin) & (rx > silence)]
             task = int(np.argmin(np.abs(levels - heard.mean()))) if heard.size else -1
-        sectors = (sum(np.asarray(o[k], dtype=np.float64) for k in lights) if task < 0
-                   else o[lights[task]])
+        sectors = _any_light(o, lights) if task < 0 else o[lights[task]]
         out[agent] = {"joint_velocity_actuator": _steer(sectors, gain),
-                      "wireless_transmitter": np.array([neutral if ts < 0.0 else levels[task]])}
+                      "wireless_transmitter": np.array([neutral if told < 0 else levels[task]])}
     return out
+
+
+def _told_task(o, n_tasks: int) -> int:
+    """The task a robot's ``task_sensor`` reads (``task / (num_tasks - 1)``), -1 for an uninformed one."""
+    ts = float(np.asarray(o["task_sensor"]).ravel()[0])
+    return int(round(ts * (n_tasks - 1))) if ts >= 0.0 else -1
+
+
+def _any_light(o, lights: Sequence[str]) -> np.ndarray:
+    """The colours' sector readings summed: a vehicle steered by them goes to whichever light is nearer."""
+    return sum(np.asarray(o[k], dtype=np.float64) for k in lights)
 
 
 def follower_policy(env: SwarmParallelEnv, observations,
@@ -603,17 +610,15 @@ def follower_policy(env: SwarmParallelEnv, observations,
     topology (``RX -> HB -> motors``, Fig. 4.5) can map to the wheels without any gating by the lights.
     Needs the ``IR_receiver`` with ``msg_length`` 1 and the ``wireless_transmitter``.
     """
-    n_tasks = len(lights)
     out = {}
     for agent in env.agents:
         o = observations[agent]
-        ts = float(np.asarray(o["task_sensor"]).ravel()[0])
-        if ts >= 0.0:
-            sectors, send = o[lights[int(round(ts * (n_tasks - 1)))]], beacon
+        task = _told_task(o, len(lights))
+        if task >= 0:
+            sectors, send = o[lights[task]], beacon
         else:
-            rx = np.asarray(o[IR_MSG_KEY], dtype=np.float64).ravel()[:4]
-            near = (rx > heard).astype(np.float64)
-            sectors = near if near.any() else sum(np.asarray(o[k], dtype=np.float64) for k in lights)
+            near = (np.asarray(o[IR_MSG_KEY], dtype=np.float64).ravel()[:4] > heard).astype(np.float64)
+            sectors = near if near.any() else _any_light(o, lights)
             send = 0.0
         out[agent] = {"joint_velocity_actuator": _steer(sectors, gain),
                       "wireless_transmitter": np.array([send])}
