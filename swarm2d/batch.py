@@ -1,7 +1,7 @@
-"""Many worlds of one configuration stepped in lockstep: the batched hot path (DESIGN.md section 3).
+"""Many worlds of one configuration stepped in lockstep: the batched hot path (docs/world.md section 8).
 
 ``WorldBatch(worlds)`` takes ``B`` :class:`swarm2d.world.World` objects built from the same config and
-observation layout (each with its own backend) and runs the tick of DESIGN.md section 4 for all of them
+observation layout (each with its own backend) and runs the tick of docs/world.md section 2 for all of them
 at once. Every stage that the single world pays per call runs once for the whole batch:
 
 1. light orbits (Eq. 4.1-4.2) and the task of tick ``t`` of every world from its scheduler's slot order:

@@ -1,4 +1,4 @@
-"""Whole batched episodes in one compiled call, on the ``numba2d`` world (DESIGN.md section 4).
+"""Whole batched episodes in one compiled call, on the ``numba2d`` world (docs/world.md section 2).
 
 When every world of a :class:`swarm2d.batch.WorldBatch` is on the ``numba2d`` backend, whose state is
 ``(B, ...)`` numba arrays (:mod:`backends.numba2d`, "Compiled interface"), :class:`CompiledEpisode` runs

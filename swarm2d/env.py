@@ -11,7 +11,7 @@
 * :class:`GenomePolicy` -- an evolved genome's CTRNN as a policy of either environment, drawing its
   stochastic decoders exactly as :class:`swarm2d.episode.EpisodeRunner` does.
 
-One env step is one world tick (DESIGN.md section 4) split at the controller: the observation returned by
+One env step is one world tick (docs/world.md section 2) split at the controller: the observation returned by
 ``reset``/``step`` is step 2 of the next tick (scripted objects advanced, sensors read, noise drawn); the
 actions given to ``step`` are step 3; ``step`` then runs steps 4-6 (decoders, IR medium, grasps,
 physics). The same seed and the same actions give exactly the episode ``EpisodeRunner.run`` plays.

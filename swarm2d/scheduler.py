@@ -1,6 +1,6 @@
 """Scripted world objects: the task scheduler and the light orbit controller (thesis 4.1).
 
-Both advance at step 1 of the tick (DESIGN.md section 4), before the sensors read, so the state they set
+Both advance at step 1 of the tick (docs/world.md section 2), before the sensors read, so the state they set
 at tick ``t`` (task, light position) is what the robots sense at tick ``t``.
 """
 

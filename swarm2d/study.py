@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["Variant", "make_variants", "linked_keys", "format_value", "best_so_far", "band_over_time",
-           "summarize", "pairwise_tests", "format_table", "format_markdown", "plot_curves",
+           "summarize", "pairwise_tests", "run_summary", "format_table", "format_markdown", "plot_curves",
            "plot_post_boxplots"]
 
 
@@ -156,6 +156,35 @@ def summarize(post: dict[str, list[np.ndarray]], names: Sequence[str]) -> list[d
     return rows
 
 
+def run_summary(label: str, seed: int, history: Sequence[dict], scores: np.ndarray, names: Sequence[str]
+                ) -> dict:
+    """One row of ``runs.csv``: what one run spent and reached, and its best genome's post-evaluation.
+
+    Args:
+        label, seed: the run's variant and seed.
+        history: the run's ``history.csv`` rows (``generation``, ``best``, ``wall_time_s``,
+            ``evaluations``).
+        scores: ``(trials, k)`` post-evaluation scores of its best genome; ``names`` the ``k`` columns.
+
+    Returns:
+        ``variant, seed, generations`` (rows of the history), ``generation_time_s`` (their summed
+        ``wall_time_s``), ``evaluations`` (the last row's), ``best_ever`` and ``best_generation`` (the
+        first generation that reached it), then ``median_<name>`` of each column over the trials.
+    """
+    best = np.array([h["best"] for h in history], dtype=np.float64)
+    finite = np.where(np.isfinite(best), best, -np.inf)
+    k = int(np.argmax(finite)) if best.size else -1
+    row = {"variant": label, "seed": int(seed), "generations": len(history),
+           "generation_time_s": float(np.nansum([h.get("wall_time_s", math.nan) for h in history])),
+           "evaluations": int(history[-1]["evaluations"]) if history else 0,
+           "best_ever": float(best[k]) if k >= 0 and np.isfinite(best[k]) else math.nan,
+           "best_generation": int(history[k]["generation"]) if k >= 0 else -1}
+    for j, name in enumerate(names):
+        col = _clean(scores[:, j])
+        row[f"median_{name}"] = float(np.median(col)) if col.size else math.nan
+    return row
+
+
 def pairwise_tests(post: dict[str, list[np.ndarray]], names: Sequence[str]) -> list[dict]:
     """Two-sided Mann-Whitney U tests (normal approximation, tie correction,
     :func:`swarm2d.transfer.mann_whitney_u`) for every task and pair of variants: on all post-evaluation
@@ -205,9 +234,10 @@ def format_table(summary: list[dict], tests: list[dict], names: Sequence[str], t
     return "\n".join(lines)
 
 
-def format_markdown(summary: list[dict], tests: list[dict], names: Sequence[str], trials: int, seeds: int
-                    ) -> str:
-    """``summary.md``: the same two tables in markdown."""
+def format_markdown(summary: list[dict], tests: list[dict], names: Sequence[str], trials: int, seeds: int,
+                    runs: Sequence[dict] = ()) -> str:
+    """``summary.md``: the same two tables in markdown, then one row per run (``runs``: rows of
+    :func:`run_summary`)."""
     labels = list(dict.fromkeys(r["variant"] for r in summary))
     by = {(r["variant"], r["task"]): r for r in summary}
     out = [f"# Study: post-evaluation ({seeds} run(s) per variant, {trials} fresh trials each)", "",
@@ -225,6 +255,16 @@ def format_markdown(summary: list[dict], tests: list[dict], names: Sequence[str]
         for a, b in dict.fromkeys((t["variant_a"], t["variant_b"]) for t in tests):
             out.append(f"| {a} vs {b} | " + " | ".join(
                 f"{tb[(a, b, n)]['p_trials']:.3g} ({tb[(a, b, n)]['p_runs']:.3g})" for n in names) + " |")
+    if runs:
+        out += ["", "Per run: generations and generation time spent, the training best-ever and the "
+                "generation that found it, the post-evaluation medians of its best genome.", "",
+                "| variant | seed | generations | time | best-ever (generation) | " + " | ".join(names)
+                + " |", "|---|---|---|---|---|" + "---|" * len(names)]
+        for r in runs:
+            out.append(f"| {r['variant']} | {r['seed']} | {r['generations']} | "
+                       f"{r['generation_time_s'] / 60:.1f} min | {r['best_ever']:.3f} "
+                       f"({r['best_generation']}) | " + " | ".join(f"{r['median_' + n]:.3f}" for n in names)
+                       + " |")
     return "\n".join(out) + "\n"
 
 

@@ -1,4 +1,4 @@
-"""Conformance suite every physics backend passes (shared/DESIGN.md section 5).
+"""Conformance suite every physics backend passes (docs/model.md section 10).
 
 ``check_backend(factory)`` builds fresh backends with ``factory()`` and runs each named check below; each
 check is also a public function, so a test can show that it catches the breakage it is meant to catch.

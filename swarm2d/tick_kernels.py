@@ -1,7 +1,7 @@
 """The tick's non-sensing kernels (numba) with their plain-numpy twins (``*_ref``): scripted objects,
 commands, the grasp pass, the episode arrays.
 
-Steps 1, 4, 6 and 7 of the tick (DESIGN.md section 4) as kernels on plain arrays: both the per-tick batch
+Steps 1, 4, 6 and 7 of the tick (docs/world.md section 2) as kernels on plain arrays: both the per-tick batch
 (:mod:`swarm2d.batch`) and the compiled episode (:mod:`swarm2d.compiled`) call these, so both compute the
 same numbers; the single-world objects (:class:`~swarm2d.actuators.GraspActuator`,
 :class:`~swarm2d.actuators.Transmitter`, :class:`~swarm2d.scheduler.LightOrbitController`) call the same

@@ -1,4 +1,4 @@
-"""The world tick (DESIGN.md section 4): scripted objects, sensors, controller, actuators, IR, physics.
+"""The world tick (docs/world.md section 2): scripted objects, sensors, controller, actuators, IR, physics.
 
 ``World(config, layout, backend="kinematic")`` builds one robot group's world on any backend of the
 :mod:`backends` registry. One :meth:`World.tick` is exactly::
@@ -170,7 +170,7 @@ def build_sensors(layout, sensors: Mapping[str, object], path: str = "topology.s
 
 
 class World:
-    """One robot group, its objects and a backend, ticked per DESIGN.md section 4.
+    """One robot group, its objects and a backend, ticked per docs/world.md section 2.
 
     Args:
         config: the parsed world block (or a dict, parsed with :meth:`WorldConfig.from_dict`).

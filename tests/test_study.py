@@ -51,3 +51,17 @@ def test_variants_values_and_bands():
                                        np.array([0.0, 1.5, 2.0, 3.5, 5.0]))
     np.testing.assert_allclose(med, [np.nan, 0.1, 0.6, 0.65, 1.15])
     np.testing.assert_array_equal(study.best_so_far([0.1, np.nan, 0.05, 0.3]), [0.1, 0.1, 0.1, 0.3])
+
+
+def test_run_summary_hand_computed():
+    hist = [{"generation": 0, "best": 0.1, "wall_time_s": 2.0, "evaluations": 10},
+            {"generation": 1, "best": 0.4, "wall_time_s": 3.0, "evaluations": 20},
+            {"generation": 2, "best": np.nan, "wall_time_s": 1.5, "evaluations": 30},
+            {"generation": 3, "best": 0.4, "wall_time_s": 2.5, "evaluations": 40}]
+    scores = np.array([[0.1, 0.3, np.nan], [0.5, 0.2, 0.2], [0.3, np.nan, 0.4]])
+    row = study.run_summary("k=1", 2, hist, scores, ["A", "B", "combined"])
+    assert row == {"variant": "k=1", "seed": 2, "generations": 4, "generation_time_s": 9.0, "evaluations": 40,
+                   "best_ever": 0.4, "best_generation": 1, "median_A": 0.3, "median_B": 0.25,
+                   "median_combined": pytest.approx(0.3)}
+    md = study.format_markdown([], [], ["A", "B", "combined"], 3, 1, [row])
+    assert "| k=1 | 2 | 4 | 0.1 min | 0.400 (1) | 0.300 | 0.250 | 0.300 |" in md

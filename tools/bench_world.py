@@ -8,7 +8,7 @@ clockwise orbit, IR communication, task sensor with the uninformed robots' pertu
 * ``sense+medium``: per tick, the scripted step, the sensed WorldView, every sensor of the layout and the
   IR medium's links (one ``sense_worlds`` kernel call, which casts the rays a reading needs), and the
   medium's delivery, i.e. steps 1, 2 and 5 of the tick;
-* ``tick``: the whole world tick (DESIGN.md section 4) with a constant scripted controller;
+* ``tick``: the whole world tick (docs/world.md section 2) with a constant scripted controller;
 * ``B > 1``: ``B`` worlds in one :class:`swarm2d.batch.WorldBatch` (one ``sense_worlds`` call for all
   worlds' sensors, rays and IR links; ``--batch``), the figures per robot-step of all worlds;
 * ``rays``: rays cast per world-tick.

@@ -19,6 +19,9 @@ the study writes, into ``--out``::
     summary.csv / .md       per variant and task: median [q1, q3] over all post-evaluation trials of all
                             runs, and the median of the runs' medians
     pvalues.csv             per task and pair of variants: two-sided Mann-Whitney U tests
+    runs.csv                per run: generations and generation time spent, evaluations, the training
+                            best-ever and the generation that found it, the post-evaluation medians
+                            (also a table of summary.md)
     curves.png / .svg       median and interquartile band over the seeds of best-so-far and of the
                             population mean, per variant, against generations and against wall time
     post_eval.png / .svg    post-evaluation boxplots per variant, one panel per task
@@ -68,6 +71,7 @@ from swarm2d.study import (
     pairwise_tests,
     plot_curves,
     plot_post_boxplots,
+    run_summary,
     summarize,
 )
 
@@ -346,12 +350,13 @@ def _main(args) -> int:
     scores = _post_evaluate(runs, args, names_of)
 
     # 3. tables and figures
-    gen_rows = []
+    gen_rows, run_rows = [], []
     curves: dict[str, list[dict]] = {v.label: [] for v in variants}
-    for run in runs:
+    for i, run in enumerate(runs):
         hist = read_history_csv(RunDir(run.dir).history)
         if not hist:
             raise CLIError(f"{run.dir}: no history.csv (the run did not complete a generation)")
+        run_rows.append(run_summary(run.variant.label, run.seed, hist, scores[i], names))
         best = np.array([h["best"] for h in hist])
         mean = np.array([h["mean"] for h in hist])
         bsf = best_so_far(best)
@@ -378,12 +383,13 @@ def _main(args) -> int:
     write_csv_atomic(out / "summary.csv", list(summary[0]), summary)
     write_csv_atomic(out / "pvalues.csv", ["task", "variant_a", "variant_b", "U_trials", "p_trials", "U_runs",
                                      "p_runs"], tests)
-    md = format_markdown(summary, tests, names, args.post_trials, args.seeds)
+    write_csv_atomic(out / "runs.csv", list(run_rows[0]), run_rows)
+    md = format_markdown(summary, tests, names, args.post_trials, args.seeds, run_rows)
     write_text_atomic(out / "summary.md", md)
     from swarm2d import plots
     plots.save_figure(plot_curves(curves, base.name), out / "curves")
     plots.save_figure(plot_post_boxplots(post, names, args.post_trials), out / "post_eval")
     print(format_table(summary, tests, names, args.post_trials))
     print(f"study done in {fmt_time(time.perf_counter() - t_study)}; wrote {out / 'generations.csv'}, "
-          f"post_eval.csv, summary.csv, summary.md, pvalues.csv, curves.png, post_eval.png")
+          f"runs.csv, post_eval.csv, summary.csv, summary.md, pvalues.csv, curves.png, post_eval.png")
     return 0

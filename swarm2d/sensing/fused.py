@@ -1,6 +1,6 @@
 """The fused sensor pass: every sensor reading and the IR medium's links of ``B`` worlds in one kernel.
 
-:func:`sense_worlds` is the per-tick hot path (step 2 of the tick, DESIGN.md section 4); its numpy twin
+:func:`sense_worlds` is the per-tick hot path (step 2 of the tick, docs/world.md section 2); its numpy twin
 :func:`swarm2d.sensing.fused_ref.sense_worlds_ref` computes the same numbers the slow, obvious way, and
 ``tests/sensing/test_fused.py`` binds the two (also under ``NUMBA_DISABLE_JIT=1``). The tables it reads
 and the argument tuples are described in :mod:`swarm2d.sensing.tables`.

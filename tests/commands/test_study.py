@@ -49,7 +49,7 @@ def test_study_layout_contents_resume_and_skip(tmp_path, capsys):
                          "study_done.json", "checkpoints/ckpt_g000002.json"):
                 assert (d / name).is_file(), d / name
     for name in ("study.json", "generations.csv", "post_eval.csv", "summary.csv", "summary.md", "pvalues.csv",
-                 "curves.png", "curves.svg", "post_eval.png", "post_eval.svg"):
+                 "runs.csv", "curves.png", "curves.svg", "post_eval.png", "post_eval.svg"):
         assert (out / name).is_file(), name
     assert printed.count("starting (2 generations)") == 4
 
@@ -83,6 +83,20 @@ def test_study_layout_contents_resume_and_skip(tmp_path, capsys):
     assert float(summary[("decay=0", "A2_red")]["median"]) == pytest.approx(np.median(pooled), abs=1e-15)
     assert int(summary[("decay=0", "A2_red")]["trials"]) == 6
     assert len(_rows(out / "pvalues.csv")) == 3                      # 1 pair x (2 tasks + combined)
+
+    # runs.csv: one row per run, from its history.csv and its post-evaluation rows
+    runs = _rows(out / "runs.csv")
+    assert [(r["variant"], int(r["seed"])) for r in runs] == [(v, s) for s in (0, 1) for v in labels]
+    for r in runs:
+        hist = read_history_csv(out / "runs" / r["variant"] / f"seed{r['seed']}" / "history.csv")
+        best = [h["best"] for h in hist]
+        assert int(r["generations"]) == len(hist) == 2
+        assert float(r["best_ever"]) == max(best) and int(r["best_generation"]) == best.index(max(best))
+        assert float(r["generation_time_s"]) == pytest.approx(sum(h["wall_time_s"] for h in hist), rel=1e-12)
+        assert int(r["evaluations"]) == hist[-1]["evaluations"]
+        mine = [float(p["combined"]) for p in post if p["variant"] == r["variant"] and p["seed"] == r["seed"]]
+        assert float(r["median_combined"]) == pytest.approx(np.median(mine), abs=1e-15)
+    assert "| decay=0.05 | 1 | 2 |" in (out / "summary.md").read_text()
 
     # rerunning the same command redoes nothing: every run file keeps its mtime
     before = _mtimes(out / "runs")
