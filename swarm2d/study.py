@@ -169,15 +169,15 @@ def run_summary(label: str, seed: int, history: Sequence[dict], scores: np.ndarr
     Returns:
         ``variant, seed, generations`` (rows of the history), ``generation_time_s`` (their summed
         ``wall_time_s``), ``evaluations`` (the last row's), ``best_ever`` and ``best_generation`` (the
-        first generation that reached it), then ``median_<name>`` of each column over the trials.
+        first generation that reached it; NaN and -1 when no generation scored), then ``median_<name>``
+        of each column over the trials.
     """
     best = np.array([h["best"] for h in history], dtype=np.float64)
-    finite = np.where(np.isfinite(best), best, -np.inf)
-    k = int(np.argmax(finite)) if best.size else -1
+    k = int(np.nanargmax(best)) if np.isfinite(best).any() else -1  # -1: no generation scored
     row = {"variant": label, "seed": int(seed), "generations": len(history),
            "generation_time_s": float(np.nansum([h.get("wall_time_s", math.nan) for h in history])),
            "evaluations": int(history[-1]["evaluations"]) if history else 0,
-           "best_ever": float(best[k]) if k >= 0 and np.isfinite(best[k]) else math.nan,
+           "best_ever": float(best[k]) if k >= 0 else math.nan,
            "best_generation": int(history[k]["generation"]) if k >= 0 else -1}
     for j, name in enumerate(names):
         col = _clean(scores[:, j])
