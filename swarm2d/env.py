@@ -158,8 +158,9 @@ class _Core:
         for pert in experiment.world.robots.perturbations:  # e.g. the uninformed robots' task input -1
             for key, _n, sl in self.layout:
                 if key in pert.stimuli or (key == IR_MSG_KEY and "IR_receiver" in pert.stimuli):
-                    lo[sl] = np.minimum(lo[sl], pert.replace_value)
-                    hi[sl] = np.maximum(hi[sl], pert.replace_value)
+                    low, high = pert.value_range()
+                    lo[sl] = np.minimum(lo[sl], low)
+                    hi[sl] = np.maximum(hi[sl], high)
         self.obs_low, self.obs_high = lo, hi
         acts = experiment.world.robots.actuators
         self.actuators: OrderedDict[str, spaces.Space] = OrderedDict()

@@ -402,8 +402,9 @@ class NaiveTick:
         rng = w.rngs.sensors if w.noise else None
         for s, sl in self.sensors:
             s.read(self, rng, obs[:, sl])
-        for robots, cols, value in w._perturb:
-            obs[np.ix_(robots, cols)] = value
+        for robots, cols, value in w._perturb:  # "task": the task sensor's reading
+            obs[np.ix_(robots, cols)] = (task_reading(self.view.task, self.view.num_tasks)
+                                         if value == "task" else value)
         return obs
 
     def route(self, messages: np.ndarray | None, rng: np.random.Generator | None) -> None:

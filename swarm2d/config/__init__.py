@@ -47,6 +47,7 @@ from swarm2d.config.files import (
 )
 from swarm2d.config.placement import Initializer, Placement, parse_initializer, place
 from swarm2d.config.world import (
+    TASK_VALUE,
     Clamp,
     CubeGroup,
     GroundGroup,
@@ -60,7 +61,8 @@ from swarm2d.config.world import (
 __all__ = [
     "BOUNDS", "EXPERIMENTS_DIR", "STRATEGY_NAMES", "TOP_LEVEL_KEYS", "AlgorithmConfig", "Clamp", "CubeGroup",
     "EvaluationConfig", "Experiment", "GroundGroup", "Initializer", "LightGroup", "Perturbation",
-    "Placement", "PopulationConfig", "RobotGroup", "SchedulerGroup", "WorldConfig", "apply_override",
+    "TASK_VALUE", "Placement", "PopulationConfig", "RobotGroup", "SchedulerGroup", "WorldConfig",
+    "apply_override",
     "bundled_experiments", "check_bounds", "check_fitness_objects", "load_experiment", "load_raw",
     "param_space", "parse_algorithm", "parse_evaluation", "parse_initializer", "place", "population_config",
     "read_json", "resolve_config_path", "type_name",

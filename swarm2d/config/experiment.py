@@ -25,7 +25,7 @@ from swarm2d import checks
 from swarm2d.config.algorithm import AlgorithmConfig, parse_algorithm
 from swarm2d.config.bounds import BOUNDS, bound
 from swarm2d.config.files import apply_override, load_raw
-from swarm2d.config.world import Clamp, WorldConfig
+from swarm2d.config.world import TASK_VALUE, Clamp, WorldConfig
 from swarm2d.errors import ConfigError
 from swarm2d.fitness import FITNESS_FUNCTIONS
 
@@ -144,11 +144,12 @@ class Experiment:
 
     @property
     def informed(self) -> np.ndarray:
-        """``(N,)`` bool: robots whose task input is not replaced by a perturbation."""
+        """``(N,)`` bool: robots whose task input is not replaced by a perturbation (or is, by the task
+        itself: ``replace_value: "task"``; the later perturbation wins)."""
         out = np.ones(self.world.n_robots, dtype=bool)
         for pert in self.world.robots.perturbations:
             if "task_sensor" in pert.stimuli:
-                out[list(pert.affected_robots)] = False
+                out[list(pert.affected_robots)] = pert.replace_value == TASK_VALUE
         return out
 
 

@@ -39,6 +39,7 @@ from swarm2d.scheduler import (
     SchedulerParams,
 )
 from swarm2d.sensing import parse_sensor
+from swarm2d.sensing.tables import TASK_VALUE
 
 OBJECT_TYPES = ("robot", "light_source", "cube", "ground_area", "task_scheduler")
 ACTUATOR_KEYS = ("joint_velocity_actuator", "grasp_actuator", "led_actuator", "wireless_transmitter")
@@ -113,11 +114,29 @@ def parse_actuator(key: str, d, path: str, preset: str):
 # ---------------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Perturbation:
-    """``stimuli_inhibition``: the listed stimuli of the listed robots read ``replace_value``."""
+    """``stimuli_inhibition``: the listed stimuli of the listed robots read ``replace_value``: a number, or
+    :data:`TASK_VALUE` (``"task"``), the task sensor's reading of the task in force, ``task / (num_tasks -
+    1)`` (a scaffold, not in the thesis: e.g. the uninformed robots' IR receivers told the task,
+    docs/experiments.md section 4)."""
 
     affected_robots: tuple[int, ...]
     stimuli: tuple[str, ...]
-    replace_value: float
+    replace_value: float | str
+
+    def value_range(self) -> tuple[float, float]:
+        """The ``(low, high)`` the replaced readings take: ``(0, 1)`` for the task, else the value twice."""
+        if self.replace_value == TASK_VALUE:
+            return 0.0, 1.0
+        return float(self.replace_value), float(self.replace_value)
+
+
+def replace_value(value, path: str) -> float | str:
+    """A ``replace_value``: a finite number or ``"task"``; ConfigError at ``path`` otherwise."""
+    if value == TASK_VALUE:
+        return TASK_VALUE
+    if isinstance(value, str):
+        raise ConfigError(path, f'expected a number or "task", got {value!r}')
+    return checks.num(value, path)
 
 
 @dataclass(frozen=True)
@@ -127,33 +146,37 @@ class Clamp:
     ``stimuli_inhibition`` entry (:meth:`swarm2d.config.Experiment.with_clamps`)."""
 
     stimulus: str
-    value: float
+    value: float | str
     robots: tuple[int, ...] | None = None
 
     @classmethod
     def parse(cls, text: str) -> Clamp:
-        """``IR_receiver=0``, ``task_sensor=-1@0``, ``IR_receiver=0.5@1,2,3``; ValueError (one line)."""
+        """``IR_receiver=0``, ``task_sensor=-1@0``, ``IR_receiver=task@1,2,3`` (the task in force, as the
+        task sensor reads it); ValueError (one line)."""
         name, eq, rest = text.partition("=")
         value_text, at, robots_text = rest.partition("@")
-        expected = ("expected STIMULUS=VALUE or STIMULUS=VALUE@R1,R2,... (e.g. IR_receiver=0, "
-                    "task_sensor=-1@0)")
+        expected = ("expected STIMULUS=VALUE or STIMULUS=VALUE@R1,R2,... with VALUE a number or 'task' "
+                    "(e.g. IR_receiver=0, task_sensor=-1@0)")
         try:
-            value = float(value_text)
+            value = TASK_VALUE if value_text.strip() == TASK_VALUE else float(value_text)
             robots = tuple(int(r) for r in robots_text.split(",")) if at else None
         except ValueError:
             raise ValueError(f"{expected}, got {text!r}") from None
-        if not eq or not name.strip() or not math.isfinite(value) or (robots and min(robots) < 0):
+        finite = value == TASK_VALUE or math.isfinite(value)
+        if not eq or not name.strip() or not finite or (robots and min(robots) < 0):
             raise ValueError(f"{expected}, got {text!r}")
         return cls(name.strip(), value, robots)
 
     def __str__(self) -> str:
         where = "" if self.robots is None else "@" + ",".join(map(str, self.robots))
-        return f"{self.stimulus}={self.value:g}{where}"
+        value = self.value if self.value == TASK_VALUE else f"{self.value:g}"
+        return f"{self.stimulus}={value}{where}"
 
 
 def parse_perturbations(spec, path: str, name: str, n: int, sensors) -> tuple[Perturbation, ...]:
     """``stimuli_inhibition``: one ``{"affected_robots", "stimuli", "replace_value"}`` object or a list of
-    them, applied in order (where two replace the same reading of the same robot, the later one wins)."""
+    them (``replace_value``: a number or ``"task"``, :class:`Perturbation`), applied in order (where two
+    replace the same reading of the same robot, the later one wins)."""
     items = spec if isinstance(spec, list) else [spec]
     perts = []
     for q, si in enumerate(items):
@@ -174,7 +197,8 @@ def parse_perturbations(spec, path: str, name: str, n: int, sensors) -> tuple[Pe
             if s.split(":")[0] not in sensors:
                 raise ConfigError(f"{pp}.stimuli",
                                   f"{s!r} is not a sensor of {name}" + did_you_mean(s, sensors))
-        perts.append(Perturbation(idx, tuple(stim), checks.num(si["replace_value"], f"{pp}.replace_value")))
+        value = replace_value(si["replace_value"], f"{pp}.replace_value")
+        perts.append(Perturbation(idx, tuple(stim), value))
     return tuple(perts)
 
 
@@ -599,6 +623,7 @@ __all__ = [
     "GroundGroup",
     "SchedulerGroup",
     "Perturbation",
+    "TASK_VALUE",
     "Clamp",
     "parse_perturbations",
     "parse_actuator",

@@ -116,7 +116,7 @@ def sense_worlds(mode, world, tables, rays, noise, out):
     """
     poses, cubes, cube_free, lights, walls, carried, ground, held, task = world
     (radius, num_tasks, sector_rows, sector_consts, target_rows, target_geometry, scalar_rows, scalar_sigma,
-     ground_match, perturbed_cells, perturbed_values) = tables
+     ground_match, perturbed_cells, perturbed_values, perturbed_to_task) = tables
     ray_radius, ray_half_side, ray_segments, ray_start, ray_end, ray_ignore, hit_kind, hit_index = rays
     obs, sender, rays_cast = out
     n = poses.shape[1]
@@ -397,7 +397,8 @@ def sense_worlds(mode, world, tables, rays, noise, out):
                             v = min(max(v, 0.0), 1.0)
                         obs[w, i, col + z] = v
         for p in range(perturbed_cells.shape[0]):
-            obs[w, perturbed_cells[p, 0], perturbed_cells[p, 1]] = perturbed_values[p]
+            v = task_reading(task[w], num_tasks) if perturbed_to_task[p] else perturbed_values[p]
+            obs[w, perturbed_cells[p, 0], perturbed_cells[p, 1]] = v
 
 
 __all__ = ["sense_worlds"]

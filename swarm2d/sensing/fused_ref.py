@@ -254,7 +254,8 @@ def _readings_ref(value, cand, rid, hit_kind, hit_index, noise, tables, poses, c
                 v = np.clip(v, 0.0, 1.0)
             obs[:, col:col + width] = v
     if len(tables.perturbed_cells):
-        obs[tables.perturbed_cells[:, 0], tables.perturbed_cells[:, 1]] = tables.perturbed_values
+        values = np.where(tables.perturbed_to_task, task_value, tables.perturbed_values)
+        obs[tables.perturbed_cells[:, 0], tables.perturbed_cells[:, 1]] = values
     return visible
 
 

@@ -19,6 +19,7 @@ from swarm2d.sensing.tables import (
     SENSE_CAST,
     SENSE_COLLECT,
     SENSE_LOOKUP,
+    TASK_VALUE,
     RayArgs,
     SenseOutputs,
     SensorTables,
@@ -137,7 +138,9 @@ class SensePlan:
             for r in np.asarray(robots).tolist():
                 for c in np.asarray(pcols).tolist():
                     replaced[(r, c)] = value
-        cells, vals = list(replaced), list(replaced.values())
+        cells = list(replaced)
+        to_task = [v == TASK_VALUE for v in replaced.values()]
+        vals = [0.0 if v == TASK_VALUE else float(v) for v in replaced.values()]
         self.tables = SensorTables(
             radius=float(radius), num_tasks=int(num_tasks),
             sector_rows=np.array(rows, dtype=np.int64).reshape(-1, 9),
@@ -149,7 +152,8 @@ class SensePlan:
             ground_match=np.array(b.ground_match, dtype=np.bool_).reshape(len(b.scalar_rows),
                                                                           len(b.ground_colors)),
             perturbed_cells=np.array(cells, dtype=np.int64).reshape(-1, 2),
-            perturbed_values=np.array(vals, dtype=np.float64))
+            perturbed_values=np.array(vals, dtype=np.float64),
+            perturbed_to_task=np.array(to_task, dtype=np.bool_))
         self._tables = tuple(self.tables)  # what the kernel gets (tables module: plain tuples)
         n_rays = int(sum(n * row[0] * row[2] for row in rows if row[5]))
         self.start = np.zeros((n_rays, 2))

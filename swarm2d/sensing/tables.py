@@ -83,10 +83,17 @@ class WorldArrays(NamedTuple):
     task: np.ndarray
 
 
+#: The ``replace_value`` (and ``--clamp`` value) of a perturbation whose cells read the task in force as the
+#: task sensor does (:func:`task_reading`), not a number (:class:`swarm2d.config.world.Perturbation`).
+TASK_VALUE = "task"
+
+
 class SensorTables(NamedTuple):
     """What a layout senses (module docstring): robot ``radius`` (the IR devices sit on the perimeter),
     the scheduler's ``num_tasks``, the three tables, and the perturbations ``obs[b, cells[p, 0],
-    cells[p, 1]] = values[p]`` (``stimuli_inhibition``) applied last."""
+    cells[p, 1]] = values[p]`` (``stimuli_inhibition``) applied last; where ``to_task[p]``, the cell
+    reads the task sensor's value ``task_reading(task[b], num_tasks)`` instead (``replace_value:
+    "task"``)."""
 
     radius: float
     num_tasks: int
@@ -99,6 +106,7 @@ class SensorTables(NamedTuple):
     ground_match: np.ndarray
     perturbed_cells: np.ndarray
     perturbed_values: np.ndarray
+    perturbed_to_task: np.ndarray
 
 
 class RayArgs(NamedTuple):

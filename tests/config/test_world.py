@@ -111,6 +111,14 @@ def test_original_preset(appendix_a):
         ),
         (
             lambda d: d["objects"]["robotA"].update(
+                perturbations={"stimuli_inhibition": {"affected_robots": [1], "stimuli": "task_sensor",
+                                                       "replace_value": "tasks"}}
+            ),
+            "world.objects.robotA.perturbations.stimuli_inhibition.replace_value",
+            'expected a number or "task"',
+        ),
+        (
+            lambda d: d["objects"]["robotA"].update(
                 perturbations={"stimuli_inhibition": [{"affected_robots": [1], "stimuli": "task_sensor"}]}
             ),
             "world.objects.robotA.perturbations.stimuli_inhibition[0].replace_value",
@@ -146,8 +154,10 @@ def test_clamp_parse_and_with_clamps():
     assert Clamp.parse("IR_receiver=0") == Clamp("IR_receiver", 0.0, None)
     assert Clamp.parse(" task_sensor =-1@0") == Clamp("task_sensor", -1.0, (0,))
     assert str(Clamp.parse("IR_receiver=0.5@1,2,3")) == "IR_receiver=0.5@1,2,3"
-    for bad in ("IR_receiver", "=1", "IR_receiver=x", "IR_receiver=inf", "IR_receiver=1@", "IR_receiver=1@a",
-                "IR_receiver=1@-2"):
+    assert Clamp.parse("IR_receiver=task@1,2,3") == Clamp("IR_receiver", "task", (1, 2, 3))
+    assert str(Clamp.parse("IR_receiver=task@1,2,3")) == "IR_receiver=task@1,2,3"
+    for bad in ("IR_receiver", "=1", "IR_receiver=x", "IR_receiver=Task", "IR_receiver=inf", "IR_receiver=1@",
+                "IR_receiver=1@a", "IR_receiver=1@-2"):
         with pytest.raises(ValueError, match="STIMULUS=VALUE"):
             Clamp.parse(bad)
     ex = load_experiment("quick_communication")
@@ -158,6 +168,10 @@ def test_clamp_parse_and_with_clamps():
     assert [(p.affected_robots, p.stimuli, p.replace_value) for p in perts[1:]] == [
         ((0, 1, 2, 3), ("IR_receiver",), 0.0), ((0,), ("task_sensor",), -1.0)]
     assert not clamped.informed.any() and ex.informed.tolist() == [True, False, False, False]
+    told = ex.with_clamps([Clamp.parse("task_sensor=task@2"), Clamp.parse("IR_receiver=task@1,3")])
+    assert told.informed.tolist() == [True, False, True, False]
+    ranges = [p.value_range() for p in told.world.robots.perturbations]
+    assert ranges == [(-1.0, -1.0), (0.0, 1.0), (0.0, 1.0)]
     assert "perturbations" in ex.raw["world"]["objects"]["robotA"]  # the original is not touched
     assert len(ex.world.robots.perturbations) == 1
     for bad, text in (("IR_reciever=0", "did you mean 'IR_receiver'"), ("task_sensor=0@4", "robot 4")):

@@ -157,6 +157,28 @@ def test_fused_pass_with_a_list_of_overlapping_perturbations(backend):
     assert obs[2, cols["IR_receiver:msg"]].tolist() == [0.3] * 4
 
 
+@pytest.mark.parametrize("backend", ["kinematic", "numba2d"])
+def test_a_task_perturbation_reads_the_task_in_force(backend):
+    """``replace_value: "task"`` (the told-receiver scaffold): robots 1-3's IR receivers read the task
+    sensor's value, task / (num_tasks - 1) = 0 or 1, in every sector, and follow the scheduler's switch
+    (2 slots of 20 ticks); the task inputs keep the config's perturbation; every path gives the same
+    readings (``_compare_paths``)."""
+    d = exp2_world()
+    first = d["objects"]["robots"]["perturbations"]["stimuli_inhibition"]
+    d["objects"]["robots"]["perturbations"]["stimuli_inhibition"] = [
+        first, {"affected_robots": [1, 2, 3], "stimuli": "IR_receiver", "replace_value": "task"}]
+    w = _compare_paths(d, EXP2_LAYOUT, 4, backend, steps=12, noise=True, msg_len=1, eager=False)
+    cols = {key: sl for key, _n, sl in w.layout}
+    seen = set()
+    for _t in range(16):  # across the switch at tick 20
+        obs = w.tick(FunctionController(lambda t, o: {}, 4)).obs
+        task = obs[0, cols["task_sensor"]].item()  # robot 0 is told: its task input is the reading
+        seen.add(task)
+        np.testing.assert_array_equal(obs[1:, cols["IR_receiver:msg"]], np.full((3, 4), task))
+        assert obs[1:, cols["task_sensor"]].ravel().tolist() == [-1.0] * 3
+    assert seen == {0.0, 1.0}
+
+
 def test_fused_pass_without_rays_and_empty_light_colour():
     """No occlusion anywhere (lights only), a light colour with no light: no cast_rays call at all."""
     d = robot_world([(0, 0, 0), (1, 1, 1)], {"red_light_sensor": {}, "green_light_sensor": {}},

@@ -26,7 +26,12 @@ COMM_RANDOM = {"world.objects.robotA.sensors.IR_receiver.selection_scheme": "ran
                "world.objects.robotA.actuators.wireless_transmitter.quantize": True}
 #: wheels with an acceleration limit (a ramp from the last tick's speeds: state carried across ticks)
 RAMP = {"world.objects.robotA.actuators.joint_velocity_actuator.max_acceleration": 200.0}
+#: the told-receiver scaffold: robots 1-3 uninformed, their IR receivers reading the task in force
+TOLD_RX = {"world.objects.robotA.perturbations.stimuli_inhibition": [
+    {"affected_robots": [1, 2, 3], "stimuli": "task_sensor", "replace_value": -1},
+    {"affected_robots": [1, 2, 3], "stimuli": "IR_receiver", "replace_value": "task"}]}
 CASES = {"exp1": ("quick_task_switching", None), "exp2": ("quick_communication", None),
+         "exp2-told-receivers": ("quick_communication", TOLD_RX),
          "exp1-ramped-wheels": ("quick_task_switching", RAMP),
          "exp2-ramped-wheels": ("quick_communication", RAMP),
          "exp2-random-quantized": ("quick_communication", COMM_RANDOM)}
