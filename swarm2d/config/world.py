@@ -117,7 +117,7 @@ class Perturbation:
     """``stimuli_inhibition``: the listed stimuli of the listed robots read ``replace_value``: a number, or
     :data:`TASK_VALUE` (``"task"``), the task sensor's reading of the task in force, ``task / (num_tasks -
     1)`` (a scaffold, not in the thesis: e.g. the uninformed robots' IR receivers told the task,
-    docs/experiments.md section 4)."""
+    docs/experiments.md section 5)."""
 
     affected_robots: tuple[int, ...]
     stimuli: tuple[str, ...]

@@ -143,6 +143,13 @@ def test_bundled_configs_and_appendix_a_follow_the_json_schema():
     broken["algorithm"]["population_size"] = -3
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(broken, schema)
+    told = json.loads((EXPERIMENTS_DIR / "communication.json").read_text())
+    pert = {"affected_robots": [1], "stimuli": "IR_receiver", "replace_value": "task"}
+    told["world"]["objects"]["robotA"]["perturbations"]["stimuli_inhibition"] = [pert]
+    jsonschema.validate(told, schema)  # replace_value: a number or "task"
+    pert["replace_value"] = "tasks"
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(told, schema)
 
 
 def test_fitness_requirements_are_data_on_the_registry():
