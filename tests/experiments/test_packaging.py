@@ -45,7 +45,9 @@ def test_the_top_level_experiments_folder_is_the_source_of_truth():
 def test_setup_cfg_ships_the_experiments_and_the_rl_extra():
     cfg = configparser.ConfigParser()
     cfg.read(REPO / "setup.cfg")
-    assert "experiments/*.json" in cfg["options.package_data"]["swarm2d"]
+    assert cfg["options"]["packages"] == "find_namespace:"  # the data folders are packages
+    assert "*.json" in cfg["options.package_data"]["swarm2d.experiments"]
+    assert cfg["options.package_data"]["backends.data"] == "*"
     assert cfg["metadata"]["version"] == "attr: swarm2d.__version__"
     assert {"pettingzoo>=1.24", "gymnasium>=0.29"} <= set(cfg["options.extras_require"]["rl"].split())
 
