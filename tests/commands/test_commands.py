@@ -234,6 +234,17 @@ def test_missing_run_is_one_line(capsys, tmp_path):
     assert err.count("\n") == 0 and "no such run directory" in err
 
 
+def test_python_dash_m_swarm2d_is_the_console_script(tmp_path):
+    """``python -m swarm2d`` parses like ``swarm2d``: the same usage line, the same one-line errors."""
+    ok = subprocess.run([sys.executable, "-m", "swarm2d", "--help"], cwd=tmp_path, capture_output=True,
+                        text=True, timeout=120)
+    assert ok.returncode == 0 and ok.stdout.startswith("usage: swarm2d ")
+    bad = subprocess.run([sys.executable, "-m", "swarm2d", "eval", str(tmp_path / "nothing")], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0
+    assert "no such run directory" in bad.stderr
+
+
 @pytest.mark.parametrize("name", ["quick_task_switching", "quick_communication"])
 def test_both_experiments_evolve_on_pybullet3d(tmp_path, name):
     pytest.importorskip("pybullet", reason="pybullet3d needs the bullet extra")
