@@ -262,6 +262,12 @@ def test_a_linked_key_sets_several_paths_to_one_value():
     ex = load_experiment("quick_communication", vs[1].overrides)  # the config requires them equal
     assert ex.algorithm.evaluation_steps == 600
     assert study.linked_keys("a.b") == ["a.b"]
+    # paths that all end alike name the linked key once, unless two keys would then read the same
+    lights = "+".join(f"world.objects.light_{c}.params.orbit.angular_step" for c in ("red", "yellow"))
+    assert study.make_variants(parse_vary([f"{lights}=0.01,0.005"]))[1].label == "angular_step=0.005"
+    assert study._short_keys(["a.x.s+b.x.s", "c.x.s"]) == ["x.s", "c.x.s"]
+    assert study._short_keys(["a.b.s+c.b.s", "b.s"]) == ["a.b.s+c.b.s", "b.s"]
+    assert study._short_keys(["a.s+b.s", "c.s+d.s"]) == ["a.s+b.s", "c.s+d.s"]
 
 
 @pytest.mark.parametrize("items", [["a.b+a.b=1"], ["a.b+=1"], ["a.b+c.d=1", "c.d=2"]])
