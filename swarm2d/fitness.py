@@ -39,6 +39,10 @@ class LightPursuitParams:
             closer, where the step term pays nothing outside ``rho_min``; docs/experiments.md).
         steady_radius: the cone's radius of ``steady="linear"``, units (default 1.5, the thesis's
             ``rho_start``).
+        robots: the indices of the robots the sums over ``r`` count, and ``R`` their number (empty: every
+            robot, Eq. 4.3). Not in the thesis, opt-in: ``[1, 2, 3]`` scores experiment 2 on its uninformed
+            robots alone, so that a swarm earns nothing from the informed robot at its light
+            (docs/experiments.md).
     """
 
     transit_steps: int = 100
@@ -48,6 +52,11 @@ class LightPursuitParams:
     normalize: bool = True
     steady: str = "step"
     steady_radius: float = 1.5
+    robots: tuple[int, ...] = ()
+
+    def counted(self, robot_xy: np.ndarray) -> np.ndarray:
+        """The positions ``(..., R, 2)`` of the robots the term counts (:attr:`robots`; all when empty)."""
+        return robot_xy[..., list(self.robots), :] if self.robots else robot_xy
 
 
 @dataclass(frozen=True)
@@ -234,7 +243,7 @@ SlotScore = Callable[[EpisodeArrays, int, int], float]
 
 def _light_slot(color: str, params: LightPursuitParams) -> SlotScore:
     def score(ep: EpisodeArrays, t0: int, t1: int) -> float:
-        return light_pursuit(ep.robot_xy[t0:t1], ep.light(color)[t0:t1], params)
+        return light_pursuit(params.counted(ep.robot_xy[t0:t1]), ep.light(color)[t0:t1], params)
     return score
 
 
@@ -298,6 +307,8 @@ def parse_fitness_params(d: Any, path: str = "algorithm.fitness_params") -> Fitn
             default = getattr(defaults, key)
             if key in _FIELD_CHOICES:
                 values[key] = checks.choice(value, where, _FIELD_CHOICES[key])
+            elif key == "robots":
+                values[key] = _robot_indices(value, where)
             elif isinstance(default, bool):
                 values[key] = checks.boolean(value, where)
             elif isinstance(default, int):
@@ -306,6 +317,17 @@ def parse_fitness_params(d: Any, path: str = "algorithm.fitness_params") -> Fitn
                 values[key] = float(checks.num(value, where, lo=0.0, lo_open=key != "rho_slope"))
         blocks[name] = cls(**values)
     return FitnessParams(**blocks)
+
+
+def _robot_indices(value: Any, where: str) -> tuple[int, ...]:
+    """``light.robots``: a list of distinct robot indices >= 0 (their upper bound is checked against the
+    swarm by :func:`swarm2d.config.experiment.check_fitness_objects`)."""
+    if not isinstance(value, list):
+        raise ConfigError(where, f"expected a list of robot indices, e.g. [1, 2, 3], got {value!r}")
+    out = tuple(int(checks.num(v, f"{where}[{i}]", lo=0, integer=True)) for i, v in enumerate(value))
+    if len(set(out)) != len(out):
+        raise ConfigError(where, f"a robot is listed twice in {value!r}")
+    return out
 
 
 def _task_switching(params: FitnessParams = FitnessParams()) -> TaskSwitchingFitness:

@@ -74,7 +74,7 @@ class RunningScore:
         light = self.is_light[task]
         if light.any():
             target = light_xy[rows, self.light_of_task[task]]
-            d = np.linalg.norm(robot_xy - target[:, None], axis=2)
+            d = np.linalg.norm(lp.counted(robot_xy) - target[:, None], axis=2)
             if t < lp.transit_steps:
                 rho = max(lp.rho_start - lp.rho_slope * t, lp.rho_min)
                 self.transit[:, slot] += np.where(light, np.maximum(1.0 - d / rho, 0.0).sum(axis=1), 0.0)
@@ -82,7 +82,7 @@ class RunningScore:
                 self.steady[:, slot] += np.where(light, steady_term(d, lp).sum(axis=1), 0.0)
         self.cube_end[:, slot] = cube_xy
         self.cube_prev = cube_xy.copy()
-        return self.score(robot_xy.shape[1])
+        return self.score(lp.counted(robot_xy).shape[1])
 
     def score(self, R: int) -> np.ndarray:
         """``S`` ``(B,)`` of the ticks added so far (and :attr:`per_task` ``(B, n_tasks)``, NaN where a task

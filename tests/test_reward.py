@@ -12,7 +12,8 @@ LINEAR = {"light": {"steady": "linear", "steady_radius": 1.2, "rho_min": 0.4},
           "cubes": {"displacement_norm": 2}}
 
 
-@pytest.mark.parametrize("fitness_params", [None, LINEAR], ids=["thesis", "linear"])
+@pytest.mark.parametrize("fitness_params", [None, LINEAR, {"light": {"robots": [2, 0]}}],
+                         ids=["thesis", "linear", "two-robots"])
 @pytest.mark.parametrize("name", ["task_switching", "communication"])
 def test_the_running_score_is_the_fitness_of_the_episode_so_far(name, fitness_params):
     """RunningScore tick by tick against the fitness function on the truncated episode, on random walks of

@@ -27,7 +27,7 @@ from swarm2d.config.bounds import BOUNDS, bound
 from swarm2d.config.files import apply_override, load_raw
 from swarm2d.config.world import TASK_VALUE, Clamp, WorldConfig
 from swarm2d.errors import ConfigError
-from swarm2d.fitness import FITNESS_FUNCTIONS
+from swarm2d.fitness import FITNESS_FUNCTIONS, FitnessParams
 
 TOP_LEVEL_KEYS = ("checkpoint_file", "topology", "algorithm", "world", "description", "analysis")
 
@@ -77,7 +77,7 @@ class Experiment:
                 raise ConfigError("algorithm.evaluation_steps",
                                   f"{algorithm.evaluation_steps} differs from the task scheduler's "
                                   f"total_timesteps {world.scheduler.params.total_timesteps}")
-            check_fitness_objects(algorithm.fitness_function, world)
+            check_fitness_objects(algorithm.fitness_function, world, algorithm.fitness_params)
             check_bounds(topology, algorithm, world)
         except ConfigError as exc:
             if exc.source is None and source is not None:
@@ -153,10 +153,15 @@ class Experiment:
         return out
 
 
-def check_fitness_objects(name: str, world: WorldConfig) -> None:
+def check_fitness_objects(name: str, world: WorldConfig, params: FitnessParams | None = None) -> None:
     """The objects the fitness function ``name`` needs (its :class:`~swarm2d.fitness.FitnessEntry`:
-    light colours, object types, a task scheduler) are in ``world``; else a :class:`ConfigError` at
-    ``world.objects`` naming what is missing."""
+    light colours, object types, a task scheduler) are in ``world``, and the robots its light term counts
+    (``params.light.robots``) are in the swarm; else a :class:`ConfigError` naming what is missing."""
+    n = world.robots.num_instances
+    bad = [r for r in (params or FitnessParams()).light.robots if r >= n]
+    if bad:
+        raise ConfigError("algorithm.fitness_params.light.robots",
+                          f"robot {bad[0]} is not in the swarm of {n} robots (indices 0-{n - 1})")
     need = FITNESS_FUNCTIONS[name]
     missing = set(need.light_colors) - {g.color for g in world.lights}
     if missing:

@@ -80,6 +80,24 @@ def test_fitness_params_reach_the_fitness_function():
                                                                                           rel=1e-12)
 
 
+def test_light_robots_counts_only_the_listed_robots():
+    """``light.robots``: robots 1-3 parked on the red light, robot 0 far from it; counting [1, 2, 3]
+    the slot scores 1 (R = 3), counting all of them 3/4 in the steady state, and the transit term
+    (robot 0 beyond every radius) is 3/4 of the parked one's too."""
+    robots, light = parked(400, 4)
+    robots[:, 0] += 5.0
+    ep = EpisodeArrays(robot_xy=robots, light_xy=np.stack([light, light + 9.0], axis=1),
+                       light_colors=["red", "yellow"], cube_xy=np.zeros((400, 0, 2)),
+                       ground_xy=np.zeros((0, 2)), ground_radius=np.zeros(0), ground_colors=[],
+                       slots=[(0, 0, 200), (1, 200, 400)])
+    uninformed = parse_fitness_params({"light": {"robots": [1, 2, 3]}})
+    assert uninformed.light.robots == (1, 2, 3)
+    assert make_fitness("communication", params=uninformed)(ep).per_task[0] == pytest.approx(1.0, abs=1e-15)
+    assert make_fitness("communication")(ep).per_task[0] == pytest.approx(0.75, abs=1e-15)
+    alone = parse_fitness_params({"light": {"robots": [0]}})
+    assert make_fitness("communication", params=alone)(ep).per_task[0] == 0.0
+
+
 P = "algorithm.fitness_params"
 
 
@@ -90,6 +108,9 @@ P = "algorithm.fitness_params"
     ({"cubes": {"normalize": 1}}, f"{P}.cubes.normalize: expected true or false, got 1"),
     ({"lights": {}}, f"{P}.lights: unknown key (did you mean 'light'?)"),
     ({"light": {"steady_radius": -1}}, f"{P}.light.steady_radius: expected a number > 0.0, got -1"),
+    ({"light": {"robots": 1}}, f"{P}.light.robots: expected a list of robot indices, e.g. [1, 2, 3], got 1"),
+    ({"light": {"robots": [1, -1]}}, f"{P}.light.robots[1]: expected an integer >= 0, got -1"),
+    ({"light": {"robots": [1, 1]}}, f"{P}.light.robots: a robot is listed twice in [1, 1]"),
 ])
 def test_fitness_params_errors_name_the_path(block, message):
     with pytest.raises(ConfigError) as err:
@@ -108,6 +129,8 @@ def test_set_makes_the_fitness_params_sections_and_the_run_scores_with_them():
         ["algorithm.fitness_params.light.steady=linear", "algorithm.fitness_params.light.rho_min=0.4"])
     assert ex.algorithm.fitness_params.light == LightPursuitParams(steady="linear", rho_min=0.4)
     assert load_experiment("quick_communication").algorithm.fitness_params.light == LightPursuitParams()
+    with pytest.raises(ConfigError, match=r"light.robots: robot 4 is not in the swarm of 4 robots \("):
+        load_experiment("quick_communication", ["algorithm.fitness_params.light.robots=[1,4]"])
 
 
 def test_steady_term_counts_robots_within_half_a_unit():
