@@ -7,7 +7,7 @@ one-line :class:`ConfigError` naming the JSON path:
 
 * :func:`obj` (a JSON object), :func:`keys` (unknown keys with a did-you-mean, missing required keys);
 * :func:`num` (finite, bounded, ``integer=True`` for counts), :func:`boolean`, :func:`string`,
-  :func:`color`, :func:`choice`;
+  :func:`color`, :func:`choice`, :func:`robot_indices`;
 * :func:`preset`: a block's own ``preset`` key (:data:`PRESETS`, docs/world.md).
 """
 
@@ -42,4 +42,15 @@ def preset(d: Mapping, path: str, default: str) -> str:
     return choice(d["preset"], f"{path}.preset", PRESETS) if "preset" in d else default
 
 
-__all__ = ["PRESETS", "boolean", "choice", "color", "keys", "num", "obj", "preset", "string"]
+def robot_indices(value: Any, path: str, n: int | None = None) -> tuple[int, ...]:
+    """A list of distinct robot indices ``0 .. n - 1`` (no upper bound when ``n`` is None)."""
+    if not isinstance(value, list):
+        raise ConfigError(path, f"expected a list of robot indices, e.g. [1, 2, 3], got {value!r}")
+    hi = None if n is None else n - 1
+    out = tuple(int(num(v, f"{path}[{i}]", lo=0, hi=hi, integer=True)) for i, v in enumerate(value))
+    if len(set(out)) != len(out):
+        raise ConfigError(path, f"a robot is listed twice in {value!r}")
+    return out
+
+
+__all__ = ["PRESETS", "boolean", "choice", "color", "keys", "num", "obj", "preset", "robot_indices", "string"]

@@ -308,7 +308,7 @@ def parse_fitness_params(d: Any, path: str = "algorithm.fitness_params") -> Fitn
             if key in _FIELD_CHOICES:
                 values[key] = checks.choice(value, where, _FIELD_CHOICES[key])
             elif key == "robots":
-                values[key] = _robot_indices(value, where)
+                values[key] = checks.robot_indices(value, where)  # the swarm's size: check_fitness_objects
             elif isinstance(default, bool):
                 values[key] = checks.boolean(value, where)
             elif isinstance(default, int):
@@ -317,17 +317,6 @@ def parse_fitness_params(d: Any, path: str = "algorithm.fitness_params") -> Fitn
                 values[key] = float(checks.num(value, where, lo=0.0, lo_open=key != "rho_slope"))
         blocks[name] = cls(**values)
     return FitnessParams(**blocks)
-
-
-def _robot_indices(value: Any, where: str) -> tuple[int, ...]:
-    """``light.robots``: a list of distinct robot indices >= 0 (their upper bound is checked against the
-    swarm by :func:`swarm2d.config.experiment.check_fitness_objects`)."""
-    if not isinstance(value, list):
-        raise ConfigError(where, f"expected a list of robot indices, e.g. [1, 2, 3], got {value!r}")
-    out = tuple(int(checks.num(v, f"{where}[{i}]", lo=0, integer=True)) for i, v in enumerate(value))
-    if len(set(out)) != len(out):
-        raise ConfigError(where, f"a robot is listed twice in {value!r}")
-    return out
 
 
 def _task_switching(params: FitnessParams = FitnessParams()) -> TaskSwitchingFitness:

@@ -82,7 +82,7 @@ class RunningScore:
                 self.steady[:, slot] += np.where(light, steady_term(d, lp).sum(axis=1), 0.0)
         self.cube_end[:, slot] = cube_xy
         self.cube_prev = cube_xy.copy()
-        return self.score(lp.counted(robot_xy).shape[1])
+        return self.score(len(lp.robots) or robot_xy.shape[1])
 
     def score(self, R: int) -> np.ndarray:
         """``S`` ``(B,)`` of the ticks added so far (and :attr:`per_task` ``(B, n_tasks)``, NaN where a task

@@ -68,31 +68,32 @@ def _common_suffix(paths: Sequence[str]) -> str:
     return ".".join(parts[0][len(parts[0]) - n:]) if n else ""
 
 
-def _short_keys(keys: Sequence[str], collapse: bool = True) -> list[str]:
-    """The shortest dotted suffix of each key that no other key ends with (of each path of a linked key,
+def _unique_suffixes(paths: Sequence[str]) -> list[str]:
+    """The shortest dotted suffix of each path that no other path ends with (the whole path if none)."""
+    parts = [p.split(".") for p in paths]
+    out = []
+    for p in parts:
+        for n in range(1, len(p) + 1):
+            if sum(1 for q in parts if q[-n:] == p[-n:]) == 1:
+                out.append(".".join(p[-n:]))
+                break
+        else:
+            out.append(".".join(p))
+    return out
+
+
+def _short_keys(keys: Sequence[str]) -> list[str]:
+    """Each key's shortest dotted suffix that no other key ends with (of each path of a linked key,
     joined with ``+``). A linked key whose paths all end alike is named once, by a part of that common
     ending (``light_red.params.orbit.angular_step+light_yellow.params.orbit.angular_step``:
     ``angular_step``), unless two keys would then read the same."""
     groups = [linked_keys(k) for k in keys]
-    common = [_common_suffix(g) if collapse and len(g) > 1 else "" for g in groups]
-    names = [[c] if c else g for c, g in zip(common, groups, strict=True)]
-    paths = [p for g in names for p in g]
-    if len(paths) != len(keys):
-        short = iter(_short_keys(paths))
+    collapsed = [[c] if len(g) > 1 and (c := _common_suffix(g)) else g for g in groups]
+    for names in (collapsed, groups):
+        short = iter(_unique_suffixes([p for g in names for p in g]))
         out = ["+".join(next(short) for _ in g) for g in names]
-    else:
-        parts = [p.split(".") for p in paths]
-        out = []
-        for p in parts:
-            for n in range(1, len(p) + 1):
-                suffix = p[-n:]
-                if sum(1 for q in parts if q[-n:] == suffix) == 1:
-                    out.append(".".join(suffix))
-                    break
-            else:
-                out.append(".".join(p))
-    if any(common) and len(set(out)) < len(out):  # collapsing made two keys read the same
-        return _short_keys(keys, collapse=False)
+        if len(set(out)) == len(out):
+            break
     return out
 
 

@@ -183,11 +183,7 @@ def parse_perturbations(spec, path: str, name: str, n: int, sensors) -> tuple[Pe
         pp = f"{path}[{q}]" if isinstance(spec, list) else path
         si = checks.keys(si, pp, ("affected_robots", "stimuli", "replace_value"),
                          required=("affected_robots", "stimuli", "replace_value"))
-        robots = si["affected_robots"]
-        if not isinstance(robots, list):
-            raise ConfigError(f"{pp}.affected_robots", f"expected a list of robot indices, got {robots!r}")
-        idx = tuple(checks.num(r, f"{pp}.affected_robots[{i}]", lo=0, hi=n - 1, integer=True)
-                    for i, r in enumerate(robots))
+        idx = checks.robot_indices(si["affected_robots"], f"{pp}.affected_robots", n)
         stim = si["stimuli"]
         stim = [stim] if isinstance(stim, str) else stim
         if not isinstance(stim, list) or not all(isinstance(s, str) for s in stim):
