@@ -70,18 +70,19 @@ def cmd_evolve(args) -> int:
     from swarm2d.evolution import make_experiment_strategy, run, strategy_from_run
     from swarm2d.validation import check_run_config, check_runnable, check_writable_dir
 
-    experiment = load_experiment_args(args)
-    out = Path(args.out) if args.out else default_run_dir(experiment.name)
-    files = RunDir(out)
-    cfg_path = files.config
     init_from = getattr(args, "init_from", None)
-    if args.resume:
+    if args.resume:  # before the config is read: these conflicts are what a user has to hear first
         if init_from:
             raise CLIError("--init-from starts a run and -r resumes one (a run started with --init-from "
                            "resumes from its own checkpoints)")
         if args.set or args.backend or getattr(args, "clamp", None):
             raise CLIError("-r resumes the run's saved config (config.json); --set, --backend and --clamp "
                            "cannot change it (start a new run with --out instead)")
+    experiment = load_experiment_args(args)
+    out = Path(args.out) if args.out else default_run_dir(experiment.name)
+    files = RunDir(out)
+    cfg_path = files.config
+    if args.resume:
         if not cfg_path.is_file():
             raise CLIError(f"{out}: nothing to resume (no config.json); run without -r to start")
         saved_doc = read_json(cfg_path)

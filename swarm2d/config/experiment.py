@@ -24,7 +24,7 @@ from neuro.topology import Topology, init_params
 from swarm2d import checks
 from swarm2d.config.algorithm import AlgorithmConfig, parse_algorithm
 from swarm2d.config.bounds import BOUNDS, bound
-from swarm2d.config.files import apply_override, load_raw
+from swarm2d.config.files import apply_override, read_config
 from swarm2d.config.world import TASK_VALUE, Clamp, WorldConfig
 from swarm2d.errors import ConfigError
 from swarm2d.fitness import FITNESS_FUNCTIONS, FitnessParams
@@ -221,9 +221,15 @@ def check_bounds(topology: Topology, algorithm: AlgorithmConfig, world: WorldCon
 
 
 def load_experiment(name_or_path: str, overrides: Sequence[str] = ()) -> Experiment:
-    """Read, override (``path=value``) and validate a config given by path or by bundled name."""
-    raw, path = load_raw(name_or_path, list(overrides))
-    return Experiment.from_dict(raw, name=path.stem, source=str(path))
+    """Read, override (``path=value``) and validate a config given by path or by bundled name, or the
+    experiment of a run directory's ``config.json`` (named after the run directory)."""
+    raw, path, prefix = read_config(name_or_path, list(overrides))
+    if not prefix:
+        return Experiment.from_dict(raw, name=path.stem, source=str(path))
+    try:
+        return Experiment.from_dict(raw, name=path.parent.name or path.stem, source=str(path))
+    except ConfigError as exc:
+        raise ConfigError(prefix + exc.path, exc.message, source=str(path)) from None
 
 
 def population_config(experiment: Experiment) -> dict:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -133,17 +134,43 @@ def _list_index(key: str, node: list, where: str) -> int:
     return idx
 
 
-def load_raw(name_or_path: str, overrides: list[str] = ()) -> tuple[dict, Path]:
-    """Read a config (by path or bundled name) and apply overrides; returns the dict and its path."""
+RUN_FILE_KEYS = frozenset({"seed", "experiment"})
+"""The keys of a run directory's ``config.json`` (``swarm2d evolve`` writes it; ``init_from`` optional)."""
+
+
+def run_file_experiment(cfg: Any) -> dict | None:
+    """The experiment config inside a run directory's ``config.json`` (``{"seed", "experiment"[,
+    "init_from"]}``), or None when ``cfg`` is not one (an experiment config has neither key)."""
+    if (isinstance(cfg, dict) and RUN_FILE_KEYS <= cfg.keys() and cfg.keys() <= RUN_FILE_KEYS | {"init_from"}
+            and isinstance(cfg["experiment"], dict)):
+        return cfg["experiment"]
+    return None
+
+
+def read_config(name_or_path: str, overrides: Sequence[str] = ()) -> tuple[dict, Path, str]:
+    """:func:`load_raw`, and the JSON path of the experiment in the file: ``""``, or ``"experiment."`` for
+    a run directory's ``config.json`` (whose experiment is read, so that every command takes a run's
+    config as it takes a bundled one; errors then name ``experiment.world...``)."""
     path = resolve_config_path(name_or_path)
     cfg = read_json(path)
     if not isinstance(cfg, dict):
         raise ConfigError("(top level)", f"expected an object, got {type_name(cfg)}", source=str(path))
+    prefix = ""
+    inner = run_file_experiment(cfg)
+    if inner is not None:
+        cfg, prefix = inner, "experiment."
     from swarm2d.legacy import from_original_if_needed  # the original implementation's spelling
     cfg = from_original_if_needed(copy.deepcopy(cfg), source=str(path))
     for assignment in overrides:
         try:
             apply_override(cfg, assignment)
         except ConfigError as exc:
-            raise ConfigError(exc.path, exc.message, source=str(path)) from None
+            raise ConfigError(prefix + exc.path, exc.message, source=str(path)) from None
+    return cfg, path, prefix
+
+
+def load_raw(name_or_path: str, overrides: Sequence[str] = ()) -> tuple[dict, Path]:
+    """Read a config (by path or bundled name, or a run directory's ``config.json``: its experiment) and
+    apply overrides; returns the dict and its path."""
+    cfg, path, _prefix = read_config(name_or_path, overrides)
     return cfg, path

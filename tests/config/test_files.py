@@ -5,7 +5,7 @@ import json
 import pytest
 
 from swarm2d.cli import main
-from swarm2d.config import apply_override, read_json, resolve_config_path, type_name
+from swarm2d.config import apply_override, load_experiment, load_raw, read_json, resolve_config_path, type_name
 from swarm2d.errors import ConfigError
 
 
@@ -68,3 +68,37 @@ def test_read_json_names_the_file(tmp_path):
                                          (None, "null")])
 def test_type_name_is_the_json_name(value, name):
     assert type_name(value) == name
+
+
+def test_a_run_directorys_config_reads_as_its_experiment(tmp_path, capsys):
+    """A run's config.json (``{"seed", "experiment"}``, written by evolve) is taken where a config is:
+    its experiment, overridden as usual, named after the run directory; errors name ``experiment.``."""
+    import dataclasses
+    raw, _path = load_raw("quick_communication")
+    run = tmp_path / "my_run"
+    run.mkdir()
+    path = run / "config.json"
+    path.write_text(json.dumps({"seed": 7, "experiment": raw, "init_from": None}))
+    sets = ["algorithm.population_size=12"]
+    ex = load_experiment(str(path), sets)
+    ref = load_experiment("quick_communication", sets)
+    assert ex.name == "my_run" and ex.source == str(path) and ex.algorithm.population_size == 12
+    assert dataclasses.replace(ex, name="x", source="y") == dataclasses.replace(ref, name="x", source="y")
+    with pytest.raises(ConfigError) as err:
+        load_experiment(str(path), ["algorithm.population_size=0"])
+    assert str(err.value).startswith(f"{path}: experiment.algorithm.population_size: expected an integer")
+    with pytest.raises(ConfigError) as err:
+        load_experiment(str(path), ["world.objects.robotA.num_instance=3"])
+    assert str(err.value) == (f"{path}: experiment.world.objects.robotA.num_instance: unknown key "
+                              "(did you mean 'num_instances'?)")
+    # a file with other keys besides is no run file: read as an experiment config (and refused as one)
+    path.write_text(json.dumps({"seed": 7, "experiment": raw, "world": {}}))
+    with pytest.raises(ConfigError) as err:
+        load_experiment(str(path))
+    assert "seed: unknown key" in str(err.value)
+    # evolve -r names its own conflict first, whatever the config file
+    path.write_text(json.dumps({"seed": 7, "experiment": raw}))
+    assert main(["evolve", str(path), "-r", "--backend", "numba2d", "--out", str(run)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("swarm2d: error: -r resumes the run's saved config (config.json); --set, --backend and "
+                   "--clamp cannot change it (start a new run with --out instead)")
