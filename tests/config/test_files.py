@@ -5,7 +5,14 @@ import json
 import pytest
 
 from swarm2d.cli import main
-from swarm2d.config import apply_override, load_experiment, load_raw, read_json, resolve_config_path, type_name
+from swarm2d.config import (
+    apply_override,
+    load_experiment,
+    load_raw,
+    read_json,
+    resolve_config_path,
+    type_name,
+)
 from swarm2d.errors import ConfigError
 
 
