@@ -3,7 +3,8 @@
 A run directory (``swarm2d evolve --out DIR``, default ``runs/<config name>``) holds::
 
     config.json         {"seed": ..., "experiment": <the config as run>[, "init_from": {...}]}: what ``-r``
-                        resumes
+                        resumes; also a CONFIG for every command (its experiment:
+                        :func:`swarm2d.config.files.run_file_experiment`)
     history.csv         one row per completed generation (columns: :data:`HISTORY_FIELDS`, then others)
     best_genome.json    the best genome so far, self-contained (format :data:`GENOME_FORMAT`)
     log.txt             the run's log
