@@ -224,11 +224,12 @@ def load_experiment(name_or_path: str, overrides: Sequence[str] = ()) -> Experim
     """Read, override (``path=value``) and validate a config given by path or by bundled name, or the
     experiment of a run directory's ``config.json`` (named after the run directory)."""
     raw, path, prefix = read_config(name_or_path, list(overrides))
-    if not prefix:
-        return Experiment.from_dict(raw, name=path.stem, source=str(path))
+    name = (path.parent.name or path.stem) if prefix else path.stem
     try:
-        return Experiment.from_dict(raw, name=path.parent.name or path.stem, source=str(path))
+        return Experiment.from_dict(raw, name=name, source=str(path))
     except ConfigError as exc:
+        if not prefix:
+            raise
         raise ConfigError(prefix + exc.path, exc.message, source=str(path)) from None
 
 
