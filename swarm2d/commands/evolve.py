@@ -15,7 +15,6 @@ import time
 from pathlib import Path
 
 from swarm2d.commands.common import CLIError, executor_from_args, fmt_time, load_experiment_args, start_log
-from swarm2d.errors import ConfigError
 from swarm2d.runfiles import RunDir, default_run_dir, save_genome, write_history_csv
 
 log = logging.getLogger("swarm2d")
@@ -65,8 +64,8 @@ def terminate_as_interrupt():
 def cmd_evolve(args) -> int:
     """``swarm2d evolve CONFIG [-r] [--out DIR] ...``: evolve, writing the run directory
     (:mod:`swarm2d.runfiles`) after every generation; 0, or 130 when interrupted."""
-    from swarm2d.config import read_json
-    from swarm2d.episode import EpisodeFitness, Experiment
+    from swarm2d.config import read_json, run_experiment
+    from swarm2d.episode import EpisodeFitness
     from swarm2d.evolution import make_experiment_strategy, run, strategy_from_run
     from swarm2d.validation import check_run_config, check_runnable, check_writable_dir
 
@@ -88,10 +87,7 @@ def cmd_evolve(args) -> int:
         saved_doc = read_json(cfg_path)
         seed, saved = check_run_config(saved_doc, str(cfg_path))
         init_from = _saved_init_from(saved_doc, cfg_path)  # re-applied only while no checkpoint exists
-        try:
-            experiment = Experiment.from_dict(saved, name=experiment.name, source=str(cfg_path))
-        except ConfigError as exc:
-            raise ConfigError(f"experiment.{exc.path}", exc.message, source=str(cfg_path)) from None
+        experiment = run_experiment(saved, name=experiment.name, source=str(cfg_path))
         if args.seed is not None and args.seed != seed:
             raise CLIError(f"--seed {args.seed} differs from the run's seed {seed} ({cfg_path})")
     else:

@@ -35,6 +35,7 @@ from swarm2d.config.experiment import (
     load_experiment,
     param_space,
     population_config,
+    run_experiment,
 )
 from swarm2d.config.files import (
     EXPERIMENTS_DIR,
@@ -65,5 +66,5 @@ __all__ = [
     "apply_override",
     "bundled_experiments", "check_bounds", "check_fitness_objects", "load_experiment", "load_raw",
     "param_space", "parse_algorithm", "parse_evaluation", "parse_initializer", "place", "population_config",
-    "read_json", "resolve_config_path", "type_name",
+    "read_json", "resolve_config_path", "run_experiment", "type_name",
 ]

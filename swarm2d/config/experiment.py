@@ -24,7 +24,7 @@ from neuro.topology import Topology, init_params
 from swarm2d import checks
 from swarm2d.config.algorithm import AlgorithmConfig, parse_algorithm
 from swarm2d.config.bounds import BOUNDS, bound
-from swarm2d.config.files import apply_override, read_config
+from swarm2d.config.files import RUN_FILE_PREFIX, apply_override, read_config
 from swarm2d.config.world import TASK_VALUE, Clamp, WorldConfig
 from swarm2d.errors import ConfigError
 from swarm2d.fitness import FITNESS_FUNCTIONS, FitnessParams
@@ -224,13 +224,18 @@ def load_experiment(name_or_path: str, overrides: Sequence[str] = ()) -> Experim
     """Read, override (``path=value``) and validate a config given by path or by bundled name, or the
     experiment of a run directory's ``config.json`` (named after the run directory)."""
     raw, path, prefix = read_config(name_or_path, list(overrides))
-    name = (path.parent.name or path.stem) if prefix else path.stem
+    if prefix:
+        return run_experiment(raw, name=path.parent.name or path.stem, source=str(path))
+    return Experiment.from_dict(raw, name=path.stem, source=str(path))
+
+
+def run_experiment(saved: Mapping, name: str, source: str) -> Experiment:
+    """The experiment object of a run directory's ``config.json`` (``source``), validated; its errors
+    name the path inside that file (``experiment.algorithm...``)."""
     try:
-        return Experiment.from_dict(raw, name=name, source=str(path))
+        return Experiment.from_dict(saved, name=name, source=source)
     except ConfigError as exc:
-        if not prefix:
-            raise
-        raise ConfigError(prefix + exc.path, exc.message, source=str(path)) from None
+        raise ConfigError(RUN_FILE_PREFIX + exc.path, exc.message, source=source) from None
 
 
 def population_config(experiment: Experiment) -> dict:

@@ -136,6 +136,8 @@ def _list_index(key: str, node: list, where: str) -> int:
 
 RUN_FILE_KEYS = frozenset({"seed", "experiment"})
 """The keys of a run directory's ``config.json`` (``swarm2d evolve`` writes it; ``init_from`` optional)."""
+RUN_FILE_PREFIX = "experiment."
+"""The JSON path of the experiment inside a run directory's ``config.json``, prefixed to its errors."""
 
 
 def run_file_experiment(cfg: Any) -> dict | None:
@@ -148,9 +150,9 @@ def run_file_experiment(cfg: Any) -> dict | None:
 
 
 def read_config(name_or_path: str, overrides: Sequence[str] = ()) -> tuple[dict, Path, str]:
-    """:func:`load_raw`, and the JSON path of the experiment in the file: ``""``, or ``"experiment."`` for
-    a run directory's ``config.json`` (whose experiment is read, so that every command takes a run's
-    config as it takes a bundled one; errors then name ``experiment.world...``)."""
+    """:func:`load_raw`, and the JSON path of the experiment in the file: ``""``, or
+    :data:`RUN_FILE_PREFIX` for a run directory's ``config.json`` (whose experiment is read, so that every
+    command takes a run's config as it takes a bundled one; errors then name ``experiment.world...``)."""
     path = resolve_config_path(name_or_path)
     cfg = read_json(path)
     if not isinstance(cfg, dict):
@@ -158,7 +160,7 @@ def read_config(name_or_path: str, overrides: Sequence[str] = ()) -> tuple[dict,
     prefix = ""
     inner = run_file_experiment(cfg)
     if inner is not None:
-        cfg, prefix = inner, "experiment."
+        cfg, prefix = inner, RUN_FILE_PREFIX
     from swarm2d.legacy import from_original_if_needed  # the original implementation's spelling
     cfg = from_original_if_needed(copy.deepcopy(cfg), source=str(path))
     for assignment in overrides:
