@@ -258,7 +258,7 @@ _DEPENDENCIES = ("backends/numba2d/params.py", "backends/numba2d/contacts.py", "
                  "backends/numba2d/step.py", "backends/kinematic.py", "backends/geometry.py",
                  "backends/rays.py", "backends/base.py", "swarm2d/tick_kernels.py",
                  "swarm2d/sensing/tables.py", "swarm2d/sensing/fused.py", "swarm2d/sensing/ir.py",
-                 "neuro/_kernels.py")
+                 "neuro/_kernels.py", "backends/nrt.py")
 
 
 def _refresh_cache() -> None:

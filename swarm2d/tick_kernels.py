@@ -20,6 +20,8 @@ import math
 import numba as nb
 import numpy as np
 
+from backends.nrt import borrow
+
 
 # ---------------------------------------------------------------------------------------------------------
 # transmitter quantization
@@ -208,11 +210,18 @@ def store_xy_ref(t, poses, cubes, lights, robot_xy, cube_xy, light_xy):
 @nb.njit(cache=True)
 def grasp_prepare_batch(act, carried, cooldown, cycles, reach, poses, cubes, out_blocked, out_flags):
     """:func:`grasp_prepare` of ``B`` worlds (``(B, N)`` / ``(B, N, 3)`` / ``(B, M, 3)`` arrays); world
-    ``b``'s result goes to ``out_flags[b]``. Returns the number of worlds that need the full pass."""
+    ``b``'s result goes to ``out_flags[b]``. Returns the number of worlds that need the full pass. The
+    per-world views are of borrowed arrays (:func:`backends.nrt.borrow`: no atomic reference counts)."""
     full = 0
+    act_ = borrow(act)
+    carried_ = borrow(carried)
+    cooldown_ = borrow(cooldown)
+    poses_ = borrow(poses)
+    cubes_ = borrow(cubes)
+    blocked_ = borrow(out_blocked)
     for b in range(act.shape[0]):
-        out_flags[b] = grasp_prepare(act[b], carried[b], cooldown[b], cycles, reach, poses[b], cubes[b],
-                                     out_blocked[b])
+        out_flags[b] = grasp_prepare(act_[b], carried_[b], cooldown_[b], cycles, reach, poses_[b], cubes_[b],
+                                     blocked_[b])
         full += out_flags[b]
     return full
 
@@ -229,9 +238,18 @@ def grasp_prepare_batch_ref(act, carried, cooldown, cycles, reach, poses, cubes,
 def store_xy_batch(t, poses, cubes, lights, robot_xy, cube_xy, light_xy):
     """:func:`store_xy` of ``B`` worlds: ``robot_xy`` ``(B, T, N, 2)``, ``cube_xy`` ``(B, T, M, 2)``,
     ``light_xy`` ``(B, T, L, 2)`` from ``poses`` ``(B, N, 3)``, ``cubes`` ``(B, M, 3)``, ``lights``
-    ``(B, L, 2)``."""
+    ``(B, L, 2)``. Written out rather than :func:`store_xy` per world: a per-world view costs two atomic
+    reference counts per array (1 % of a compiled episode of experiment 2 with six views per world)."""
     for b in range(poses.shape[0]):
-        store_xy(t, poses[b], cubes[b], lights[b], robot_xy[b], cube_xy[b], light_xy[b])
+        for i in range(poses.shape[1]):
+            robot_xy[b, t, i, 0] = poses[b, i, 0]
+            robot_xy[b, t, i, 1] = poses[b, i, 1]
+        for c in range(cubes.shape[1]):
+            cube_xy[b, t, c, 0] = cubes[b, c, 0]
+            cube_xy[b, t, c, 1] = cubes[b, c, 1]
+        for q in range(lights.shape[1]):
+            light_xy[b, t, q, 0] = lights[b, q, 0]
+            light_xy[b, t, q, 1] = lights[b, q, 1]
 
 
 def store_xy_batch_ref(t, poses, cubes, lights, robot_xy, cube_xy, light_xy):

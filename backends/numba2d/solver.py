@@ -389,14 +389,16 @@ def bounds(rob, cub, holder, r, h, margin, ids, lo_x, hi_x, lo_y, hi_y):
     return k
 
 
-@nb.njit(cache=True)
-def broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, scratch_order):
+@nb.njit(cache=True, inline="always")
+def broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, order):
     """Sort-and-sweep on x: the keys ``a * total + b`` (``a < b``) of body pairs whose boxes overlap,
-    sorted ascending (the projection's order); returns ``(keys, how many)`` (``keys`` grown if full)."""
+    sorted ascending (the projection's order) into ``keys``; returns how many, or -1 when ``keys`` is too
+    short (the caller grows it and calls again). ``order`` ``(>= count,)`` is scratch. Inlined and with no
+    array returned: every array a call or a rebinding hands over costs two atomic reference counts, which
+    per world and sub-step were 1.5 % of a compiled episode of experiment 2."""
     if count > _INSERTION:
-        order = np.argsort(lo_x[:count])
+        order[:count] = np.argsort(lo_x[:count])
     else:  # insertion sort (small worlds: no allocation); the same order as argsort up to ties
-        order = scratch_order
         for s in range(count):
             order[s] = s
         for s in range(1, count):
@@ -420,10 +422,8 @@ def broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, scratch_order):
             b = ids[j]
             if a > b:
                 a, b = b, a
-            if p == keys.shape[0]:  # grow (dense piles only)
-                grown = np.empty(2 * keys.shape[0] + 1, dtype=np.int64)
-                grown[:p] = keys[:p]
-                keys = grown
+            if p == keys.shape[0]:  # a dense pile: the caller grows keys
+                return -1
             keys[p] = a * total + b
             p += 1
     if p > _INSERTION:
@@ -436,4 +436,4 @@ def broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, scratch_order):
                 keys[t + 1] = keys[t]
                 t -= 1
             keys[t + 1] = key
-    return keys, p
+    return p

@@ -44,6 +44,7 @@ from backends.numba2d.params import (
     SINC,
     WALL_MARGIN,
 )
+from backends.nrt import borrow
 from backends.numba2d.solver import bounds, broad_phase, solve_pair, solve_walls, wall_boxes, wall_candidates
 from backends.numba_cache import refresh_cache
 
@@ -135,13 +136,17 @@ def _step_world(rob, cub, vel, carried, holder, wheels, walls, params, beta, arc
             cub[k, 1] += vel[k, 1] * h_t
             cub[k, 2] += vel[k, 2] * h_t
         count = bounds(rob, cub, holder, r, h, margin, ids, lo_x, hi_x, lo_y, hi_y)
-        keys, npairs = broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, order)
-        nwc = wall_candidates(rob, cub, holder, wbox, r, h, WALL_MARGIN * margin, wkeys)
-        if tgt.shape[0] < npairs:
+        npairs = broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, order)
+        while npairs < 0:  # more candidate pairs than keys holds (dense piles only)
+            keys = np.empty(2 * keys.shape[0] + 1, dtype=np.int64)
             tgt = np.empty(keys.shape[0])
             bud = np.empty(keys.shape[0])
-        tgt[:npairs] = np.nan  # target depths: measured at each candidate's first overlap
-        wtgt[:nwc] = np.nan
+            npairs = broad_phase(count, ids, lo_x, hi_x, lo_y, hi_y, total, keys, order)
+        nwc = wall_candidates(rob, cub, holder, wbox, r, h, WALL_MARGIN * margin, wkeys)
+        for q in range(npairs):  # target depths: measured at each candidate's first overlap (a loop,
+            tgt[q] = np.nan      # not a slice: a view costs two atomic reference counts)
+        for q in range(nwc):
+            wtgt[q] = np.nan
         for _it in range(iters):
             moved = False
             for q in range(npairs):
@@ -209,10 +214,19 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     wkeys = np.empty((n + m) * walls.shape[0], dtype=np.int64)
     wtgt = np.empty(wkeys.shape[0])
     wbud = np.empty(wkeys.shape[0])
+    # Views without reference counts (backends.nrt): the arguments outlive the call; each scratch array
+    # is borrowed inside the loop, where its own variable is live.
+    rob_ = borrow(robots)
+    cub_ = borrow(cubes)
+    vel_ = borrow(cube_vel)
+    car_ = borrow(carried)
+    hol_ = borrow(holder)
+    whe_ = borrow(wheels)
     for b in range(nw):
-        _step_world(robots[b], cubes[b], cube_vel[b], carried[b], holder[b], wheels[b], walls, params, beta,
-                    arc, om, r0, old, rs, cs, ids, lo_x, hi_x, lo_y, hi_y, keys, order, tgt, bud, wbox, wkeys,
-                    wtgt, wbud)
+        _step_world(rob_[b], cub_[b], vel_[b], car_[b], hol_[b], whe_[b], borrow(walls), borrow(params), beta,
+                    borrow(arc), borrow(om), borrow(r0), borrow(old), borrow(rs), borrow(cs), borrow(ids),
+                    borrow(lo_x), borrow(hi_x), borrow(lo_y), borrow(hi_y), borrow(keys), borrow(order),
+                    borrow(tgt), borrow(bud), borrow(wbox), borrow(wkeys), borrow(wtgt), borrow(wbud))
 
 
 @nb.njit(cache=True)
@@ -269,7 +283,7 @@ def release_world(robots, cubes, cube_vel, carried, holder, b, robot, x, y, thet
 # -- numba's on-disk cache ---------------------------------------------------------------------------------
 #: package-relative sources whose compiled code or constants the cached kernels of this module and of
 #: :mod:`backends.numba2d.solver` contain (numba keys each cache by its own file only)
-DEPENDENCIES = ("backends/numba2d/params.py", "backends/numba2d/contacts.py", "backends/numba2d/solver.py",
+DEPENDENCIES = ("backends/nrt.py", "backends/numba2d/params.py", "backends/numba2d/contacts.py", "backends/numba2d/solver.py",
                 "backends/numba2d/step.py", "backends/geometry.py")
 
 

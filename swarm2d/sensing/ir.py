@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from backends.nrt import borrow
 from backends.rays import KIND_ROBOT
 from swarm2d.sensing.base import SectorParams
 from swarm2d.sensing.tables import REDUCE_SENDER
@@ -205,14 +206,21 @@ def deliver_batch(sender, messages, u, cycle, held, selected):
     :func:`pick_random_sector` with the uniforms ``u`` ``(B, N)``), then :func:`hold_update`.
 
     ``sender`` ``(B, N, S)``; ``messages`` ``(B, N, M)``; ``held`` ``(B, N, S, M)``; ``selected``
-    ``(B, N)`` int64 (written).
+    ``(B, N)`` int64 (written). The per-world views are of borrowed arrays (:func:`backends.nrt.borrow`:
+    no atomic reference counts).
     """
+    sender_ = borrow(sender)
+    messages_ = borrow(messages)
+    u_ = borrow(u)
+    held_ = borrow(held)
+    selected_ = borrow(selected)
     for b in range(sender.shape[0]):
         if cycle >= 0:
-            selected[b, :] = cycle % sender.shape[2]
+            for i in range(selected.shape[1]):
+                selected[b, i] = cycle % sender.shape[2]
         else:
-            pick_random_sector(sender[b], u[b], selected[b])
-        hold_update(sender[b], messages[b], selected[b], held[b])
+            pick_random_sector(sender_[b], u_[b], selected_[b])
+        hold_update(sender_[b], messages_[b], selected_[b], held_[b])
 
 
 def deliver_batch_ref(sender, messages, u, cycle, held, selected):
