@@ -21,6 +21,7 @@ import numba as nb
 import numpy as np
 
 from backends.geometry import wrap_theta
+from backends.nrt import borrow
 from backends.numba2d.params import (
     P_COLLISION_BIAS,
     P_CONTACT_MU,
@@ -44,7 +45,6 @@ from backends.numba2d.params import (
     SINC,
     WALL_MARGIN,
 )
-from backends.nrt import borrow
 from backends.numba2d.solver import bounds, broad_phase, solve_pair, solve_walls, wall_boxes, wall_candidates
 from backends.numba_cache import refresh_cache
 
@@ -283,8 +283,8 @@ def release_world(robots, cubes, cube_vel, carried, holder, b, robot, x, y, thet
 # -- numba's on-disk cache ---------------------------------------------------------------------------------
 #: package-relative sources whose compiled code or constants the cached kernels of this module and of
 #: :mod:`backends.numba2d.solver` contain (numba keys each cache by its own file only)
-DEPENDENCIES = ("backends/nrt.py", "backends/numba2d/params.py", "backends/numba2d/contacts.py", "backends/numba2d/solver.py",
-                "backends/numba2d/step.py", "backends/geometry.py")
+DEPENDENCIES = ("backends/nrt.py", "backends/numba2d/params.py", "backends/numba2d/contacts.py",
+                "backends/numba2d/solver.py", "backends/numba2d/step.py", "backends/geometry.py")
 
 
 def _refresh_cache() -> None:
