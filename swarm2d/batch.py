@@ -341,6 +341,8 @@ class WorldBatch:
             messages = np.empty((B, N, tx.width))
             K.tx_commands(m, tp.quantize, tp.levels, tp.temperature, u, self._tx_scratch,
                           messages.reshape(R, -1))
+            if w0.tx_override[0].size:
+                K.override_messages(messages, *w0.tx_override, self.task, self._num_tasks)
         self.messages = messages
         if w0.medium is not None:  # 5
             self.deliver(messages)

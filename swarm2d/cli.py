@@ -66,7 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(e)
     e.add_argument("--generations", type=int_arg(1, BOUNDS["generations"]),
                    help="override algorithm.generations")
-    _clamp(e, "evolve with a stimulus clamped (a control, e.g. IR_receiver=0: no messages)")
+    _clamp(e, "evolve with a stimulus clamped (a control, e.g. IR_receiver=0: no messages; "
+              "wireless_transmitter=task@0: robot 0 sends the task)")
     e.add_argument("--max-time", type=duration_arg, metavar="DURATION",
                    help="also stop (checkpointed, resumable) once the generations took this long in all, "
                         "resumed ones included: 5400, 90m, 2h, 1h30m")

@@ -21,6 +21,7 @@ import numba as nb
 import numpy as np
 
 from backends.nrt import borrow
+from swarm2d.sensing.tables import task_reading
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -404,6 +405,30 @@ def tx_commands_ref(a, quantize, levels, temperature, u, scratch, out):
 
 
 @nb.njit(cache=True)
+def override_messages(messages, robots, values, to_task, task, num_tasks):
+    """The transmitter override (a scaffold, not in the thesis; ``perturbations.transmitter_override``):
+    ``messages[b, robots[p], :] = values[p]`` in every world ``b``, or where ``to_task[p]`` the task sensor's
+    value of world ``b``'s task, ``task_reading(task[b], num_tasks)`` (0 in the first task, 1 in the last).
+
+    ``messages`` ``(B, N, M)`` (after :func:`tx_commands`, before the IR medium delivers them); ``robots``
+    ``(P,)`` int64, ``values`` ``(P,)``, ``to_task`` ``(P,)`` bool, ``task`` ``(B,)`` int64.
+    """
+    for b in range(messages.shape[0]):
+        tv = task_reading(task[b], num_tasks)
+        for p in range(robots.shape[0]):
+            v = tv if to_task[p] else values[p]
+            for c in range(messages.shape[2]):
+                messages[b, robots[p], c] = v
+
+
+def override_messages_ref(messages, robots, values, to_task, task, num_tasks):
+    """Numpy twin of :func:`override_messages`."""
+    tv = np.maximum(task, 0) / max(num_tasks - 1, 1)                      # (B,)
+    for p in range(len(robots)):
+        messages[:, robots[p], :] = (tv if to_task[p] else np.full(len(task), values[p]))[:, None]
+
+
+@nb.njit(cache=True)
 def grasp_drops(act, poses, carried, drop_distance, cooldown_value, cooldown, dropped, drop_poses):
     """Step (2) of :class:`swarm2d.actuators.GraspActuator`: every robot with ``act == 2`` that carries a
     cube drops it ``drop_distance`` ahead, ``drop_poses[i] = [x + d cos th, y + d sin th, th]``;
@@ -540,6 +565,7 @@ PAIRS = {
     "scripted_batch": (scripted_batch, scripted_batch_ref),
     "wheel_commands": (wheel_commands, wheel_commands_ref),
     "tx_commands": (tx_commands, tx_commands_ref),
+    "override_messages": (override_messages, override_messages_ref),
     "grasp_drops": (grasp_drops, grasp_drops_ref),
     "grasp_candidates": (grasp_candidates, grasp_candidates_ref),
     "grasp_pick": (grasp_pick, grasp_pick_ref),

@@ -38,7 +38,7 @@ from swarm2d import tick_kernels as K
 from swarm2d.actuators import GraspActuator, LEDActuator, Transmitter, WheelActuator
 from swarm2d.batch import WorldBatch, check_action_keys
 from swarm2d.config.placement import PlacementCache, place
-from swarm2d.config.world import WorldConfig
+from swarm2d.config.world import TASK_VALUE, WorldConfig
 from swarm2d.controller import Controller
 from swarm2d.errors import ConfigError
 from swarm2d.scheduler import LightOrbitController, TaskScheduler
@@ -256,6 +256,11 @@ class World:
         self.transmitter = (
             Transmitter(acts["wireless_transmitter"]) if "wireless_transmitter" in acts else None
         )
+        # transmitter_override (a scaffold): robots, values, to_task for tick_kernels.override_messages
+        ov = [(i, o) for o in group.tx_overrides for i in o.affected_robots]
+        self.tx_override = (np.array([i for i, _o in ov], dtype=np.int64),
+                            np.array([0.0 if o.value == TASK_VALUE else float(o.value) for _i, o in ov]),
+                            np.array([o.value == TASK_VALUE for _i, o in ov], dtype=np.bool_))
         rx = group.sensors.get("IR_receiver")
         self.medium = None
         if rx is not None:
@@ -503,6 +508,9 @@ class World:
                     f"wireless_transmitter actions must be ({n}, {self.transmitter.width}), got {m.shape}"
                 )
             messages = self.transmitter.decode(m, self.rngs.actuators)
+            if self.tx_override[0].size:
+                messages = np.array(messages)
+                K.override_messages(messages[None], *self.tx_override, self._batch.task[:1], self.num_tasks)
         return speeds, grasp, leds, messages
 
     def tick(self, controller: Controller) -> TickRecord:

@@ -25,7 +25,7 @@ from swarm2d import checks
 from swarm2d.config.algorithm import AlgorithmConfig, parse_algorithm
 from swarm2d.config.bounds import BOUNDS, bound
 from swarm2d.config.files import RUN_FILE_PREFIX, apply_override, read_config
-from swarm2d.config.world import TASK_VALUE, Clamp, WorldConfig
+from swarm2d.config.world import TASK_VALUE, TRANSMITTER, Clamp, WorldConfig
 from swarm2d.errors import ConfigError
 from swarm2d.fitness import FITNESS_FUNCTIONS, FitnessParams
 
@@ -105,14 +105,21 @@ class Experiment:
     def with_clamps(self, clamps: Sequence[Clamp]) -> Experiment:
         """A copy whose robots read the clamped stimuli at fixed values (lesions, ``--clamp``): each
         :class:`~swarm2d.config.world.Clamp` is appended to the robot group's ``stimuli_inhibition`` list
-        (after the config's own, so a clamp wins where both replace a reading), re-validated."""
+        (after the config's own, so a clamp wins where both replace a reading), or for the
+        ``wireless_transmitter`` to its ``transmitter_override`` list (the robots send the value);
+        re-validated."""
         if not clamps:
             return self
         group = self.world.robots
         for c in clamps:
-            if c.stimulus.split(":")[0] not in group.sensors:
+            if c.stimulus == TRANSMITTER:
+                if TRANSMITTER not in group.actuators:
+                    raise ConfigError("--clamp", f"{c}: {group.name} has no {TRANSMITTER} to send the value")
+            elif c.stimulus.split(":")[0] not in group.sensors:
+                known = [*group.sensors, *([TRANSMITTER] if TRANSMITTER in group.actuators else [])]
                 raise ConfigError("--clamp", f"{c.stimulus!r} is not a sensor of {group.name}"
-                                  + did_you_mean(c.stimulus, group.sensors))
+                                  + (f" (nor its {TRANSMITTER})" if TRANSMITTER in group.actuators else "")
+                                  + did_you_mean(c.stimulus, known))
             bad = [r for r in c.robots or () if r >= group.num_instances]
             if bad:
                 raise ConfigError("--clamp", f"{c}: robot {bad[0]} does not exist ({group.name} has "
@@ -121,10 +128,17 @@ class Experiment:
         perts = raw["world"]["objects"][group.name].setdefault("perturbations", {})
         listed = perts.get("stimuli_inhibition", [])
         listed = list(listed) if isinstance(listed, list) else [listed]
+        sent = perts.get("transmitter_override", [])
+        sent = list(sent) if isinstance(sent, list) else [sent]
         for c in clamps:
             robots = list(range(group.num_instances)) if c.robots is None else list(c.robots)
-            listed.append({"affected_robots": robots, "stimuli": c.stimulus, "replace_value": c.value})
+            if c.stimulus == TRANSMITTER:
+                sent.append({"affected_robots": robots, "value": c.value})
+            else:
+                listed.append({"affected_robots": robots, "stimuli": c.stimulus, "replace_value": c.value})
         perts["stimuli_inhibition"] = listed
+        if sent:
+            perts["transmitter_override"] = sent
         return Experiment.from_dict(raw, self.name, self.source)
 
     def with_schedule(self, steps: int | None = None, slots: int | None = None) -> Experiment:

@@ -27,6 +27,15 @@ from neuro.checks import did_you_mean
 from swarm2d import checks
 from swarm2d.actuators import COOLDOWN_MODES, GraspParams, LEDParams, TransmitterParams, WheelParams
 from swarm2d.config.bounds import bound
+from swarm2d.config.perturbations import (
+    TASK_VALUE,
+    TRANSMITTER,
+    Clamp,
+    Perturbation,
+    TransmitterOverride,
+    parse_perturbations,
+    parse_transmitter_overrides,
+)
 from swarm2d.config.placement import Initializer, parse_initializer
 from swarm2d.errors import ConfigError
 from swarm2d.scheduler import (
@@ -39,7 +48,6 @@ from swarm2d.scheduler import (
     SchedulerParams,
 )
 from swarm2d.sensing import parse_sensor
-from swarm2d.sensing.tables import TASK_VALUE
 
 OBJECT_TYPES = ("robot", "light_source", "cube", "ground_area", "task_scheduler")
 ACTUATOR_KEYS = ("joint_velocity_actuator", "grasp_actuator", "led_actuator", "wireless_transmitter")
@@ -113,92 +121,6 @@ def parse_actuator(key: str, d, path: str, preset: str):
 # groups
 # ---------------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class Perturbation:
-    """``stimuli_inhibition``: the listed stimuli of the listed robots read ``replace_value``: a number, or
-    :data:`TASK_VALUE` (``"task"``), the task sensor's reading of the task in force, ``task / (num_tasks -
-    1)`` (a scaffold, not in the thesis: e.g. the uninformed robots' IR receivers told the task,
-    docs/experiments.md section 5)."""
-
-    affected_robots: tuple[int, ...]
-    stimuli: tuple[str, ...]
-    replace_value: float | str
-
-    def value_range(self) -> tuple[float, float]:
-        """The ``(low, high)`` the replaced readings take: ``(0, 1)`` for the task, else the value twice."""
-        if self.replace_value == TASK_VALUE:
-            return 0.0, 1.0
-        return float(self.replace_value), float(self.replace_value)
-
-
-def replace_value(value, path: str) -> float | str:
-    """A ``replace_value``: a finite number or ``"task"``; ConfigError at ``path`` otherwise."""
-    if value == TASK_VALUE:
-        return TASK_VALUE
-    if isinstance(value, str):
-        raise ConfigError(path, f'expected a number or "task", got {value!r}')
-    return checks.num(value, path)
-
-
-@dataclass(frozen=True)
-class Clamp:
-    """A lesion (``--clamp STIMULUS=VALUE[@ROBOTS]``): ``stimulus`` (a sensor key, e.g. ``IR_receiver``,
-    ``task_sensor``) of ``robots`` (None: every robot) reads ``value`` at every tick; applied as one more
-    ``stimuli_inhibition`` entry (:meth:`swarm2d.config.Experiment.with_clamps`)."""
-
-    stimulus: str
-    value: float | str
-    robots: tuple[int, ...] | None = None
-
-    @classmethod
-    def parse(cls, text: str) -> Clamp:
-        """``IR_receiver=0``, ``task_sensor=-1@0``, ``IR_receiver=task@1,2,3`` (the task in force, as the
-        task sensor reads it); ValueError (one line)."""
-        name, eq, rest = text.partition("=")
-        value_text, at, robots_text = rest.partition("@")
-        expected = ("expected STIMULUS=VALUE or STIMULUS=VALUE@R1,R2,... with VALUE a number or 'task' "
-                    "(e.g. IR_receiver=0, task_sensor=-1@0)")
-        try:
-            value = TASK_VALUE if value_text.strip() == TASK_VALUE else float(value_text)
-            robots = tuple(int(r) for r in robots_text.split(",")) if at else None
-        except ValueError:
-            raise ValueError(f"{expected}, got {text!r}") from None
-        finite = value == TASK_VALUE or math.isfinite(value)
-        if not eq or not name.strip() or not finite or (robots and min(robots) < 0):
-            raise ValueError(f"{expected}, got {text!r}")
-        return cls(name.strip(), value, robots)
-
-    def __str__(self) -> str:
-        where = "" if self.robots is None else "@" + ",".join(map(str, self.robots))
-        value = self.value if self.value == TASK_VALUE else f"{self.value:g}"
-        return f"{self.stimulus}={value}{where}"
-
-
-def parse_perturbations(spec, path: str, name: str, n: int, sensors) -> tuple[Perturbation, ...]:
-    """``stimuli_inhibition``: one ``{"affected_robots", "stimuli", "replace_value"}`` object or a list of
-    them (``replace_value``: a number or ``"task"``, :class:`Perturbation`), applied in order (where two
-    replace the same reading of the same robot, the later one wins)."""
-    items = spec if isinstance(spec, list) else [spec]
-    perts = []
-    for q, si in enumerate(items):
-        pp = f"{path}[{q}]" if isinstance(spec, list) else path
-        si = checks.keys(si, pp, ("affected_robots", "stimuli", "replace_value"),
-                         required=("affected_robots", "stimuli", "replace_value"))
-        idx = checks.robot_indices(si["affected_robots"], f"{pp}.affected_robots", n)
-        stim = si["stimuli"]
-        stim = [stim] if isinstance(stim, str) else stim
-        if not isinstance(stim, list) or not all(isinstance(s, str) for s in stim):
-            raise ConfigError(f"{pp}.stimuli",
-                              f"expected a sensor name or a list of them, got {si['stimuli']!r}")
-        for s in stim:
-            if s.split(":")[0] not in sensors:
-                raise ConfigError(f"{pp}.stimuli",
-                                  f"{s!r} is not a sensor of {name}" + did_you_mean(s, sensors))
-        value = replace_value(si["replace_value"], f"{pp}.replace_value")
-        perts.append(Perturbation(idx, tuple(stim), value))
-    return tuple(perts)
-
-
-@dataclass(frozen=True)
 class RobotGroup:
     """The robot group: sensors and actuators by config key (values are params dataclasses)."""
 
@@ -211,6 +133,7 @@ class RobotGroup:
     orientations: Initializer = Initializer("random_uniform", low=(0.0,), high=(2 * math.pi,), dims=1)
     perturbations: tuple[Perturbation, ...] = ()
     params: dict = field(default_factory=dict)
+    tx_overrides: tuple[TransmitterOverride, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -295,12 +218,16 @@ def _parse_robot(name, d, path, n, preset) -> RobotGroup:
     orientations = RobotGroup.__dataclass_fields__["orientations"].default
     if "orientations" in init:
         orientations = parse_initializer(init["orientations"], f"{path}.initializers.orientations", n, 1)
-    pd = checks.keys(d.get("perturbations", {}), f"{path}.perturbations", ("stimuli_inhibition",))
+    pd = checks.keys(d.get("perturbations", {}), f"{path}.perturbations",
+                     ("stimuli_inhibition", "transmitter_override"))
     perts = parse_perturbations(pd.get("stimuli_inhibition", []), f"{path}.perturbations.stimuli_inhibition",
                                 name, n, sensors)
+    overrides = parse_transmitter_overrides(pd.get("transmitter_override", []),
+                                            f"{path}.perturbations.transmitter_override", n, actuators)
     params = dict(checks.obj(d.get("params", {}), f"{path}.params"))
     checks.keys(params, f"{path}.params", ("trainable",))
-    return RobotGroup(name, n, controller, sensors, actuators, positions, orientations, perts, params)
+    return RobotGroup(name, n, controller, sensors, actuators, positions, orientations, perts, params,
+                      overrides)
 
 
 def _parse_orbit(d, path, preset) -> OrbitParams:
@@ -622,6 +549,9 @@ __all__ = [
     "TASK_VALUE",
     "Clamp",
     "parse_perturbations",
+    "parse_transmitter_overrides",
+    "TRANSMITTER",
+    "TransmitterOverride",
     "parse_actuator",
     "OBJECT_TYPES",
 ]

@@ -178,3 +178,34 @@ def test_clamp_parse_and_with_clamps():
         with pytest.raises(ConfigError, match=text) as err:
             ex.with_clamps([Clamp.parse(bad)])
         assert err.value.path == "--clamp"
+
+
+def test_transmitter_override_parse_and_clamp():
+    """``perturbations.transmitter_override`` (and ``--clamp wireless_transmitter=VALUE@ROBOTS``): the robots,
+    the value (a message in [0, 1] or "task"), one line per mistake at its JSON path."""
+    from swarm2d.config import Clamp, load_experiment
+    from swarm2d.config.world import TransmitterOverride
+    ex = load_experiment("quick_communication")
+    assert ex.world.robots.tx_overrides == ()
+    sent = ex.with_clamps([Clamp.parse("wireless_transmitter=task@0"), Clamp.parse("IR_receiver=0@2")])
+    assert sent.world.robots.tx_overrides == (TransmitterOverride((0,), "task"),)
+    assert sent.world.robots.perturbations[-1].stimuli == ("IR_receiver",)  # the sensor clamp as before
+    assert sent.informed.tolist() == ex.informed.tolist()  # sending the task tells nobody's task input
+    key = "world.objects.robotA.perturbations.transmitter_override"
+    two = ex.with_overrides(**{key: [{"affected_robots": [1, 2], "value": 0.25}, {"affected_robots": [0],
+                                                                                "value": "task"}]})
+    assert two.world.robots.tx_overrides == (TransmitterOverride((1, 2), 0.25),
+                                             TransmitterOverride((0,), "task"))
+    for value, text in (({"affected_robots": [0], "value": 1.5}, r"\.value: expected a message in \[0, 1\]"),
+                        ({"affected_robots": [0], "value": "red"}, r'\.value: expected a number or "task"'),
+                        ({"affected_robots": [4], "value": 0}, r"\.affected_robots"),
+                        ({"affected_robots": [0]}, r"transmitter_override"),
+                        ([{"affected_robots": [0], "value": 0, "x": 1}], r"transmitter_override\[0\]")):
+        with pytest.raises(ConfigError, match=text):
+            ex.with_overrides(**{key: value})
+    no_tx = load_experiment("quick_task_switching")
+    with pytest.raises(ConfigError, match="wireless_transmitter=1: robotA has no wireless_transmitter"):
+        no_tx.with_clamps([Clamp.parse("wireless_transmitter=1")])
+    with pytest.raises(ConfigError, match="needs a wireless_transmitter actuator"):
+        no_tx.with_overrides(**{"world.objects.robotA.perturbations": {"transmitter_override": {
+            "affected_robots": [0], "value": 1}}})

@@ -128,3 +128,32 @@ def test_hypothesis_no_self_links_and_finite(poses, seed):
         for i, j in zip(*np.nonzero(sender >= 0), strict=True):
             k = sender[i, j]
             assert math.hypot(*(p[k, :2] - p[i, :2])) <= 2.5 + 1e-12
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "numba2d"])
+def test_a_transmitter_override_makes_robot_0_send_the_task(backend):
+    """``transmitter_override`` (``--clamp wireless_transmitter=task@0``): whatever the networks output
+    (here 0.3 for everyone), robot 0 sends task / (num_tasks - 1), 0 in the first slot and 1 in the second
+    (2 slots of 20 ticks), and a receiver that selects robot 0 as its sector's sender holds exactly that;
+    the other robots' messages stay 0.3 (the hold buffer takes the selected sector's sender each tick)."""
+    from swarm2d.config import load_experiment
+    from swarm2d.config.world import Clamp
+
+    ex = load_experiment("quick_communication").with_schedule(steps=40).with_clamps(
+        [Clamp.parse("wireless_transmitter=task@0")])
+    assert ex.world.robots.tx_overrides[0].affected_robots == (0,)
+    stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in ex.topology.stimuli}
+    w = World(ex.world, stimuli, backend=backend)
+    w.reset(3)
+    ctrl = FunctionController(lambda t, o: {"wireless_transmitter": np.full((4, 1), 0.3)}, 4)
+    heard = {0.0: 0, 1.0: 0}
+    for t in range(40):
+        rec = w.tick(ctrl)
+        task = rec.task / 1.0
+        assert rec.messages[0, 0] == task and rec.messages[1:, 0].tolist() == [0.3] * 3, t
+        sender, held, sel = w.medium.sender, w.medium.held, w.medium.selected
+        for i in range(1, 4):
+            if sender[i, sel[i]] == 0:
+                heard[task] += 1
+                assert held[i, sel[i], 0] == task
+    assert heard[0.0] > 0 and heard[1.0] > 0

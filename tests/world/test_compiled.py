@@ -30,8 +30,12 @@ RAMP = {"world.objects.robotA.actuators.joint_velocity_actuator.max_acceleration
 TOLD_RX = {"world.objects.robotA.perturbations.stimuli_inhibition": [
     {"affected_robots": [1, 2, 3], "stimuli": "task_sensor", "replace_value": -1},
     {"affected_robots": [1, 2, 3], "stimuli": "IR_receiver", "replace_value": "task"}]}
+#: the messenger scaffold: robot 0 sends the task in force whatever its network's output
+MESSENGER = {"world.objects.robotA.perturbations.transmitter_override": {"affected_robots": [0],
+                                                                          "value": "task"}}
 CASES = {"exp1": ("quick_task_switching", None), "exp2": ("quick_communication", None),
          "exp2-told-receivers": ("quick_communication", TOLD_RX),
+         "exp2-messenger": ("quick_communication", MESSENGER),
          "exp1-ramped-wheels": ("quick_task_switching", RAMP),
          "exp2-ramped-wheels": ("quick_communication", RAMP),
          "exp2-random-quantized": ("quick_communication", COMM_RANDOM)}
