@@ -214,15 +214,9 @@ def grasp_prepare_batch(act, carried, cooldown, cycles, reach, poses, cubes, out
     ``b``'s result goes to ``out_flags[b]``. Returns the number of worlds that need the full pass. The
     per-world views are of borrowed arrays (:func:`backends.nrt.borrow`: no atomic reference counts)."""
     full = 0
-    act_ = borrow(act)
-    carried_ = borrow(carried)
-    cooldown_ = borrow(cooldown)
-    poses_ = borrow(poses)
-    cubes_ = borrow(cubes)
-    blocked_ = borrow(out_blocked)
     for b in range(act.shape[0]):
-        out_flags[b] = grasp_prepare(act_[b], carried_[b], cooldown_[b], cycles, reach, poses_[b], cubes_[b],
-                                     blocked_[b])
+        out_flags[b] = grasp_prepare(borrow(act)[b], borrow(carried)[b], borrow(cooldown)[b], cycles, reach,
+                                     borrow(poses)[b], borrow(cubes)[b], borrow(out_blocked)[b])
         full += out_flags[b]
     return full
 

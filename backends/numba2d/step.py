@@ -214,19 +214,14 @@ def step_worlds(robots, cubes, cube_vel, carried, holder, wheels, walls, params)
     wkeys = np.empty((n + m) * walls.shape[0], dtype=np.int64)
     wtgt = np.empty(wkeys.shape[0])
     wbud = np.empty(wkeys.shape[0])
-    # Views without reference counts (backends.nrt): the arguments outlive the call; each scratch array
-    # is borrowed inside the loop, where its own variable is live.
-    rob_ = borrow(robots)
-    cub_ = borrow(cubes)
-    vel_ = borrow(cube_vel)
-    car_ = borrow(carried)
-    hol_ = borrow(holder)
-    whe_ = borrow(wheels)
+    # Views without reference counts (backends.nrt): borrowed inside the loop, where every array's own
+    # variable is live (the arguments outlive the call, the scratch arrays the loop).
     for b in range(nw):
-        _step_world(rob_[b], cub_[b], vel_[b], car_[b], hol_[b], whe_[b], borrow(walls), borrow(params), beta,
-                    borrow(arc), borrow(om), borrow(r0), borrow(old), borrow(rs), borrow(cs), borrow(ids),
-                    borrow(lo_x), borrow(hi_x), borrow(lo_y), borrow(hi_y), borrow(keys), borrow(order),
-                    borrow(tgt), borrow(bud), borrow(wbox), borrow(wkeys), borrow(wtgt), borrow(wbud))
+        _step_world(borrow(robots)[b], borrow(cubes)[b], borrow(cube_vel)[b], borrow(carried)[b],
+                    borrow(holder)[b], borrow(wheels)[b], borrow(walls), borrow(params), beta, borrow(arc),
+                    borrow(om), borrow(r0), borrow(old), borrow(rs), borrow(cs), borrow(ids), borrow(lo_x),
+                    borrow(hi_x), borrow(lo_y), borrow(hi_y), borrow(keys), borrow(order), borrow(tgt),
+                    borrow(bud), borrow(wbox), borrow(wkeys), borrow(wtgt), borrow(wbud))
 
 
 @nb.njit(cache=True)

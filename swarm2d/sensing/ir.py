@@ -209,18 +209,13 @@ def deliver_batch(sender, messages, u, cycle, held, selected):
     ``(B, N)`` int64 (written). The per-world views are of borrowed arrays (:func:`backends.nrt.borrow`:
     no atomic reference counts).
     """
-    sender_ = borrow(sender)
-    messages_ = borrow(messages)
-    u_ = borrow(u)
-    held_ = borrow(held)
-    selected_ = borrow(selected)
     for b in range(sender.shape[0]):
         if cycle >= 0:
             for i in range(selected.shape[1]):
                 selected[b, i] = cycle % sender.shape[2]
         else:
-            pick_random_sector(sender_[b], u_[b], selected_[b])
-        hold_update(sender_[b], messages_[b], selected_[b], held_[b])
+            pick_random_sector(borrow(sender)[b], borrow(u)[b], borrow(selected)[b])
+        hold_update(borrow(sender)[b], borrow(messages)[b], borrow(selected)[b], borrow(held)[b])
 
 
 def deliver_batch_ref(sender, messages, u, cycle, held, selected):
