@@ -417,7 +417,7 @@ def override_messages(messages, robots, values, to_task, task, num_tasks):
 
 def override_messages_ref(messages, robots, values, to_task, task, num_tasks):
     """Numpy twin of :func:`override_messages`."""
-    tv = np.maximum(task, 0) / max(num_tasks - 1, 1)                      # (B,)
+    tv = np.array([task_reading(int(t), num_tasks) for t in task])      # (B,)
     for p in range(len(robots)):
         messages[:, robots[p], :] = (tv if to_task[p] else np.full(len(task), values[p]))[:, None]
 

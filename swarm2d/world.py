@@ -508,8 +508,7 @@ class World:
                     f"wireless_transmitter actions must be ({n}, {self.transmitter.width}), got {m.shape}"
                 )
             messages = self.transmitter.decode(m, self.rngs.actuators)
-            if self.tx_override[0].size:
-                messages = np.array(messages)
+            if self.tx_override[0].size:  # decode returns a new array: overridden in place
                 K.override_messages(messages[None], *self.tx_override, self._batch.task[:1], self.num_tasks)
         return speeds, grasp, leds, messages
 

@@ -119,6 +119,24 @@ def test_command_twins(seed):
             np.testing.assert_array_equal(x[6], np.clip(m, 0, 1))
 
 
+def test_override_messages_twin():
+    """Robots 0 and 2 overridden (0 with the task, 2 with 0.25, then 2 again with the task: the later wins)
+    in 3 worlds with tasks -1, 0, 1 of 2: task / (num_tasks - 1), 0 without a task; robot 1 untouched."""
+    msgs = np.full((3, 3, 2), 0.7)
+    robots = np.array([0, 2, 2], dtype=np.int64)
+    values = np.array([0.0, 0.25, 0.0])
+    to_task = np.array([True, False, True])
+    task = np.array([-1, 0, 1], dtype=np.int64)
+    (_, x), (_, y) = _both("override_messages", msgs, robots, values, to_task, task, 2)
+    np.testing.assert_array_equal(x[0], y[0])
+    np.testing.assert_array_equal(x[0][:, 0, :], [[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]])
+    np.testing.assert_array_equal(x[0][:, 2, :], x[0][:, 0, :])
+    np.testing.assert_array_equal(x[0][:, 1, :], 0.7)
+    (_, x), (_, y) = _both("override_messages", msgs, robots[:2], values[:2], to_task[:2], task, 2)
+    np.testing.assert_array_equal(x[0], y[0])
+    np.testing.assert_array_equal(x[0][:, 2, :], 0.25)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_grasp_pass_twins(seed):
     rng = np.random.default_rng(seed)
