@@ -24,9 +24,11 @@ TINY = ["--set", "algorithm.population_size=6", "--set", "algorithm.evaluation_s
         "--set", "world.objects.task_scheduler.params.total_timesteps=60",
         "--set", "algorithm.num_evaluations=2"]
 CLI = [sys.executable, "-m", "swarm2d.cli"]
-N_GEN = 30
+N_GEN = 150
 """Generations of the crash test's runs: more than four kills' worth of work even on a fast machine (each
-run is killed at most 0.6 s after its start-up; a tiny generation takes ~0.1 s)."""
+run is killed at most 0.6 s after its start-up; a tiny generation took ~0.1 s, and ~0.02 s once the
+compiled episodes lost their reference counts, when 30 generations could end before the kill: the signal
+then met the exiting interpreter)."""
 
 
 def _history(run: Path) -> list[dict]:
