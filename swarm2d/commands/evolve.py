@@ -8,57 +8,15 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
-import os
-import signal
 import sys
 import time
 from pathlib import Path
 
 from swarm2d.commands.common import CLIError, executor_from_args, fmt_time, load_experiment_args, start_log
+from swarm2d.commands.interrupts import terminate_as_interrupt
 from swarm2d.runfiles import RunDir, default_run_dir, save_genome, write_history_csv
 
 log = logging.getLogger("swarm2d")
-
-
-@contextlib.contextmanager
-def terminate_as_interrupt():
-    """While active, SIGTERM (``kill PID``, a cluster scheduler's notice before the end of a job) stops
-    the run as Ctrl-C does: a checkpoint of the last completed generation, then exit code 130. A run
-    started in the background by a non-interactive shell ignores SIGINT, so this is its way to stop
-    cleanly. Worker processes forked meanwhile keep SIGTERM's default (they just end). From the first
-    SIGINT or SIGTERM on, both are ignored: the run is already ending, and a second Ctrl-C (a double
-    press, or a terminal's SIGINT to the whole process group twice) must neither interrupt the
-    interruption's message nor kill the interpreter's exit (death by SIGINT instead of exit code 130)."""
-    main_pid = os.getpid()
-    interrupted = False
-
-    def handler(signum, frame):
-        nonlocal interrupted
-        if os.getpid() != main_pid:  # a forked worker: die as if no handler were installed
-            signal.signal(signum, signal.SIG_DFL)
-            os.kill(os.getpid(), signum)
-            return
-        interrupted = True
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        raise KeyboardInterrupt
-
-    try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread of the interpreter: leave signals alone
-        yield
-        return
-    previous_int = signal.getsignal(signal.SIGINT)
-    own_int = previous_int is signal.default_int_handler  # not when SIGINT is ignored (a background run)
-    if own_int:
-        signal.signal(signal.SIGINT, handler)
-    try:
-        yield
-    finally:
-        if not interrupted:
-            signal.signal(signal.SIGTERM, previous)
-            if own_int:
-                signal.signal(signal.SIGINT, previous_int)
 
 
 def cmd_evolve(args) -> int:
@@ -163,15 +121,15 @@ def cmd_evolve(args) -> int:
                          reevaluate_trials=alg.evaluation.reevaluate_trials,
                          batch_timeout=alg.extra.get("batch_timeout_s"), on_resume=resumed,
                          max_time=getattr(args, "max_time", None))
+            write_history_csv(history_path, result.history)  # still covered: a SIGTERM here is an interrupt
+            if result.best_genome is not None:
+                save_genome(files.best_genome, experiment, result.strategy.name, result.best_genome,
+                            float(result.best_fitness), result.generations)
     except KeyboardInterrupt:
         args._interrupt_reported = True  # a further Ctrl-C ends quietly (errors.run_command)
         with contextlib.suppress(KeyboardInterrupt):
             print(interrupted_message(args, out), file=sys.stderr, flush=True)
         return 130
-    write_history_csv(history_path, result.history)
-    if result.best_genome is not None:
-        save_genome(files.best_genome, experiment, result.strategy.name, result.best_genome,
-                    float(result.best_fitness), result.generations)
     budget = (f" (its --max-time of {fmt_time(args.max_time)} is spent; a larger one resumes it with -r)"
               if result.out_of_time else "")
     print(f"done: {result.generations} generations{budget}, best fitness {result.best_fitness:.4f}; "
