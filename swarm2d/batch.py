@@ -184,6 +184,8 @@ class WorldBatch:
         self._wheel_cols = (np.asarray(w0.wheels.params.joint_ids, dtype=np.int64) if w0.wheels is not None
                             else np.zeros(0, dtype=np.int64))
         self._tx_scratch = np.zeros((B * N, w0.transmitter.width if w0.transmitter is not None else 0))
+        #: ``(B, P)`` whether row ``p`` of the worlds' transmitter overrides is on in world ``b``'s trial
+        self.tx_on = np.ones((B, w0.tx_override[0].size), dtype=np.bool_)
         self._no_u = np.zeros(B * N)
         self.dropped = np.full((B, N), -1, dtype=np.int64)
         self.resolved = False
@@ -238,6 +240,7 @@ class WorldBatch:
                 self.orbit_r[b, sl] = orbit.r
             if self.scheduler is not None:
                 self._orders[b] = w.scheduler.order
+            self.tx_on[b] = w.tx_override_on[w.tx_override_of]
         self.rngs = [w.rngs for w in self.worlds]
         self._bind_backends()
         k = self.prefetch
@@ -342,7 +345,7 @@ class WorldBatch:
             K.tx_commands(m, tp.quantize, tp.levels, tp.temperature, u, self._tx_scratch,
                           messages.reshape(R, -1))
             if w0.tx_override[0].size:
-                K.override_messages(messages, *w0.tx_override, self.task, self._num_tasks)
+                K.override_messages(messages, *w0.tx_override, self.tx_on, self.task, self._num_tasks)
         self.messages = messages
         if w0.medium is not None:  # 5
             self.deliver(messages)

@@ -185,7 +185,7 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
     opts = kargs[8]
     out_i, out_f, dec_blk, dec_u, uni, cat = dec
     (max_v, wheel_step, wheel_cols, wheel_a, speeds, grasp_a, tx_a, tx_scratch, messages, tx_blk, tx_u,
-     levels, temperature, ov_robots, ov_values, ov_to_task, num_tasks) = act
+     levels, temperature, ov_robots, ov_values, ov_to_task, ov_on, num_tasks) = act
     med_blk, med_u, selected, cycle = med
     (cooldown, blocked, gflags, reach, drop_distance, cooldown_value, g_act, g_poses, g_cubes, g_carried,
      g_scratch, g_drop, g_dist, g_held) = gr
@@ -219,7 +219,7 @@ def run_ticks(t0, t1, flags, sc, se, net, dec, act, med, gr, ph, out):
                         tx_u[b * N + i] = tx_blk[b, tt, i]
             K.tx_commands(tx_a, flags[F_QUANTIZE] != 0, levels, temperature, tx_u, tx_scratch, msg)
             if ov_robots.shape[0] > 0:
-                K.override_messages(messages, ov_robots, ov_values, ov_to_task, task, num_tasks)
+                K.override_messages(messages, ov_robots, ov_values, ov_to_task, ov_on, task, num_tasks)
         if flags[F_MEDIUM]:  # 5
             if not flags[F_TX]:
                 sender[:, :, :] = -1
@@ -402,7 +402,7 @@ class CompiledEpisode:
                np.zeros(R, dtype=np.int64), np.zeros((R, Mm)),
                np.zeros((R, Mm)), self.messages, self._blocks["tx"], np.zeros(R),
                int(tx.params.levels) if tx is not None else 2,
-               float(tx.params.temperature) if tx is not None else 1.0, *w0.tx_override,
+               float(tx.params.temperature) if tx is not None else 1.0, *w0.tx_override, batch.tx_on,
                int(batch._num_tasks))
         self._cycle = np.array([batch._cycle], dtype=np.int64)
         medium = (self._blocks["medium"], np.zeros((B, N)), batch.selected, self._cycle)

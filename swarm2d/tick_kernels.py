@@ -399,27 +399,32 @@ def tx_commands_ref(a, quantize, levels, temperature, u, scratch, out):
 
 
 @nb.njit(cache=True)
-def override_messages(messages, robots, values, to_task, task, num_tasks):
+def override_messages(messages, robots, values, to_task, on, task, num_tasks):
     """The transmitter override (a scaffold, not in the thesis; ``perturbations.transmitter_override``):
-    ``messages[b, robots[p], :] = values[p]`` in every world ``b``, or where ``to_task[p]`` the task sensor's
-    value of world ``b``'s task, ``task_reading(task[b], num_tasks)`` (0 in the first task, 1 in the last).
+    ``messages[b, robots[p], :] = values[p]`` in every world ``b`` where ``on[b, p]``, or where
+    ``to_task[p]`` the task sensor's value of world ``b``'s task, ``task_reading(task[b], num_tasks)`` (0
+    in the first task, 1 in the last).
 
     ``messages`` ``(B, N, M)`` (after :func:`tx_commands`, before the IR medium delivers them); ``robots``
-    ``(P,)`` int64, ``values`` ``(P,)``, ``to_task`` ``(P,)`` bool, ``task`` ``(B,)`` int64.
+    ``(P,)`` int64, ``values`` ``(P,)``, ``to_task`` ``(P,)`` bool, ``on`` ``(B, P)`` bool (the override's
+    ``share`` drawn per trial), ``task`` ``(B,)`` int64.
     """
     for b in range(messages.shape[0]):
         tv = task_reading(task[b], num_tasks)
         for p in range(robots.shape[0]):
+            if not on[b, p]:
+                continue
             v = tv if to_task[p] else values[p]
             for c in range(messages.shape[2]):
                 messages[b, robots[p], c] = v
 
 
-def override_messages_ref(messages, robots, values, to_task, task, num_tasks):
+def override_messages_ref(messages, robots, values, to_task, on, task, num_tasks):
     """Numpy twin of :func:`override_messages`."""
     tv = np.array([task_reading(int(t), num_tasks) for t in task])      # (B,)
     for p in range(len(robots)):
-        messages[:, robots[p], :] = (tv if to_task[p] else np.full(len(task), values[p]))[:, None]
+        sent = tv if to_task[p] else np.full(len(task), values[p])
+        messages[:, robots[p], :] = np.where(on[:, p, None], sent[:, None], messages[:, robots[p], :])
 
 
 @nb.njit(cache=True)

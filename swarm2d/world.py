@@ -256,11 +256,16 @@ class World:
         self.transmitter = (
             Transmitter(acts["wireless_transmitter"]) if "wireless_transmitter" in acts else None
         )
-        # transmitter_override (a scaffold): robots, values, to_task for tick_kernels.override_messages
-        ov = [(i, o) for o in group.tx_overrides for i in o.affected_robots]
-        self.tx_override = (np.array([i for i, _o in ov], dtype=np.int64),
-                            np.array([0.0 if o.value == TASK_VALUE else float(o.value) for _i, o in ov]),
-                            np.array([o.value == TASK_VALUE for _i, o in ov], dtype=np.bool_))
+        # transmitter_override (a scaffold): robots, values, to_task for tick_kernels.override_messages, one
+        # row per robot of each override; tx_override_of[row]: its override, on in this trial when
+        # tx_override_on[tx_override_of[row]] (drawn at reset by each override's share)
+        ov = [(i, q, o) for q, o in enumerate(group.tx_overrides) for i in o.affected_robots]
+        self.tx_override = (np.array([i for i, _q, _o in ov], dtype=np.int64),
+                            np.array([0.0 if o.value == TASK_VALUE else float(o.value) for *_, o in ov]),
+                            np.array([o.value == TASK_VALUE for *_, o in ov], dtype=np.bool_))
+        self.tx_override_of = np.array([q for _i, q, _o in ov], dtype=np.int64)
+        self._tx_shares = np.array([o.share for o in group.tx_overrides])
+        self.tx_override_on = np.ones(len(group.tx_overrides), dtype=np.bool_)
         rx = group.sensors.get("IR_receiver")
         self.medium = None
         if rx is not None:
@@ -402,6 +407,7 @@ class World:
         self._static_view["ground"] = self._ground
         if self.scheduler is not None:
             self.scheduler.reset(self.rngs.init)
+        self.tx_override_on = override_switches(self._tx_shares, self.rngs.init)
         if self.medium is not None:
             self.medium.reset()
         if self.grasp is not None:
@@ -509,7 +515,8 @@ class World:
                 )
             messages = self.transmitter.decode(m, self.rngs.actuators)
             if self.tx_override[0].size:  # decode returns a new array: overridden in place
-                K.override_messages(messages[None], *self.tx_override, self._batch.task[:1], self.num_tasks)
+                K.override_messages(messages[None], *self.tx_override, self._batch.tx_on[:1],
+                                    self._batch.task[:1], self.num_tasks)
         return speeds, grasp, leds, messages
 
     def tick(self, controller: Controller) -> TickRecord:
@@ -614,6 +621,18 @@ class World:
         return out
 
 
+def override_switches(shares: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``(Q,)`` bool: whether each transmitter override is on in this trial, with probability its share
+    (:class:`~swarm2d.config.perturbations.TransmitterOverride`). One uniform draw from ``rng`` per share
+    below 1, in order, and none otherwise: a config without such a share draws nothing, so every other
+    number of its episodes stays what it was."""
+    on = np.ones(len(shares), dtype=np.bool_)
+    for q, share in enumerate(shares):
+        if share < 1.0:
+            on[q] = rng.random() < share
+    return on
+
+
 def _readonly(a: np.ndarray) -> np.ndarray:
     """Mark a backend's fresh copy read-only (copying only if it is not contiguous float/int)."""
     if not a.flags.c_contiguous:
@@ -622,5 +641,5 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-__all__ = ["World", "WorldRngs", "TickRecord", "WorldConfig", "WorldView", "parse_layout", "build_sensors",
-           "IR_MSG_KEY"]
+__all__ = ["World", "WorldRngs", "override_switches", "TickRecord", "WorldConfig", "WorldView",
+           "parse_layout", "build_sensors", "IR_MSG_KEY"]

@@ -46,7 +46,7 @@ def profile(config: str, batch: int, ticks: int, seed: int = 1) -> dict[str, flo
         state, opts = kargs[5], kargs[8]
         out_i, out_f, dec_blk, dec_u, uni, cat = dec
         (max_v, wheel_step, wheel_cols, wheel_a, speeds, grasp_a, tx_a, tx_scratch, messages, tx_blk, tx_u,
-         levels, temperature, ov_robots, ov_values, ov_to_task, num_tasks) = act
+         levels, temperature, ov_robots, ov_values, ov_to_task, ov_on, num_tasks) = act
         med_blk, med_u, selected, cycle = med
         (cooldown, blocked, gflags, reach, drop_distance, cooldown_value, g_act, g_poses, g_cubes, g_carried,
          g_scratch, g_drop, g_dist, g_held) = gr
@@ -90,7 +90,7 @@ def profile(config: str, batch: int, ticks: int, seed: int = 1) -> dict[str, flo
                     tx_u[:] = tx_blk[:, tt, :].reshape(-1)
                 K.tx_commands(tx_a, flags[CM.F_QUANTIZE] != 0, levels, temperature, tx_u, tx_scratch, msg)
                 if ov_robots.shape[0] > 0:
-                    K.override_messages(messages, ov_robots, ov_values, ov_to_task, sc[7], num_tasks)
+                    K.override_messages(messages, ov_robots, ov_values, ov_to_task, ov_on, sc[7], num_tasks)
             t0 = lap("wheels+tx", t0)
             if flags[CM.F_MEDIUM]:
                 if flags[CM.F_CYCLIC]:

@@ -60,27 +60,37 @@ class TransmitterOverride:
     in [0, 1], or :data:`TASK_VALUE`, the task sensor's reading of the task in force) whatever their
     networks' transmitter outputs; every receiver hears it through the IR medium as it would hear the
     robot's own message (e.g. the informed robot made a perfect messenger, so that the others can learn to
-    read its task before it learns to send it; docs/experiments.md section 5)."""
+    read its task before it learns to send it; docs/experiments.md section 5).
+
+    ``share`` (default 1): the probability that the override is on in a trial, drawn once per trial (and
+    per override) at :meth:`swarm2d.world.World.reset` from the trial's ``init`` stream after everything
+    else it places; every genome of a generation meets the same on/off trials, since they share trial
+    seeds. Below 1 it is a curriculum: the receivers keep hearing a perfect messenger in some trials while
+    the robot's own network must send in the others."""
 
     affected_robots: tuple[int, ...]
     value: float | str
+    share: float = 1.0
 
 
 def parse_transmitter_overrides(spec, path: str, n: int, actuators) -> tuple[TransmitterOverride, ...]:
-    """``transmitter_override``: one ``{"affected_robots", "value"}`` object or a list of them, applied in
-    order (the later one wins for a robot listed twice); the robots need a ``wireless_transmitter``."""
+    """``transmitter_override``: one ``{"affected_robots", "value"[, "share"]}`` object or a list of them,
+    applied in order (the later one wins for a robot listed twice); the robots need a
+    ``wireless_transmitter``."""
     items = spec if isinstance(spec, list) else [spec]
     if items and TRANSMITTER not in actuators:
         raise ConfigError(path, "needs a wireless_transmitter actuator on the robots")
     out = []
     for q, item in enumerate(items):
         pp = f"{path}[{q}]" if isinstance(spec, list) else path
-        item = checks.keys(item, pp, ("affected_robots", "value"), required=("affected_robots", "value"))
+        item = checks.keys(item, pp, ("affected_robots", "value", "share"),
+                           required=("affected_robots", "value"))
         idx = checks.robot_indices(item["affected_robots"], f"{pp}.affected_robots", n)
         value = replace_value(item["value"], f"{pp}.value")
         if value != TASK_VALUE and not 0.0 <= value <= 1.0:
             raise ConfigError(f"{pp}.value", f'expected a message in [0, 1] or "task", got {value!r}')
-        out.append(TransmitterOverride(idx, value))
+        share = checks.num(item.get("share", 1.0), f"{pp}.share", 0.0, 1.0)
+        out.append(TransmitterOverride(idx, value, share))
     return tuple(out)
 
 

@@ -196,10 +196,14 @@ def test_transmitter_override_parse_and_clamp():
                                                                                 "value": "task"}]})
     assert two.world.robots.tx_overrides == (TransmitterOverride((1, 2), 0.25),
                                              TransmitterOverride((0,), "task"))
+    shared = ex.with_overrides(**{key: {"affected_robots": [0], "value": "task", "share": 0.3}})
+    assert shared.world.robots.tx_overrides == (TransmitterOverride((0,), "task", 0.3),)
     for value, text in (({"affected_robots": [0], "value": 1.5}, r"\.value: expected a message in \[0, 1\]"),
                         ({"affected_robots": [0], "value": "red"}, r'\.value: expected a number or "task"'),
                         ({"affected_robots": [4], "value": 0}, r"\.affected_robots"),
                         ({"affected_robots": [0]}, r"transmitter_override"),
+                        ({"affected_robots": [0], "value": 0, "share": 1.5}, r"share: expected a number <="),
+                        ({"affected_robots": [0], "value": 0, "share": "x"}, r"\.share: expected a number"),
                         ([{"affected_robots": [0], "value": 0, "x": 1}], r"transmitter_override\[0\]")):
         with pytest.raises(ConfigError, match=text):
             ex.with_overrides(**{key: value})

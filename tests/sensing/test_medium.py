@@ -157,3 +157,33 @@ def test_a_transmitter_override_makes_robot_0_send_the_task(backend):
                 heard[task] += 1
                 assert held[i, sel[i], 0] == task
     assert heard[0.0] > 0 and heard[1.0] > 0
+
+
+def test_an_override_share_switches_it_per_trial_and_draws_nothing_else():
+    """``share`` 0.5: in each trial robot 0 sends the task at every tick (override on) or its network's 0.3
+    at every tick (off); on in about half of 40 trials (binomial: 10-30 with probability > 0.998); share 0
+    never; the draw comes after the placement, so the start poses equal the share-1 world's."""
+    from swarm2d.config import load_experiment
+    from swarm2d.config.world import Clamp
+
+    key = "world.objects.robotA.perturbations.transmitter_override"
+    base = load_experiment("quick_communication").with_schedule(steps=20)
+    stimuli = {s.name: {"n": s.n, "sensor": s.sensor} for s in base.topology.stimuli}
+    always = World(base.with_clamps([Clamp.parse("wireless_transmitter=task@0")]).world, stimuli)
+    half = World(base.with_overrides(**{key: {"affected_robots": [0], "value": "task", "share": 0.5}}).world,
+                 stimuli)
+    never = World(base.with_overrides(**{key: {"affected_robots": [0], "value": "task", "share": 0.0}}).world,
+                  stimuli)
+    ctrl = FunctionController(lambda t, o: {"wireless_transmitter": np.full((4, 1), 0.3)}, 4)
+    ons = []
+    for seed in range(40):
+        start = half.reset(seed).poses.copy()
+        np.testing.assert_array_equal(start, always.reset(seed).poses)
+        never.reset(seed)
+        on = bool(half.tx_override_on[0])
+        ons.append(on)
+        for _ in range(20):
+            rec = half.tick(ctrl)
+            assert rec.messages[0, 0] == (rec.task / 1.0 if on else 0.3)
+            assert never.tick(ctrl).messages[0, 0] == 0.3
+    assert 10 <= sum(ons) <= 30 and not never.tx_override_on.any() and always.tx_override_on.all()

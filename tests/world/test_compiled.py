@@ -20,7 +20,7 @@ from neuro import init_params
 from swarm2d import compiled as C
 from swarm2d.batch import WorldBatch
 from swarm2d.config import load_experiment
-from swarm2d.episode import EpisodeRunner
+from swarm2d.episode import EpisodeRunner, world_rngs
 
 COMM_RANDOM = {"world.objects.robotA.sensors.IR_receiver.selection_scheme": "random",
                "world.objects.robotA.actuators.wireless_transmitter.quantize": True}
@@ -33,9 +33,13 @@ TOLD_RX = {"world.objects.robotA.perturbations.stimuli_inhibition": [
 #: the messenger scaffold: robot 0 sends the task in force whatever its network's output
 MESSENGER = {"world.objects.robotA.perturbations.transmitter_override": {"affected_robots": [0],
                                                                           "value": "task"}}
+#: the messenger in about half of the trials (its ``share``: on in the first and the last of these 6)
+HALF_MESSENGER = {"world.objects.robotA.perturbations.transmitter_override": {"affected_robots": [0],
+                                                                               "value": "task", "share": 0.5}}
 CASES = {"exp1": ("quick_task_switching", None), "exp2": ("quick_communication", None),
          "exp2-told-receivers": ("quick_communication", TOLD_RX),
          "exp2-messenger": ("quick_communication", MESSENGER),
+         "exp2-messenger-half": ("quick_communication", HALF_MESSENGER),
          "exp1-ramped-wheels": ("quick_task_switching", RAMP),
          "exp2-ramped-wheels": ("quick_communication", RAMP),
          "exp2-random-quantized": ("quick_communication", COMM_RANDOM)}
@@ -74,6 +78,12 @@ def test_compiled_episode_equals_per_tick_path(case):
         assert moved.max() > 0.3
     if case == "exp2":
         assert any(s.total > 0 for s in s_fast)
+    if case == "exp2-messenger-half":  # both kinds of trial in the batch
+        on = []
+        for seed in seeds:
+            runner.world.reset(world_rngs(seed))
+            on.append(bool(runner.world.tx_override_on[0]))
+        assert 0 < sum(on) < len(seeds), on
 
 
 def test_random_quantized_medium_changes_the_episode():
@@ -165,7 +175,7 @@ _NO_JIT = """
 import numpy as np
 from neuro import init_params
 from swarm2d.config import load_experiment
-from swarm2d.episode import EpisodeRunner
+from swarm2d.episode import EpisodeRunner, world_rngs
 for name in ("quick_task_switching", "quick_communication"):
     ex = load_experiment(name).with_schedule(steps=12)
     r = EpisodeRunner(ex, "numba2d")

@@ -127,14 +127,24 @@ def test_override_messages_twin():
     values = np.array([0.0, 0.25, 0.0])
     to_task = np.array([True, False, True])
     task = np.array([-1, 0, 1], dtype=np.int64)
-    (_, x), (_, y) = _both("override_messages", msgs, robots, values, to_task, task, 2)
+    on = np.ones((3, 3), dtype=np.bool_)
+    (_, x), (_, y) = _both("override_messages", msgs, robots, values, to_task, on, task, 2)
     np.testing.assert_array_equal(x[0], y[0])
     np.testing.assert_array_equal(x[0][:, 0, :], [[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]])
     np.testing.assert_array_equal(x[0][:, 2, :], x[0][:, 0, :])
     np.testing.assert_array_equal(x[0][:, 1, :], 0.7)
-    (_, x), (_, y) = _both("override_messages", msgs, robots[:2], values[:2], to_task[:2], task, 2)
+    (_, x), (_, y) = _both("override_messages", msgs, robots[:2], values[:2], to_task[:2], on[:, :2], task, 2)
     np.testing.assert_array_equal(x[0], y[0])
     np.testing.assert_array_equal(x[0][:, 2, :], 0.25)
+    # off in a world (the share's draw): that world's rows keep their own messages
+    on[1, :] = False
+    on[2, 2] = False
+    (_, x), (_, y) = _both("override_messages", msgs, robots, values, to_task, on, task, 2)
+    np.testing.assert_array_equal(x[0], y[0])
+    np.testing.assert_array_equal(x[0][1], 0.7)  # world 1: nothing overridden
+    np.testing.assert_array_equal(x[0][2, 0], [1.0, 1.0])
+    np.testing.assert_array_equal(x[0][2, 2], [0.25, 0.25])  # its later row is off: the earlier one holds
+    np.testing.assert_array_equal(x[0][0, 2], [0.0, 0.0])
 
 
 @pytest.mark.parametrize("seed", range(6))
