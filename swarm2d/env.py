@@ -45,7 +45,7 @@ from neuro.controller import CTRNNController
 from swarm2d.actuators import GRASP_DROP
 from swarm2d.batch import BlockDraws, WorldBatch
 from swarm2d.config import Experiment, load_experiment
-from swarm2d.episode import EpisodeRunner, genome_compiler
+from swarm2d.episode import EpisodeRunner, genome_compiler, world_rngs
 from swarm2d.fitness import EpisodeArrays
 from swarm2d.reward import TASK_KINDS, RunningScore
 from swarm2d.seeding import rng_from_seed
@@ -55,16 +55,9 @@ from swarm2d.sensing.kinds.distance import DistanceSensorParams
 from swarm2d.sensing.kinds.ground import GroundSensorParams
 from swarm2d.sensing.kinds.light import LightSensorParams
 from swarm2d.trace import Trace
-from swarm2d.world import IR_MSG_KEY, WorldRngs
+from swarm2d.world import IR_MSG_KEY
 
 REWARD_MODES = ("increment", "final")
-
-
-def world_rngs(seed: Any) -> WorldRngs:
-    """The world's generators of one trial seed, as :class:`EpisodeRunner` derives them (its ``init``,
-    ``sensor_noise``, ``medium`` and ``actuator_noise`` components)."""
-    return WorldRngs(init=rng_from_seed(seed, "init"), sensors=rng_from_seed(seed, "sensor_noise"),
-                     medium=rng_from_seed(seed, "medium"), actuators=rng_from_seed(seed, "actuator_noise"))
 
 
 class _SplitBatch(WorldBatch):
