@@ -59,11 +59,13 @@ def terminate_as_interrupt():
     A body that ends while an interrupt is still deferred raises it on exit."""
     main_pid = os.getpid()
     main_thread = threading.main_thread().ident
-    foreign = _package_dirs(_FOREIGN_PACKAGES)
+    timers = hasattr(signal, "setitimer")  # POSIX; elsewhere the interrupt is raised where it lands
+    foreign = _package_dirs(_FOREIGN_PACKAGES) if timers else ()
     state = {"pending": None, "raised": False}
 
     def poll(on: bool) -> None:
-        signal.setitimer(signal.ITIMER_REAL, POLL_S if on else 0.0, POLL_S if on else 0.0)
+        if timers:
+            signal.setitimer(signal.ITIMER_REAL, POLL_S if on else 0.0, POLL_S if on else 0.0)
 
     def handler(signum, frame):
         if os.getpid() != main_pid:  # a forked worker: die as if no handler were installed
@@ -98,7 +100,7 @@ def terminate_as_interrupt():
     except ValueError:  # not the main thread of the interpreter: leave signals alone
         yield
         return
-    previous_alarm = signal.signal(signal.SIGALRM, retry)
+    previous_alarm = signal.signal(signal.SIGALRM, retry) if timers else None
     previous_int = signal.getsignal(signal.SIGINT)
     own_int = previous_int is signal.default_int_handler  # not when SIGINT is ignored (a background run)
     if own_int:
@@ -109,7 +111,8 @@ def terminate_as_interrupt():
         completed = True
     finally:
         poll(False)
-        signal.signal(signal.SIGALRM, previous_alarm)
+        if timers:
+            signal.signal(signal.SIGALRM, previous_alarm)
         if not state["raised"]:
             if state["pending"] is not None and completed:
                 state["raised"] = True
