@@ -77,7 +77,7 @@ def terminate_as_interrupt():
         if in_foreign_callback(frame, foreign):
             if state["pending"] is None:
                 state["pending"] = signum
-                poll(True)
+            poll(True)  # (again, when the re-sent signal lands in a callback once more)
             return
         state["raised"] = True
         state["pending"] = None
