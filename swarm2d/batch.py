@@ -240,7 +240,7 @@ class WorldBatch:
                 self.orbit_r[b, sl] = orbit.r
             if self.scheduler is not None:
                 self._orders[b] = w.scheduler.order
-            self.tx_on[b] = w.tx_override_on[w.tx_override_of]
+            self.tx_on[b] = w.tx_override_on
         self.rngs = [w.rngs for w in self.worlds]
         self._bind_backends()
         k = self.prefetch

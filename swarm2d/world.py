@@ -257,15 +257,15 @@ class World:
             Transmitter(acts["wireless_transmitter"]) if "wireless_transmitter" in acts else None
         )
         # transmitter_override (a scaffold): robots, values, to_task for tick_kernels.override_messages, one
-        # row per robot of each override; tx_override_of[row]: its override, on in this trial when
-        # tx_override_on[tx_override_of[row]] (drawn at reset by each override's share)
+        # row per robot of each override; tx_override_on[row]: whether its override is on in this trial
+        # (drawn at reset by each override's share)
         ov = [(i, q, o) for q, o in enumerate(group.tx_overrides) for i in o.affected_robots]
         self.tx_override = (np.array([i for i, _q, _o in ov], dtype=np.int64),
                             np.array([0.0 if o.value == TASK_VALUE else float(o.value) for *_, o in ov]),
                             np.array([o.value == TASK_VALUE for *_, o in ov], dtype=np.bool_))
-        self.tx_override_of = np.array([q for _i, q, _o in ov], dtype=np.int64)
+        self._tx_override_of = np.array([q for _i, q, _o in ov], dtype=np.int64)
         self._tx_shares = np.array([o.share for o in group.tx_overrides])
-        self.tx_override_on = np.ones(len(group.tx_overrides), dtype=np.bool_)
+        self.tx_override_on = np.ones(len(ov), dtype=np.bool_)
         rx = group.sensors.get("IR_receiver")
         self.medium = None
         if rx is not None:
@@ -407,7 +407,7 @@ class World:
         self._static_view["ground"] = self._ground
         if self.scheduler is not None:
             self.scheduler.reset(self.rngs.init)
-        self.tx_override_on = override_switches(self._tx_shares, self.rngs.init)
+        self.tx_override_on = override_switches(self._tx_shares, self.rngs.init)[self._tx_override_of]
         if self.medium is not None:
             self.medium.reset()
         if self.grasp is not None:
