@@ -324,6 +324,10 @@ class CMAES(_Base):
         """Current step size."""
         return float(self._es.sigma)
 
+    def center(self) -> np.ndarray:
+        """The distribution mean, ``(dim,)`` in the box (:attr:`mean`)."""
+        return self.mean
+
     def _config(self) -> dict:
         return {"dim": self.dim, "pop_size": self.pop_size, "sigma0": self.sigma0, "x0": self.x0,
                 "cma_options": self.cma_options}
@@ -390,6 +394,10 @@ class _NES(_Base):
     def population_size(self) -> int:
         """``lambda``."""
         return self.pop_size
+
+    def center(self) -> np.ndarray:
+        """``to_box(mu)``, ``(dim,)``: the genome at the distribution's mean."""
+        return to_unit_box(self.mu, self.bounds)
 
     @abc.abstractmethod
     def _sample(self, s: np.ndarray) -> np.ndarray:

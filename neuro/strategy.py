@@ -95,6 +95,13 @@ class Strategy:
         """``(genome, fitness)`` of the best genome told so far (NaN fitness never counts)."""
         raise NotImplementedError
 
+    def center(self) -> Any | None:
+        """The search distribution's centre as a genome (the ES family's mean, in the ``[0, 1]`` box),
+        or None when the strategy has none (GA, NEAT: a population, no distribution). An ES's centre is
+        what its samples are perturbations of, and usually scores better on fresh trials than its
+        luckiest sample, so ``swarm2d select`` offers it as a candidate."""
+        return None
+
     def state_dict(self) -> dict:
         """JSON-safe dict with the full state (after a ``tell``), see :func:`encode_state`."""
         raise NotImplementedError

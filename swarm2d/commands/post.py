@@ -54,8 +54,10 @@ def cmd_eval(args) -> int:
 
 
 def cmd_select(args) -> int:
-    """``swarm2d select RUN``: the run's best-ever genome and the ``--candidates`` best of its newest
-    checkpoint's population (by their last training fitness), each on ``--trials`` validation trials
+    """``swarm2d select RUN``: the run's best-ever genome, the centre of its newest checkpoint's search
+    distribution (the ES strategies: :meth:`neuro.strategy.Strategy.center`) and the ``--candidates`` best
+    of that checkpoint's population (NEAT, GA: by their last training fitness), each on ``--trials``
+    validation trials
     (``SeedTree(--seed).trial_seeds(VALIDATION_GENERATION, n)``: neither training's nor ``eval``'s seeds);
     the one with the highest mean combined fitness goes to ``RUN/selected_genome.json``, the table to
     ``RUN/selection.csv``. The best-ever genome is the one whose training evaluation (a few trials on the
@@ -79,8 +81,12 @@ def cmd_select(args) -> int:
         state = load_checkpoint(path)["payload"]["strategy"]
         strategy = type(strategy).from_state(state)
         pop, fit = getattr(strategy, "population", None), getattr(strategy, "fitness", None)
+        seen = {repr(best)}
+        centre = strategy.center()
+        if centre is not None:  # an ES's mean: never evaluated in training
+            seen.add(repr(centre))
+            candidates.append((f"generation {generation} centre", centre, None))
         if pop and fit is not None:
-            seen = {repr(best)}
             order = np.argsort(-np.nan_to_num(np.asarray(fit, dtype=np.float64), nan=-np.inf), kind="stable")
             for rank, i in enumerate(order[: args.candidates]):
                 genome = pop[int(i)].to_dict() if hasattr(pop[int(i)], "to_dict") else pop[int(i)]

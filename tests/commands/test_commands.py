@@ -317,6 +317,41 @@ def test_select_picks_the_candidate_with_the_best_validation_mean(tiny_run, tmp_
     assert "select needs a run directory" in capsys.readouterr().err
 
 
+ES_TINY = ["--set", 'algorithm.name="SNES"', "--set", 'algorithm.populations.p1.params={"sigma": 0.1}']
+
+
+@pytest.mark.parametrize("name", ["SNES", "CMAES"])
+def test_select_offers_an_es_runs_distribution_centre(name, tmp_path, capsys):
+    """An ES run's newest search distribution has a centre no training trial evaluated; select offers it
+    (the genome at the mean, in the box) beside the best-ever, and the table says which was picked."""
+    from neuro.strategy import decode_state
+    from swarm2d.evolution import make_experiment_strategy
+    from swarm2d.runfiles import RunDir, load_checkpoint, load_genome
+    run = tmp_path / "es"
+    es = ["--set", f'algorithm.name="{name}"', *ES_TINY[2:]]
+    assert main(["evolve", "quick_communication", *TINY, *es, "--generations", "2", "--out", str(run)]) == 0
+    capsys.readouterr()
+    assert main(["select", str(run), "--trials", "2"]) == 0
+    assert "generation 2 centre" in capsys.readouterr().out
+    with open(run / "selection.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["candidate"] for r in rows] == ["best-ever", "generation 2 centre"]
+    assert rows[1]["training_fitness"] == ""  # never evaluated in training
+    experiment, _, _ = load_genome(str(run))
+    _, path = RunDir(run).newest_checkpoint()
+    state = load_checkpoint(path)["payload"]["strategy"]
+    centre = type(make_experiment_strategy(experiment)).from_state(state).center()
+    assert centre.shape == (154 + 460,)  # quick_communication's weights, neuron genes, A-D genes
+    assert np.all((0.0 <= centre) & (centre <= 1.0)) and not np.all(centre == 0.5)  # it moved from x0
+    if name == "SNES":  # by hand: the mirror map of the stored mean
+        mu = np.asarray(decode_state(state)["state"]["mu"])
+        y = np.mod(mu, 2.0)
+        assert np.array_equal(centre, np.where(y > 1.0, 2.0 - y, y))
+    if rows[1]["selected"] == "1":
+        _, genome, _ = load_genome(str(run / "selected_genome.json"))
+        assert np.array_equal(np.asarray(genome), centre)
+
+
 def test_init_from_breeds_on_from_another_runs_population(tiny_run, tmp_path, capsys):
     """Incremental evolution: run B starts from run A's newest checkpoint under another world (no robot
     told the task here), its first population bred from A's, its best-so-far its own."""

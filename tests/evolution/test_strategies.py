@@ -265,3 +265,24 @@ def test_xnes_update_matches_the_paper_by_hand():
     w, V = np.linalg.eigh(s.eta_B / 2 * g_B)
     np.testing.assert_allclose(s.B, V @ np.diag(np.exp(w)) @ V.T, atol=1e-14)
     assert abs(np.linalg.det(s.B) - 1.0) < 1e-12  # tr(G_B) = 0 keeps det B = 1
+
+
+@pytest.mark.parametrize("name", ["CMAES", "XNES", "SNES"])
+def test_es_centre_is_the_distribution_mean_and_beats_the_samples_on_the_sphere(name):
+    """``center()``: the ES mean in the box (x0 before any tell); on the sphere after 60 generations it
+    scores better than the median sample of the last population (the samples are its perturbations)."""
+    s = make_strategy(name, dim=DIM, pop_size=20, sigma0=0.1, x0=np.full(DIM, 0.3))
+    assert np.array_equal(s.center(), np.full(DIM, 0.3))
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        X = s.ask(rng)
+        s.tell(-sphere(X))
+    c = s.center()
+    mean = s.mean if name == "CMAES" else to_unit_box(s.mu, s.bounds)
+    assert c.shape == (DIM,) and np.array_equal(c, mean)
+    assert sphere(c) < np.median(sphere(s.ask(rng)))
+
+
+def test_population_strategies_have_no_centre():
+    assert GA(dim=DIM, pop_size=10).center() is None
+    assert Strategy.center(None) is None  # the base class default (NEAT inherits it)
