@@ -125,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--seeds", type=int, default=3, help="runs per variant, run seeds SEED..SEED+K-1")
     st.add_argument("--post-trials", type=int, default=50, help="fresh trials of each run's best genome")
     st.add_argument("--post-seed", type=int, default=0, help="seed of the post-evaluation trials (as eval)")
+    st.add_argument("--post-genome", choices=("best", "centre"), default="best",
+                    help="what each run contributes: its best-ever genome, or (ES strategies) the centre of "
+                         "its last search distribution (the best-ever where the strategy has none)")
     st.add_argument("--post-set", action="append", default=[], metavar="PATH=VALUE",
                     help="override a config value of the post-evaluation only (JSON), e.g. "
                          "'algorithm.fitness_params={}' to score variants of the fitness with the thesis's")

@@ -62,6 +62,19 @@ def executor_from_args(args):
     return make_executor(kind, args.ncpu if kind != "serial" else None)
 
 
+def newest_strategy(experiment, run_dir: Path) -> tuple[int, Any] | None:
+    """``(generation, strategy)`` of the run's newest checkpoint, rebuilt with ``experiment``'s strategy
+    class (None: no checkpoint yet)."""
+    from swarm2d.evolution import make_experiment_strategy
+    from swarm2d.runfiles import RunDir, load_checkpoint
+    newest = RunDir(run_dir).newest_checkpoint()
+    if newest is None:
+        return None
+    generation, path = newest
+    state = load_checkpoint(path)["payload"]["strategy"]
+    return generation, type(make_experiment_strategy(experiment)).from_state(state)
+
+
 def fmt_time(s: float) -> str:
     """``12m05s``, ``1h02m``; ``?`` for a non-finite duration."""
     if not math.isfinite(s):

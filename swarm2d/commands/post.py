@@ -16,6 +16,7 @@ from swarm2d.commands.common import (
     eval_scores,
     executor_from_args,
     load_genome_args,
+    newest_strategy,
     out_dir,
     print_table,
     stats_table,
@@ -63,8 +64,7 @@ def cmd_select(args) -> int:
     ``RUN/selection.csv``. The best-ever genome is the one whose training evaluation (a few trials on the
     generation's shared seeds) was luckiest; this picks the one that does best on trials of its own."""
     from swarm2d.episode import EpisodeFitness
-    from swarm2d.evolution import make_experiment_strategy
-    from swarm2d.runfiles import load_checkpoint, save_genome
+    from swarm2d.runfiles import save_genome
     from swarm2d.seeding import SeedTree
     from swarm2d.validation import check_runnable
     run_dir = Path(args.run)
@@ -73,13 +73,10 @@ def cmd_select(args) -> int:
     experiment, best, info = load_genome_args(args)
     check_runnable(experiment, genome=best, backend_from="--backend" if args.backend else "world.engine")
     candidates = [("best-ever", best, info.get("fitness"))]
-    newest = RunDir(run_dir).newest_checkpoint()
+    newest = newest_strategy(experiment, run_dir)
     generation = info.get("generation") or 0
     if newest is not None:
-        generation, path = newest
-        strategy = make_experiment_strategy(experiment)
-        state = load_checkpoint(path)["payload"]["strategy"]
-        strategy = type(strategy).from_state(state)
+        generation, strategy = newest
         pop, fit = getattr(strategy, "population", None), getattr(strategy, "fitness", None)
         seen = {repr(best)}
         centre = strategy.center()

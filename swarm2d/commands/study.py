@@ -4,7 +4,8 @@ One config, one or more ``--vary KEY=V1,V2,...`` (the variants are the cross pro
 ``--seeds K`` evolution runs per variant. Every variant x seed is an ordinary ``swarm2d evolve`` run (the
 same code path, :func:`swarm2d.commands.evolve.cmd_evolve`, the same executors, checkpoints and files) in
 its own directory; rerunning the same command skips the finished runs and resumes the unfinished ones from
-their checkpoints. Then each run's best genome is post-evaluated on the same ``--post-trials`` fresh trials
+their checkpoints. Then each run's best genome (``--post-genome centre``: an ES run's last distribution
+centre, :meth:`neuro.strategy.Strategy.center`) is post-evaluated on the same ``--post-trials`` fresh trials
 (``SeedTree(post_seed).trial_seeds(EVAL_GENERATION, n)``, exactly what ``swarm2d eval RUN --trials n``
 uses; ``--post-set PATH=VALUE`` changes the config of this post-evaluation only, e.g. ``--post-set
 'algorithm.fitness_params={}'`` scores variants of the fitness constants on one scale, the thesis's), and
@@ -49,6 +50,7 @@ from swarm2d.commands.common import (
     cli_overrides,
     executor_from_args,
     fmt_time,
+    newest_strategy,
     task_names,
 )
 from swarm2d.errors import ConfigError
@@ -262,6 +264,8 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
         g = read_json(genome_file)
         key = {"trials": args.post_trials, "post_seed": args.post_seed, "post_set": list(args.post_set),
                "genome_generation": g.get("generation"), "genome_fitness": g.get("fitness")}
+        if args.post_genome == "centre":
+            key["centre_of"] = (RunDir(run.dir).newest_checkpoint() or (None,))[0]
         cache = run.dir / POST_FILE
         if cache.is_file():
             c = read_json(cache)
@@ -277,6 +281,10 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
         for n, (i, run, key) in enumerate(todo):
             t0 = time.perf_counter()
             experiment, genome, _info = load_genome(str(run.dir))
+            if args.post_genome == "centre":
+                newest = newest_strategy(experiment, run.dir)
+                centre = newest[1].center() if newest is not None else None
+                genome = genome if centre is None else centre
             if args.post_set:
                 experiment = experiment.with_assignments(list(args.post_set))
             fitness = EpisodeFitness(experiment)
@@ -313,7 +321,7 @@ def _main(args) -> int:
         "format": STUDY_FORMAT, "version": 1, "config": str(args.config), "set": list(args.set or []),
         "backend": args.backend, "vary": list(args.vary), "seeds": [r.seed for r in runs[:: len(variants)]],
         "generations": args.generations, "max_time_s": args.max_time, "post_trials": args.post_trials,
-        "post_seed": args.post_seed, "post_set": list(args.post_set),
+        "post_seed": args.post_seed, "post_set": list(args.post_set), "post_genome": args.post_genome,
         "init_from": getattr(args, "init_from", None),
         "variants": [{"label": v.label, "set": v.overrides, "dir": f"runs/{v.dir_name}"}
                      for v in variants]})

@@ -204,6 +204,30 @@ def test_post_set_scores_every_variant_of_the_fitness_on_one_scale(tmp_path, cap
                    "unknown key (did you mean 'steady'?)"]
 
 
+def test_post_genome_centre_scores_an_es_runs_distribution_centre(tmp_path):
+    """``--post-genome centre``: an ES run contributes the genome at its last distribution's mean (scores
+    equal to that genome's on the study's trials); a NEAT run, which has none, its best-ever genome."""
+    from swarm2d.commands.common import newest_strategy
+    out = tmp_path / "centre"
+    es = ["--set", 'algorithm.name="SNES"', "--set", 'algorithm.populations.p1.params={"sigma": 0.1}']
+    argv = ["study", "quick_communication", "--seeds", "1", "--post-trials", "2", "--generations", "2",
+            *TINY, *es, "--post-genome", "centre", "--out", str(out)]
+    assert main(argv) == 0
+    run = out / "runs" / "config" / "seed0"
+    experiment, best, _ = load_genome(str(run))
+    centre = newest_strategy(experiment, run)[1].center()
+    seeds = SeedTree(0).trial_seeds(EVAL_GENERATION, 2)
+    got = [float(r["combined"]) for r in _rows(out / "post_eval.csv")]
+    np.testing.assert_array_equal(got, EpisodeFitness(experiment).scores(centre, seeds)[:, -1])
+    assert not np.array_equal(centre, best)
+    neat = tmp_path / "neat"
+    assert main(["study", "quick_communication", "--seeds", "1", "--post-trials", "2", "--generations", "1",
+                 *TINY, "--post-genome", "centre", "--out", str(neat)]) == 0
+    experiment, best, _ = load_genome(str(neat / "runs" / "config" / "seed0"))
+    got = [float(r["combined"]) for r in _rows(neat / "post_eval.csv")]
+    np.testing.assert_array_equal(got, EpisodeFitness(experiment).scores(best, seeds)[:, -1])
+
+
 def test_vary_values_and_variants():
     """--vary: values split at the commas outside brackets and quotes, parsed as JSON (else strings), the
     variants their cross product with labels from the keys' shortest distinct suffixes."""
