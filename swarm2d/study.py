@@ -253,9 +253,9 @@ def format_table(summary: list[dict], tests: list[dict], names: Sequence[str], t
 
 
 def format_markdown(summary: list[dict], tests: list[dict], names: Sequence[str], trials: int, seeds: int,
-                    runs: Sequence[dict] = ()) -> str:
+                    runs: Sequence[dict] = (), post_genome: str = "best") -> str:
     """``summary.md``: the same two tables in markdown, then one row per run (``runs``: rows of
-    :func:`run_summary`)."""
+    :func:`run_summary`; ``post_genome`` the study's ``--post-genome``, named in the per-run caption)."""
     labels = list(dict.fromkeys(r["variant"] for r in summary))
     by = {(r["variant"], r["task"]): r for r in summary}
     out = [f"# Study: post-evaluation ({seeds} run(s) per variant, {trials} fresh trials each)", "",
@@ -275,7 +275,9 @@ def format_markdown(summary: list[dict], tests: list[dict], names: Sequence[str]
                 f"{tb[(a, b, n)]['p_trials']:.3g} ({tb[(a, b, n)]['p_runs']:.3g})" for n in names) + " |")
     if runs:
         out += ["", "Per run: generations and generation time spent, the training best-ever and the "
-                "generation that found it, the post-evaluation medians of its best genome.", "",
+                "generation that found it, the post-evaluation medians of "
+                + ("its last distribution centre (an ES run; else its best-ever genome)." if post_genome == "centre"
+                   else "its best-ever genome."), "",
                 "| variant | seed | generations | time | best-ever (generation) | " + " | ".join(names)
                 + " |", "|---|---|---|---|---|" + "---|" * len(names)]
         for r in runs:

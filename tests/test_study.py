@@ -65,5 +65,8 @@ def test_run_summary_hand_computed():
                    "median_combined": pytest.approx(0.3)}
     md = study.format_markdown([], [], ["A", "B", "combined"], 3, 1, [row])
     assert "| k=1 | 2 | 4 | 0.1 min | 0.400 (1) | 0.300 | 0.250 | 0.300 |" in md
+    assert "medians of its best-ever genome." in md
+    centre = study.format_markdown([], [], ["A", "B", "combined"], 3, 1, [row], post_genome="centre")
+    assert "medians of its last distribution centre (an ES run; else its best-ever genome)." in centre
     empty = study.run_summary("k=1", 0, [dict(h, best=np.nan) for h in hist], scores, ["A", "B", "combined"])
     assert math.isnan(empty["best_ever"]) and empty["best_generation"] == -1

@@ -44,7 +44,9 @@ def cmd_eval(args) -> int:
         scores = eval_scores(fitness, genome, seeds, ex)
     names = task_names(experiment) + ["combined"]
     rows = stats_table(scores, names)
-    print(f"{args.run}: {info.get('strategy')} genome (training fitness {info.get('fitness')}), "
+    trained = info.get("fitness")  # None: never scored in training (an ES centre, a hand-written file)
+    print(f"{args.run}: {info.get('strategy')} genome "
+          f"({'no training fitness' if trained is None else f'training fitness {trained}'}), "
           f"{args.trials} trials on {experiment.world.engine}")
     print_table(rows)
     if args.csv:

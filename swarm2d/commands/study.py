@@ -392,7 +392,7 @@ def _main(args) -> int:
     write_csv_atomic(out / "pvalues.csv", ["task", "variant_a", "variant_b", "U_trials", "p_trials", "U_runs",
                                      "p_runs"], tests)
     write_csv_atomic(out / "runs.csv", list(run_rows[0]), run_rows)
-    md = format_markdown(summary, tests, names, args.post_trials, args.seeds, run_rows)
+    md = format_markdown(summary, tests, names, args.post_trials, args.seeds, run_rows, args.post_genome)
     write_text_atomic(out / "summary.md", md)
     from swarm2d import plots
     plots.save_figure(plot_curves(curves, base.name), out / "curves")

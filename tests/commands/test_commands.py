@@ -350,6 +350,11 @@ def test_select_offers_an_es_runs_distribution_centre(name, tmp_path, capsys):
     if rows[1]["selected"] == "1":
         _, genome, _ = load_genome(str(run / "selected_genome.json"))
         assert np.array_equal(np.asarray(genome), centre)
+    capsys.readouterr()
+    assert main(["eval", str(run / "selected_genome.json"), "--trials", "1"]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    said = "no training fitness" if rows[1]["selected"] == "1" else "training fitness "
+    assert f" {name} genome ({said}" in head, head
 
 
 def test_init_from_breeds_on_from_another_runs_population(tiny_run, tmp_path, capsys):

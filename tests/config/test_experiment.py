@@ -30,11 +30,26 @@ def test_appendix_a_loads_unchanged():
 
 
 @pytest.mark.parametrize("name", ["task_switching", "communication", "quick_task_switching",
-                                  "quick_communication"])
+                                  "quick_communication", "quick_task_switching_snes"])
 def test_bundled_experiments_load_by_name(name):
     ex = load_experiment(name)
     assert ex.name == name
     assert resolve_config_path(name).name == f"{name}.json"
+
+
+def test_the_snes_quick_variant_changes_only_the_strategy_and_the_learning_rule():
+    """quick_task_switching_snes is quick_task_switching's world and network evolved by SNES with learning off
+    (docs/evolution.md section 6, the nineteenth study): the same task, so its figures compare."""
+    neat, snes = load_experiment("quick_task_switching"), load_experiment("quick_task_switching_snes")
+    assert snes.world == neat.world
+    assert snes.topology == replace(neat.topology, learning_rule=replace(neat.topology.learning_rule, rule="none"))
+    a, b = neat.algorithm, snes.algorithm
+    assert (b.name, b.population_size, b.generations) == ("SNES", 40, 1500)
+    assert (b.evaluation_steps, b.num_evaluations, b.fitness_function, b.evaluation) == (
+        a.evaluation_steps, a.num_evaluations, a.fitness_function, a.evaluation)
+    p, q = a.populations["p1"], b.populations["p1"]
+    assert q.objects == p.objects[:4] and "learning_rule:params:all" not in q.objects
+    assert (q.min_vals, q.max_vals, dict(q.params)) == (p.min_vals[:4], p.max_vals[:4], {"sigma": 0.1})
 
 
 def test_communication_informs_only_robot_zero():

@@ -18,7 +18,8 @@ from swarm2d.cli import main
 from swarm2d.config import EXPERIMENTS_DIR, bundled_experiments, resolve_config_path
 
 REPO = Path(__file__).resolve().parents[2]
-NAMES = ["communication", "quick_communication", "quick_task_switching", "task_switching"]
+NAMES = ["communication", "quick_communication", "quick_task_switching", "quick_task_switching_snes",
+         "task_switching"]
 
 
 @pytest.mark.parametrize("name", NAMES)
