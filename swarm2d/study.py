@@ -274,10 +274,10 @@ def format_markdown(summary: list[dict], tests: list[dict], names: Sequence[str]
             out.append(f"| {a} vs {b} | " + " | ".join(
                 f"{tb[(a, b, n)]['p_trials']:.3g} ({tb[(a, b, n)]['p_runs']:.3g})" for n in names) + " |")
     if runs:
+        which = ("its last distribution centre (an ES run; else its best-ever genome)."
+                 if post_genome == "centre" else "its best-ever genome.")
         out += ["", "Per run: generations and generation time spent, the training best-ever and the "
-                "generation that found it, the post-evaluation medians of "
-                + ("its last distribution centre (an ES run; else its best-ever genome)." if post_genome == "centre"
-                   else "its best-ever genome."), "",
+                "generation that found it, the post-evaluation medians of " + which, "",
                 "| variant | seed | generations | time | best-ever (generation) | " + " | ".join(names)
                 + " |", "|---|---|---|---|---|" + "---|" * len(names)]
         for r in runs:

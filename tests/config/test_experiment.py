@@ -42,7 +42,8 @@ def test_the_snes_quick_variant_changes_only_the_strategy_and_the_learning_rule(
     (docs/evolution.md section 6, the nineteenth study): the same task, so its figures compare."""
     neat, snes = load_experiment("quick_task_switching"), load_experiment("quick_task_switching_snes")
     assert snes.world == neat.world
-    assert snes.topology == replace(neat.topology, learning_rule=replace(neat.topology.learning_rule, rule="none"))
+    learning_off = replace(neat.topology.learning_rule, rule="none")
+    assert snes.topology == replace(neat.topology, learning_rule=learning_off)
     a, b = neat.algorithm, snes.algorithm
     assert (b.name, b.population_size, b.generations) == ("SNES", 40, 1500)
     assert (b.evaluation_steps, b.num_evaluations, b.fitness_function, b.evaluation) == (
