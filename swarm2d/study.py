@@ -290,7 +290,12 @@ def format_markdown(summary: list[dict], tests: list[dict], names: Sequence[str]
 
 def plot_curves(curves: dict[str, list[dict]], title: str):
     """2 x 2 panels: best-so-far and population mean (rows) against generation and wall time (columns);
-    per variant the median over its runs (line) and the interquartile band."""
+    per variant the median over its runs (line) and the interquartile band.
+
+    Runs limited by ``--max-time`` end at different generations: against generation the line is solid up
+    to the last generation every run reached and dotted beyond it (the median of the runs still going, no
+    band), so that a run's end does not read as a fall of the curve. Against wall time a run keeps its
+    last value after its end (:func:`band_over_time`)."""
     from swarm2d.analysis.tables import quartiles
     from swarm2d.plots import new_figure
     fig = new_figure(10.0, 6.4)
@@ -303,11 +308,16 @@ def plot_curves(curves: dict[str, list[dict]], title: str):
             for r, run in enumerate(runs):
                 v = np.asarray(run[key], dtype=np.float64)
                 stack[r, :v.size] = np.where(np.isfinite(v), v, np.nan)
-            q1, med, q3 = quartiles(stack, axis=0)
+            with warnings.catch_warnings():  # a generation no run's value is finite at: NaN, no warning
+                warnings.simplefilter("ignore", RuntimeWarning)
+                q1, med, q3 = quartiles(stack, axis=0)
             g = np.arange(G) + 1
+            common = min(len(r["gen"]) for r in runs)  # generations every run reached
             ax = axes[row, 0]
-            ax.plot(g, med, color=color, lw=1.5, label=f"{label} ({len(runs)} runs)")
-            ax.fill_between(g, q1, q3, color=color, alpha=0.2, lw=0)
+            ax.plot(g[:common], med[:common], color=color, lw=1.5, label=f"{label} ({len(runs)} runs)")
+            ax.fill_between(g[:common], q1[:common], q3[:common], color=color, alpha=0.2, lw=0)
+            if common < G:
+                ax.plot(g[common - 1:], med[common - 1:], color=color, lw=1.0, ls=":")
             t_end = max(float(np.nanmax(run["wall"])) for run in runs)
             grid = np.linspace(0.0, t_end, 300)
             tq1, tmed, tq3 = band_over_time([run["wall"] for run in runs], [run[key] for run in runs], grid)

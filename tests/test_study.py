@@ -70,3 +70,21 @@ def test_run_summary_hand_computed():
     assert "medians of its last distribution centre (an ES run; else its best-ever genome)." in centre
     empty = study.run_summary("k=1", 0, [dict(h, best=np.nan) for h in hist], scores, ["A", "B", "combined"])
     assert math.isnan(empty["best_ever"]) and empty["best_generation"] == -1
+
+
+def test_curves_against_generation_are_solid_where_every_run_is_and_dotted_beyond():
+    """Two runs of 3 and 5 generations (as --max-time ends them): the solid median and band stop at
+    generation 3, where both runs are; the dotted line from 3 on is the longer run's own values."""
+    short = {"gen": [0, 1, 2], "best_so_far": [0.1, 0.2, 0.4], "mean": [0.0, 0.1, 0.2],
+             "wall": [1.0, 2.0, 3.0]}
+    long = {"gen": [0, 1, 2, 3, 4], "best_so_far": [0.3, 0.4, 0.6, 0.7, 0.7],
+            "mean": [0.1, 0.2, 0.3, 0.4, 0.5], "wall": [1.0, 2.0, 3.0, 4.0, 5.0]}
+    fig = study.plot_curves({"v": [short, long]}, "t")
+    ax = fig.axes[0]  # best so far against generation
+    solid, dotted = ax.lines
+    np.testing.assert_array_equal(solid.get_xdata(), [1, 2, 3])
+    np.testing.assert_allclose(solid.get_ydata(), [0.2, 0.3, 0.5])  # medians of the two runs
+    assert solid.get_linestyle() == "-" and dotted.get_linestyle() == ":"
+    np.testing.assert_array_equal(dotted.get_xdata(), [3, 4, 5])
+    np.testing.assert_allclose(dotted.get_ydata(), [0.5, 0.7, 0.7])  # from the common end, then the long run
+    assert len(fig.axes[2].lines) == 2  # the population mean panel likewise

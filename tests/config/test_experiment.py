@@ -37,10 +37,10 @@ def test_bundled_experiments_load_by_name(name):
     assert resolve_config_path(name).name == f"{name}.json"
 
 
-def test_the_snes_quick_variant_changes_only_the_strategy_and_the_learning_rule():
-    """quick_task_switching_snes is quick_task_switching's world and network evolved by SNES with learning off,
-    its 2D wheels spinning up as pybullet3d's (docs/evolution.md section 6, the nineteenth study): the same
-    task, so its figures compare."""
+def test_the_snes_quick_variant_changes_only_the_strategy_the_learning_rule_and_the_wheels():
+    """quick_task_switching_snes is quick_task_switching's world and network evolved by SNES with learning
+    off, its 2D wheels spinning up as pybullet3d's (docs/evolution.md section 6, the nineteenth study):
+    the same task, so its figures compare."""
     neat, snes = load_experiment("quick_task_switching"), load_experiment("quick_task_switching_snes")
     spin = {"wheel_acceleration": 180.0}
     assert snes.world == replace(neat.world, physics={"numba2d": spin, "pymunk2d": spin})
