@@ -56,6 +56,16 @@ def cmd_eval(args) -> int:
     return 0
 
 
+def genome_key(genome) -> str:
+    """An exact, hashable identity of a genome (a NEAT dict, an ES vector): its canonical JSON
+    (:func:`neuro.strategy.encode_state`). ``repr`` is not one: numpy abbreviates arrays of more than
+    1000 values, so two genomes that differ inside the elided middle would read as the same."""
+    import json
+
+    from neuro.strategy import encode_state
+    return json.dumps(encode_state(genome), sort_keys=True)
+
+
 def cmd_select(args) -> int:
     """``swarm2d select RUN``: the run's best-ever genome, the centre of its newest checkpoint's search
     distribution (the ES strategies: :meth:`neuro.strategy.Strategy.center`) and the ``--candidates`` best
@@ -80,17 +90,17 @@ def cmd_select(args) -> int:
     if newest is not None:
         generation, strategy = newest
         pop, fit = getattr(strategy, "population", None), getattr(strategy, "fitness", None)
-        seen = {repr(best)}
+        seen = {genome_key(best)}
         centre = strategy.center()
         if centre is not None:  # an ES's mean: never evaluated in training
-            seen.add(repr(centre))
+            seen.add(genome_key(centre))
             candidates.append((f"generation {generation} centre", centre, None))
         if pop and fit is not None:
             order = np.argsort(-np.nan_to_num(np.asarray(fit, dtype=np.float64), nan=-np.inf), kind="stable")
             for rank, i in enumerate(order[: args.candidates]):
                 genome = pop[int(i)].to_dict() if hasattr(pop[int(i)], "to_dict") else pop[int(i)]
-                if repr(genome) not in seen:
-                    seen.add(repr(genome))
+                if genome_key(genome) not in seen:
+                    seen.add(genome_key(genome))
                     candidates.append((f"generation {generation} #{rank + 1}", genome, float(fit[int(i)])))
     fitness = EpisodeFitness(experiment)
     seeds = SeedTree(args.seed).trial_seeds(VALIDATION_GENERATION, args.trials)

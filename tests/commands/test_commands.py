@@ -415,3 +415,16 @@ def test_differences_lists_every_differing_json_path():
     b = {"a": 1, "b": {"c": [1, 3], "e": {"f": 1}}, "d": 0, "g": [1, 2]}
     assert differences(a, b) == ["b.c[1]", "b.e.f", "d", "g"]
     assert differences(a, a) == []
+
+
+def test_select_tells_genomes_apart_exactly():
+    """select's duplicate check: two 2000-gene vectors differing only in the middle (where numpy's repr
+    elides) are two genomes; the same genome read back from its JSON file is one."""
+    from swarm2d.commands.post import genome_key
+    a = np.linspace(0.0, 1.0, 2000)
+    b = a.copy()
+    b[1000] += 1e-3
+    assert repr(a) == repr(b) and genome_key(a) != genome_key(b)
+    assert genome_key(a) == genome_key(a.copy())
+    neat = {"nodes": [{"id": 0, "bias": 0.5}], "conns": []}
+    assert genome_key(neat) == genome_key({"conns": [], "nodes": [{"bias": 0.5, "id": 0}]})
