@@ -264,8 +264,9 @@ def _post_evaluate(runs: list[_Run], args, names_of) -> dict[int, np.ndarray]:
         g = read_json(genome_file)
         key = {"trials": args.post_trials, "post_seed": args.post_seed, "post_set": list(args.post_set),
                "genome_generation": g.get("generation"), "genome_fitness": g.get("fitness")}
-        if args.post_genome == "centre":
-            key["centre_of"] = (RunDir(run.dir).newest_checkpoint() or (None,))[0]
+        if args.post_genome == "centre":  # the centre is the newest checkpoint's: key it by that generation
+            newest = RunDir(run.dir).newest_checkpoint()
+            key["centre_of"] = newest[0] if newest is not None else None
         cache = run.dir / POST_FILE
         if cache.is_file():
             c = read_json(cache)
